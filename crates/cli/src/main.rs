@@ -1,1 +1,115 @@
-fn main() {}
+//! `openobject-nav`: the command line of openobject-nav.
+//!
+//! Every subcommand lives in its own module; this file parses arguments, sets up logging and
+//! turns errors into a message and a non-zero exit code.
+
+mod embed_cmd;
+mod scene_cmd;
+mod table;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use oon_config::{AssetHome, Config};
+
+/// Find everyday objects that move around a home: Carrier-Relationship Scene Graphs and
+/// navigation to displaced objects, on a laptop CPU.
+#[derive(Parser)]
+#[command(name = "openobject-nav", version, propagate_version = true)]
+struct Cli {
+    /// Asset home (models, ProcTHOR databases); default $OPENOBJECT_NAV_HOME or
+    /// ~/.cache/openobject-nav. Fill it with scripts/fetch-assets.sh.
+    #[arg(long, global = true, value_name = "DIR")]
+    home: Option<PathBuf>,
+    /// A TOML file overriding parameters (see `openobject-nav config show`).
+    #[arg(long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Only print results and errors.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    /// More log output (repeat for more).
+    #[arg(long, short, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Import and inspect household scenes.
+    #[command(subcommand)]
+    Scene(scene_cmd::SceneCommand),
+    /// Encode texts with SBERT and print their pairwise cosine similarities.
+    Embed(embed_cmd::EmbedArgs),
+    /// Show the configuration in effect.
+    #[command(subcommand)]
+    Config(ConfigCommand),
+}
+
+#[derive(Subcommand)]
+enum ConfigCommand {
+    /// Print every parameter with its value, as TOML (defaults unless --config is given).
+    ///
+    /// Example: openobject-nav config show > my.toml
+    Show,
+}
+
+/// What every command gets: the parsed configuration and where the assets are.
+pub struct AppContext {
+    /// Parameters in effect.
+    pub config: Config,
+    /// The asset home.
+    pub home: AssetHome,
+    /// Whether to print only results.
+    pub quiet: bool,
+}
+
+fn init_logging(quiet: bool, verbose: u8) {
+    let default = match (quiet, verbose) {
+        (true, _) => "error",
+        (false, 0) => "warn",
+        (false, 1) => "info",
+        (false, 2) => "debug",
+        _ => "trace",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    let config = match &cli.config {
+        Some(path) => Config::load(path)?,
+        None => Config::default(),
+    };
+    let ctx = AppContext {
+        config,
+        home: AssetHome::resolve(cli.home.as_deref()),
+        quiet: cli.quiet,
+    };
+    match cli.command {
+        Command::Scene(cmd) => scene_cmd::run(cmd, &ctx),
+        Command::Embed(args) => embed_cmd::run(args, &ctx),
+        Command::Config(ConfigCommand::Show) => {
+            print!("{}", ctx.config.to_toml_string());
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    init_logging(cli.quiet, cli.verbose);
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

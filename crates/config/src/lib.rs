@@ -1,4 +1,5 @@
-//! The one configuration struct of openobject-nav.
+//! The one configuration struct of openobject-nav, and the file-system conventions every
+//! crate shares (the asset home, atomic writes).
 //!
 //! Every threshold, weight and size that the method uses lives here, in one [`Config`]
 //! loadable from TOML. The defaults are the paper's values (OpenObject-NAV, Tang et al.) or,
@@ -16,6 +17,7 @@
 use std::path::{Path, PathBuf};
 
 pub mod assets;
+pub mod files;
 pub use assets::{AssetHome, MissingAsset};
 
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,131 @@
+//! The command line, run as a user runs it. Needs the asset home filled by
+//! `scripts/fetch-assets.sh` and `../shared/data` beside the repository.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_openobject-nav"))
+}
+
+fn data_dir() -> PathBuf {
+    match std::env::var_os("OPENOBJECT_NAV_DATA") {
+        Some(d) => PathBuf::from(d),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
+    }
+}
+
+fn house() -> PathBuf {
+    data_dir().join("procthor-houses/procthor_train_1.json")
+}
+
+fn run(cmd: &mut Command) -> Output {
+    cmd.output().expect("binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn import_then_show_lists_rooms_and_carriers() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("house.json");
+    let o = run(bin().args(["scene", "import-procthor"]).arg(house()).arg("--out").arg(&scene));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(bin().args(["scene", "show"]).arg(&scene).arg("--json"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    let rooms = v["rooms"].as_array().expect("rooms");
+    assert_eq!(rooms.len(), 10);
+    let count = |t: &str| rooms.iter().filter(|r| r["type"] == t).count();
+    assert_eq!((count("Kitchen"), count("LivingRoom"), count("Bedroom"), count("Bathroom")), (1, 3, 3, 3));
+    assert!(rooms.iter().all(|r| r["area_m2"].as_f64().is_some_and(|a| a > 5.0)));
+    let carriers = v["carriers"].as_array().expect("carriers");
+    assert_eq!(carriers.len(), 26);
+    let children: usize = carriers.iter().map(|c| c["children"].as_array().map_or(0, Vec::len)).sum();
+    assert_eq!(children, 109);
+    let objects = v["objects"].as_array().expect("objects");
+    assert_eq!(objects.iter().filter(|o| !o["parent"].is_null()).count(), 109);
+    assert!(objects.iter().all(|o| o["id"].is_string() && o["type"].is_string()));
+
+    let o = run(bin().args(["scene", "show"]).arg(&scene));
+    let text = stdout(&o);
+    assert!(text.contains("10 rooms") && text.contains("26 carriers hold 109 objects"), "{text}");
+}
+
+#[test]
+fn bad_house_fails_names_the_path_and_writes_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(house()).expect("reads")).expect("json");
+    v["objects"][5]["assetId"] = serde_json::json!("NoSuchAsset_1");
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, v.to_string()).expect("writes");
+    let out = dir.path().join("scene.json");
+    let o = run(bin().args(["scene", "import-procthor"]).arg(&bad).arg("--out").arg(&out));
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("bad.json") && err.contains("objects[5].assetId"), "{err}");
+    assert!(!out.exists(), "nothing may be written on error");
+    let leftovers = std::fs::read_dir(dir.path()).expect("lists").count();
+    assert_eq!(leftovers, 1, "only the input file remains");
+}
+
+#[test]
+fn show_on_a_procthor_file_says_what_to_do() {
+    let o = run(bin().args(["scene", "show"]).arg(house()));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("import-procthor"), "{}", stderr(&o));
+}
+
+#[test]
+fn missing_assets_name_the_fetch_script() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = run(bin().arg("--home").arg(dir.path()).args(["embed", "cup"]));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("scripts/fetch-assets.sh"), "{}", stderr(&o));
+    let o = run(bin()
+        .arg("--home")
+        .arg(dir.path())
+        .args(["scene", "import-procthor"])
+        .arg(house())
+        .args(["--out", "x.json"]));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("asset-database.json"), "{}", stderr(&o));
+}
+
+#[test]
+fn embed_json_reproduces_reference_values() {
+    let o = run(bin().args(["embed", "--json", "black cup", "a dark mug", "white cup"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    assert_eq!(v["dim"], 384);
+    let pairs = v["pairs"].as_array().expect("pairs");
+    assert_eq!(pairs.len(), 3);
+    let cos = |a: &str, b: &str| {
+        pairs
+            .iter()
+            .find(|p| p["a"] == a && p["b"] == b)
+            .and_then(|p| p["cosine"].as_f64())
+            .expect("pair present")
+    };
+    assert!((cos("black cup", "a dark mug") - 0.597).abs() < 0.01);
+    assert!((cos("black cup", "white cup") - 0.815).abs() < 0.01);
+}
+
+#[test]
+fn bad_config_is_rejected_with_its_field() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(&cfg, "[robot]\nradius_m = -3.0\n").expect("writes");
+    let o = run(bin().arg("--config").arg(&cfg).args(["config", "show"]));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("robot.radius_m") && stderr(&o).contains("bad.toml"), "{}", stderr(&o));
+    let o = run(bin().args(["config", "show"]));
+    assert!(stdout(&o).contains("radius_m = 0.18"), "{}", stdout(&o));
+}

@@ -1,0 +1,197 @@
+//! Import of the real ProcTHOR house in `../shared/data/procthor-houses/`.
+//! Needs ProcTHOR's asset database in the asset home: `scripts/fetch-assets.sh`.
+
+use std::path::{Path, PathBuf};
+
+use oon_config::AssetHome;
+use oon_sim::procthor::{AssetDatabase, import_house};
+use oon_sim::{Scene, SceneError};
+
+fn data_dir() -> PathBuf {
+    match std::env::var_os("OPENOBJECT_NAV_DATA") {
+        Some(d) => PathBuf::from(d),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
+    }
+}
+
+fn house() -> PathBuf {
+    data_dir().join("procthor-houses/procthor_train_1.json")
+}
+
+fn assets() -> AssetDatabase {
+    let home = AssetHome::resolve(None);
+    let path = home
+        .require(home.procthor_db("asset-database.json"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    AssetDatabase::load(&path).expect("asset database loads")
+}
+
+#[test]
+fn imports_the_ten_room_house() {
+    let scene = import_house(&house(), &assets()).expect("imports");
+    let types: Vec<&str> = scene.rooms.iter().map(|r| r.room_type.as_str()).collect();
+    assert_eq!(
+        types,
+        [
+            "Kitchen",
+            "LivingRoom",
+            "LivingRoom",
+            "LivingRoom",
+            "Bedroom",
+            "Bathroom",
+            "Bedroom",
+            "Bathroom",
+            "Bedroom",
+            "Bathroom"
+        ]
+    );
+    assert_eq!(scene.walls.len(), 82);
+    assert_eq!(scene.doors.len(), 8);
+    assert_eq!(scene.windows.len(), 8);
+    assert_eq!(
+        scene.objects.iter().filter(|o| o.parent.is_none()).count(),
+        68
+    );
+    let carriers = scene.children_by_parent();
+    assert_eq!(carriers.len(), 26);
+    assert_eq!(carriers.iter().map(|(_, c)| c.len()).sum::<usize>(), 109);
+    // Kitchen: 8.767 × 5.26 minus a 1.753 × 3.507 notch... computed from its polygon.
+    let kitchen = &scene.rooms[0];
+    assert!(
+        (kitchen.area_m2() - (7.014 * 5.26 - 1.753 * 1.753)).abs() < 0.05,
+        "{}",
+        kitchen.area_m2()
+    );
+    let total: f32 = scene.rooms.iter().map(|r| r.area_m2()).sum();
+    assert!(total > 100.0 && total < 300.0, "{total}");
+}
+
+#[test]
+fn carried_objects_stand_on_their_carriers() {
+    // Checks the axis swap and the yaw sign: every child's centre lies over its parent's
+    // footprint, and its bottom sits near or inside the parent's box height.
+    let scene = import_house(&house(), &assets()).expect("imports");
+    let mut over = 0;
+    let mut total = 0;
+    for (parent, kids) in scene.children_by_parent() {
+        let fp = parent.bbox.footprint();
+        let (_, parent_top) = parent.bbox.z_interval();
+        for k in kids {
+            total += 1;
+            let (bottom, _) = k.bbox.z_interval();
+            if oon_geom::polygon::contains(&fp, k.bbox.center.truncate())
+                && bottom <= parent_top + 0.07
+            {
+                over += 1;
+            }
+        }
+    }
+    assert_eq!(
+        over, total,
+        "{over} of {total} children over their carriers"
+    );
+    // Every object's centre is inside some room.
+    assert!(scene.objects.iter().all(|o| o.room.is_some()));
+}
+
+#[test]
+fn scene_round_trips_through_its_json_format() {
+    let scene = import_house(&house(), &assets()).expect("imports");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("scene.json");
+    scene.save(&out).expect("saves");
+    let back = Scene::load(&out).expect("loads");
+    assert_eq!(scene, back);
+}
+
+/// Writes the house with `edit` applied and returns the import error.
+fn import_edited(
+    edit: impl FnOnce(&mut serde_json::Value),
+) -> (PathBuf, String, tempfile::TempDir) {
+    let text = std::fs::read_to_string(house()).expect("reads");
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    edit(&mut v);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("bad_house.json");
+    std::fs::write(&file, serde_json::to_string(&v).expect("json")).expect("writes");
+    let err = import_house(&file, &assets()).err().expect("must fail");
+    (file, err.to_string(), dir)
+}
+
+#[test]
+fn missing_field_names_file_and_path() {
+    let (file, msg, _d) = import_edited(|v| {
+        v["objects"][3]
+            .as_object_mut()
+            .expect("object")
+            .remove("position");
+    });
+    assert!(msg.contains(&file.display().to_string()), "{msg}");
+    assert!(
+        msg.contains("objects[3]") && msg.contains("position"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn wrong_type_names_file_and_path() {
+    let (_, msg, _d) = import_edited(|v| {
+        v["rooms"][1]["floorPolygon"][0]["x"] = serde_json::json!("three");
+    });
+    assert!(msg.contains("rooms[1].floorPolygon[0].x"), "{msg}");
+}
+
+#[test]
+fn unknown_asset_names_file_and_path() {
+    let (_, msg, _d) = import_edited(|v| {
+        v["objects"][0]["children"][2]["assetId"] = serde_json::json!("Mug_DoesNotExist");
+    });
+    assert!(
+        msg.contains("objects[0].children[2].assetId") && msg.contains("Mug_DoesNotExist"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn non_closed_polygon_names_file_and_path() {
+    let (_, msg, _d) = import_edited(|v| {
+        let poly = v["rooms"][4]["floorPolygon"].as_array_mut().expect("array");
+        poly.truncate(2);
+    });
+    assert!(
+        msg.contains("rooms[4].floorPolygon") && msg.contains("at least 3"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn malformed_json_is_a_parse_error() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("truncated.json");
+    let text = std::fs::read_to_string(house()).expect("reads");
+    std::fs::write(&file, &text[..text.len() / 2]).expect("writes");
+    let err = import_house(&file, &assets()).err().expect("must fail");
+    assert!(matches!(err, SceneError::Parse { .. }), "{err}");
+    assert!(err.to_string().contains("truncated.json"));
+}
+
+#[test]
+fn the_laptop_variant_moves_two_items() {
+    let a = import_house(&house(), &assets()).expect("imports");
+    let b = import_house(
+        &data_dir().join("procthor-houses/procthor_train_1_laptop.json"),
+        &assets(),
+    )
+    .expect("imports");
+    let moved: Vec<&str> = a
+        .objects
+        .iter()
+        .filter(|o| {
+            b.object(&o.id).is_none_or(|p| {
+                p.parent != o.parent || p.bbox.center.distance(o.bbox.center) > 0.05
+            })
+        })
+        .map(|o| o.id.as_str())
+        .collect();
+    assert!(!moved.is_empty() && moved.len() <= 4, "{moved:?}");
+}

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The whole test suite: fetches the assets the tests read (SBERT model, ProcTHOR databases;
+# a no-op when present), then runs every test of the workspace. Tests also read the real data
+# in ../shared/data (override with OPENOBJECT_NAV_DATA).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/fetch-assets.sh "$@"
+cargo test --workspace --locked
