@@ -11,8 +11,6 @@ use crate::table::Table;
 #[derive(Args)]
 pub struct EmbedArgs {
     /// Texts to encode (at least one; two or more to compare).
-    ///
-    /// Example: openobject-nav embed "black cup" "a dark mug" "white cup"
     #[arg(required = true)]
     texts: Vec<String>,
     /// Print `{"dim": …, "pairs": [{"a", "b", "cosine"}]}` instead of a table.

@@ -41,6 +41,8 @@ enum Command {
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
     /// Encode texts with SBERT and print their pairwise cosine similarities.
+    ///
+    /// Example: openobject-nav embed "black cup" "a dark mug" "white cup"
     Embed(embed_cmd::EmbedArgs),
     /// Show the configuration in effect.
     #[command(subcommand)]

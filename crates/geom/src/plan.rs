@@ -225,8 +225,8 @@ mod tests {
     fn arb_grid() -> impl Strategy<Value = OccupancyGrid> {
         (4u32..24, 4u32..24, prop::collection::vec(0u8..10, 24 * 24)).prop_map(|(w, h, noise)| {
             let mut g = OccupancyGrid::new(Vec2::ZERO, 0.05, w, h, CellState::Free);
-            for i in 0..g.len() {
-                if noise[i] < 3 {
+            for (i, n) in noise.iter().enumerate().take(g.len()) {
+                if *n < 3 {
                     let c = g.cell_of_index(i);
                     g.set(c, CellState::Occupied);
                 }

@@ -114,7 +114,7 @@ fn import_edited(
     let dir = tempfile::tempdir().expect("tempdir");
     let file = dir.path().join("bad_house.json");
     std::fs::write(&file, serde_json::to_string(&v).expect("json")).expect("writes");
-    let err = import_house(&file, &assets()).err().expect("must fail");
+    let err = import_house(&file, &assets()).expect_err("must fail");
     (file, err.to_string(), dir)
 }
 
@@ -170,7 +170,7 @@ fn malformed_json_is_a_parse_error() {
     let file = dir.path().join("truncated.json");
     let text = std::fs::read_to_string(house()).expect("reads");
     std::fs::write(&file, &text[..text.len() / 2]).expect("writes");
-    let err = import_house(&file, &assets()).err().expect("must fail");
+    let err = import_house(&file, &assets()).expect_err("must fail");
     assert!(matches!(err, SceneError::Parse { .. }), "{err}");
     assert!(err.to_string().contains("truncated.json"));
 }
@@ -194,4 +194,26 @@ fn the_laptop_variant_moves_two_items() {
         .map(|o| o.id.as_str())
         .collect();
     assert!(!moved.is_empty() && moved.len() <= 4, "{moved:?}");
+}
+
+#[test]
+fn doors_and_windows_are_not_blocked_by_furniture() {
+    // ProcTHOR keeps the floor in front of doors and windows clear. With holes measured
+    // along `wall0` from its first floor corner, none is blocked; measured the other way
+    // round, five are. This pins the opening convention.
+    use glam::Vec2;
+    let scene = import_house(&house(), &assets()).expect("imports");
+    for o in scene.doors.iter().chain(&scene.windows) {
+        let along = (o.end - o.start).normalize();
+        let normal = Vec2::new(-along.y, along.x) * 0.6;
+        let mut zone = vec![o.start - normal, o.end - normal, o.end + normal, o.start + normal];
+        if oon_geom::polygon::signed_area(&zone) < 0.0 {
+            zone.reverse();
+        }
+        for f in scene.objects.iter().filter(|f| f.parent.is_none() && f.object_type != "Painting") {
+            let overlap = oon_geom::polygon::clip_convex(&f.bbox.footprint(), &zone);
+            let area = oon_geom::polygon::area(&overlap);
+            assert!(area < 1e-3, "{} blocks {} ({area:.3} m²)", f.id, o.id);
+        }
+    }
 }
