@@ -35,7 +35,11 @@ fn stderr(o: &Output) -> String {
 fn import_then_show_lists_rooms_and_carriers() {
     let dir = tempfile::tempdir().expect("tempdir");
     let scene = dir.path().join("house.json");
-    let o = run(bin().args(["scene", "import-procthor"]).arg(house()).arg("--out").arg(&scene));
+    let o = run(bin()
+        .args(["scene", "import-procthor"])
+        .arg(house())
+        .arg("--out")
+        .arg(&scene));
     assert!(o.status.success(), "{}", stderr(&o));
     let o = run(bin().args(["scene", "show"]).arg(&scene).arg("--json"));
     assert!(o.status.success(), "{}", stderr(&o));
@@ -43,19 +47,44 @@ fn import_then_show_lists_rooms_and_carriers() {
     let rooms = v["rooms"].as_array().expect("rooms");
     assert_eq!(rooms.len(), 10);
     let count = |t: &str| rooms.iter().filter(|r| r["type"] == t).count();
-    assert_eq!((count("Kitchen"), count("LivingRoom"), count("Bedroom"), count("Bathroom")), (1, 3, 3, 3));
-    assert!(rooms.iter().all(|r| r["area_m2"].as_f64().is_some_and(|a| a > 5.0)));
+    assert_eq!(
+        (
+            count("Kitchen"),
+            count("LivingRoom"),
+            count("Bedroom"),
+            count("Bathroom")
+        ),
+        (1, 3, 3, 3)
+    );
+    assert!(
+        rooms
+            .iter()
+            .all(|r| r["area_m2"].as_f64().is_some_and(|a| a > 5.0))
+    );
     let carriers = v["carriers"].as_array().expect("carriers");
     assert_eq!(carriers.len(), 26);
-    let children: usize = carriers.iter().map(|c| c["children"].as_array().map_or(0, Vec::len)).sum();
+    let children: usize = carriers
+        .iter()
+        .map(|c| c["children"].as_array().map_or(0, Vec::len))
+        .sum();
     assert_eq!(children, 109);
     let objects = v["objects"].as_array().expect("objects");
-    assert_eq!(objects.iter().filter(|o| !o["parent"].is_null()).count(), 109);
-    assert!(objects.iter().all(|o| o["id"].is_string() && o["type"].is_string()));
+    assert_eq!(
+        objects.iter().filter(|o| !o["parent"].is_null()).count(),
+        109
+    );
+    assert!(
+        objects
+            .iter()
+            .all(|o| o["id"].is_string() && o["type"].is_string())
+    );
 
     let o = run(bin().args(["scene", "show"]).arg(&scene));
     let text = stdout(&o);
-    assert!(text.contains("10 rooms") && text.contains("26 carriers hold 109 objects"), "{text}");
+    assert!(
+        text.contains("10 rooms") && text.contains("26 carriers hold 109 objects"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -67,10 +96,17 @@ fn bad_house_fails_names_the_path_and_writes_nothing() {
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, v.to_string()).expect("writes");
     let out = dir.path().join("scene.json");
-    let o = run(bin().args(["scene", "import-procthor"]).arg(&bad).arg("--out").arg(&out));
+    let o = run(bin()
+        .args(["scene", "import-procthor"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out));
     assert!(!o.status.success());
     let err = stderr(&o);
-    assert!(err.contains("bad.json") && err.contains("objects[5].assetId"), "{err}");
+    assert!(
+        err.contains("bad.json") && err.contains("objects[5].assetId"),
+        "{err}"
+    );
     assert!(!out.exists(), "nothing may be written on error");
     let leftovers = std::fs::read_dir(dir.path()).expect("lists").count();
     assert_eq!(leftovers, 1, "only the input file remains");
@@ -88,7 +124,11 @@ fn missing_assets_name_the_fetch_script() {
     let dir = tempfile::tempdir().expect("tempdir");
     let o = run(bin().arg("--home").arg(dir.path()).args(["embed", "cup"]));
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("scripts/fetch-assets.sh"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("scripts/fetch-assets.sh"),
+        "{}",
+        stderr(&o)
+    );
     let o = run(bin()
         .arg("--home")
         .arg(dir.path())
@@ -125,7 +165,11 @@ fn bad_config_is_rejected_with_its_field() {
     std::fs::write(&cfg, "[robot]\nradius_m = -3.0\n").expect("writes");
     let o = run(bin().arg("--config").arg(&cfg).args(["config", "show"]));
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("robot.radius_m") && stderr(&o).contains("bad.toml"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("robot.radius_m") && stderr(&o).contains("bad.toml"),
+        "{}",
+        stderr(&o)
+    );
     let o = run(bin().args(["config", "show"]));
     assert!(stdout(&o).contains("radius_m = 0.18"), "{}", stdout(&o));
 }

@@ -206,11 +206,20 @@ fn doors_and_windows_are_not_blocked_by_furniture() {
     for o in scene.doors.iter().chain(&scene.windows) {
         let along = (o.end - o.start).normalize();
         let normal = Vec2::new(-along.y, along.x) * 0.6;
-        let mut zone = vec![o.start - normal, o.end - normal, o.end + normal, o.start + normal];
+        let mut zone = vec![
+            o.start - normal,
+            o.end - normal,
+            o.end + normal,
+            o.start + normal,
+        ];
         if oon_geom::polygon::signed_area(&zone) < 0.0 {
             zone.reverse();
         }
-        for f in scene.objects.iter().filter(|f| f.parent.is_none() && f.object_type != "Painting") {
+        for f in scene
+            .objects
+            .iter()
+            .filter(|f| f.parent.is_none() && f.object_type != "Painting")
+        {
             let overlap = oon_geom::polygon::clip_convex(&f.bbox.footprint(), &zone);
             let area = oon_geom::polygon::area(&overlap);
             assert!(area < 1e-3, "{} blocks {} ({area:.3} m²)", f.id, o.id);
