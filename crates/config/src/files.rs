@@ -1,7 +1,60 @@
-//! File-system conventions shared by every writer: atomic writes.
+//! File-system conventions shared by every reader and writer: atomic writes, and JSON
+//! reading whose errors name the file and the JSON path of the offending value.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// A JSON file could not be read into the expected type.
+#[derive(Debug, thiserror::Error)]
+pub enum JsonError {
+    /// The file could not be read.
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The text is not JSON of the expected shape (syntax error, missing field, wrong type).
+    #[error("{file}: at `{json_path}`: {message}")]
+    Parse {
+        /// The file.
+        file: PathBuf,
+        /// Where in the document, as a JSON path (`objects[3].position`), `.` for the root.
+        json_path: String,
+        /// What the parser said.
+        message: String,
+    },
+}
+
+/// Reads and parses a JSON file into `T`; errors name the file and the JSON path.
+pub fn read_json<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, JsonError> {
+    let bytes = std::fs::read(file).map_err(|source| JsonError::Io {
+        file: file.to_owned(),
+        source,
+    })?;
+    parse_json(&bytes, file)
+}
+
+/// Parses JSON bytes into `T`; `file` names the source in errors.
+pub fn parse_json<T: serde::de::DeserializeOwned>(
+    bytes: &[u8],
+    file: &Path,
+) -> Result<T, JsonError> {
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        JsonError::Parse {
+            file: file.to_owned(),
+            json_path: if path.is_empty() {
+                ".".to_owned()
+            } else {
+                path
+            },
+            message: e.into_inner().to_string(),
+        }
+    })
+}
 
 /// Writes `bytes` to `path` atomically: into a temporary file in the same folder, flushed
 /// and synced, then renamed over `path`. A crash or error leaves either the old file or the

@@ -63,6 +63,35 @@ pub struct Config {
     pub robot: RobotConfig,
     /// The 2D navigation grid.
     pub grid: GridConfig,
+    /// Ground-truth instance maps made from scenes.
+    pub gt_map: GtMapConfig,
+    /// Building the Carrier-Relationship Scene Graph (paper Sec. III-B).
+    pub crsg: CrsgConfig,
+    /// Answering queries against the graph.
+    pub query: QueryConfig,
+    /// The offline commonsense backend.
+    pub commonsense: CommonsenseConfig,
+}
+
+/// Parameters of the offline commonsense backend (ProcTHOR's receptacle and placement data).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CommonsenseConfig {
+    /// A caption that names no known object type is read as the most similar known type when
+    /// the SBERT cosine reaches this. Default 0.45.
+    pub backoff_min_similarity: f32,
+    /// Add-α smoothing of receptacle counts, so that a pairing never seen is unlikely, not
+    /// impossible. Default 0.5.
+    pub smoothing: f32,
+}
+
+impl Default for CommonsenseConfig {
+    fn default() -> Self {
+        Self {
+            backoff_min_similarity: 0.45,
+            smoothing: 0.5,
+        }
+    }
 }
 
 /// Parameters of the SBERT text encoder.
@@ -127,6 +156,154 @@ impl Default for GridConfig {
     }
 }
 
+/// How a ground-truth instance map is sampled from a scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GtMapConfig {
+    /// Spacing of the points sampled on each object's box surface, metres. Default 0.025
+    /// (the instance map's voxel size).
+    pub surface_spacing_m: f32,
+    /// At most this many points per object; the spacing grows to fit. Default 5000
+    /// (ConceptGraphs' cap).
+    pub max_points_per_object: usize,
+    /// Spacing of wall and floor structure points, metres. Default 0.05.
+    pub structure_spacing_m: f32,
+    /// The mean depth d̃ recorded for every object (it was not seen by a camera), metres.
+    /// Default 2.0.
+    pub nominal_depth_m: f32,
+}
+
+impl Default for GtMapConfig {
+    fn default() -> Self {
+        Self {
+            surface_spacing_m: 0.025,
+            max_points_per_object: 5000,
+            structure_spacing_m: 0.05,
+            nominal_depth_m: 2.0,
+        }
+    }
+}
+
+/// Parameters of the graph's three layers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CrsgConfig {
+    /// Room layer: wall points from this height above the floor… Default 0.3 m.
+    pub wall_band_min_m: f32,
+    /// …up to this height are projected to the room grid. Default 2.0 m.
+    pub wall_band_max_m: f32,
+    /// Cell size of the room-segmentation grid, metres. Default 0.05.
+    pub room_cell_m: f32,
+    /// Wall cells are grown by this many cells before flood fill, closing gaps between
+    /// sparse wall points. Default 1.
+    pub wall_dilate_cells: u32,
+    /// Text that door objects are found by (SBERT similarity of their captions). Default
+    /// "door".
+    pub door_query: String,
+    /// An object whose caption feature has cosine above this with `door_query` is a door.
+    /// Default 0.6.
+    pub door_sim_threshold: f32,
+    /// Free regions smaller than this are not rooms (wall thickness, closets of noise), m².
+    /// Default 1.0.
+    pub min_room_area_m2: f32,
+    /// Objects whose centre falls on a wall cell are assigned to the nearest room within
+    /// this distance, metres. Default 0.5.
+    pub room_assign_radius_m: f32,
+    /// The room types the commonsense backend chooses from.
+    pub room_types: Vec<String>,
+    /// T̃ of Eq. 2: the text carriers are compared with. Default "furniture for holding
+    /// objects".
+    pub carrier_query: String,
+    /// σ of Eq. 3: objects whose caption feature has cosine above this with T̃ go on to the
+    /// commonsense filter. Default 0.1: SBERT alone ranks "teddy bear" (0.32) above "bed"
+    /// (0.17) and "sink" (0.12), so this only drops the clearly unrelated.
+    pub carrier_sim_threshold: f32,
+    /// How many of an object's most frequent captions the commonsense filter sees. Default 3.
+    pub carrier_top_captions: usize,
+    /// `f` of Eq. 4: a carrier's x–y footprint is at least this, m². Default 0.08.
+    pub carrier_min_footprint_m2: f32,
+    /// `f` of Eq. 4: a carrier is at least this tall, metres. Default 0.25.
+    pub carrier_min_height_m: f32,
+    /// `f` of Eq. 4: a carrier's bottom is at most this far above the floor (it stands on
+    /// it), metres. Default 0.1.
+    pub carrier_max_floor_gap_m: f32,
+    /// `h` of Eq. 5, size: a carried object's footprint is at most this fraction of its
+    /// carrier's. Default 0.6.
+    pub carried_max_footprint_ratio: f32,
+    /// `h` of Eq. 5, closest distance between the two point sets, metres. Default 0.1.
+    pub carried_max_distance_m: f32,
+    /// `h` of Eq. 5, overlap: at least this fraction of the carried object's x–y footprint
+    /// lies over the carrier's. Default 0.5.
+    pub carried_min_xy_overlap: f32,
+    /// `h` of Eq. 5, support "on top": the object's bottom is at most this far above the
+    /// carrier's top, metres. Default 0.08 (ProcTHOR objects float up to 6 cm).
+    pub support_above_m: f32,
+    /// `h` of Eq. 5, support "on top": …and at most this far below it. Default 0.05.
+    pub support_below_m: f32,
+    /// `h` of Eq. 5, support "inside" (a shelf, a mattress below a headboard): the object's
+    /// box lies within the carrier's, up to this margin, metres. Default 0.05.
+    pub inside_margin_m: f32,
+    /// Objects whose bottom is within this of the floor stand on it and are not carried,
+    /// metres. Default 0.02.
+    pub carried_min_floor_gap_m: f32,
+    /// Points kept per graph object are downsampled to this voxel, metres. Default 0.05.
+    pub graph_voxel_m: f32,
+}
+
+impl Default for CrsgConfig {
+    fn default() -> Self {
+        Self {
+            wall_band_min_m: 0.3,
+            wall_band_max_m: 2.0,
+            room_cell_m: 0.05,
+            wall_dilate_cells: 1,
+            door_query: "door".to_owned(),
+            door_sim_threshold: 0.6,
+            min_room_area_m2: 1.0,
+            room_assign_radius_m: 0.5,
+            room_types: ["Kitchen", "LivingRoom", "Bedroom", "Bathroom"]
+                .map(str::to_owned)
+                .to_vec(),
+            carrier_query: "furniture for holding objects".to_owned(),
+            carrier_sim_threshold: 0.1,
+            carrier_top_captions: 3,
+            carrier_min_footprint_m2: 0.08,
+            carrier_min_height_m: 0.25,
+            carrier_max_floor_gap_m: 0.1,
+            carried_max_footprint_ratio: 0.6,
+            carried_max_distance_m: 0.1,
+            carried_min_xy_overlap: 0.5,
+            support_above_m: 0.08,
+            support_below_m: 0.05,
+            inside_margin_m: 0.05,
+            carried_min_floor_gap_m: 0.02,
+            graph_voxel_m: 0.05,
+        }
+    }
+}
+
+/// Parameters of graph queries.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct QueryConfig {
+    /// How many ranked results a query returns. Default 5.
+    pub top_k: usize,
+    /// Words that split a relational query into target and anchors ("the cup **on** the
+    /// table **in** the kitchen").
+    pub relation_words: Vec<String>,
+}
+
+impl Default for QueryConfig {
+    fn default() -> Self {
+        Self {
+            top_k: 5,
+            relation_words: ["on top of", "inside", "on", "in", "at", "from"]
+                .map(str::to_owned)
+                .to_vec(),
+        }
+    }
+}
+
 impl Config {
     /// Parses a TOML text. `origin` names where it came from, for error messages.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
@@ -161,6 +338,14 @@ impl Config {
             reason: reason.to_owned(),
         };
         let positive = [
+            ("gt_map.surface_spacing_m", self.gt_map.surface_spacing_m),
+            (
+                "gt_map.structure_spacing_m",
+                self.gt_map.structure_spacing_m,
+            ),
+            ("crsg.room_cell_m", self.crsg.room_cell_m),
+            ("crsg.graph_voxel_m", self.crsg.graph_voxel_m),
+            ("crsg.min_room_area_m2", self.crsg.min_room_area_m2),
             ("robot.radius_m", self.robot.radius_m),
             ("robot.camera_height_m", self.robot.camera_height_m),
             ("robot.depth_max_m", self.robot.depth_max_m),
@@ -179,6 +364,36 @@ impl Config {
                 "robot.depth_min_m",
                 "must be non-negative and below robot.depth_max_m",
             ));
+        }
+        if self.crsg.wall_band_min_m >= self.crsg.wall_band_max_m {
+            return Err(bad(
+                "crsg.wall_band_min_m",
+                "must be below crsg.wall_band_max_m",
+            ));
+        }
+        for (field, v) in [
+            ("crsg.door_sim_threshold", self.crsg.door_sim_threshold),
+            (
+                "crsg.carrier_sim_threshold",
+                self.crsg.carrier_sim_threshold,
+            ),
+            (
+                "crsg.carried_min_xy_overlap",
+                self.crsg.carried_min_xy_overlap,
+            ),
+        ] {
+            if !(-1.0..=1.0).contains(&v) {
+                return Err(bad(field, &format!("must be in [-1, 1], got {v}")));
+            }
+        }
+        if self.crsg.room_types.is_empty() {
+            return Err(bad("crsg.room_types", "needs at least one room type"));
+        }
+        if self.query.top_k == 0 {
+            return Err(bad("query.top_k", "must be at least 1"));
+        }
+        if self.gt_map.max_points_per_object < 8 {
+            return Err(bad("gt_map.max_points_per_object", "must be at least 8"));
         }
         if self.embed.batch_size == 0 {
             return Err(bad("embed.batch_size", "must be at least 1"));

@@ -125,6 +125,49 @@ impl Obb {
         (b.min.z, b.max.z)
     }
 
+    /// Points on the box's six faces on a regular grid of about `spacing_m`, corners and
+    /// edges included, in the box's frame (world, if the box is in world). When that would be
+    /// more than `max_points`, the spacing grows until it fits. Deterministic.
+    pub fn surface_points(&self, spacing_m: f32, max_points: usize) -> Vec<Vec3> {
+        let size = self.size().max(Vec3::splat(1e-6));
+        let area = 2.0 * (size.x * size.y + size.y * size.z + size.x * size.z);
+        let mut spacing = spacing_m.max(1e-4);
+        let estimate = |s: f32| area / (s * s);
+        if estimate(spacing) > max_points.max(8) as f32 {
+            spacing *= (estimate(spacing) / max_points.max(8) as f32).sqrt() * 1.05;
+        }
+        let steps = |len: f32| ((len / spacing).ceil() as usize).max(1);
+        let h = self.half_extents;
+        let mut local = Vec::new();
+        // Faces normal to each axis a, spanned by the other two axes (u, v).
+        for (a, u, v) in [(0usize, 1usize, 2usize), (1, 0, 2), (2, 0, 1)] {
+            let (nu, nv) = (steps(size[u]), steps(size[v]));
+            for side in [-1.0f32, 1.0] {
+                for i in 0..=nu {
+                    for j in 0..=nv {
+                        let mut p = Vec3::ZERO;
+                        p[a] = side * h[a];
+                        p[u] = -h[u] + size[u] * i as f32 / nu as f32;
+                        p[v] = -h[v] + size[v] * j as f32 / nv as f32;
+                        local.push(p);
+                    }
+                }
+            }
+        }
+        let mut pts: Vec<Vec3> = local
+            .into_iter()
+            .map(|p| self.center + self.rotation * p)
+            .collect();
+        // Edges are shared by two faces: drop exact repeats, keeping the order.
+        let mut seen = std::collections::HashSet::new();
+        pts.retain(|p| seen.insert([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]));
+        if pts.len() > max_points {
+            let stride = pts.len().div_ceil(max_points);
+            pts = pts.into_iter().step_by(stride).collect();
+        }
+        pts
+    }
+
     /// Whether a point lies inside the box.
     pub fn contains(&self, p: Vec3) -> bool {
         let local = self.rotation.inverse() * (p - self.center);
@@ -279,6 +322,19 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn surface_points_lie_on_the_surface(sx in 0.02f32..3.0, sy in 0.02f32..3.0, sz in 0.02f32..3.0,
+                                             yaw in -3.0f32..3.0, cap in 50usize..3000) {
+            let b = Obb::upright(Vec3::new(1.0, -2.0, sz / 2.0), Vec3::new(sx, sy, sz), yaw);
+            let pts = b.surface_points(0.025, cap);
+            prop_assert!(!pts.is_empty() && pts.len() <= cap);
+            for p in &pts {
+                let l = (b.rotation.inverse() * (*p - b.center)).abs();
+                let on_face = (l - b.half_extents).abs().min_element() < 1e-3;
+                prop_assert!(on_face && l.cmple(b.half_extents + Vec3::splat(1e-3)).all());
+            }
+        }
+
         #[test]
         fn pca_box_contains_its_points(points in prop::collection::vec(prop::array::uniform3(-3f32..3.0), 1..100)) {
             let pts: Vec<Vec3> = points.into_iter().map(Vec3::from_array).collect();

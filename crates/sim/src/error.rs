@@ -15,15 +15,8 @@ pub enum SceneError {
         source: std::io::Error,
     },
     /// The file is not JSON of the expected shape (missing field, wrong type, syntax error).
-    #[error("{file}: at `{json_path}`: {message}")]
-    Parse {
-        /// The file.
-        file: PathBuf,
-        /// Where in the document, as a JSON path.
-        json_path: String,
-        /// What the parser said.
-        message: String,
-    },
+    #[error(transparent)]
+    Json(#[from] oon_config::files::JsonError),
     /// The JSON parsed but a value is not acceptable.
     #[error("{file}: at `{json_path}`: {reason}")]
     Invalid {
@@ -47,28 +40,5 @@ impl SceneError {
             json_path: json_path.into(),
             reason: reason.into(),
         }
-    }
-
-    /// Reads and parses a JSON file into `T`, naming the JSON path of any error.
-    pub(crate) fn read_json<T: serde::de::DeserializeOwned>(
-        file: &std::path::Path,
-    ) -> Result<T, Self> {
-        let bytes = std::fs::read(file).map_err(|source| Self::Io {
-            file: file.to_owned(),
-            source,
-        })?;
-        let de = &mut serde_json::Deserializer::from_slice(&bytes);
-        serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            Self::Parse {
-                file: file.to_owned(),
-                json_path: if path.is_empty() {
-                    ".".to_owned()
-                } else {
-                    path
-                },
-                message: e.into_inner().to_string(),
-            }
-        })
     }
 }

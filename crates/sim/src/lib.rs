@@ -7,11 +7,14 @@
 //!
 //! This crate knows nothing of the method's internals.
 
+pub mod attributes;
 mod error;
+mod gt_map;
 pub mod procthor;
 mod scene;
 
 pub use error::SceneError;
+pub use gt_map::GtMapBuilder;
 pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,
 };

@@ -66,7 +66,7 @@ impl RawXyz {
 impl AssetDatabase {
     /// Reads `asset-database.json`.
     pub fn load(file: &Path) -> Result<Self, SceneError> {
-        let raw: HashMap<String, Vec<RawAsset>> = SceneError::read_json(file)?;
+        let raw: HashMap<String, Vec<RawAsset>> = oon_config::files::read_json(file)?;
         let mut by_id = HashMap::new();
         let mut keys: Vec<&String> = raw.keys().collect();
         keys.sort();
@@ -201,7 +201,7 @@ fn world_from_unity_rotation(euler_deg: RawXyz) -> Quat {
 /// database does not know, a floor polygon that is not a closed simple ring, a wall or
 /// opening that refers to something absent.
 pub fn import_house(file: &Path, assets: &AssetDatabase) -> Result<Scene, SceneError> {
-    let raw: RawHouse = SceneError::read_json(file)?;
+    let raw: RawHouse = oon_config::files::read_json(file)?;
     let name = file
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())

@@ -213,7 +213,7 @@ impl Scene {
 
     /// Reads and validates a scene file.
     pub fn load(file: &Path) -> Result<Self, SceneError> {
-        let scene: Scene = SceneError::read_json(file)?;
+        let scene: Scene = oon_config::files::read_json(file)?;
         scene.validate(file)?;
         Ok(scene)
     }

@@ -171,7 +171,13 @@ fn malformed_json_is_a_parse_error() {
     let text = std::fs::read_to_string(house()).expect("reads");
     std::fs::write(&file, &text[..text.len() / 2]).expect("writes");
     let err = import_house(&file, &assets()).expect_err("must fail");
-    assert!(matches!(err, SceneError::Parse { .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            SceneError::Json(oon_config::files::JsonError::Parse { .. })
+        ),
+        "{err}"
+    );
     assert!(err.to_string().contains("truncated.json"));
 }
 

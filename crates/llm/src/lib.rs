@@ -1,0 +1,77 @@
+//! Commonsense for openobject-nav: the three jobs the paper gives an LLM.
+//!
+//! [`Commonsense`] is the interface: is this object a carrier (furniture that holds things),
+//! which of these carriers most likely holds a target, and what type of room holds these
+//! objects. [`ProcthorPrior`] answers offline from real data: ProcTHOR's `receptacles.json`
+//! (which object types were found on which receptacles, how often) and
+//! `placement-annotations.json` (which object types appear in which room types), with SBERT
+//! similarity as back-off for names the data does not know.
+//!
+//! This crate takes captions and returns choices; it knows nothing of the graph's internals.
+
+pub mod names;
+mod prior;
+
+pub use prior::ProcthorPrior;
+
+/// Errors from a commonsense backend.
+#[derive(Debug, thiserror::Error)]
+pub enum CommonsenseError {
+    /// A data file of the backend could not be read.
+    #[error(transparent)]
+    Data(#[from] oon_config::files::JsonError),
+    /// The text encoder failed.
+    #[error("text encoder: {0}")]
+    Encoder(#[from] oon_embed::EmbedError),
+    /// The question cannot be asked (e.g. no candidates).
+    #[error("invalid question: {0}")]
+    InvalidQuestion(String),
+}
+
+/// The commonsense questions the method asks (paper Sec. III-B and III-C).
+pub trait Commonsense: Send + Sync {
+    /// A short name for logs and traces, e.g. `prior`.
+    fn name(&self) -> &str;
+
+    /// Whether an object described by `captions` (most frequent first) is a carrier: furniture
+    /// or a container that other objects are put on or in.
+    fn is_carrier(&self, captions: &[&str]) -> Result<bool, CommonsenseError>;
+
+    /// How likely each carrier (each described by its captions, most frequent first) is to
+    /// hold `target`: one non-negative score per carrier, higher is likelier.
+    fn rank_carriers(
+        &self,
+        target: &str,
+        carriers: &[Vec<String>],
+    ) -> Result<Vec<f32>, CommonsenseError>;
+
+    /// The carrier most likely to hold `target`: the index of the best of
+    /// [`Commonsense::rank_carriers`] (ties go to the lower index).
+    fn choose_carrier(
+        &self,
+        target: &str,
+        carriers: &[Vec<String>],
+    ) -> Result<usize, CommonsenseError> {
+        if carriers.is_empty() {
+            return Err(CommonsenseError::InvalidQuestion(
+                "no carriers to choose from".to_owned(),
+            ));
+        }
+        let scores = self.rank_carriers(target, carriers)?;
+        Ok(scores
+            .iter()
+            .enumerate()
+            .fold((0, f32::NEG_INFINITY), |best, (i, s)| {
+                if *s > best.1 { (i, *s) } else { best }
+            })
+            .0)
+    }
+
+    /// Which of `room_types` a room holding objects with these captions is: an index into
+    /// `room_types`.
+    fn room_type(
+        &self,
+        object_captions: &[&str],
+        room_types: &[String],
+    ) -> Result<usize, CommonsenseError>;
+}

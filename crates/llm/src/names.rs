@@ -1,0 +1,55 @@
+//! Object-type names as words: `CounterTop` → "counter top".
+
+/// The words of a CamelCase type name, lower case: `CounterTop` → "counter top",
+/// `TVStand` → "tv stand", `CD` → "cd", `HousePlant` → "house plant".
+pub fn type_phrase(type_name: &str) -> String {
+    let chars: Vec<char> = type_name.chars().collect();
+    let mut out = String::with_capacity(type_name.len() + 4);
+    for (i, &c) in chars.iter().enumerate() {
+        if i > 0 && c.is_uppercase() {
+            let prev = chars[i - 1];
+            let next_lower = chars.get(i + 1).is_some_and(|n| n.is_lowercase());
+            if prev.is_lowercase() || prev.is_ascii_digit() || (prev.is_uppercase() && next_lower) {
+                out.push(' ');
+            }
+        }
+        if c == '_' {
+            out.push(' ');
+        } else {
+            out.extend(c.to_lowercase());
+        }
+    }
+    out
+}
+
+/// Lower-cases a caption and keeps only letters, digits and single spaces.
+pub fn normalize_caption(caption: &str) -> String {
+    let mut out = String::with_capacity(caption.len());
+    let mut space = true;
+    for c in caption.chars() {
+        if c.is_alphanumeric() {
+            out.extend(c.to_lowercase());
+            space = false;
+        } else if !space {
+            out.push(' ');
+            space = true;
+        }
+    }
+    out.trim_end().to_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splits_camel_case() {
+        assert_eq!(type_phrase("CounterTop"), "counter top");
+        assert_eq!(type_phrase("TVStand"), "tv stand");
+        assert_eq!(type_phrase("CD"), "cd");
+        assert_eq!(type_phrase("HousePlant"), "house plant");
+        assert_eq!(type_phrase("Mug"), "mug");
+        assert_eq!(type_phrase("ToiletPaperHanger"), "toilet paper hanger");
+        assert_eq!(normalize_caption("  The Black-Cup!! "), "the black cup");
+    }
+}

@@ -1,0 +1,16 @@
+//! Instance maps for openobject-nav.
+//!
+//! An [`InstanceMap`] is what the RGB-D mapping pipeline produces and the scene graph is
+//! built from: 3D object instances, each with a point cloud in the world frame, a box, a
+//! list of captions with counts, an SBERT feature of those captions, an optional CLIP
+//! feature, how often and from how far it was seen; plus the structure points (walls, floor)
+//! that the room layer is segmented from.
+//!
+//! This crate knows nothing of navigation.
+
+mod map;
+
+pub use map::{
+    CaptionCount, InstanceMap, MAP_FORMAT, MAP_VERSION, MapError, MapObject, Structure,
+    caption_feature,
+};

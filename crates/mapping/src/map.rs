@@ -1,0 +1,298 @@
+//! The instance map type and its JSON format.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use oon_embed::{EmbedError, Embedding, TextEncoder, normalize};
+use oon_geom::Obb;
+use serde::{Deserialize, Serialize};
+
+/// The `format` tag of instance-map files.
+pub const MAP_FORMAT: &str = "openobject-nav-instance-map";
+/// The instance-map format version this build reads and writes.
+pub const MAP_VERSION: u32 = 1;
+
+/// Errors of instance-map files.
+#[derive(Debug, thiserror::Error)]
+pub enum MapError {
+    /// Not JSON of the expected shape, or unreadable.
+    #[error(transparent)]
+    Json(#[from] oon_config::files::JsonError),
+    /// Parsed, but a value is not acceptable.
+    #[error("{file}: at `{json_path}`: {reason}")]
+    Invalid {
+        /// The file.
+        file: PathBuf,
+        /// Where in the document.
+        json_path: String,
+        /// Why.
+        reason: String,
+    },
+    /// Could not be written.
+    #[error("{file}: {source}")]
+    Write {
+        /// The file.
+        file: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+/// A caption and how many detections produced it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CaptionCount {
+    /// The caption.
+    pub text: String,
+    /// Number of detections that gave it.
+    pub count: u32,
+}
+
+/// One object instance of the map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapObject {
+    /// Unique id within the map.
+    pub id: u32,
+    /// Its points, world frame (voxel-downsampled).
+    pub points_in_world: Vec<Vec3>,
+    /// Its box, world frame.
+    #[serde(rename = "box")]
+    pub bbox: Obb,
+    /// Captions with counts, most frequent first.
+    pub captions: Vec<CaptionCount>,
+    /// SBERT feature of the captions (unit length): T_F of the paper.
+    pub text_feature: Vec<f32>,
+    /// CLIP feature of its image crops (unit length), when an image encoder ran: V_F.
+    #[serde(default)]
+    pub clip_feature: Option<Vec<f32>>,
+    /// Number of detections merged into it.
+    pub detections: u32,
+    /// Mean camera depth of those detections, metres: d̃ of Eq. 6.
+    pub mean_depth_m: f32,
+    /// When it was last seen, seconds since the start of the recording.
+    pub last_seen_s: f64,
+    /// The ground-truth scene object it was made from, in simulated or ground-truth maps only.
+    /// For evaluation: the method never reads it.
+    #[serde(default)]
+    pub source_id: Option<String>,
+}
+
+impl MapObject {
+    /// The `n` most frequent captions (ties keep their order).
+    pub fn top_captions(&self, n: usize) -> Vec<&str> {
+        let mut c: Vec<&CaptionCount> = self.captions.iter().collect();
+        c.sort_by_key(|c| std::cmp::Reverse(c.count));
+        c.into_iter().take(n).map(|c| c.text.as_str()).collect()
+    }
+
+    /// The most frequent caption, or "" when there is none.
+    pub fn caption(&self) -> &str {
+        self.top_captions(1).first().copied().unwrap_or("")
+    }
+}
+
+/// Points of the building itself, world frame.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Structure {
+    /// Points on walls.
+    pub wall_points_in_world: Vec<Vec3>,
+    /// Points on the floor.
+    pub floor_points_in_world: Vec<Vec3>,
+}
+
+/// An open-vocabulary 3D instance map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InstanceMap {
+    /// Always [`MAP_FORMAT`].
+    pub format: String,
+    /// [`MAP_VERSION`].
+    pub version: u32,
+    /// Where the map came from (a scene name, a recording folder).
+    pub source: String,
+    /// The objects.
+    pub objects: Vec<MapObject>,
+    /// Walls and floor.
+    pub structure: Structure,
+}
+
+/// The SBERT feature of a caption list: the count-weighted mean of the captions' embeddings,
+/// scaled to unit length.
+pub fn caption_feature(
+    encoder: &dyn TextEncoder,
+    captions: &[CaptionCount],
+) -> Result<Embedding, EmbedError> {
+    let texts: Vec<&str> = captions.iter().map(|c| c.text.as_str()).collect();
+    let vectors = encoder.encode_batch(&texts)?;
+    let mut acc = vec![0f32; encoder.dim()];
+    for (v, c) in vectors.iter().zip(captions) {
+        for (a, x) in acc.iter_mut().zip(v) {
+            *a += c.count as f32 * x;
+        }
+    }
+    normalize(&mut acc);
+    Ok(acc)
+}
+
+impl InstanceMap {
+    /// An empty map.
+    pub fn new(source: impl Into<String>) -> Self {
+        Self {
+            format: MAP_FORMAT.to_owned(),
+            version: MAP_VERSION,
+            source: source.into(),
+            objects: Vec::new(),
+            structure: Structure::default(),
+        }
+    }
+
+    /// Reads and validates a map file.
+    pub fn load(file: &Path) -> Result<Self, MapError> {
+        let map: InstanceMap = oon_config::files::read_json(file)?;
+        map.validate(file)?;
+        Ok(map)
+    }
+
+    /// Validates, then writes the map atomically.
+    pub fn save(&self, file: &Path) -> Result<(), MapError> {
+        self.validate(file)?;
+        let text = serde_json::to_vec(self).map_err(|e| MapError::Invalid {
+            file: file.to_owned(),
+            json_path: ".".into(),
+            reason: e.to_string(),
+        })?;
+        oon_config::files::write_atomic(file, &text).map_err(|source| MapError::Write {
+            file: file.to_owned(),
+            source,
+        })
+    }
+
+    /// Checks format, version, unique ids, finite geometry and consistent feature sizes.
+    pub fn validate(&self, file: &Path) -> Result<(), MapError> {
+        let bad = |json_path: String, reason: String| MapError::Invalid {
+            file: file.to_owned(),
+            json_path,
+            reason,
+        };
+        if self.format != MAP_FORMAT {
+            return Err(bad(
+                "format".into(),
+                format!("expected {MAP_FORMAT:?}, got {:?}", self.format),
+            ));
+        }
+        if self.version != MAP_VERSION {
+            return Err(bad(
+                "version".into(),
+                format!(
+                    "this build reads version {MAP_VERSION}, the file is version {}",
+                    self.version
+                ),
+            ));
+        }
+        let mut ids = HashSet::new();
+        let dim = self.objects.first().map(|o| o.text_feature.len());
+        for (i, o) in self.objects.iter().enumerate() {
+            if !ids.insert(o.id) {
+                return Err(bad(
+                    format!("objects[{i}].id"),
+                    format!("duplicate id {}", o.id),
+                ));
+            }
+            if let Some(j) = o.points_in_world.iter().position(|p| !p.is_finite()) {
+                return Err(bad(
+                    format!("objects[{i}].points_in_world[{j}]"),
+                    "point is not finite".into(),
+                ));
+            }
+            if Some(o.text_feature.len()) != dim || o.text_feature.iter().any(|x| !x.is_finite()) {
+                return Err(bad(
+                    format!("objects[{i}].text_feature"),
+                    "text features must be finite and all of one length".into(),
+                ));
+            }
+            if o.captions.is_empty() {
+                return Err(bad(
+                    format!("objects[{i}].captions"),
+                    "an object needs a caption".into(),
+                ));
+            }
+            if !(o.mean_depth_m.is_finite() && o.mean_depth_m >= 0.0) {
+                return Err(bad(
+                    format!("objects[{i}].mean_depth_m"),
+                    "must be finite and non-negative".into(),
+                ));
+            }
+        }
+        for (name, pts) in [
+            ("wall_points_in_world", &self.structure.wall_points_in_world),
+            (
+                "floor_points_in_world",
+                &self.structure.floor_points_in_world,
+            ),
+        ] {
+            if let Some(j) = pts.iter().position(|p| !p.is_finite()) {
+                return Err(bad(
+                    format!("structure.{name}[{j}]"),
+                    "point is not finite".into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn object(id: u32) -> MapObject {
+        MapObject {
+            id,
+            points_in_world: vec![Vec3::ZERO, Vec3::ONE],
+            bbox: Obb::upright(Vec3::splat(0.5), Vec3::ONE, 0.0),
+            captions: vec![
+                CaptionCount {
+                    text: "cup".into(),
+                    count: 1,
+                },
+                CaptionCount {
+                    text: "black cup".into(),
+                    count: 3,
+                },
+            ],
+            text_feature: vec![1.0, 0.0],
+            clip_feature: None,
+            detections: 4,
+            mean_depth_m: 1.2,
+            last_seen_s: 3.0,
+            source_id: None,
+        }
+    }
+
+    #[test]
+    fn round_trips_and_rejects_bad_files() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let file = dir.path().join("map.json");
+        let mut map = InstanceMap::new("test");
+        map.objects = vec![object(0), object(1)];
+        map.save(&file).expect("saves");
+        assert_eq!(InstanceMap::load(&file).expect("loads"), map);
+        assert_eq!(map.objects[0].top_captions(1), ["black cup"]);
+
+        map.objects[1].id = 0;
+        let err = map
+            .save(&dir.path().join("dup.json"))
+            .expect_err("duplicate ids");
+        assert!(err.to_string().contains("objects[1].id"), "{err}");
+        assert!(!dir.path().join("dup.json").exists());
+
+        let text = std::fs::read_to_string(&file)
+            .expect("reads")
+            .replace("\"version\":1", "\"version\":7");
+        std::fs::write(&file, text).expect("writes");
+        let err = InstanceMap::load(&file).expect_err("newer version");
+        assert!(err.to_string().contains("version 7"), "{err}");
+    }
+}

@@ -1,0 +1,86 @@
+//! Words for an object's looks: colour names, material adjectives, and the captions a
+//! captioner would give.
+
+use oon_llm::names::type_phrase;
+
+use crate::SceneObject;
+
+/// Named colours and their sRGB values in [0, 1].
+pub const COLOURS: [(&str, [f32; 3]); 11] = [
+    ("black", [0.05, 0.05, 0.05]),
+    ("white", [0.95, 0.95, 0.95]),
+    ("gray", [0.5, 0.5, 0.5]),
+    ("red", [0.8, 0.1, 0.1]),
+    ("orange", [0.95, 0.55, 0.1]),
+    ("yellow", [0.95, 0.9, 0.15]),
+    ("green", [0.15, 0.65, 0.2]),
+    ("blue", [0.15, 0.3, 0.85]),
+    ("purple", [0.5, 0.2, 0.65]),
+    ("pink", [0.95, 0.6, 0.75]),
+    ("brown", [0.45, 0.3, 0.15]),
+];
+
+/// The name of the colour nearest to `rgb` (Euclidean in RGB).
+pub fn colour_name(rgb: [f32; 3]) -> &'static str {
+    COLOURS
+        .iter()
+        .map(|(name, c)| {
+            let d: f32 = c.iter().zip(&rgb).map(|(a, b)| (a - b) * (a - b)).sum();
+            (*name, d)
+        })
+        .fold(
+            ("gray", f32::INFINITY),
+            |b, x| if x.1 < b.1 { x } else { b },
+        )
+        .0
+}
+
+/// The adjective for one of ProcTHOR's material categories, if it is a material at all
+/// (ProcTHOR also files object-specific materials under the object's own name).
+pub fn material_adjective(category: &str) -> Option<&'static str> {
+    Some(match category {
+        "Wood" => "wooden",
+        "Metal" => "metal",
+        "Plastic" => "plastic",
+        "Glass" => "glass",
+        "Fabric" => "fabric",
+        "Wax" => "wax",
+        "Paper" => "paper",
+        "Ceramic" => "ceramic",
+        "Stone" => "stone",
+        "Leather" => "leather",
+        _ => return None,
+    })
+}
+
+/// The captions a perfect captioner gives an object, most frequent first, with counts: its
+/// full description (colour, material, category) and its bare category.
+pub fn captions(object: &SceneObject) -> Vec<(String, u32)> {
+    let noun = type_phrase(&object.object_type);
+    let mut words: Vec<&str> = Vec::new();
+    if let Some(rgb) = object.color_rgb {
+        words.push(colour_name(rgb));
+    }
+    if let Some(m) = object.materials.iter().find_map(|m| material_adjective(m)) {
+        words.push(m);
+    }
+    if words.is_empty() {
+        return vec![(noun, 3)];
+    }
+    let full = format!("{} {noun}", words.join(" "));
+    vec![(full, 2), (noun, 1)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_colours() {
+        assert_eq!(colour_name([0.0, 0.0, 0.0]), "black");
+        assert_eq!(colour_name([0.9, 0.1, 0.2]), "red");
+        assert_eq!(colour_name([0.54, 0.11, 0.40]), "purple");
+        assert_eq!(material_adjective("Wood"), Some("wooden"));
+        assert_eq!(material_adjective("AlarmClock"), None);
+    }
+}
