@@ -4,6 +4,8 @@
 //! turns errors into a message and a non-zero exit code.
 
 mod embed_cmd;
+mod graph_cmd;
+mod models;
 mod scene_cmd;
 mod table;
 
@@ -40,6 +42,13 @@ enum Command {
     /// Import and inspect household scenes.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
+    /// Build, show and evaluate Carrier-Relationship Scene Graphs.
+    #[command(subcommand)]
+    Graph(graph_cmd::GraphCommand),
+    /// Find objects in a graph by text: "the black cup", "the kettle on the kitchen counter".
+    ///
+    /// Example: openobject-nav query --graph crsg.json "a watch on the dining table"
+    Query(graph_cmd::QueryArgs),
     /// Encode texts with SBERT and print their pairwise cosine similarities.
     ///
     /// Example: openobject-nav embed "black cup" "a dark mug" "white cup"
@@ -97,6 +106,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scene(cmd) => scene_cmd::run(cmd, &ctx),
         Command::Embed(args) => embed_cmd::run(args, &ctx),
+        Command::Graph(cmd) => graph_cmd::run(cmd, &ctx),
+        Command::Query(args) => graph_cmd::query(args, &ctx),
         Command::Config(ConfigCommand::Show) => {
             print!("{}", ctx.config.to_toml_string());
             Ok(())

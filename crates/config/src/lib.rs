@@ -227,8 +227,8 @@ pub struct CrsgConfig {
     /// `f` of Eq. 4: a carrier's bottom is at most this far above the floor (it stands on
     /// it), metres. Default 0.1.
     pub carrier_max_floor_gap_m: f32,
-    /// `h` of Eq. 5, size: a carried object's footprint is at most this fraction of its
-    /// carrier's. Default 0.6.
+    /// `h` of Eq. 5, size: a carried object's footprint is at most this multiple of its
+    /// carrier's. Default 1.5: a television is often wider than the stand it stands on.
     pub carried_max_footprint_ratio: f32,
     /// `h` of Eq. 5, closest distance between the two point sets, metres. Default 0.1.
     pub carried_max_distance_m: f32,
@@ -238,7 +238,8 @@ pub struct CrsgConfig {
     /// `h` of Eq. 5, support "on top": the object's bottom is at most this far above the
     /// carrier's top, metres. Default 0.08 (ProcTHOR objects float up to 6 cm).
     pub support_above_m: f32,
-    /// `h` of Eq. 5, support "on top": …and at most this far below it. Default 0.05.
+    /// `h` of Eq. 5, support "on top": …and at most this far below it (a raised rim, a soft
+    /// top). Default 0.08.
     pub support_below_m: f32,
     /// `h` of Eq. 5, support "inside" (a shelf, a mattress below a headboard): the object's
     /// box lies within the carrier's, up to this margin, metres. Default 0.05.
@@ -270,11 +271,11 @@ impl Default for CrsgConfig {
             carrier_min_footprint_m2: 0.08,
             carrier_min_height_m: 0.25,
             carrier_max_floor_gap_m: 0.1,
-            carried_max_footprint_ratio: 0.6,
+            carried_max_footprint_ratio: 1.5,
             carried_max_distance_m: 0.1,
             carried_min_xy_overlap: 0.5,
             support_above_m: 0.08,
-            support_below_m: 0.05,
+            support_below_m: 0.08,
             inside_margin_m: 0.05,
             carried_min_floor_gap_m: 0.02,
             graph_voxel_m: 0.05,

@@ -168,6 +168,12 @@ impl Obb {
         pts
     }
 
+    /// Euclidean distance from a point to the box (0 inside).
+    pub fn distance_to_point(&self, p: Vec3) -> f32 {
+        let local = self.rotation.inverse() * (p - self.center);
+        (local.abs() - self.half_extents).max(Vec3::ZERO).length()
+    }
+
     /// Whether a point lies inside the box.
     pub fn contains(&self, p: Vec3) -> bool {
         let local = self.rotation.inverse() * (p - self.center);
@@ -306,6 +312,13 @@ pub fn z_overlap_m(a: &Obb, b: &Obb) -> f32 {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn distance_to_a_box() {
+        let b = Obb::upright(Vec3::ZERO, Vec3::new(2.0, 2.0, 2.0), 0.7);
+        assert_eq!(b.distance_to_point(Vec3::new(0.2, 0.1, 0.0)), 0.0);
+        assert!((b.distance_to_point(Vec3::new(0.0, 0.0, 3.0)) - 2.0).abs() < 1e-5);
+    }
 
     #[test]
     fn footprint_overlap_of_shifted_boxes() {

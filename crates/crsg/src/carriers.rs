@@ -1,0 +1,136 @@
+//! The carrier layer (paper Eq. 2–4): which objects are furniture that holds things.
+//!
+//! Three filters in turn: SBERT similarity of the object's caption feature to
+//! T̃ = "furniture for holding objects" above σ (Eq. 2–3); the commonsense backend, shown
+//! the object's most frequent captions, agrees it is a carrier; and `f` (Eq. 4): the box is
+//! large enough and stands on the floor.
+
+use oon_config::CrsgConfig;
+use oon_embed::{TextEncoder, cosine};
+use oon_llm::Commonsense;
+use serde::Serialize;
+
+use crate::{CrsgError, ObjectNode};
+
+/// Why an object is or is not a carrier: each filter's verdict, in order (later filters are
+/// `None` when an earlier one already rejected it).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CarrierDecision {
+    /// The object's id.
+    pub id: u32,
+    /// sim(T_F, T̃) of Eq. 2.
+    pub similarity: f32,
+    /// Eq. 3: similarity above σ.
+    pub passes_similarity: bool,
+    /// The commonsense filter's answer on the top captions.
+    pub commonsense: Option<bool>,
+    /// `f` of Eq. 4: size and floor contact.
+    pub size_and_floor: Option<bool>,
+    /// All three passed.
+    pub is_carrier: bool,
+}
+
+/// Decides the carrier layer.
+pub struct CarrierDetector {
+    cfg: CrsgConfig,
+}
+
+impl CarrierDetector {
+    /// A detector with the carrier-layer parameters of `cfg`.
+    pub fn new(cfg: &CrsgConfig) -> Self {
+        Self { cfg: cfg.clone() }
+    }
+
+    /// `f` of Eq. 4: footprint and height above their minimums, bottom on the floor.
+    pub fn size_and_floor(&self, object: &ObjectNode, floor_z: f32) -> bool {
+        let (bottom, top) = object.bbox.z_interval();
+        object.bbox.footprint_area() >= self.cfg.carrier_min_footprint_m2
+            && top - bottom >= self.cfg.carrier_min_height_m
+            && bottom - floor_z <= self.cfg.carrier_max_floor_gap_m
+    }
+
+    /// One decision per object, in input order.
+    pub fn forward(
+        &self,
+        objects: &[&ObjectNode],
+        floor_z: f32,
+        encoder: &dyn TextEncoder,
+        commonsense: &dyn Commonsense,
+    ) -> Result<Vec<CarrierDecision>, CrsgError> {
+        let query = encoder.encode(&self.cfg.carrier_query)?;
+        let mut out = Vec::with_capacity(objects.len());
+        for o in objects {
+            let similarity = cosine(&o.text_feature, &query);
+            let passes_similarity = similarity > self.cfg.carrier_sim_threshold;
+            let commonsense = if passes_similarity {
+                Some(commonsense.is_carrier(&o.top_captions(self.cfg.carrier_top_captions))?)
+            } else {
+                None
+            };
+            let size_and_floor = match commonsense {
+                Some(true) => Some(self.size_and_floor(o, floor_z)),
+                _ => None,
+            };
+            out.push(CarrierDecision {
+                id: o.id,
+                similarity,
+                passes_similarity,
+                commonsense,
+                size_and_floor,
+                is_carrier: size_and_floor == Some(true),
+            });
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Layer;
+    use glam::Vec3;
+    use oon_geom::Obb;
+
+    fn node(center: Vec3, size: Vec3) -> ObjectNode {
+        ObjectNode {
+            id: 0,
+            layer: Layer::Object,
+            captions: Vec::new(),
+            text_feature: Vec::new(),
+            clip_feature: None,
+            bbox: Obb::upright(center, size, 0.0),
+            points_in_world: Vec::new(),
+            room: None,
+            carrier: None,
+            support: None,
+            detections: 1,
+            mean_depth_m: 1.0,
+            last_seen_s: 0.0,
+            source_id: None,
+        }
+    }
+
+    #[test]
+    fn size_and_floor_filter() {
+        let d = CarrierDetector::new(&CrsgConfig::default());
+        assert!(d.size_and_floor(
+            &node(Vec3::new(0.0, 0.0, 0.4), Vec3::new(1.0, 0.6, 0.8)),
+            0.0
+        ));
+        // A bowl: too small.
+        assert!(!d.size_and_floor(
+            &node(Vec3::new(0.0, 0.0, 0.8), Vec3::new(0.2, 0.2, 0.1)),
+            0.0
+        ));
+        // A shelf on the wall: does not touch the floor.
+        assert!(!d.size_and_floor(
+            &node(Vec3::new(0.0, 0.0, 1.5), Vec3::new(1.0, 0.3, 0.4)),
+            0.0
+        ));
+        // The same table in a map whose floor is at z = 0.3.
+        assert!(d.size_and_floor(
+            &node(Vec3::new(0.0, 0.0, 0.7), Vec3::new(1.0, 0.6, 0.8)),
+            0.3
+        ));
+    }
+}

@@ -1,0 +1,318 @@
+//! The graph's types, its JSON format, and its tree view.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use glam::{Vec2, Vec3};
+use oon_geom::Obb;
+use oon_mapping::CaptionCount;
+use serde::{Deserialize, Serialize};
+
+/// The `format` tag of graph files.
+pub const CRSG_FORMAT: &str = "openobject-nav-crsg";
+/// The graph format version this build reads and writes.
+pub const CRSG_VERSION: u32 = 1;
+
+/// Errors of building, saving and loading a graph.
+#[derive(Debug, thiserror::Error)]
+pub enum CrsgError {
+    /// Not JSON of the expected shape, or unreadable.
+    #[error(transparent)]
+    Json(#[from] oon_config::files::JsonError),
+    /// Parsed, but not acceptable (wrong format or version, dangling reference).
+    #[error("{file}: at `{json_path}`: {reason}")]
+    Invalid {
+        /// The file.
+        file: PathBuf,
+        /// Where in the document.
+        json_path: String,
+        /// Why.
+        reason: String,
+    },
+    /// Could not be written.
+    #[error("{file}: {source}")]
+    Write {
+        /// The file.
+        file: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The text encoder failed.
+    #[error("text encoder: {0}")]
+    Encoder(#[from] oon_embed::EmbedError),
+    /// The commonsense backend failed.
+    #[error("commonsense: {0}")]
+    Commonsense(#[from] oon_llm::CommonsenseError),
+}
+
+/// Which layer an object node is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Layer {
+    /// Furniture that holds things (Eq. 4's set Ō).
+    Carrier,
+    /// Any other object; carried ones have a `carrier`.
+    Object,
+    /// A door or doorway: part of the building layer.
+    Door,
+}
+
+/// How a carried object rests on its carrier.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SupportKind {
+    /// On the carrier's top surface.
+    OnTop,
+    /// Inside the carrier's box: on a shelf, a mattress, in a drawer or a fridge.
+    Inside,
+}
+
+/// A room of the building layer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RoomNode {
+    /// Unique id.
+    pub id: u32,
+    /// Room type, e.g. `Kitchen` (from its objects, by commonsense).
+    #[serde(rename = "type")]
+    pub room_type: String,
+    /// Outline in world x–y, counter-clockwise.
+    pub polygon_in_world: Vec<Vec2>,
+    /// Floor area, m².
+    pub area_m2: f32,
+}
+
+/// An object of the carrier or object layer (or a door).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectNode {
+    /// Unique id (the instance map's id).
+    pub id: u32,
+    /// Its layer.
+    pub layer: Layer,
+    /// Captions with counts, most frequent first.
+    pub captions: Vec<CaptionCount>,
+    /// SBERT feature of the captions: T_F.
+    pub text_feature: Vec<f32>,
+    /// CLIP feature, when an image encoder ran: V_F.
+    #[serde(default)]
+    pub clip_feature: Option<Vec<f32>>,
+    /// Box, world frame.
+    #[serde(rename = "box")]
+    pub bbox: Obb,
+    /// Points, world frame, downsampled.
+    pub points_in_world: Vec<Vec3>,
+    /// The room that holds its centre.
+    pub room: Option<u32>,
+    /// For a carried object: the carrier Oj with Oi ∈ C(Oj).
+    pub carrier: Option<u32>,
+    /// For a carried object: how it rests on its carrier.
+    pub support: Option<SupportKind>,
+    /// Number of detections merged into it.
+    pub detections: u32,
+    /// Mean camera depth when seen, metres (d̃).
+    pub mean_depth_m: f32,
+    /// When it was last seen, seconds.
+    pub last_seen_s: f64,
+    /// Ground-truth id, in simulated maps only (evaluation; never read by the method).
+    #[serde(default)]
+    pub source_id: Option<String>,
+}
+
+impl ObjectNode {
+    /// The most frequent caption.
+    pub fn caption(&self) -> &str {
+        self.top_captions(1).first().copied().unwrap_or("")
+    }
+
+    /// The `n` most frequent captions.
+    pub fn top_captions(&self, n: usize) -> Vec<&str> {
+        let mut c: Vec<&CaptionCount> = self.captions.iter().collect();
+        c.sort_by_key(|c| std::cmp::Reverse(c.count));
+        c.into_iter().take(n).map(|c| c.text.as_str()).collect()
+    }
+}
+
+/// The Carrier-Relationship Scene Graph: building → rooms → carriers → carried objects.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Crsg {
+    /// Always [`CRSG_FORMAT`].
+    pub format: String,
+    /// [`CRSG_VERSION`].
+    pub version: u32,
+    /// What it was built from.
+    pub source: String,
+    /// The rooms (building layer), by id.
+    pub rooms: Vec<RoomNode>,
+    /// Every object node, by id.
+    pub objects: Vec<ObjectNode>,
+}
+
+impl Crsg {
+    /// An empty graph.
+    pub fn new(source: impl Into<String>) -> Self {
+        Self {
+            format: CRSG_FORMAT.to_owned(),
+            version: CRSG_VERSION,
+            source: source.into(),
+            rooms: Vec::new(),
+            objects: Vec::new(),
+        }
+    }
+
+    /// The object with this id.
+    pub fn object(&self, id: u32) -> Option<&ObjectNode> {
+        self.objects
+            .binary_search_by_key(&id, |o| o.id)
+            .ok()
+            .map(|i| &self.objects[i])
+    }
+
+    /// The room with this id.
+    pub fn room(&self, id: u32) -> Option<&RoomNode> {
+        self.rooms.iter().find(|r| r.id == id)
+    }
+
+    /// The carriers (Ō).
+    pub fn carriers(&self) -> impl Iterator<Item = &ObjectNode> {
+        self.objects.iter().filter(|o| o.layer == Layer::Carrier)
+    }
+
+    /// C(Oj): the objects carried by `carrier_id`, by id.
+    pub fn carried_by(&self, carrier_id: u32) -> impl Iterator<Item = &ObjectNode> {
+        self.objects
+            .iter()
+            .filter(move |o| o.carrier == Some(carrier_id))
+    }
+
+    /// Number of carrier → carried edges.
+    pub fn edge_count(&self) -> usize {
+        self.objects.iter().filter(|o| o.carrier.is_some()).count()
+    }
+
+    /// Reads and validates a graph file.
+    pub fn load(file: &Path) -> Result<Self, CrsgError> {
+        let g: Crsg = oon_config::files::read_json(file)?;
+        g.validate(file)?;
+        Ok(g)
+    }
+
+    /// Validates, then writes the graph atomically.
+    pub fn save(&self, file: &Path) -> Result<(), CrsgError> {
+        self.validate(file)?;
+        let text = serde_json::to_vec(self).map_err(|e| CrsgError::Invalid {
+            file: file.to_owned(),
+            json_path: ".".into(),
+            reason: e.to_string(),
+        })?;
+        oon_config::files::write_atomic(file, &text).map_err(|source| CrsgError::Write {
+            file: file.to_owned(),
+            source,
+        })
+    }
+
+    /// Checks format, version, sorted unique ids and that every reference resolves.
+    pub fn validate(&self, file: &Path) -> Result<(), CrsgError> {
+        let bad = |json_path: String, reason: String| CrsgError::Invalid {
+            file: file.to_owned(),
+            json_path,
+            reason,
+        };
+        if self.format != CRSG_FORMAT {
+            return Err(bad(
+                "format".into(),
+                format!("expected {CRSG_FORMAT:?}, got {:?}", self.format),
+            ));
+        }
+        if self.version != CRSG_VERSION {
+            return Err(bad(
+                "version".into(),
+                format!(
+                    "this build reads version {CRSG_VERSION}, the file is version {}",
+                    self.version
+                ),
+            ));
+        }
+        for (i, w) in self.objects.windows(2).enumerate() {
+            if w[0].id >= w[1].id {
+                return Err(bad(
+                    format!("objects[{}].id", i + 1),
+                    "object ids must be unique and ascending".into(),
+                ));
+            }
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            if let Some(r) = o.room
+                && self.room(r).is_none()
+            {
+                return Err(bad(format!("objects[{i}].room"), format!("no room {r}")));
+            }
+            if let Some(c) = o.carrier {
+                match self.object(c) {
+                    Some(n) if n.layer == Layer::Carrier => {}
+                    _ => {
+                        return Err(bad(
+                            format!("objects[{i}].carrier"),
+                            format!("{c} is not a carrier"),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The tree building → rooms → carriers → carried objects, as indented text.
+    pub fn render_tree(&self) -> String {
+        let mut out = format!(
+            "building ({} rooms, {} carriers, {} carried objects)\n",
+            self.rooms.len(),
+            self.carriers().count(),
+            self.edge_count()
+        );
+        let mut by_room: BTreeMap<Option<u32>, Vec<&ObjectNode>> = BTreeMap::new();
+        for c in self.carriers() {
+            by_room.entry(c.room).or_default().push(c);
+        }
+        let mut rooms: Vec<Option<u32>> = self.rooms.iter().map(|r| Some(r.id)).collect();
+        rooms.push(None);
+        for (ri, room) in rooms.iter().enumerate() {
+            let carriers = by_room.remove(room).unwrap_or_default();
+            let last_room = ri + 1 == rooms.len();
+            let (label, branch, pad) = match room.and_then(|r| self.room(r)) {
+                Some(r) => (
+                    format!("room {} {} ({:.1} m²)", r.id, r.room_type, r.area_m2),
+                    if last_room { "└─ " } else { "├─ " },
+                    if last_room { "   " } else { "│  " },
+                ),
+                None if carriers.is_empty() => continue,
+                None => ("outside any room".to_owned(), "└─ ", "   "),
+            };
+            out.push_str(&format!("{branch}{label}\n"));
+            for (ci, c) in carriers.iter().enumerate() {
+                let last_c = ci + 1 == carriers.len();
+                let kids: Vec<&ObjectNode> = self.carried_by(c.id).collect();
+                out.push_str(&format!(
+                    "{pad}{}{} #{} ({} carried)\n",
+                    if last_c { "└─ " } else { "├─ " },
+                    c.caption(),
+                    c.id,
+                    kids.len()
+                ));
+                let pad2 = format!("{pad}{}", if last_c { "   " } else { "│  " });
+                for (ki, k) in kids.iter().enumerate() {
+                    out.push_str(&format!(
+                        "{pad2}{}{} #{}\n",
+                        if ki + 1 == kids.len() {
+                            "└─ "
+                        } else {
+                            "├─ "
+                        },
+                        k.caption(),
+                        k.id
+                    ));
+                }
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,210 @@
+//! Queries against the graph: text goals, relational goals, image goals.
+//!
+//! A text goal is split at relation words into a target and anchors: "the cup on the dining
+//! table in the kitchen" → target "the cup", anchors "the dining table" and "the kitchen".
+//! Each object scores the SBERT cosine of the target against its caption feature T_F; each
+//! anchor multiplies that by its best match among the object's carrier (caption feature) and
+//! the object's room (its type as words). The CRSG is what makes the anchors answerable.
+//! Image goals rank objects by the cosine of a CLIP feature against their V_F.
+
+use oon_config::QueryConfig;
+use oon_embed::{TextEncoder, cosine};
+use oon_llm::names::type_phrase;
+use serde::Serialize;
+
+use crate::{Crsg, CrsgError, Layer, ObjectNode};
+
+/// A text goal split into its target and anchors.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParsedQuery {
+    /// What is sought: "the cup".
+    pub target: String,
+    /// What it relates to, in order: ("on", "the dining table"), ("in", "the kitchen").
+    pub anchors: Vec<(String, String)>,
+}
+
+impl ParsedQuery {
+    /// Splits `text` at the relation words (whole words, longest first at each position).
+    /// A relation word with nothing after it stays part of the text ("something to drink
+    /// from").
+    pub fn parse(text: &str, relation_words: &[String]) -> Self {
+        let words: Vec<&str> = text.split_whitespace().collect();
+        let lower: Vec<String> = words.iter().map(|w| w.to_lowercase()).collect();
+        let mut relations: Vec<Vec<&str>> = relation_words
+            .iter()
+            .map(|r| r.split_whitespace().collect())
+            .collect();
+        relations.sort_by_key(|r| std::cmp::Reverse(r.len()));
+        let mut pieces: Vec<(Option<String>, Vec<&str>)> = vec![(None, Vec::new())];
+        let mut i = 0;
+        while i < words.len() {
+            let hit = relations.iter().find(|r| {
+                !r.is_empty()
+                    && i + r.len() < words.len()
+                    && r.iter().enumerate().all(|(k, w)| lower[i + k] == *w)
+            });
+            match hit {
+                Some(r) if !pieces.last().is_some_and(|p| p.1.is_empty()) => {
+                    pieces.push((Some(r.join(" ")), Vec::new()));
+                    i += r.len();
+                }
+                _ => {
+                    if let Some(p) = pieces.last_mut() {
+                        p.1.push(words[i]);
+                    }
+                    i += 1;
+                }
+            }
+        }
+        let mut it = pieces.into_iter();
+        let target = it.next().map(|p| p.1.join(" ")).unwrap_or_default();
+        let anchors = it
+            .filter(|p| !p.1.is_empty())
+            .map(|(r, w)| (r.unwrap_or_default(), w.join(" ")))
+            .collect();
+        Self { target, anchors }
+    }
+}
+
+/// One ranked answer.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct QueryHit {
+    /// The object.
+    pub object_id: u32,
+    /// Its most frequent caption.
+    pub caption: String,
+    /// Its carrier, if carried.
+    pub carrier_id: Option<u32>,
+    /// The carrier's caption.
+    pub carrier_caption: Option<String>,
+    /// Its room.
+    pub room_id: Option<u32>,
+    /// The room's type.
+    pub room_type: Option<String>,
+    /// The score (higher is better).
+    pub score: f32,
+}
+
+/// Answers goals against one graph.
+pub struct QueryEngine<'a> {
+    graph: &'a Crsg,
+    encoder: &'a dyn TextEncoder,
+    cfg: QueryConfig,
+}
+
+impl<'a> QueryEngine<'a> {
+    /// An engine over `graph`, encoding goals with `encoder`.
+    pub fn new(graph: &'a Crsg, encoder: &'a dyn TextEncoder, cfg: &QueryConfig) -> Self {
+        Self {
+            graph,
+            encoder,
+            cfg: cfg.clone(),
+        }
+    }
+
+    /// The best `top_k` objects for a text goal, best first (ties by id).
+    pub fn text(&self, goal: &str) -> Result<Vec<QueryHit>, CrsgError> {
+        let q = ParsedQuery::parse(goal, &self.cfg.relation_words);
+        let target = self
+            .encoder
+            .encode(if q.target.is_empty() { goal } else { &q.target })?;
+        let anchors: Vec<_> = q
+            .anchors
+            .iter()
+            .map(|(_, a)| self.encoder.encode(a))
+            .collect::<Result<_, _>>()?;
+        let room_features: Vec<(u32, Vec<f32>)> = if anchors.is_empty() {
+            Vec::new()
+        } else {
+            let phrases: Vec<String> = self
+                .graph
+                .rooms
+                .iter()
+                .map(|r| type_phrase(&r.room_type))
+                .collect();
+            let refs: Vec<&str> = phrases.iter().map(String::as_str).collect();
+            let f = self.encoder.encode_batch(&refs)?;
+            self.graph.rooms.iter().map(|r| r.id).zip(f).collect()
+        };
+        let scored = self.candidates().map(|o| {
+            let mut score = cosine(&target, &o.text_feature);
+            for a in &anchors {
+                let via_carrier = o
+                    .carrier
+                    .and_then(|c| self.graph.object(c))
+                    .map_or(0.0, |c| cosine(a, &c.text_feature));
+                let via_room = o
+                    .room
+                    .and_then(|r| room_features.iter().find(|(id, _)| *id == r))
+                    .map_or(0.0, |(_, f)| cosine(a, f));
+                score *= via_carrier.max(via_room).max(0.0);
+            }
+            (o, score)
+        });
+        Ok(self.rank(scored))
+    }
+
+    /// The best `top_k` objects for a CLIP image feature, among objects that have one.
+    pub fn image(&self, clip_feature: &[f32]) -> Vec<QueryHit> {
+        let scored = self.candidates().filter_map(|o| {
+            o.clip_feature
+                .as_ref()
+                .map(|v| (o, cosine(clip_feature, v)))
+        });
+        self.rank(scored)
+    }
+
+    fn candidates(&self) -> impl Iterator<Item = &'a ObjectNode> + 'a {
+        self.graph.objects.iter().filter(|o| o.layer != Layer::Door)
+    }
+
+    fn rank(&self, scored: impl Iterator<Item = (&'a ObjectNode, f32)>) -> Vec<QueryHit> {
+        let mut all: Vec<(&ObjectNode, f32)> = scored.collect();
+        all.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.id.cmp(&b.0.id)));
+        all.truncate(self.cfg.top_k);
+        all.into_iter()
+            .map(|(o, score)| {
+                let carrier = o.carrier.and_then(|c| self.graph.object(c));
+                let room = o.room.and_then(|r| self.graph.room(r));
+                QueryHit {
+                    object_id: o.id,
+                    caption: o.caption().to_owned(),
+                    carrier_id: carrier.map(|c| c.id),
+                    carrier_caption: carrier.map(|c| c.caption().to_owned()),
+                    room_id: room.map(|r| r.id),
+                    room_type: room.map(|r| r.room_type.clone()),
+                    score,
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn words() -> Vec<String> {
+        QueryConfig::default().relation_words
+    }
+
+    #[test]
+    fn splits_relational_goals() {
+        let q = ParsedQuery::parse("the cup on the dining table in the kitchen", &words());
+        assert_eq!(q.target, "the cup");
+        assert_eq!(
+            q.anchors,
+            [
+                ("on".to_owned(), "the dining table".to_owned()),
+                ("in".to_owned(), "the kitchen".to_owned())
+            ]
+        );
+        let q = ParsedQuery::parse("a book on top of the bed", &words());
+        assert_eq!(q.anchors, [("on top of".to_owned(), "the bed".to_owned())]);
+        let q = ParsedQuery::parse("something to drink from", &words());
+        assert_eq!(q.target, "something to drink from");
+        assert!(q.anchors.is_empty());
+        let q = ParsedQuery::parse("black cup", &words());
+        assert_eq!((q.target.as_str(), q.anchors.len()), ("black cup", 0));
+    }
+}
