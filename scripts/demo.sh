@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job, from a fresh clone: fetches the assets (a no-op when present), builds the
-# release binary, imports the real ProcTHOR house and prints its summary. Pass another
-# ProcTHOR house file as the first argument to use that one instead.
+# release binary, imports the real ProcTHOR house, builds its Carrier-Relationship Scene
+# Graph, shows it, scores it against the house's ground truth and answers a few queries.
+# Pass another ProcTHOR house file as the first argument to use that one instead.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/fetch-assets.sh
@@ -13,6 +14,16 @@ mkdir -p "$out"
 cargo build --release --locked -q -p openobject-nav
 bin=target/release/openobject-nav
 "$bin" scene import-procthor "$house" --out "$out/scene.json"
-"$bin" scene show "$out/scene.json"
+"$bin" graph build --scene "$out/scene.json" --out "$out/crsg.json"
 echo
-"$bin" embed "furniture for holding objects" "wooden table" "red apple" "black cup" "a dark mug"
+"$bin" graph show "$out/crsg.json" | head -40
+echo "   … (full tree: $bin graph show $out/crsg.json)"
+echo
+"$bin" graph eval --scene "$out/scene.json" --graph "$out/crsg.json" | head -9
+for goal in "the kettle on the kitchen counter" "a book in the bedroom" "something to drink from"; do
+  echo
+  echo "query: $goal"
+  "$bin" query --graph "$out/crsg.json" --top 3 "$goal"
+done
+echo
+echo "files in $out/: scene.json (the house), crsg.json (its graph)"

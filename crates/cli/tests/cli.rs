@@ -173,3 +173,110 @@ fn bad_config_is_rejected_with_its_field() {
     let o = run(bin().args(["config", "show"]));
     assert!(stdout(&o).contains("radius_m = 0.18"), "{}", stdout(&o));
 }
+
+#[test]
+fn graph_build_show_eval_and_query() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("house.json");
+    let graph = dir.path().join("crsg.json");
+    let o = run(bin()
+        .args(["scene", "import-procthor"])
+        .arg(house())
+        .arg("--out")
+        .arg(&scene));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(bin()
+        .args(["graph", "build", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&graph));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("10 rooms"), "{}", stdout(&o));
+
+    let o = run(bin().args(["graph", "show"]).arg(&graph));
+    let tree = stdout(&o);
+    assert!(tree.starts_with("building (10 rooms"), "{tree}");
+    assert!(
+        tree.contains("Kitchen") && tree.contains("kettle"),
+        "{tree}"
+    );
+    let o = run(bin().args(["graph", "show", "--json"]).arg(&graph));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    assert_eq!(v["rooms"].as_array().map(Vec::len), Some(10));
+
+    let o = run(bin()
+        .args(["graph", "eval", "--json", "--scene"])
+        .arg(&scene)
+        .arg("--graph")
+        .arg(&graph));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    for key in [
+        "edge_precision",
+        "edge_recall",
+        "carrier_recall",
+        "room_iou_mean",
+        "rooms_found",
+        "rooms_true",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing");
+    }
+    assert!(v["edge_precision"].as_f64() >= Some(0.9));
+    assert_eq!(v["rooms_true"], 10);
+
+    let o = run(bin()
+        .args(["query", "--json", "--graph"])
+        .arg(&graph)
+        .arg("the kettle on the kitchen counter"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    let top = &v["results"][0];
+    for key in [
+        "object_id",
+        "caption",
+        "carrier_id",
+        "carrier_caption",
+        "room_id",
+        "room_type",
+        "score",
+    ] {
+        assert!(top.get(key).is_some(), "{key} missing in {top}");
+    }
+    assert!(
+        top["caption"]
+            .as_str()
+            .is_some_and(|c| c.contains("kettle")),
+        "{top}"
+    );
+    assert!(
+        top["carrier_caption"]
+            .as_str()
+            .is_some_and(|c| c.contains("counter")),
+        "{top}"
+    );
+    assert_eq!(top["room_type"], "Kitchen");
+}
+
+#[test]
+fn graph_build_on_a_bad_scene_writes_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("scene.json");
+    std::fs::write(
+        &scene,
+        r#"{"format": "openobject-nav-scene", "version": 1, "name": "x"}"#,
+    )
+    .expect("writes");
+    let out = dir.path().join("crsg.json");
+    let o = run(bin()
+        .args(["graph", "build", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out));
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("scene.json") && stderr(&o).contains("rooms"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+}

@@ -434,3 +434,29 @@ mod tests {
         assert!(err.to_string().contains("grid.cell_m"), "{err}");
     }
 }
+
+#[cfg(test)]
+mod doc_tests {
+    use super::*;
+
+    /// Every field of the config is listed in docs/configuration.md, under its section.
+    #[test]
+    fn every_field_is_documented() {
+        let doc = include_str!("../../../docs/configuration.md");
+        let value: toml::Table = toml::from_str(&Config::default().to_toml_string()).expect("toml");
+        for (section, fields) in &value {
+            let heading = format!("## `[{section}]`");
+            let start = doc
+                .find(&heading)
+                .unwrap_or_else(|| panic!("no section {heading}"));
+            let body = &doc[start + heading.len()..];
+            let body = &body[..body.find("\n## ").unwrap_or(body.len())];
+            for (field, _) in fields.as_table().expect("section is a table") {
+                assert!(
+                    body.contains(&format!("| `{field}` |")),
+                    "{section}.{field} is not documented"
+                );
+            }
+        }
+    }
+}

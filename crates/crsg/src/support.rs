@@ -48,6 +48,12 @@ impl Support {
         if bottom - floor_z < c.carried_min_floor_gap_m {
             return None;
         }
+        // Cheap rejection first: boxes that are apart by more than the distance limit.
+        let (oa, ca) = (object.bbox.aabb(), carrier.bbox.aabb());
+        let reach = glam::Vec3::splat(c.carried_max_distance_m);
+        if (oa.min - reach).cmpgt(ca.max).any() || (oa.max + reach).cmplt(ca.min).any() {
+            return None;
+        }
         let carrier_area = carrier.bbox.footprint_area();
         if object.bbox.footprint_area() > c.carried_max_footprint_ratio * carrier_area {
             return None;
