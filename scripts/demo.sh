@@ -16,14 +16,16 @@ bin=target/release/openobject-nav
 "$bin" scene import-procthor "$house" --out "$out/scene.json"
 "$bin" graph build --scene "$out/scene.json" --out "$out/crsg.json"
 echo
-"$bin" graph show "$out/crsg.json" | head -40
-echo "   … (full tree: $bin graph show $out/crsg.json)"
+"$bin" graph show "$out/crsg.json" > "$out/tree.txt"
+head -n 40 "$out/tree.txt"
+echo "   … (the whole tree: $out/tree.txt)"
 echo
-"$bin" graph eval --scene "$out/scene.json" --graph "$out/crsg.json" | head -9
+"$bin" graph eval --scene "$out/scene.json" --graph "$out/crsg.json" > "$out/eval.txt"
+head -n 9 "$out/eval.txt"
 for goal in "the kettle on the kitchen counter" "a book in the bedroom" "something to drink from"; do
   echo
   echo "query: $goal"
   "$bin" query --graph "$out/crsg.json" --top 3 "$goal"
 done
 echo
-echo "files in $out/: scene.json (the house), crsg.json (its graph)"
+echo "files in $out/: scene.json (the house), crsg.json (its graph), tree.txt, eval.txt"
