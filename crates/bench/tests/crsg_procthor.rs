@@ -1,7 +1,7 @@
 //! The CRSG built on the real ProcTHOR house against the house's own ground truth.
 //! Needs `scripts/fetch-assets.sh` and `../shared/data`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
 use oon_bench::evaluate_graph;
@@ -46,11 +46,7 @@ fn models() -> &'static Models {
 }
 
 fn house(name: &str) -> PathBuf {
-    let data = match std::env::var_os("OPENOBJECT_NAV_DATA") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-    };
-    data.join("procthor-houses").join(name)
+    oon_config::data_dir().join("procthor-houses").join(name)
 }
 
 fn build(scene: &Scene) -> Crsg {
@@ -154,7 +150,13 @@ fn builds_are_deterministic_and_round_trip() {
     assert!(err.to_string().contains("version 2"), "{err}");
     std::fs::write(&fb, &text[..text.len() / 3]).expect("writes");
     let err = Crsg::load(&fb).expect_err("corrupt");
-    assert!(matches!(err, CrsgError::Json(_)), "{err}");
+    assert!(
+        matches!(
+            err,
+            CrsgError::File(oon_config::files::FileError::Parse { .. })
+        ),
+        "{err}"
+    );
     assert!(err.to_string().contains("b.json"), "{err}");
 }
 

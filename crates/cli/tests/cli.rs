@@ -1,22 +1,15 @@
 //! The command line, run as a user runs it. Needs the asset home filled by
 //! `scripts/fetch-assets.sh` and `../shared/data` beside the repository.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_openobject-nav"))
 }
 
-fn data_dir() -> PathBuf {
-    match std::env::var_os("OPENOBJECT_NAV_DATA") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-    }
-}
-
 fn house() -> PathBuf {
-    data_dir().join("procthor-houses/procthor_train_1.json")
+    oon_config::data_dir().join("procthor-houses/procthor_train_1.json")
 }
 
 fn run(cmd: &mut Command) -> Output {
@@ -31,16 +24,22 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-#[test]
-fn import_then_show_lists_rooms_and_carriers() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let scene = dir.path().join("house.json");
+/// Imports the real house into `dir` and returns the scene file.
+fn import_house(dir: &std::path::Path) -> PathBuf {
+    let scene = dir.join("house.json");
     let o = run(bin()
         .args(["scene", "import-procthor"])
         .arg(house())
         .arg("--out")
         .arg(&scene));
     assert!(o.status.success(), "{}", stderr(&o));
+    scene
+}
+
+#[test]
+fn import_then_show_lists_rooms_and_carriers() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = import_house(dir.path());
     let o = run(bin().args(["scene", "show"]).arg(&scene).arg("--json"));
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
@@ -177,14 +176,8 @@ fn bad_config_is_rejected_with_its_field() {
 #[test]
 fn graph_build_show_eval_and_query() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let scene = dir.path().join("house.json");
+    let scene = import_house(dir.path());
     let graph = dir.path().join("crsg.json");
-    let o = run(bin()
-        .args(["scene", "import-procthor"])
-        .arg(house())
-        .arg("--out")
-        .arg(&scene));
-    assert!(o.status.success(), "{}", stderr(&o));
     let o = run(bin()
         .args(["graph", "build", "--scene"])
         .arg(&scene)

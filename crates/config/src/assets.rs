@@ -8,6 +8,18 @@ use std::path::{Path, PathBuf};
 /// The environment variable that names the asset home.
 pub const HOME_ENV: &str = "OPENOBJECT_NAV_HOME";
 
+/// The environment variable that names the folder of real data the tests read.
+pub const DATA_ENV: &str = "OPENOBJECT_NAV_DATA";
+
+/// The folder of real data (ProcTHOR houses, RGB-D frames) that tests and benchmarks read:
+/// `$OPENOBJECT_NAV_DATA`, else `shared/data` beside the checkout this crate was built from.
+pub fn data_dir() -> PathBuf {
+    match std::env::var_os(DATA_ENV).filter(|p| !p.is_empty()) {
+        Some(d) => PathBuf::from(d),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
+    }
+}
+
 /// The script that fills the asset home, relative to the repository root.
 pub const FETCH_SCRIPT: &str = "scripts/fetch-assets.sh";
 

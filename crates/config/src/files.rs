@@ -4,12 +4,13 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// A JSON file could not be read into the expected type.
+/// What can go wrong with a document file (scene, map, graph, database). Every variant names
+/// the file; those about content name the JSON path of the offending value.
 #[derive(Debug, thiserror::Error)]
-pub enum JsonError {
+pub enum FileError {
     /// The file could not be read.
     #[error("{file}: {source}")]
-    Io {
+    Read {
         /// The file.
         file: PathBuf,
         /// The underlying error.
@@ -25,11 +26,40 @@ pub enum JsonError {
         /// What the parser said.
         message: String,
     },
+    /// The JSON parsed but a value is not acceptable.
+    #[error("{file}: at `{json_path}`: {reason}")]
+    Invalid {
+        /// The file.
+        file: PathBuf,
+        /// Where in the document, as a JSON path.
+        json_path: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+    /// The file could not be written.
+    #[error("{file}: cannot write: {source}")]
+    Write {
+        /// The file.
+        file: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+impl FileError {
+    /// An [`FileError::Invalid`] for `file` at `json_path`.
+    pub fn invalid(file: &Path, json_path: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::Invalid {
+            file: file.to_owned(),
+            json_path: json_path.into(),
+            reason: reason.into(),
+        }
+    }
 }
 
 /// Reads and parses a JSON file into `T`; errors name the file and the JSON path.
-pub fn read_json<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, JsonError> {
-    let bytes = std::fs::read(file).map_err(|source| JsonError::Io {
+pub fn read_json<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, FileError> {
+    let bytes = std::fs::read(file).map_err(|source| FileError::Read {
         file: file.to_owned(),
         source,
     })?;
@@ -40,11 +70,11 @@ pub fn read_json<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, JsonE
 pub fn parse_json<T: serde::de::DeserializeOwned>(
     bytes: &[u8],
     file: &Path,
-) -> Result<T, JsonError> {
+) -> Result<T, FileError> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
-        JsonError::Parse {
+        FileError::Parse {
             file: file.to_owned(),
             json_path: if path.is_empty() {
                 ".".to_owned()
@@ -54,6 +84,50 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(
             message: e.into_inner().to_string(),
         }
     })
+}
+
+/// Serialises `value` as JSON (pretty or compact) and writes it atomically.
+pub fn write_json<T: serde::Serialize>(
+    file: &Path,
+    value: &T,
+    pretty: bool,
+) -> Result<(), FileError> {
+    let text = if pretty {
+        serde_json::to_vec_pretty(value).map(|mut v| {
+            v.push(b'\n');
+            v
+        })
+    } else {
+        serde_json::to_vec(value)
+    }
+    .map_err(|e| FileError::invalid(file, ".", format!("cannot serialise: {e}")))?;
+    write_atomic(file, &text).map_err(|source| FileError::Write {
+        file: file.to_owned(),
+        source,
+    })
+}
+
+/// Checks a document's `format` tag and `version` against what this build reads.
+pub fn check_header(
+    file: &Path,
+    (format, version): (&str, u32),
+    (expected_format, expected_version): (&str, u32),
+) -> Result<(), FileError> {
+    if format != expected_format {
+        return Err(FileError::invalid(
+            file,
+            "format",
+            format!("expected {expected_format:?}, got {format:?}"),
+        ));
+    }
+    if version != expected_version {
+        return Err(FileError::invalid(
+            file,
+            "version",
+            format!("this build reads version {expected_version}, the file is version {version}"),
+        ));
+    }
+    Ok(())
 }
 
 /// Writes `bytes` to `path` atomically: into a temporary file in the same folder, flushed

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 pub mod assets;
 pub mod files;
-pub use assets::{AssetHome, MissingAsset};
+pub use assets::{AssetHome, MissingAsset, data_dir};
 
 use serde::{Deserialize, Serialize};
 

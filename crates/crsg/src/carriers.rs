@@ -87,27 +87,10 @@ impl CarrierDetector {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Layer;
     use glam::Vec3;
-    use oon_geom::Obb;
 
     fn node(center: Vec3, size: Vec3) -> ObjectNode {
-        ObjectNode {
-            id: 0,
-            layer: Layer::Object,
-            captions: Vec::new(),
-            text_feature: Vec::new(),
-            clip_feature: None,
-            bbox: Obb::upright(center, size, 0.0),
-            points_in_world: Vec::new(),
-            room: None,
-            carrier: None,
-            support: None,
-            detections: 1,
-            mean_depth_m: 1.0,
-            last_seen_s: 0.0,
-            source_id: None,
-        }
+        crate::graph::test_node(0, center, size)
     }
 
     #[test]

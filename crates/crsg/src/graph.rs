@@ -1,7 +1,9 @@
 //! The graph's types, its JSON format, and its tree view.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use oon_config::files::{FileError, check_header};
 
 use glam::{Vec2, Vec3};
 use oon_geom::Obb;
@@ -16,27 +18,9 @@ pub const CRSG_VERSION: u32 = 1;
 /// Errors of building, saving and loading a graph.
 #[derive(Debug, thiserror::Error)]
 pub enum CrsgError {
-    /// Not JSON of the expected shape, or unreadable.
+    /// The graph or map file: unreadable, malformed, invalid, or not writable.
     #[error(transparent)]
-    Json(#[from] oon_config::files::JsonError),
-    /// Parsed, but not acceptable (wrong format or version, dangling reference).
-    #[error("{file}: at `{json_path}`: {reason}")]
-    Invalid {
-        /// The file.
-        file: PathBuf,
-        /// Where in the document.
-        json_path: String,
-        /// Why.
-        reason: String,
-    },
-    /// Could not be written.
-    #[error("{file}: {source}")]
-    Write {
-        /// The file.
-        file: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
+    File(#[from] oon_config::files::FileError),
     /// The text encoder failed.
     #[error("text encoder: {0}")]
     Encoder(#[from] oon_embed::EmbedError),
@@ -131,6 +115,28 @@ impl ObjectNode {
     }
 }
 
+/// A bare object node around a box, for unit tests of the layers.
+#[cfg(test)]
+pub(crate) fn test_node(id: u32, center: Vec3, size: Vec3) -> ObjectNode {
+    let bbox = Obb::upright(center, size, 0.0);
+    ObjectNode {
+        id,
+        layer: Layer::Object,
+        captions: Vec::new(),
+        text_feature: Vec::new(),
+        clip_feature: None,
+        bbox,
+        points_in_world: bbox.surface_points(0.05, 500),
+        room: None,
+        carrier: None,
+        support: None,
+        detections: 1,
+        mean_depth_m: 1.0,
+        last_seen_s: 0.0,
+        source_id: None,
+    }
+}
+
 /// The Carrier-Relationship Scene Graph: building → rooms → carriers → carried objects.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -199,39 +205,19 @@ impl Crsg {
     /// Validates, then writes the graph atomically.
     pub fn save(&self, file: &Path) -> Result<(), CrsgError> {
         self.validate(file)?;
-        let text = serde_json::to_vec(self).map_err(|e| CrsgError::Invalid {
-            file: file.to_owned(),
-            json_path: ".".into(),
-            reason: e.to_string(),
-        })?;
-        oon_config::files::write_atomic(file, &text).map_err(|source| CrsgError::Write {
-            file: file.to_owned(),
-            source,
-        })
+        Ok(oon_config::files::write_json(file, self, false)?)
     }
 
     /// Checks format, version, sorted unique ids and that every reference resolves.
     pub fn validate(&self, file: &Path) -> Result<(), CrsgError> {
-        let bad = |json_path: String, reason: String| CrsgError::Invalid {
-            file: file.to_owned(),
-            json_path,
-            reason,
+        let bad = |json_path: String, reason: String| {
+            CrsgError::File(FileError::invalid(file, json_path, reason))
         };
-        if self.format != CRSG_FORMAT {
-            return Err(bad(
-                "format".into(),
-                format!("expected {CRSG_FORMAT:?}, got {:?}", self.format),
-            ));
-        }
-        if self.version != CRSG_VERSION {
-            return Err(bad(
-                "version".into(),
-                format!(
-                    "this build reads version {CRSG_VERSION}, the file is version {}",
-                    self.version
-                ),
-            ));
-        }
+        check_header(
+            file,
+            (&self.format, self.version),
+            (CRSG_FORMAT, CRSG_VERSION),
+        )?;
         for (i, w) in self.objects.windows(2).enumerate() {
             if w[0].id >= w[1].id {
                 return Err(bad(

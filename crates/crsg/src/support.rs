@@ -136,29 +136,9 @@ fn better(a: &SupportMatch, b: &SupportMatch) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Layer;
     use glam::Vec3;
-    use oon_geom::Obb;
 
-    fn node(id: u32, center: Vec3, size: Vec3) -> ObjectNode {
-        let bbox = Obb::upright(center, size, 0.0);
-        ObjectNode {
-            id,
-            layer: Layer::Object,
-            captions: Vec::new(),
-            text_feature: Vec::new(),
-            clip_feature: None,
-            bbox,
-            points_in_world: bbox.surface_points(0.05, 500),
-            room: None,
-            carrier: None,
-            support: None,
-            detections: 1,
-            mean_depth_m: 1.0,
-            last_seen_s: 0.0,
-            source_id: None,
-        }
-    }
+    use crate::graph::test_node as node;
 
     fn table() -> ObjectNode {
         node(1, Vec3::new(0.0, 0.0, 0.375), Vec3::new(1.6, 0.9, 0.75))

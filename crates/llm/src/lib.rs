@@ -19,7 +19,7 @@ pub use prior::ProcthorPrior;
 pub enum CommonsenseError {
     /// A data file of the backend could not be read.
     #[error(transparent)]
-    Data(#[from] oon_config::files::JsonError),
+    Data(#[from] oon_config::files::FileError),
     /// The text encoder failed.
     #[error("text encoder: {0}")]
     Encoder(#[from] oon_embed::EmbedError),

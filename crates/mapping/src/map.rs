@@ -1,7 +1,7 @@
 //! The instance map type and its JSON format.
 
 use std::collections::HashSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::Vec3;
 use oon_embed::{EmbedError, Embedding, TextEncoder, normalize};
@@ -13,31 +13,8 @@ pub const MAP_FORMAT: &str = "openobject-nav-instance-map";
 /// The instance-map format version this build reads and writes.
 pub const MAP_VERSION: u32 = 1;
 
-/// Errors of instance-map files.
-#[derive(Debug, thiserror::Error)]
-pub enum MapError {
-    /// Not JSON of the expected shape, or unreadable.
-    #[error(transparent)]
-    Json(#[from] oon_config::files::JsonError),
-    /// Parsed, but a value is not acceptable.
-    #[error("{file}: at `{json_path}`: {reason}")]
-    Invalid {
-        /// The file.
-        file: PathBuf,
-        /// Where in the document.
-        json_path: String,
-        /// Why.
-        reason: String,
-    },
-    /// Could not be written.
-    #[error("{file}: {source}")]
-    Write {
-        /// The file.
-        file: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
-}
+/// Errors of instance-map files: the shared document-file error.
+pub type MapError = oon_config::files::FileError;
 
 /// A caption and how many detections produced it.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -158,39 +135,17 @@ impl InstanceMap {
     /// Validates, then writes the map atomically.
     pub fn save(&self, file: &Path) -> Result<(), MapError> {
         self.validate(file)?;
-        let text = serde_json::to_vec(self).map_err(|e| MapError::Invalid {
-            file: file.to_owned(),
-            json_path: ".".into(),
-            reason: e.to_string(),
-        })?;
-        oon_config::files::write_atomic(file, &text).map_err(|source| MapError::Write {
-            file: file.to_owned(),
-            source,
-        })
+        oon_config::files::write_json(file, self, false)
     }
 
     /// Checks format, version, unique ids, finite geometry and consistent feature sizes.
     pub fn validate(&self, file: &Path) -> Result<(), MapError> {
-        let bad = |json_path: String, reason: String| MapError::Invalid {
-            file: file.to_owned(),
-            json_path,
-            reason,
-        };
-        if self.format != MAP_FORMAT {
-            return Err(bad(
-                "format".into(),
-                format!("expected {MAP_FORMAT:?}, got {:?}", self.format),
-            ));
-        }
-        if self.version != MAP_VERSION {
-            return Err(bad(
-                "version".into(),
-                format!(
-                    "this build reads version {MAP_VERSION}, the file is version {}",
-                    self.version
-                ),
-            ));
-        }
+        let bad = |json_path: String, reason: String| MapError::invalid(file, json_path, reason);
+        oon_config::files::check_header(
+            file,
+            (&self.format, self.version),
+            (MAP_FORMAT, MAP_VERSION),
+        )?;
         let mut ids = HashSet::new();
         let dim = self.objects.first().map(|o| o.text_feature.len());
         for (i, o) in self.objects.iter().enumerate() {

@@ -221,13 +221,7 @@ impl Scene {
     /// Validates, then writes the scene as pretty JSON, atomically (temp file + rename).
     pub fn save(&self, file: &Path) -> Result<(), SceneError> {
         self.validate(file)?;
-        let mut text = serde_json::to_string_pretty(self)
-            .map_err(|e| SceneError::invalid(file, ".", format!("cannot serialise scene: {e}")))?;
-        text.push('\n');
-        oon_config::files::write_atomic(file, text.as_bytes()).map_err(|source| SceneError::Io {
-            file: file.to_owned(),
-            source,
-        })
+        oon_config::files::write_json(file, self, true)
     }
 
     /// Checks the invariants the type cannot express: format and version, unique ids,
@@ -235,21 +229,11 @@ impl Scene {
     /// `file` is only used to name the source in errors.
     pub fn validate(&self, file: &Path) -> Result<(), SceneError> {
         let bad = |path: String, reason: String| SceneError::invalid(file, path, reason);
-        if self.format != SCENE_FORMAT {
-            return Err(bad(
-                "format".into(),
-                format!("expected {SCENE_FORMAT:?}, got {:?}", self.format),
-            ));
-        }
-        if self.version != SCENE_VERSION {
-            return Err(bad(
-                "version".into(),
-                format!(
-                    "this build reads version {SCENE_VERSION}, the file is version {}",
-                    self.version
-                ),
-            ));
-        }
+        oon_config::files::check_header(
+            file,
+            (&self.format, self.version),
+            (SCENE_FORMAT, SCENE_VERSION),
+        )?;
         let mut room_ids = HashSet::new();
         for (i, r) in self.rooms.iter().enumerate() {
             if !room_ids.insert(r.id.as_str()) {

@@ -1,21 +1,14 @@
 //! Import of the real ProcTHOR house in `../shared/data/procthor-houses/`.
 //! Needs ProcTHOR's asset database in the asset home: `scripts/fetch-assets.sh`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use oon_config::AssetHome;
 use oon_sim::procthor::{AssetDatabase, import_house};
 use oon_sim::{Scene, SceneError};
 
-fn data_dir() -> PathBuf {
-    match std::env::var_os("OPENOBJECT_NAV_DATA") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-    }
-}
-
 fn house() -> PathBuf {
-    data_dir().join("procthor-houses/procthor_train_1.json")
+    oon_config::data_dir().join("procthor-houses/procthor_train_1.json")
 }
 
 fn assets() -> AssetDatabase {
@@ -171,13 +164,7 @@ fn malformed_json_is_a_parse_error() {
     let text = std::fs::read_to_string(house()).expect("reads");
     std::fs::write(&file, &text[..text.len() / 2]).expect("writes");
     let err = import_house(&file, &assets()).expect_err("must fail");
-    assert!(
-        matches!(
-            err,
-            SceneError::Json(oon_config::files::JsonError::Parse { .. })
-        ),
-        "{err}"
-    );
+    assert!(matches!(err, SceneError::Parse { .. }), "{err}");
     assert!(err.to_string().contains("truncated.json"));
 }
 
@@ -185,7 +172,7 @@ fn malformed_json_is_a_parse_error() {
 fn the_laptop_variant_moves_two_items() {
     let a = import_house(&house(), &assets()).expect("imports");
     let b = import_house(
-        &data_dir().join("procthor-houses/procthor_train_1_laptop.json"),
+        &oon_config::data_dir().join("procthor-houses/procthor_train_1_laptop.json"),
         &assets(),
     )
     .expect("imports");
