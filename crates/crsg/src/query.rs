@@ -188,6 +188,46 @@ mod tests {
         QueryConfig::default().relation_words
     }
 
+    /// A fake text encoder for this unit test only: image queries never call it.
+    struct FakeUnusedEncoder;
+
+    impl TextEncoder for FakeUnusedEncoder {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn encode_batch(
+            &self,
+            _: &[&str],
+        ) -> Result<Vec<oon_embed::Embedding>, oon_embed::EmbedError> {
+            Err(oon_embed::EmbedError::Tokenizer(
+                "not used by image queries".into(),
+            ))
+        }
+    }
+
+    #[test]
+    fn image_goals_rank_by_clip_feature_among_objects_that_have_one() {
+        use crate::graph::test_node;
+        use glam::Vec3;
+        let mut g = Crsg::new("test");
+        for (id, clip) in [
+            (0, Some(vec![1.0, 0.0])),
+            (1, None),
+            (2, Some(vec![0.6, 0.8])),
+            (3, Some(vec![0.0, 1.0])),
+        ] {
+            let mut n = test_node(id, Vec3::new(id as f32, 0.0, 0.5), Vec3::splat(0.2));
+            n.clip_feature = clip;
+            g.objects.push(n);
+        }
+        let engine = QueryEngine::new(&g, &FakeUnusedEncoder, &QueryConfig::default());
+        let hits = engine.image(&[0.0, 1.0]);
+        let ids: Vec<u32> = hits.iter().map(|h| h.object_id).collect();
+        assert_eq!(ids, [3, 2, 0], "object 1 has no CLIP feature");
+        assert!((hits[0].score - 1.0).abs() < 1e-6 && (hits[1].score - 0.8).abs() < 1e-6);
+        assert!(engine.text("a cup").is_err(), "encoder errors surface");
+    }
+
     #[test]
     fn splits_relational_goals() {
         let q = ParsedQuery::parse("the cup on the dining table in the kitchen", &words());
