@@ -7,6 +7,7 @@ mod embed_cmd;
 mod graph_cmd;
 mod models;
 mod scene_cmd;
+mod sim_cmd;
 mod table;
 
 use std::path::PathBuf;
@@ -42,6 +43,9 @@ enum Command {
     /// Import and inspect household scenes.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
+    /// The household simulator: generate houses.
+    #[command(subcommand)]
+    Sim(sim_cmd::SimCommand),
     /// Build, show and evaluate Carrier-Relationship Scene Graphs.
     #[command(subcommand)]
     Graph(graph_cmd::GraphCommand),
@@ -107,6 +111,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Scene(cmd) => scene_cmd::run(cmd, &ctx),
         Command::Embed(args) => embed_cmd::run(args, &ctx),
         Command::Graph(cmd) => graph_cmd::run(cmd, &ctx),
+        Command::Sim(cmd) => sim_cmd::run(cmd, &ctx),
         Command::Query(args) => graph_cmd::query(args, &ctx),
         Command::Config(ConfigCommand::Show) => {
             print!("{}", ctx.config.to_toml_string());

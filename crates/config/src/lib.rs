@@ -71,6 +71,59 @@ pub struct Config {
     pub query: QueryConfig,
     /// The offline commonsense backend.
     pub commonsense: CommonsenseConfig,
+    /// The procedural house generator.
+    pub house: HouseConfig,
+}
+
+/// Parameters of procedurally generated houses.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HouseConfig {
+    /// Fewest rooms a generated house has (when `--rooms` is not given). Default 3.
+    pub rooms_min: usize,
+    /// Most rooms a generated house has. Default 12.
+    pub rooms_max: usize,
+    /// Height of every wall, metres. Default 2.6 (ProcTHOR's houses: 2.61).
+    pub wall_height_m: f32,
+    /// Width of a doorway, metres. Default 0.9.
+    pub door_width_m: f32,
+    /// Height of a doorway, metres. Default 2.1.
+    pub door_height_m: f32,
+    /// No room is narrower than this, metres. Default 1.8.
+    pub min_room_side_m: f32,
+    /// Chance that two adjacent rooms get a door beyond the ones that connect the house.
+    /// Default 0.25.
+    pub extra_door_probability: f64,
+    /// Furniture covers at most this share of a room's floor. Default 0.3.
+    pub furniture_max_cover: f32,
+    /// Floor kept clear in front of each door, metres. Default 0.8.
+    pub door_clearance_m: f32,
+    /// Expected small objects per square metre of carrier surface. Default 3.0.
+    pub items_per_m2: f32,
+    /// At most this many small objects on one surface. Default 8.
+    pub max_items_per_surface: usize,
+    /// Categories that get same-category distractors of other colours (a black and a white
+    /// cup). Default 4.
+    pub distractor_categories: usize,
+}
+
+impl Default for HouseConfig {
+    fn default() -> Self {
+        Self {
+            rooms_min: 3,
+            rooms_max: 12,
+            wall_height_m: 2.6,
+            door_width_m: 0.9,
+            door_height_m: 2.1,
+            min_room_side_m: 1.8,
+            extra_door_probability: 0.25,
+            furniture_max_cover: 0.3,
+            door_clearance_m: 0.8,
+            items_per_m2: 3.0,
+            max_items_per_surface: 8,
+            distractor_categories: 4,
+        }
+    }
 }
 
 /// Parameters of the offline commonsense backend (ProcTHOR's receptacle and placement data).
@@ -389,6 +442,21 @@ impl Config {
         }
         if self.crsg.room_types.is_empty() {
             return Err(bad("crsg.room_types", "needs at least one room type"));
+        }
+        if !(1 <= self.house.rooms_min && self.house.rooms_min <= self.house.rooms_max) {
+            return Err(bad(
+                "house.rooms_min",
+                "must be at least 1 and at most house.rooms_max",
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.house.extra_door_probability) {
+            return Err(bad("house.extra_door_probability", "must be in [0, 1]"));
+        }
+        if self.house.door_width_m + 0.2 > self.house.min_room_side_m {
+            return Err(bad(
+                "house.door_width_m",
+                "must leave 0.2 m of wall in the narrowest room",
+            ));
         }
         if self.query.top_k == 0 {
             return Err(bad("query.top_k", "must be at least 1"));

@@ -3,18 +3,24 @@
 //! [`Scene`] is the project's own versioned scene format (JSON): rooms with floor polygons,
 //! walls, doors and windows, and objects with world-space oriented boxes and the ground-truth
 //! parent → children ("carried by") relation. [`procthor`] imports ProcTHOR house JSON into
-//! it. All geometry is in the world frame of [`oon_geom`]: metres, right-handed, z up.
+//! it, and [`generate`] makes new houses from a seed with ProcTHOR's priors. All geometry is in the world frame of [`oon_geom`]: metres, right-handed, z up.
 //!
 //! This crate knows nothing of the method's internals.
 
 pub mod attributes;
 mod error;
+pub mod generate;
 mod gt_map;
+mod nav_grid;
+pub mod priors;
 pub mod procthor;
 mod scene;
 
 pub use error::SceneError;
+pub use generate::{GenerateError, HouseGenerator};
 pub use gt_map::GtMapBuilder;
+pub use nav_grid::NavGrid;
+pub use priors::HousePriors;
 pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,
 };

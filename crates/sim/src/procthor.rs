@@ -33,6 +33,8 @@ pub struct AssetInfo {
 #[derive(Debug, Clone, Default)]
 pub struct AssetDatabase {
     by_id: HashMap<String, AssetInfo>,
+    /// object type → asset ids, sorted.
+    by_type: std::collections::BTreeMap<String, Vec<String>>,
 }
 
 #[derive(Deserialize)]
@@ -97,7 +99,21 @@ impl AssetDatabase {
                 );
             }
         }
-        Ok(Self { by_id })
+        let mut db = Self {
+            by_id: HashMap::new(),
+            by_type: Default::default(),
+        };
+        let mut ids: Vec<(String, AssetInfo)> = by_id.into_iter().collect();
+        ids.sort_by(|a, b| a.0.cmp(&b.0));
+        for (id, info) in ids {
+            db.insert(id, info);
+        }
+        Ok(db)
+    }
+
+    /// The ids of every asset of an object type, sorted.
+    pub fn assets_of_type(&self, object_type: &str) -> &[String] {
+        self.by_type.get(object_type).map_or(&[], Vec::as_slice)
     }
 
     /// The asset with this id.
@@ -117,7 +133,12 @@ impl AssetDatabase {
 
     /// Adds an asset (for tests and hand-made scenes).
     pub fn insert(&mut self, asset_id: impl Into<String>, info: AssetInfo) {
-        self.by_id.insert(asset_id.into(), info);
+        let id = asset_id.into();
+        let ids = self.by_type.entry(info.object_type.clone()).or_default();
+        if let Err(at) = ids.binary_search(&id) {
+            ids.insert(at, id.clone());
+        }
+        self.by_id.insert(id, info);
     }
 }
 
