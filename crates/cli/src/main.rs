@@ -6,6 +6,7 @@
 mod embed_cmd;
 mod graph_cmd;
 mod models;
+mod pictures;
 mod scene_cmd;
 mod sim_cmd;
 mod table;

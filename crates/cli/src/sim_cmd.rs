@@ -24,6 +24,29 @@ pub enum SimCommand {
         #[arg(long, short)]
         out: PathBuf,
     },
+    /// Render what the robot's camera sees from a pose: RGB and depth side by side (PNG).
+    ///
+    /// Example: openobject-nav sim view --scene house.json --x 9.0 --y 3.0 --yaw 90 --out view.png
+    View {
+        /// The scene file.
+        #[arg(long)]
+        scene: PathBuf,
+        /// Robot position x, metres (world frame).
+        #[arg(long)]
+        x: f32,
+        /// Robot position y, metres.
+        #[arg(long)]
+        y: f32,
+        /// Heading, degrees counter-clockwise from +x.
+        #[arg(long, default_value_t = 0.0)]
+        yaw: f32,
+        /// Image width in pixels (height is 3/4 of it).
+        #[arg(long, default_value_t = 320)]
+        width: u32,
+        /// Where to write the PNG.
+        #[arg(long, short)]
+        out: PathBuf,
+    },
 }
 
 /// Runs a simulator subcommand.
@@ -47,6 +70,47 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
                     scene.doors.len(),
                     scene.objects.len() - carried,
                     carried,
+                    out.display()
+                );
+            }
+            Ok(())
+        }
+        SimCommand::View {
+            scene,
+            x,
+            y,
+            yaw,
+            width,
+            out,
+        } => {
+            let scene = oon_sim::Scene::load(&scene)?;
+            let robot = &ctx.config.robot;
+            let renderer = oon_sim::Renderer::new(&scene, (robot.depth_min_m, robot.depth_max_m));
+            let height = (width * 3 / 4).max(1);
+            let k = oon_geom::PinholeIntrinsics::from_hfov(width.max(1), height, robot.hfov_deg);
+            let pose = oon_sim::camera_pose(
+                glam::Vec2::new(x, y),
+                yaw.to_radians(),
+                robot.camera_height_m,
+            );
+            let frame = renderer.forward(&k, &pose);
+            let seen: std::collections::BTreeSet<u32> =
+                frame.instance.iter().copied().filter(|i| *i > 0).collect();
+            crate::pictures::save_rgb_depth(&frame, robot.depth_max_m, &out)?;
+            if !ctx.quiet {
+                let names: Vec<&str> = seen
+                    .iter()
+                    .filter_map(|i| {
+                        scene
+                            .objects
+                            .get(*i as usize - 1)
+                            .map(|o| o.object_type.as_str())
+                    })
+                    .collect();
+                println!(
+                    "{} objects in view: {} -> {}",
+                    names.len(),
+                    names.join(", "),
                     out.display()
                 );
             }

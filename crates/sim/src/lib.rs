@@ -14,6 +14,7 @@ mod gt_map;
 mod nav_grid;
 pub mod priors;
 pub mod procthor;
+pub mod render;
 mod scene;
 
 pub use error::SceneError;
@@ -21,6 +22,7 @@ pub use generate::{GenerateError, HouseGenerator};
 pub use gt_map::GtMapBuilder;
 pub use nav_grid::NavGrid;
 pub use priors::HousePriors;
+pub use render::{Frame, Renderer, camera_pose};
 pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,
 };
