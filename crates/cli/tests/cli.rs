@@ -273,3 +273,64 @@ fn graph_build_on_a_bad_scene_writes_nothing() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn sim_generate_is_deterministic_and_view_writes_a_picture() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (a, b) = (dir.path().join("a.json"), dir.path().join("b.json"));
+    for out in [&a, &b] {
+        let o = run(bin()
+            .args(["sim", "generate", "--seed", "11", "--rooms", "5", "--out"])
+            .arg(out));
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stdout(&o).contains("5 rooms"), "{}", stdout(&o));
+    }
+    assert_eq!(
+        std::fs::read(&a).expect("reads"),
+        std::fs::read(&b).expect("reads")
+    );
+
+    let scene: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&a).expect("reads")).expect("json");
+    let door = &scene["doors"][0];
+    let (x, y) = (
+        (door["start"][0].as_f64().expect("x") + door["end"][0].as_f64().expect("x")) / 2.0,
+        (door["start"][1].as_f64().expect("y") + door["end"][1].as_f64().expect("y")) / 2.0,
+    );
+    let png = dir.path().join("view.png");
+    let o = run(bin()
+        .args(["sim", "view", "--scene"])
+        .arg(&a)
+        .args([
+            "--x",
+            &x.to_string(),
+            "--y",
+            &y.to_string(),
+            "--yaw",
+            "30",
+            "--width",
+            "160",
+            "--out",
+        ])
+        .arg(&png));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&png).expect("png written");
+    assert_eq!(&bytes[1..4], b"PNG");
+
+    // A bad scene file: a clear error naming it, and no picture.
+    let bad = dir.path().join("bad.json");
+    std::fs::write(
+        &bad,
+        "{\"format\": \"openobject-nav-scene\", \"version\": 99}",
+    )
+    .expect("writes");
+    let png2 = dir.path().join("none.png");
+    let o = run(bin()
+        .args(["sim", "view", "--scene"])
+        .arg(&bad)
+        .args(["--x", "1", "--y", "1", "--out"])
+        .arg(&png2));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("bad.json"), "{}", stderr(&o));
+    assert!(!png2.exists());
+}

@@ -7,7 +7,8 @@
 //! inside a box (a closed fridge's contents) are hidden by it, as they would be.
 
 use glam::{Mat3, Vec2, Vec3};
-use oon_geom::{Obb, PinholeIntrinsics, Pose, polygon};
+use oon_geom::grid::CellState;
+use oon_geom::{Obb, OccupancyGrid, PinholeIntrinsics, Pose};
 
 use crate::Scene;
 
@@ -55,7 +56,8 @@ struct Node {
 pub struct Renderer {
     prims: Vec<Prim>,
     nodes: Vec<Node>,
-    rooms: Vec<Vec<Vec2>>,
+    /// Which floor cells lie inside a room (free) — the floor and ceiling exist only there.
+    inside: OccupancyGrid,
     ceiling_m: f32,
     depth_range: (f32, f32),
 }
@@ -71,12 +73,19 @@ impl Renderer {
         let mut prims = Vec::new();
         let wall_thickness = 0.04;
         let mut ceiling_m = 0.0f32;
+        let mut seen_walls: Vec<(Vec2, Vec2)> = Vec::new();
         for w in &scene.walls {
             ceiling_m = ceiling_m.max(w.height_m);
             let len = w.start.distance(w.end);
-            if len <= 1e-4 {
+            // A wall shared by two rooms is listed once per side: one slab renders both.
+            let same = |(a, b): &(Vec2, Vec2)| {
+                (a.distance(w.start) < 1e-3 && b.distance(w.end) < 1e-3)
+                    || (a.distance(w.end) < 1e-3 && b.distance(w.start) < 1e-3)
+            };
+            if len <= 1e-4 || seen_walls.iter().any(same) {
                 continue;
             }
+            seen_walls.push((w.start, w.end));
             let dir = (w.end - w.start) / len;
             // Holes on this wall's line, as (from, to, bottom, top) along it.
             let holes: Vec<(f32, f32, f32, f32)> = scene
@@ -110,11 +119,7 @@ impl Renderer {
         let mut r = Self {
             prims,
             nodes: Vec::new(),
-            rooms: scene
-                .rooms
-                .iter()
-                .map(|r| r.floor_polygon.clone())
-                .collect(),
+            inside: inside_grid(scene),
             ceiling_m: if ceiling_m > 0.0 { ceiling_m } else { 2.6 },
             depth_range,
         };
@@ -197,7 +202,11 @@ impl Renderer {
             let nearest = result.map_or(f32::INFINITY, |r| r.0);
             if t > 1e-4 && t < nearest {
                 let p = (origin + dir * t).truncate();
-                if self.rooms.iter().any(|r| polygon::contains(r, p)) {
+                if self
+                    .inside
+                    .cell_at(p)
+                    .is_some_and(|c| self.inside.is_free(c))
+                {
                     result = Some((t, shade(colour, normal), NO_INSTANCE));
                 }
             }
@@ -220,6 +229,72 @@ impl Renderer {
         self.split(0, 0, n);
     }
 
+    /// The axis and centre coordinate that split `prims[start..end]` with the least
+    /// surface-area cost.
+    fn sah_split(&self, start: usize, end: usize, lo: Vec3, hi: Vec3) -> (usize, f32) {
+        const BINS: usize = 12;
+        let area = |a: Vec3, b: Vec3| {
+            let d = (b - a).max(Vec3::ZERO);
+            d.x * d.y + d.y * d.z + d.z * d.x
+        };
+        let mut best = (
+            f32::INFINITY,
+            (hi - lo).max_position(),
+            (lo + hi)[(hi - lo).max_position()] * 0.5,
+        );
+        for axis in 0..3 {
+            let (c0, c1) = self.prims[start..end]
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p.center[axis]), b.max(p.center[axis]))
+                });
+            if c1 - c0 < 1e-6 {
+                continue;
+            }
+            let mut bins = [(
+                0usize,
+                Vec3::splat(f32::INFINITY),
+                Vec3::splat(f32::NEG_INFINITY),
+            ); BINS];
+            for p in &self.prims[start..end] {
+                let k = (((p.center[axis] - c0) / (c1 - c0)) * BINS as f32).min(BINS as f32 - 1.0)
+                    as usize;
+                let (l, h) = prim_bounds(p);
+                bins[k].0 += 1;
+                bins[k].1 = bins[k].1.min(l);
+                bins[k].2 = bins[k].2.max(h);
+            }
+            for cut in 1..BINS {
+                let side = |r: std::ops::Range<usize>| {
+                    r.fold(
+                        (
+                            0usize,
+                            Vec3::splat(f32::INFINITY),
+                            Vec3::splat(f32::NEG_INFINITY),
+                        ),
+                        |acc, k| {
+                            (
+                                acc.0 + bins[k].0,
+                                acc.1.min(bins[k].1),
+                                acc.2.max(bins[k].2),
+                            )
+                        },
+                    )
+                };
+                let (nl, ll, lh) = side(0..cut);
+                let (nr, rl, rh) = side(cut..BINS);
+                if nl == 0 || nr == 0 {
+                    continue;
+                }
+                let cost = nl as f32 * area(ll, lh) + nr as f32 * area(rl, rh);
+                if cost < best.0 {
+                    best = (cost, axis, c0 + (c1 - c0) * cut as f32 / BINS as f32);
+                }
+            }
+        }
+        (best.1, best.2)
+    }
+
     fn split(&mut self, node: usize, start: usize, end: usize) {
         let (lo, hi) = self.prims[start..end].iter().map(prim_bounds).fold(
             (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
@@ -232,9 +307,19 @@ impl Renderer {
             self.nodes[node].count = (end - start) as u32;
             return;
         }
-        let axis = (hi - lo).max_position();
-        self.prims[start..end].sort_by(|a, b| a.center[axis].total_cmp(&b.center[axis]));
-        let mid = (start + end) / 2;
+        // Surface-area heuristic over 12 bins of primitive centres on each axis.
+        let (axis, cut) = self.sah_split(start, end, lo, hi);
+        let mut mid = start;
+        for i in start..end {
+            if self.prims[i].center[axis] < cut {
+                self.prims.swap(i, mid);
+                mid += 1;
+            }
+        }
+        if mid == start || mid == end {
+            self.prims[start..end].sort_by(|a, b| a.center[axis].total_cmp(&b.center[axis]));
+            mid = (start + end) / 2;
+        }
         let left = self.nodes.len();
         for _ in 0..2 {
             self.nodes.push(Node {
@@ -249,6 +334,31 @@ impl Renderer {
         self.split(left, start, mid);
         self.split(left + 1, mid, end);
     }
+}
+
+/// A 2 cm grid over the house: free where a room's floor is.
+fn inside_grid(scene: &Scene) -> OccupancyGrid {
+    let pts: Vec<Vec2> = scene
+        .rooms
+        .iter()
+        .flat_map(|r| r.floor_polygon.iter().copied())
+        .collect();
+    let lo = pts
+        .iter()
+        .copied()
+        .fold(Vec2::splat(f32::INFINITY), Vec2::min);
+    let hi = pts
+        .iter()
+        .copied()
+        .fold(Vec2::splat(f32::NEG_INFINITY), Vec2::max);
+    if !lo.is_finite() {
+        return OccupancyGrid::new(Vec2::ZERO, 1.0, 1, 1, CellState::Occupied);
+    }
+    let mut g = OccupancyGrid::covering(lo, hi, 0.1, 0.02, CellState::Occupied);
+    for r in &scene.rooms {
+        g.mark_polygon(&r.floor_polygon, CellState::Free);
+    }
+    g
 }
 
 fn prim(b: &Obb, colour: Vec3, instance: u32) -> Prim {

@@ -1,0 +1,77 @@
+//! Rendering speed in the real 10-room ProcTHOR house and generation time per house.
+//! Run: `cargo bench -p oon-sim` (needs `scripts/fetch-assets.sh` and `../shared/data`).
+//! Frames per second = 1 / the median time of a `render` row; the 640×480 row against the
+//! 320×240 baseline shows how cost follows pixel count (4×).
+
+use std::sync::OnceLock;
+
+use glam::Vec2;
+use oon_config::{AssetHome, Config};
+use oon_geom::PinholeIntrinsics;
+use oon_sim::procthor::import_house;
+use oon_sim::{HouseGenerator, HousePriors, Renderer, Scene, camera_pose};
+
+struct Fixture {
+    priors: HousePriors,
+    house: Scene,
+    renderer: Renderer,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let home = AssetHome::resolve(None);
+        let need = |f: &str| {
+            home.require(home.procthor_db(f))
+                .unwrap_or_else(|e| panic!("{e}"))
+        };
+        let priors = HousePriors::load(
+            &need("asset-database.json"),
+            &need("placement-annotations.json"),
+            &need("receptacles.json"),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let house = import_house(
+            &oon_config::data_dir().join("procthor-houses/procthor_train_1.json"),
+            &priors.assets,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let robot = Config::default().robot;
+        let renderer = Renderer::new(&house, (robot.depth_min_m, robot.depth_max_m));
+        Fixture {
+            priors,
+            house,
+            renderer,
+        }
+    })
+}
+
+fn main() {
+    fixture();
+    divan::main();
+}
+
+/// One frame from the middle of the living room, looking across it.
+#[divan::bench(args = [(320, 240), (640, 480)], sample_count = 30)]
+fn render(b: divan::Bencher, (w, h): (u32, u32)) {
+    let f = fixture();
+    let robot = Config::default().robot;
+    let k = PinholeIntrinsics::from_hfov(w, h, robot.hfov_deg);
+    let pose = camera_pose(Vec2::new(12.0, 7.0), 3.0, robot.camera_height_m);
+    let _ = &f.house;
+    b.bench(|| f.renderer.forward(&k, &pose));
+}
+
+/// Generating a furnished 10-room house.
+#[divan::bench(sample_count = 10)]
+fn generate_10_rooms(b: divan::Bencher) {
+    let f = fixture();
+    let cfg = Config::default().house;
+    let mut seed = 0;
+    b.bench_local(|| {
+        seed += 1;
+        HouseGenerator::new(&cfg, &f.priors)
+            .forward(seed, Some(10))
+            .unwrap_or_else(|e| panic!("{e}"))
+    });
+}
