@@ -11,6 +11,7 @@
 
 pub mod names;
 mod prior;
+pub mod procthor_data;
 
 pub use prior::ProcthorPrior;
 

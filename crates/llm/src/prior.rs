@@ -6,28 +6,10 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use oon_config::CommonsenseConfig;
 use oon_embed::{Embedding, TextEncoder, cosine};
-use serde::Deserialize;
 
 use crate::names::{normalize_caption, type_phrase};
+use crate::procthor_data::{PlacementAnnotations, load_receptacles};
 use crate::{Commonsense, CommonsenseError};
-
-#[derive(Deserialize)]
-struct RawCount {
-    count: u32,
-}
-
-#[derive(Deserialize)]
-struct RawPlacement {
-    instances: BTreeMap<String, Option<f64>>,
-    #[serde(rename = "inKitchens")]
-    in_kitchens: BTreeMap<String, Option<f64>>,
-    #[serde(rename = "inLivingRooms")]
-    in_living_rooms: BTreeMap<String, Option<f64>>,
-    #[serde(rename = "inBedrooms")]
-    in_bedrooms: BTreeMap<String, Option<f64>>,
-    #[serde(rename = "inBathrooms")]
-    in_bathrooms: BTreeMap<String, Option<f64>>,
-}
 
 /// One known object type.
 struct KnownType {
@@ -57,20 +39,10 @@ impl ProcthorPrior {
         encoder: Arc<dyn TextEncoder>,
         cfg: &CommonsenseConfig,
     ) -> Result<Self, CommonsenseError> {
-        let raw: BTreeMap<String, BTreeMap<String, RawCount>> =
-            oon_config::files::read_json(receptacles_json)?;
-        let receptacles: BTreeMap<String, BTreeMap<String, u32>> = raw
-            .into_iter()
-            .map(|(r, m)| (r, m.into_iter().map(|(o, c)| (o, c.count)).collect()))
-            .collect();
-        let placement: RawPlacement = oon_config::files::read_json(placement_json)?;
+        let receptacles = load_receptacles(receptacles_json)?;
+        let placement = PlacementAnnotations::load(placement_json)?;
         let mut rooms: BTreeMap<String, BTreeMap<String, f32>> = BTreeMap::new();
-        for (room, table) in [
-            ("Kitchen", &placement.in_kitchens),
-            ("LivingRoom", &placement.in_living_rooms),
-            ("Bedroom", &placement.in_bedrooms),
-            ("Bathroom", &placement.in_bathrooms),
-        ] {
+        for (room, table) in placement.rooms() {
             for (object, v) in table {
                 if let Some(v) = v {
                     rooms

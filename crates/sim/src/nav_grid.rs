@@ -24,24 +24,7 @@ impl NavGrid {
     /// thick with their door holes open; furniture standing on the floor blocks its
     /// footprint; carried objects do not block.
     pub fn from_scene(scene: &Scene, cell_m: f32, radius_m: f32) -> Self {
-        let pts: Vec<Vec2> = scene
-            .rooms
-            .iter()
-            .flat_map(|r| r.floor_polygon.iter().copied())
-            .collect();
-        let lo = pts
-            .iter()
-            .copied()
-            .fold(Vec2::splat(f32::INFINITY), Vec2::min);
-        let hi = pts
-            .iter()
-            .copied()
-            .fold(Vec2::splat(f32::NEG_INFINITY), Vec2::max);
-        let (lo, hi) = if lo.is_finite() {
-            (lo, hi)
-        } else {
-            (Vec2::ZERO, Vec2::ONE)
-        };
+        let (lo, hi) = scene.floor_bounds().unwrap_or((Vec2::ZERO, Vec2::ONE));
         let mut g = OccupancyGrid::covering(lo, hi, 4.0 * cell_m, cell_m, CellState::Occupied);
         for r in &scene.rooms {
             g.mark_polygon(&r.floor_polygon, CellState::Free);

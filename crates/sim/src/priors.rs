@@ -5,35 +5,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use serde::Deserialize;
+use oon_llm::procthor_data::{PlacementAnnotations, load_receptacles};
 
 use crate::SceneError;
 use crate::procthor::AssetDatabase;
-
-#[derive(Deserialize)]
-struct RawPlacement {
-    #[serde(rename = "inKitchens")]
-    in_kitchens: BTreeMap<String, Option<f64>>,
-    #[serde(rename = "inLivingRooms")]
-    in_living_rooms: BTreeMap<String, Option<f64>>,
-    #[serde(rename = "inBedrooms")]
-    in_bedrooms: BTreeMap<String, Option<f64>>,
-    #[serde(rename = "inBathrooms")]
-    in_bathrooms: BTreeMap<String, Option<f64>>,
-    #[serde(rename = "onFloor")]
-    on_floor: BTreeMap<String, Option<bool>>,
-    #[serde(rename = "inMiddle")]
-    in_middle: BTreeMap<String, Option<bool>>,
-    #[serde(rename = "isPickupable")]
-    is_pickupable: BTreeMap<String, Option<bool>>,
-    #[serde(rename = "isStructure")]
-    is_structure: BTreeMap<String, Option<bool>>,
-}
-
-#[derive(Deserialize)]
-struct RawCount {
-    count: u32,
-}
 
 /// The sampling tables.
 pub struct HousePriors {
@@ -51,16 +26,10 @@ impl HousePriors {
     /// Loads the three ProcTHOR databases.
     pub fn load(asset_db: &Path, placement: &Path, receptacles: &Path) -> Result<Self, SceneError> {
         let assets = AssetDatabase::load(asset_db)?;
-        let raw: RawPlacement = oon_config::files::read_json(placement)?;
-        let flag =
-            |m: &BTreeMap<String, Option<bool>>, k: &str| m.get(k).copied().flatten() == Some(true);
+        let raw = PlacementAnnotations::load(placement)?;
+        let flag = PlacementAnnotations::flag;
         let mut furniture = BTreeMap::new();
-        for (room, table) in [
-            ("Kitchen", &raw.in_kitchens),
-            ("LivingRoom", &raw.in_living_rooms),
-            ("Bedroom", &raw.in_bedrooms),
-            ("Bathroom", &raw.in_bathrooms),
-        ] {
+        for (room, table) in raw.rooms() {
             let list: Vec<(String, f64)> = table
                 .iter()
                 .filter_map(|(t, w)| Some((t, (*w)?)))
@@ -81,8 +50,7 @@ impl HousePriors {
             .filter(|(_, v)| **v == Some(true))
             .map(|(k, _)| k.clone())
             .collect();
-        let raw_r: BTreeMap<String, BTreeMap<String, RawCount>> =
-            oon_config::files::read_json(receptacles)?;
+        let raw_r = load_receptacles(receptacles)?;
         let receptacles = raw_r
             .into_iter()
             .map(|(r, m)| {
@@ -94,7 +62,6 @@ impl HousePriors {
                             .iter()
                             .any(|a| assets.get(a).is_some_and(|i| i.pickupable))
                     })
-                    .map(|(t, c)| (t, c.count))
                     .collect();
                 (r, items)
             })

@@ -338,22 +338,9 @@ impl Renderer {
 
 /// A 2 cm grid over the house: free where a room's floor is.
 fn inside_grid(scene: &Scene) -> OccupancyGrid {
-    let pts: Vec<Vec2> = scene
-        .rooms
-        .iter()
-        .flat_map(|r| r.floor_polygon.iter().copied())
-        .collect();
-    let lo = pts
-        .iter()
-        .copied()
-        .fold(Vec2::splat(f32::INFINITY), Vec2::min);
-    let hi = pts
-        .iter()
-        .copied()
-        .fold(Vec2::splat(f32::NEG_INFINITY), Vec2::max);
-    if !lo.is_finite() {
+    let Some((lo, hi)) = scene.floor_bounds() else {
         return OccupancyGrid::new(Vec2::ZERO, 1.0, 1, 1, CellState::Occupied);
-    }
+    };
     let mut g = OccupancyGrid::covering(lo, hi, 0.1, 0.02, CellState::Occupied);
     for r in &scene.rooms {
         g.mark_polygon(&r.floor_polygon, CellState::Free);
