@@ -73,6 +73,67 @@ pub struct Config {
     pub commonsense: CommonsenseConfig,
     /// The procedural house generator.
     pub house: HouseConfig,
+    /// The simulated segmenter + captioner.
+    pub perception: PerceptionConfig,
+}
+
+/// The simulated perception model: how a segmenter + captioner fails. Miss and caption-error
+/// chances grow with distance beyond `clear_range_m` and with how little of the object is
+/// visible; every draw is seeded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PerceptionConfig {
+    /// No noise at all: every visible object is detected with its true caption. Default false.
+    pub perfect: bool,
+    /// Seed of the noise. Default 0.
+    pub seed: u64,
+    /// Masks smaller than this many pixels are not detected. Default 30.
+    pub min_pixels: usize,
+    /// Masks covering more than this share of the image are dropped (as ConceptGraphs does).
+    /// Default 0.5.
+    pub max_mask_fraction: f32,
+    /// Up to this distance the detector is at its best, metres. Default 1.5.
+    pub clear_range_m: f32,
+    /// Chance of missing a fully visible object within the clear range. Default 0.03.
+    pub miss_base: f32,
+    /// Added miss chance per metre beyond the clear range. Default 0.05.
+    pub miss_per_m: f32,
+    /// Added miss chance for an object that is not visible at all (scaled by the hidden share).
+    /// Default 0.4.
+    pub miss_occlusion: f32,
+    /// Chance of a wrong caption for a fully visible object within the clear range. Default 0.05.
+    pub caption_error_base: f32,
+    /// Added caption-error chance per metre beyond the clear range. Default 0.06.
+    pub caption_error_per_m: f32,
+    /// Added caption-error chance scaled by the hidden share. Default 0.3.
+    pub caption_error_occlusion: f32,
+    /// Of caption errors, the share that names a wrong colour… Default 0.5.
+    pub error_colour_share: f32,
+    /// …a synonym (the rest name a confusable category). Default 0.3.
+    pub error_synonym_share: f32,
+    /// Chance per frame of one false positive on walls or floor. Default 0.05.
+    pub false_positive_rate: f32,
+}
+
+impl Default for PerceptionConfig {
+    fn default() -> Self {
+        Self {
+            perfect: false,
+            seed: 0,
+            min_pixels: 30,
+            max_mask_fraction: 0.5,
+            clear_range_m: 1.5,
+            miss_base: 0.03,
+            miss_per_m: 0.05,
+            miss_occlusion: 0.4,
+            caption_error_base: 0.05,
+            caption_error_per_m: 0.06,
+            caption_error_occlusion: 0.3,
+            error_colour_share: 0.5,
+            error_synonym_share: 0.3,
+            false_positive_rate: 0.05,
+        }
+    }
 }
 
 /// Parameters of procedurally generated houses.

@@ -8,7 +8,10 @@
 //!
 //! This crate knows nothing of navigation.
 
+mod detection;
 mod map;
+
+pub use detection::Detection;
 
 pub use map::{
     CaptionCount, InstanceMap, MAP_FORMAT, MAP_VERSION, MapError, MapObject, Structure,

@@ -71,6 +71,64 @@ pub fn captions(object: &SceneObject) -> Vec<(String, u32)> {
     vec![(full, 2), (noun, 1)]
 }
 
+/// Other words a captioner may use for an object category (as words, e.g. "counter top").
+pub fn synonyms(noun: &str) -> &'static [&'static str] {
+    match noun {
+        "mug" => &["cup", "coffee mug"],
+        "cup" => &["mug", "glass"],
+        "sofa" => &["couch"],
+        "television" => &["tv", "monitor"],
+        "counter top" => &["kitchen counter", "countertop"],
+        "dining table" => &["table"],
+        "coffee table" => &["low table"],
+        "side table" => &["night stand", "end table"],
+        "tv stand" => &["tv cabinet", "media console"],
+        "cell phone" => &["phone", "smartphone"],
+        "remote control" => &["remote"],
+        "laptop" => &["notebook computer"],
+        "book" => &["novel", "hardcover book"],
+        "bowl" => &["dish"],
+        "plate" => &["dish"],
+        "pillow" => &["cushion"],
+        "garbage can" => &["trash can", "bin"],
+        "alarm clock" => &["clock"],
+        "fridge" => &["refrigerator"],
+        "house plant" => &["potted plant"],
+        "spray bottle" => &["bottle"],
+        "wine bottle" => &["bottle"],
+        "desk lamp" => &["lamp"],
+        "floor lamp" => &["lamp"],
+        "arm chair" => &["armchair"],
+        "dresser" => &["chest of drawers"],
+        _ => &[],
+    }
+}
+
+/// Categories a captioner confuses an object category with.
+pub fn confusables(noun: &str) -> &'static [&'static str] {
+    match noun {
+        "mug" | "cup" => &["bowl", "vase", "cup", "mug"],
+        "bowl" => &["plate", "cup"],
+        "plate" => &["bowl", "tray"],
+        "book" => &["box", "notebook", "laptop"],
+        "laptop" => &["book", "tablet"],
+        "cell phone" => &["remote control", "credit card"],
+        "remote control" => &["cell phone"],
+        "vase" => &["bottle", "cup"],
+        "candle" => &["cup", "vase"],
+        "apple" => &["tomato", "ball"],
+        "tomato" => &["apple"],
+        "pillow" => &["teddy bear", "blanket"],
+        "statue" => &["vase"],
+        "alarm clock" => &["box"],
+        "dining table" | "coffee table" | "side table" | "desk" => {
+            &["desk", "table", "counter top"]
+        }
+        "chair" | "arm chair" | "stool" => &["chair", "stool", "sofa"],
+        _ => &[],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

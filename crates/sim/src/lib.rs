@@ -12,6 +12,7 @@ mod error;
 pub mod generate;
 mod gt_map;
 mod nav_grid;
+pub mod perception;
 pub mod priors;
 pub mod procthor;
 pub mod render;
@@ -21,6 +22,7 @@ pub use error::SceneError;
 pub use generate::{GenerateError, HouseGenerator};
 pub use gt_map::GtMapBuilder;
 pub use nav_grid::NavGrid;
+pub use perception::Perception;
 pub use priors::HousePriors;
 pub use render::{Frame, Renderer, camera_pose};
 pub use scene::{

@@ -1,68 +1,12 @@
 //! The ray-casting camera against geometry it can be checked on.
 
+mod common;
+
+use common::scene;
 use glam::{Vec2, Vec3};
-use oon_geom::{Obb, PinholeIntrinsics};
+use oon_geom::PinholeIntrinsics;
 use oon_sim::render::NO_INSTANCE;
-use oon_sim::{Opening, Renderer, Room, Scene, SceneObject, Wall, camera_pose};
-
-fn object(id: &str, center: Vec3, size: Vec3) -> SceneObject {
-    SceneObject {
-        id: id.to_owned(),
-        object_type: "Box".to_owned(),
-        asset_id: None,
-        bbox: Obb::upright(center, size, 0.0),
-        parent: None,
-        room: Some("r".to_owned()),
-        pickupable: false,
-        color_rgb: Some([0.8, 0.1, 0.1]),
-        materials: Vec::new(),
-        openness: None,
-    }
-}
-
-/// A 6 × 6 m room, a 1 m cube at (4, 3), a taller box hidden behind it, a door in the east
-/// wall.
-fn scene() -> Scene {
-    let mut s = Scene::empty("render-test");
-    let c = [
-        Vec2::new(0.0, 0.0),
-        Vec2::new(6.0, 0.0),
-        Vec2::new(6.0, 6.0),
-        Vec2::new(0.0, 6.0),
-    ];
-    s.rooms.push(Room {
-        id: "r".into(),
-        room_type: "LivingRoom".into(),
-        floor_polygon: c.to_vec(),
-    });
-    for i in 0..4 {
-        s.walls.push(Wall {
-            id: format!("w{i}"),
-            room: Some("r".into()),
-            start: c[i],
-            end: c[(i + 1) % 4],
-            height_m: 2.5,
-        });
-    }
-    s.doors.push(Opening {
-        id: "d".into(),
-        asset_id: None,
-        rooms: ["r".into(), "r".into()],
-        wall: "w1".into(),
-        start: Vec2::new(6.0, 0.5),
-        end: Vec2::new(6.0, 1.5),
-        bottom_m: 0.0,
-        top_m: 2.1,
-    });
-    s.objects
-        .push(object("cube", Vec3::new(4.0, 3.0, 0.5), Vec3::ONE));
-    s.objects.push(object(
-        "hidden",
-        Vec3::new(5.5, 3.0, 0.4),
-        Vec3::new(0.4, 0.4, 0.8),
-    ));
-    s
-}
+use oon_sim::{Renderer, camera_pose};
 
 #[test]
 fn depth_at_a_known_box_is_the_distance_along_the_axis() {

@@ -1,0 +1,20 @@
+//! Per-frame detections: what a segmenter + captioner reports for one RGB-D frame.
+
+use serde::{Deserialize, Serialize};
+
+/// One detected instance in one frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Detection {
+    /// The mask: row-major indices of the pixels that belong to it, ascending.
+    pub mask: Vec<u32>,
+    /// Captions, most likely first.
+    pub captions: Vec<String>,
+    /// The detector's confidence in [0, 1].
+    pub confidence: f32,
+    /// Mean depth of the mask's valid pixels, metres.
+    pub mean_depth_m: f32,
+    /// The ground-truth object it shows, for simulated detections only (`None` for a false
+    /// positive or real data). For evaluation: the method never reads it.
+    #[serde(default)]
+    pub source_id: Option<String>,
+}
