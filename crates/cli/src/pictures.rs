@@ -3,8 +3,10 @@
 use std::path::Path;
 
 use anyhow::Context;
+use glam::Vec2;
 use image::{Rgb, RgbImage};
-use oon_sim::Frame;
+use oon_geom::grid::CellState;
+use oon_sim::{Frame, NavGrid, Scene};
 
 /// Writes the frame's colour image and its depth (near bright, far dark, no reading black)
 /// side by side, atomically.
@@ -22,6 +24,116 @@ pub fn save_rgb_depth(frame: &Frame, depth_max_m: f32, out: &Path) -> anyhow::Re
                 0
             };
             img.put_pixel(w + u, v, Rgb([g, g, g]));
+        }
+    }
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .context("cannot encode PNG")?;
+    oon_config::files::write_atomic(out, &bytes)
+        .with_context(|| format!("cannot write {}", out.display()))
+}
+
+/// Room fill colours by type.
+fn room_colour(room_type: &str) -> [u8; 3] {
+    match room_type {
+        "Kitchen" => [252, 236, 196],
+        "LivingRoom" => [214, 234, 248],
+        "Bedroom" => [226, 239, 218],
+        "Bathroom" => [236, 222, 243],
+        _ => [235, 235, 235],
+    }
+}
+
+/// A top-down picture of a scene at `px_per_m`: rooms coloured by type, the navigable area
+/// tinted, furniture as dark boxes, small objects in their own colours, walls black, doors
+/// as gaps. Written atomically as PNG.
+pub fn save_top_down(
+    scene: &Scene,
+    nav: &NavGrid,
+    px_per_m: f32,
+    out: &Path,
+) -> anyhow::Result<()> {
+    let (lo, hi) = scene.floor_bounds().context("the scene has no rooms")?;
+    let margin = 0.3;
+    let (lo, hi) = (lo - Vec2::splat(margin), hi + Vec2::splat(margin));
+    let size = (hi - lo) * px_per_m;
+    let (w, h) = (size.x.ceil().max(1.0) as u32, size.y.ceil().max(1.0) as u32);
+    // Pixel centre → world point; image rows grow downwards, world y upwards.
+    let world = |u: u32, v: u32| {
+        Vec2::new(
+            lo.x + (u as f32 + 0.5) / px_per_m,
+            hi.y - (v as f32 + 0.5) / px_per_m,
+        )
+    };
+    let mut img = RgbImage::from_pixel(w, h, Rgb([255, 255, 255]));
+    for v in 0..h {
+        for u in 0..w {
+            let p = world(u, v);
+            let mut c = match scene
+                .rooms
+                .iter()
+                .find(|r| oon_geom::polygon::contains(&r.floor_polygon, p))
+            {
+                Some(r) => room_colour(&r.room_type),
+                None => continue,
+            };
+            if nav
+                .grid
+                .cell_at(p)
+                .is_some_and(|cell| nav.grid.get(cell) == CellState::Free)
+            {
+                c = [
+                    c[0].saturating_sub(18),
+                    c[1].saturating_sub(8),
+                    c[2].saturating_sub(18),
+                ];
+            }
+            for o in &scene.objects {
+                if oon_geom::polygon::contains(&o.bbox.footprint(), p) {
+                    c = if o.parent.is_some() {
+                        o.color_rgb.map_or([200, 40, 40], |rgb| {
+                            rgb.map(|x| (x.clamp(0.0, 1.0) * 255.0) as u8)
+                        })
+                    } else {
+                        [120, 100, 85]
+                    };
+                }
+            }
+            img.put_pixel(u, v, Rgb(c));
+        }
+    }
+    // Walls (door holes left open), drawn as 2-pixel lines.
+    let wall_px = |p: Vec2| -> Option<(u32, u32)> {
+        let q = (p - lo) * px_per_m;
+        let (u, v) = (q.x.floor() as i64, (size.y - q.y).floor() as i64);
+        (u >= 0 && v >= 0 && u < i64::from(w) && v < i64::from(h)).then_some((u as u32, v as u32))
+    };
+    for wall in &scene.walls {
+        let len = wall.start.distance(wall.end);
+        let steps = (len * px_per_m * 2.0).ceil() as usize;
+        for k in 0..=steps {
+            let t = k as f32 / steps.max(1) as f32;
+            let p = wall.start + (wall.end - wall.start) * t;
+            let in_door = scene.doors.iter().any(|d| {
+                let ab = d.end - d.start;
+                let s = ((p - d.start).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+                p.distance(d.start + ab * s) < 0.5 / px_per_m + 0.01 && s > 0.0 && s < 1.0
+            });
+            if in_door {
+                continue;
+            }
+            if let Some((u, v)) = wall_px(p) {
+                img.put_pixel(u, v, Rgb([30, 30, 30]));
+                if u + 1 < w {
+                    img.put_pixel(u + 1, v, Rgb([30, 30, 30]));
+                }
+                if v + 1 < h {
+                    img.put_pixel(u, v + 1, Rgb([30, 30, 30]));
+                }
+            }
         }
     }
     let mut bytes = Vec::new();

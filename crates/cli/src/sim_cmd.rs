@@ -24,6 +24,21 @@ pub enum SimCommand {
         #[arg(long, short)]
         out: PathBuf,
     },
+    /// Draw a scene from above: rooms by type, navigable area, furniture, small objects,
+    /// walls and doors (PNG).
+    ///
+    /// Example: openobject-nav sim map --scene house.json --out top.png
+    Map {
+        /// The scene file.
+        #[arg(long)]
+        scene: PathBuf,
+        /// Pixels per metre.
+        #[arg(long, default_value_t = 40.0)]
+        scale: f32,
+        /// Where to write the PNG.
+        #[arg(long, short)]
+        out: PathBuf,
+    },
     /// Render what the robot's camera sees from a pose: RGB and depth side by side (PNG).
     ///
     /// Example: openobject-nav sim view --scene house.json --x 9.0 --y 3.0 --yaw 90 --out view.png
@@ -72,6 +87,19 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
                     carried,
                     out.display()
                 );
+            }
+            Ok(())
+        }
+        SimCommand::Map { scene, scale, out } => {
+            let scene = oon_sim::Scene::load(&scene)?;
+            let nav = oon_sim::NavGrid::from_scene(
+                &scene,
+                ctx.config.grid.cell_m,
+                ctx.config.robot.radius_m,
+            );
+            crate::pictures::save_top_down(&scene, &nav, scale.clamp(5.0, 200.0), &out)?;
+            if !ctx.quiet {
+                println!("top-down map of {} -> {}", scene.name, out.display());
             }
             Ok(())
         }

@@ -316,6 +316,14 @@ fn sim_generate_is_deterministic_and_view_writes_a_picture() {
     assert!(o.status.success(), "{}", stderr(&o));
     let bytes = std::fs::read(&png).expect("png written");
     assert_eq!(&bytes[1..4], b"PNG");
+    let top = dir.path().join("top.png");
+    let o = run(bin()
+        .args(["sim", "map", "--scene"])
+        .arg(&a)
+        .arg("--out")
+        .arg(&top));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(&std::fs::read(&top).expect("png written")[1..4], b"PNG");
 
     // A bad scene file: a clear error naming it, and no picture.
     let bad = dir.path().join("bad.json");
