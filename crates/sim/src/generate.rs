@@ -52,9 +52,9 @@ pub enum GenerateError {
 
 /// An axis-aligned rectangle on the floor.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Rect {
-    min: Vec2,
-    max: Vec2,
+pub(crate) struct Rect {
+    pub(crate) min: Vec2,
+    pub(crate) max: Vec2,
 }
 
 impl Rect {
@@ -564,48 +564,55 @@ impl<'a> HouseGenerator<'a> {
             .collect();
         let asset = (*assets.choose(rng)?).clone();
         let info = self.priors.assets.get(&asset)?.clone();
-        let top = carrier.bbox.aabb();
-        let half = Vec2::new(info.size.x, info.size.y) * 0.5;
-        let (lo, hi) = (
-            top.min.truncate() + half + 0.03,
-            top.max.truncate() - half - 0.03,
-        );
-        if lo.cmpgt(hi).any() {
-            return None;
-        }
-        for _ in 0..12 {
-            let p = Vec2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y));
-            let fp = Rect {
-                min: p - half,
-                max: p + half,
-            };
-            if taken.iter().any(|r| r.overlaps(&fp, 0.02)) {
-                continue;
-            }
-            taken.push(fp);
-            let (_, colour) = COLOURS.choose(rng)?;
-            return Some(SceneObject {
-                id: format!(
-                    "{t}|surface|{}|{serial}",
-                    carrier.id.split('|').nth(1).unwrap_or("0")
-                ),
-                object_type: t.to_owned(),
-                asset_id: Some(asset),
-                bbox: Obb::upright(
-                    p.extend(top.max.z + info.size.z / 2.0 + 0.002),
-                    info.size,
-                    0.0,
-                ),
-                parent: Some(carrier.id.clone()),
-                room: carrier.room.clone(),
-                pickupable: true,
-                color_rgb: Some(*colour),
-                materials: info.materials.clone(),
-                openness: None,
-            });
-        }
-        None
+        let (center, fp) = spot_on_top(&carrier.bbox, info.size, taken, rng)?;
+        taken.push(fp);
+        let (_, colour) = COLOURS.choose(rng)?;
+        Some(SceneObject {
+            id: format!(
+                "{t}|surface|{}|{serial}",
+                carrier.id.split('|').nth(1).unwrap_or("0")
+            ),
+            object_type: t.to_owned(),
+            asset_id: Some(asset),
+            bbox: Obb::upright(center, info.size, 0.0),
+            parent: Some(carrier.id.clone()),
+            room: carrier.room.clone(),
+            pickupable: true,
+            color_rgb: Some(*colour),
+            materials: info.materials.clone(),
+            openness: None,
+        })
     }
+}
+
+/// A free spot for an object of `size` on the top of `carrier`, clear of `taken` footprints
+/// (2 cm apart, 3 cm from the edge): the object's centre and footprint.
+pub(crate) fn spot_on_top(
+    carrier: &Obb,
+    size: Vec3,
+    taken: &[Rect],
+    rng: &mut ChaCha8Rng,
+) -> Option<(Vec3, Rect)> {
+    let top = carrier.aabb();
+    let half = Vec2::new(size.x, size.y) * 0.5;
+    let (lo, hi) = (
+        top.min.truncate() + half + 0.03,
+        top.max.truncate() - half - 0.03,
+    );
+    if lo.cmpgt(hi).any() {
+        return None;
+    }
+    for _ in 0..12 {
+        let p = Vec2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y));
+        let fp = Rect {
+            min: p - half,
+            max: p + half,
+        };
+        if !taken.iter().any(|r| r.overlaps(&fp, 0.02)) {
+            return Some((p.extend(top.max.z + size.z / 2.0 + 0.002), fp));
+        }
+    }
+    None
 }
 
 /// The room program: types and target areas.

@@ -8,6 +8,7 @@
 //! This crate knows nothing of the method's internals.
 
 pub mod attributes;
+pub mod dynamics;
 mod error;
 pub mod generate;
 mod gt_map;
@@ -18,6 +19,7 @@ pub mod procthor;
 pub mod render;
 mod scene;
 
+pub use dynamics::{Change, Dynamics, MovePolicy};
 pub use error::SceneError;
 pub use generate::{GenerateError, HouseGenerator};
 pub use gt_map::GtMapBuilder;

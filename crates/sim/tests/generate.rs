@@ -197,3 +197,65 @@ fn same_seed_same_house_bit_for_bit() {
     assert_ne!(house(42, Some(7)), house(43, Some(7)));
     assert_eq!(Scene::load(&a).expect("loads"), house(42, Some(7)));
 }
+
+#[test]
+fn items_move_to_other_carriers_and_rest_on_them() {
+    use oon_sim::{Dynamics, MovePolicy};
+    for policy in [MovePolicy::Uniform, MovePolicy::Prior] {
+        let mut s = house(5, Some(6));
+        let before = s.clone();
+        let dynamics = Dynamics::new(priors());
+        let log = dynamics.move_items(&mut s, 4, policy, &mut Dynamics::rng(5, 0));
+        assert!(!log.is_empty() && log.len() <= 4, "{log:?}");
+        for c in &log {
+            assert_ne!(c.from, c.to, "{c:?}");
+            let o = s.object(&c.object_id).expect("still there");
+            let p = s
+                .object(o.parent.as_deref().expect("carried"))
+                .expect("carrier");
+            assert!((o.bbox.z_interval().0 - p.bbox.z_interval().1).abs() < 0.01);
+            assert!(polygon::contains(
+                &p.bbox.footprint(),
+                o.bbox.center.truncate()
+            ));
+            for other in s
+                .objects
+                .iter()
+                .filter(|x| x.parent == o.parent && x.id != o.id)
+            {
+                let inter = polygon::clip_convex(&o.bbox.footprint(), &other.bbox.footprint());
+                assert!(
+                    polygon::area(&inter) < 1e-5,
+                    "{} lands on {}",
+                    o.id,
+                    other.id
+                );
+            }
+        }
+        // Everything else stayed put; the same seed moves the same way.
+        let moved: BTreeSet<&str> = log.iter().map(|c| c.object_id.as_str()).collect();
+        for (a, b) in before.objects.iter().zip(&s.objects) {
+            if !moved.contains(a.id.as_str()) {
+                assert_eq!(a, b);
+            }
+        }
+        let mut again = before.clone();
+        assert_eq!(
+            dynamics.move_items(&mut again, 4, policy, &mut Dynamics::rng(5, 0)),
+            log
+        );
+        assert_eq!(again, s);
+
+        let gone = log[0].object_id.clone();
+        let removed = dynamics.remove_item(&mut s, &gone).expect("removes");
+        assert!(s.object(&gone).is_none() && removed.to.is_none());
+        let mut back = before.object(&gone).expect("was there").clone();
+        back.id = format!("{gone}|new");
+        let added = dynamics
+            .add_item(&mut s, back, &mut Dynamics::rng(5, 1))
+            .expect("adds");
+        assert!(added.to.is_some());
+        s.validate(std::path::Path::new("moved"))
+            .expect("still a valid scene");
+    }
+}
