@@ -11,13 +11,13 @@ use oon_sim::{Frame, NavGrid, Scene};
 /// Writes the frame's colour image and its depth (near bright, far dark, no reading black)
 /// side by side, atomically.
 pub fn save_rgb_depth(frame: &Frame, depth_max_m: f32, out: &Path) -> anyhow::Result<()> {
-    let (w, h) = (frame.intrinsics.width, frame.intrinsics.height);
+    let (w, h) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
     let mut img = RgbImage::new(2 * w, h);
     for v in 0..h {
         for u in 0..w {
             let i = (v * w + u) as usize;
-            img.put_pixel(u, v, Rgb(frame.rgb[i]));
-            let d = frame.depth_m[i];
+            img.put_pixel(u, v, Rgb(frame.rgbd.rgb[i]));
+            let d = frame.rgbd.depth_m[i];
             let g = if d > 0.0 {
                 (255.0 * (1.0 - (d / depth_max_m).clamp(0.0, 1.0) * 0.85)) as u8
             } else {

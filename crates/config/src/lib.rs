@@ -242,6 +242,14 @@ pub struct RobotConfig {
     pub depth_min_m: f32,
     /// Farthest valid depth, metres. Default 5.0.
     pub depth_max_m: f32,
+    /// The robot takes an observation every this many metres while moving. Default 0.25.
+    pub observe_every_m: f32,
+    /// Speed along paths, m/s (for the time stamps of observations). Default 0.5.
+    pub speed_mps: f32,
+    /// Width of the camera image in pixels. Default 320.
+    pub image_width: u32,
+    /// Height of the camera image in pixels. Default 240.
+    pub image_height: u32,
 }
 
 impl Default for RobotConfig {
@@ -252,6 +260,10 @@ impl Default for RobotConfig {
             hfov_deg: 79.0,
             depth_min_m: 0.1,
             depth_max_m: 5.0,
+            observe_every_m: 0.25,
+            speed_mps: 0.5,
+            image_width: 320,
+            image_height: 240,
         }
     }
 }
@@ -464,6 +476,8 @@ impl Config {
             ("robot.radius_m", self.robot.radius_m),
             ("robot.camera_height_m", self.robot.camera_height_m),
             ("robot.depth_max_m", self.robot.depth_max_m),
+            ("robot.observe_every_m", self.robot.observe_every_m),
+            ("robot.speed_mps", self.robot.speed_mps),
             ("grid.cell_m", self.grid.cell_m),
         ];
         for (field, v) in positive {
@@ -524,6 +538,12 @@ impl Config {
         }
         if self.gt_map.max_points_per_object < 8 {
             return Err(bad("gt_map.max_points_per_object", "must be at least 8"));
+        }
+        if self.robot.image_width == 0 || self.robot.image_height == 0 {
+            return Err(bad(
+                "robot.image_width",
+                "the image needs at least one pixel",
+            ));
         }
         if self.embed.batch_size == 0 {
             return Err(bad("embed.batch_size", "must be at least 1"));

@@ -18,3 +18,18 @@ pub struct Detection {
     #[serde(default)]
     pub source_id: Option<String>,
 }
+
+/// One RGB-D frame with its pose: what a camera gives the mapping pipeline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RgbdFrame {
+    /// The camera.
+    pub intrinsics: oon_geom::PinholeIntrinsics,
+    /// Where the camera was (OpenCV camera frame).
+    pub world_from_camera: oon_geom::Pose,
+    /// Colour, row-major, sRGB.
+    pub rgb: Vec<[u8; 3]>,
+    /// Depth along the optical axis, metres; 0 (or NaN) where there is no reading.
+    pub depth_m: Vec<f32>,
+    /// When it was taken, seconds since the start.
+    pub time_s: f64,
+}

@@ -11,7 +11,7 @@
 mod detection;
 mod map;
 
-pub use detection::Detection;
+pub use detection::{Detection, RgbdFrame};
 
 pub use map::{
     CaptionCount, InstanceMap, MAP_FORMAT, MAP_VERSION, MapError, MapObject, Structure,

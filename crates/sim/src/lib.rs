@@ -17,6 +17,7 @@ pub mod perception;
 pub mod priors;
 pub mod procthor;
 pub mod render;
+mod robot;
 mod scene;
 
 pub use dynamics::{Change, Dynamics, MovePolicy};
@@ -27,6 +28,7 @@ pub use nav_grid::NavGrid;
 pub use perception::Perception;
 pub use priors::HousePriors;
 pub use render::{Frame, Renderer, camera_pose};
+pub use robot::{SimRobot, SimRobotError};
 pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,
 };

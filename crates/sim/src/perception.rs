@@ -70,7 +70,7 @@ impl Perception {
             }
             let depths: Vec<f32> = mask
                 .iter()
-                .map(|&i| frame.depth_m[i as usize])
+                .map(|&i| frame.rgbd.depth_m[i as usize])
                 .filter(|d| *d > 0.0)
                 .collect();
             if depths.is_empty() {
@@ -176,10 +176,11 @@ impl Perception {
 
 /// The share of an object's whole silhouette (its box projected at its pose) that is visible.
 fn visible_share(frame: &Frame, o: &crate::SceneObject, visible_pixels: usize) -> f32 {
-    let camera_from_world = frame.world_from_camera.inverse();
+    let camera_from_world = frame.rgbd.world_from_camera.inverse();
     let mut corners = Vec::with_capacity(8);
     for p in o.bbox.corners() {
         match frame
+            .rgbd
             .intrinsics
             .project(camera_from_world.transform_point(p))
         {
@@ -190,8 +191,8 @@ fn visible_share(frame: &Frame, o: &crate::SceneObject, visible_pixels: usize) -
     let hull = polygon::convex_hull(&corners);
     // Only the part of the silhouette inside the image can be seen at all.
     let (w, h) = (
-        frame.intrinsics.width as f32,
-        frame.intrinsics.height as f32,
+        frame.rgbd.intrinsics.width as f32,
+        frame.rgbd.intrinsics.height as f32,
     );
     let image = [
         Vec2::ZERO,
@@ -209,11 +210,11 @@ fn visible_share(frame: &Frame, o: &crate::SceneObject, visible_pixels: usize) -
 /// A detection on a patch of wall or floor.
 fn false_positive(frame: &Frame, rng: &mut ChaCha8Rng, min_pixels: usize) -> Option<Detection> {
     let (w, h) = (
-        frame.intrinsics.width as i64,
-        frame.intrinsics.height as i64,
+        frame.rgbd.intrinsics.width as i64,
+        frame.rgbd.intrinsics.height as i64,
     );
     let i = rng.random_range(0..frame.instance.len());
-    if frame.instance[i] != NO_INSTANCE || frame.depth_m[i] <= 0.0 {
+    if frame.instance[i] != NO_INSTANCE || frame.rgbd.depth_m[i] <= 0.0 {
         return None;
     }
     let (u0, v0) = ((i as i64) % w, (i as i64) / w);
@@ -222,7 +223,7 @@ fn false_positive(frame: &Frame, rng: &mut ChaCha8Rng, min_pixels: usize) -> Opt
     for v in (v0 - half).max(0)..(v0 + half).min(h) {
         for u in (u0 - half).max(0)..(u0 + half).min(w) {
             let j = (v * w + u) as usize;
-            if frame.instance[j] == NO_INSTANCE && frame.depth_m[j] > 0.0 {
+            if frame.instance[j] == NO_INSTANCE && frame.rgbd.depth_m[j] > 0.0 {
                 mask.push(j as u32);
             }
         }
@@ -230,7 +231,11 @@ fn false_positive(frame: &Frame, rng: &mut ChaCha8Rng, min_pixels: usize) -> Opt
     if mask.len() < min_pixels {
         return None;
     }
-    let depth = mask.iter().map(|&j| frame.depth_m[j as usize]).sum::<f32>() / mask.len() as f32;
+    let depth = mask
+        .iter()
+        .map(|&j| frame.rgbd.depth_m[j as usize])
+        .sum::<f32>()
+        / mask.len() as f32;
     let noun = FALSE_POSITIVE_NOUNS.choose(rng).copied().unwrap_or("box");
     let colour = COLOURS.choose(rng).map(|c| c.0).unwrap_or("gray");
     Some(Detection {

@@ -9,24 +9,20 @@
 use glam::{Mat3, Vec2, Vec3};
 use oon_geom::grid::CellState;
 use oon_geom::{Obb, OccupancyGrid, PinholeIntrinsics, Pose};
+use oon_mapping::RgbdFrame;
 
 use crate::Scene;
 
 /// What a pixel sees when no object is hit.
 pub const NO_INSTANCE: u32 = 0;
 
-/// One rendered frame.
+/// One rendered frame: the RGB-D frame a camera would give, and the ground-truth instance
+/// ids only a simulator knows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
-    /// The camera.
-    pub intrinsics: PinholeIntrinsics,
-    /// Where the camera was.
-    pub world_from_camera: Pose,
-    /// Colour, row-major, sRGB.
-    pub rgb: Vec<[u8; 3]>,
-    /// Depth along the optical axis, metres; 0 where nothing is in range (as a depth sensor
-    /// reports no reading).
-    pub depth_m: Vec<f32>,
+    /// Colour, depth (metres along the optical axis; 0 where nothing is in range, as a depth
+    /// sensor reports no reading), camera and pose.
+    pub rgbd: RgbdFrame,
     /// 1 + the index of the scene object seen at each pixel; [`NO_INSTANCE`] for walls,
     /// floor, ceiling and nothing.
     pub instance: Vec<u32>,
@@ -132,10 +128,13 @@ impl Renderer {
     pub fn forward(&self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
         let n = intrinsics.pixel_count();
         let mut frame = Frame {
-            intrinsics: *intrinsics,
-            world_from_camera: *world_from_camera,
-            rgb: vec![[0, 0, 0]; n],
-            depth_m: vec![0.0; n],
+            rgbd: RgbdFrame {
+                intrinsics: *intrinsics,
+                world_from_camera: *world_from_camera,
+                rgb: vec![[0, 0, 0]; n],
+                depth_m: vec![0.0; n],
+                time_s: 0.0,
+            },
             instance: vec![NO_INSTANCE; n],
         };
         let origin = world_from_camera.translation;
@@ -147,10 +146,10 @@ impl Renderer {
                 // Unnormalised: its z in the camera frame is 1, so the hit parameter is the depth.
                 let dir = rot * intrinsics.pixel_ray(u as f32, v as f32);
                 let (t, colour, instance) = self.cast(origin, dir, &mut stack);
-                frame.rgb[i] = to_srgb(colour);
+                frame.rgbd.rgb[i] = to_srgb(colour);
                 frame.instance[i] = instance;
                 if t.is_finite() && t >= self.depth_range.0 && t <= self.depth_range.1 {
-                    frame.depth_m[i] = t;
+                    frame.rgbd.depth_m[i] = t;
                 }
             }
         }

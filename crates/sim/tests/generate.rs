@@ -4,6 +4,7 @@
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::sync::OnceLock;
 
+use glam::Vec2;
 use oon_config::{AssetHome, Config};
 use oon_geom::polygon;
 use oon_sim::attributes::colour_name;
@@ -258,4 +259,91 @@ fn items_move_to_other_carriers_and_rest_on_them() {
         s.validate(std::path::Path::new("moved"))
             .expect("still a valid scene");
     }
+}
+
+#[test]
+fn the_simulated_robot_walks_planned_paths_and_sees_things() {
+    use oon_nav::{Robot, RobotPose};
+    let cfg = Config::default();
+    let s = house(3, Some(5));
+    let nav = NavGrid::from_scene(&s, cfg.grid.cell_m, cfg.robot.radius_m);
+    let d = &s.doors[0];
+    let start = nav.grid.cell_center(
+        nav.nearest_free((d.start + d.end) * 0.5, 0.5)
+            .expect("free"),
+    );
+    let field = nav.field_from(start).expect("field");
+    let target = s
+        .objects
+        .iter()
+        .rfind(|o| o.parent.is_none())
+        .expect("furniture");
+    let goal = nav
+        .reach_cell(&target.bbox, 1.0, &field)
+        .expect("reachable");
+    let path = oon_geom::plan::astar(&nav.grid, nav.nearest_free(start, 0.1).expect("free"), goal)
+        .expect("path");
+    let waypoints = path.points_in_world(&nav.grid);
+    let mut robot = oon_sim::SimRobot::new(
+        &s,
+        &nav,
+        &cfg.robot,
+        &cfg.perception,
+        RobotPose {
+            position_in_world: start,
+            yaw: 0.0,
+        },
+    )
+    .expect("starts on free floor");
+    let t = robot.move_along(&waypoints).expect("moves");
+    assert!(t.reached);
+    assert!(
+        (f64::from(t.distance_m) - path.length_m).abs() < 0.05,
+        "{} vs {}",
+        t.distance_m,
+        path.length_m
+    );
+    let expected = (t.distance_m / cfg.robot.observe_every_m).floor() as usize;
+    assert!(
+        t.observations.len().abs_diff(expected) <= 1,
+        "{} observations over {} m",
+        t.observations.len(),
+        t.distance_m
+    );
+    assert!(
+        robot
+            .pose()
+            .position_in_world
+            .distance(*waypoints.last().expect("end"))
+            < 1e-3
+    );
+    let around = robot.look_around(8).expect("looks");
+    assert_eq!(around.len(), 8);
+    let seen: BTreeSet<&str> = around
+        .iter()
+        .flat_map(|o| o.detections.iter().filter_map(|d| d.source_id.as_deref()))
+        .collect();
+    assert!(!seen.is_empty(), "a look-around sees something");
+    assert!(
+        around
+            .windows(2)
+            .all(|w| w[0].frame.time_s <= w[1].frame.time_s)
+    );
+    // A path into a wall stops short, and the start must be free floor.
+    let into_wall = [start + Vec2::new(0.0, 50.0)];
+    let stopped = robot.move_along(&into_wall).expect("moves");
+    assert!(!stopped.reached);
+    assert!(
+        oon_sim::SimRobot::new(
+            &s,
+            &nav,
+            &cfg.robot,
+            &cfg.perception,
+            RobotPose {
+                position_in_world: Vec2::new(-5.0, -5.0),
+                yaw: 0.0
+            }
+        )
+        .is_err()
+    );
 }

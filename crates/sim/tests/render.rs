@@ -18,9 +18,9 @@ fn depth_at_a_known_box_is_the_distance_along_the_axis() {
     let f = r.forward(&k, &pose);
     let centre = (60 * 161 + 80) as usize;
     assert!(
-        (f.depth_m[centre] - 2.5).abs() < 1e-4,
+        (f.rgbd.depth_m[centre] - 2.5).abs() < 1e-4,
         "{}",
-        f.depth_m[centre]
+        f.rgbd.depth_m[centre]
     );
     assert_eq!(f.instance[centre], 1, "the cube (object 0) is seen");
     // The box behind the cube is occluded everywhere.
@@ -32,7 +32,7 @@ fn depth_at_a_known_box_is_the_distance_along_the_axis() {
     for (i, &inst) in f.instance.iter().enumerate() {
         if inst == 1 {
             let (u, v) = ((i % 161) as f32, (i / 161) as f32);
-            let p = pose.transform_point(k.unproject(u, v, f.depth_m[i]));
+            let p = pose.transform_point(k.unproject(u, v, f.rgbd.depth_m[i]));
             let local = (p - Vec3::new(4.0, 3.0, 0.5)).abs();
             assert!(
                 local.max_element() < 0.5 + 1e-3 && (local - 0.5).abs().min_element() < 1e-3,
@@ -52,18 +52,18 @@ fn walls_block_and_doors_open() {
     let at_door = r.forward(&k, &camera_pose(Vec2::new(1.0, 1.0), 0.0, 1.0));
     let centre = (30 * 81 + 40) as usize;
     assert_eq!(
-        at_door.depth_m[centre], 0.0,
+        at_door.rgbd.depth_m[centre], 0.0,
         "through the doorway: no reading"
     );
     let beside = r.forward(&k, &camera_pose(Vec2::new(1.0, 4.0), 0.0, 1.0));
     assert!(
-        (beside.depth_m[centre] - 4.98).abs() < 1e-3,
+        (beside.rgbd.depth_m[centre] - 4.98).abs() < 1e-3,
         "{}",
-        beside.depth_m[centre]
+        beside.rgbd.depth_m[centre]
     );
     assert_eq!(beside.instance[centre], NO_INSTANCE);
     // The floor is below the horizon: the bottom row sees the floor at depth h / tan(angle).
     let bottom = (60 * 81 + 40) as usize;
     let ray = k.pixel_ray(40.0, 60.0);
-    assert!((beside.depth_m[bottom] - 1.0 / ray.y).abs() < 1e-3);
+    assert!((beside.rgbd.depth_m[bottom] - 1.0 / ray.y).abs() < 1e-3);
 }

@@ -1,0 +1,166 @@
+//! The simulated robot: moves along paths on the navigable grid, renders and perceives.
+
+use glam::Vec2;
+use oon_config::{PerceptionConfig, RobotConfig};
+use oon_geom::PinholeIntrinsics;
+use oon_nav::{Observation, Robot, RobotPose, Traversal};
+
+use crate::render::camera_pose;
+use crate::{NavGrid, Perception, Renderer, Scene};
+
+/// Why the simulated robot cannot do what it was asked.
+#[derive(Debug, thiserror::Error)]
+pub enum SimRobotError {
+    /// The requested start is not a navigable place.
+    #[error("({x:.2}, {y:.2}) is not navigable for the robot")]
+    NotNavigable {
+        /// World x.
+        x: f32,
+        /// World y.
+        y: f32,
+    },
+}
+
+/// A simulated robot in a scene: [`Robot`] over the renderer, the perception model and the
+/// navigable grid. Frames are numbered in the order they are taken, which seeds their noise.
+pub struct SimRobot<'a> {
+    scene: &'a Scene,
+    nav: &'a NavGrid,
+    renderer: Renderer,
+    perception: Perception,
+    intrinsics: PinholeIntrinsics,
+    cfg: RobotConfig,
+    pose: RobotPose,
+    frames: u64,
+    time_s: f64,
+}
+
+impl<'a> SimRobot<'a> {
+    /// A robot standing at `start` in `scene`, with its camera and perception from the config.
+    pub fn new(
+        scene: &'a Scene,
+        nav: &'a NavGrid,
+        robot: &RobotConfig,
+        perception: &PerceptionConfig,
+        start: RobotPose,
+    ) -> Result<Self, SimRobotError> {
+        let cell = nav.grid.cell_at(start.position_in_world);
+        if !cell.is_some_and(|c| nav.grid.is_free(c)) {
+            return Err(SimRobotError::NotNavigable {
+                x: start.position_in_world.x,
+                y: start.position_in_world.y,
+            });
+        }
+        Ok(Self {
+            scene,
+            nav,
+            renderer: Renderer::new(scene, (robot.depth_min_m, robot.depth_max_m)),
+            perception: Perception::new(perception),
+            intrinsics: PinholeIntrinsics::from_hfov(
+                robot.image_width,
+                robot.image_height,
+                robot.hfov_deg,
+            ),
+            cfg: robot.clone(),
+            pose: start,
+            frames: 0,
+            time_s: 0.0,
+        })
+    }
+
+    /// Frames taken so far.
+    pub fn frames_taken(&self) -> u64 {
+        self.frames
+    }
+
+    fn free(&self, p: Vec2) -> bool {
+        self.nav
+            .grid
+            .cell_at(p)
+            .is_some_and(|c| self.nav.grid.is_free(c))
+    }
+
+    fn take(&mut self) -> Observation {
+        let pose = camera_pose(
+            self.pose.position_in_world,
+            self.pose.yaw,
+            self.cfg.camera_height_m,
+        );
+        let mut frame = self.renderer.forward(&self.intrinsics, &pose);
+        frame.rgbd.time_s = self.time_s;
+        let detections = self.perception.forward(self.scene, &frame, self.frames);
+        self.frames += 1;
+        Observation {
+            frame: frame.rgbd,
+            detections,
+        }
+    }
+}
+
+impl Robot for SimRobot<'_> {
+    type Error = std::convert::Infallible;
+
+    fn pose(&self) -> RobotPose {
+        self.pose
+    }
+
+    fn move_along(&mut self, path_in_world: &[Vec2]) -> Result<Traversal, Self::Error> {
+        let step = 0.05f32;
+        let mut observations = Vec::new();
+        let mut distance = 0.0f32;
+        let mut since_obs = 0.0f32;
+        for &target in path_in_world {
+            let mut here = self.pose.position_in_world;
+            let leg = target - here;
+            let len = leg.length();
+            if len < 1e-6 {
+                continue;
+            }
+            let dir = leg / len;
+            self.pose.yaw = dir.y.atan2(dir.x);
+            let mut done = 0.0;
+            while done < len {
+                let d = step.min(len - done);
+                let next = here + dir * d;
+                if !self.free(next) {
+                    return Ok(Traversal {
+                        observations,
+                        distance_m: distance,
+                        reached: false,
+                    });
+                }
+                here = next;
+                done += d;
+                distance += d;
+                since_obs += d;
+                self.pose.position_in_world = here;
+                self.time_s += f64::from(d / self.cfg.speed_mps);
+                if since_obs + 1e-6 >= self.cfg.observe_every_m {
+                    since_obs = 0.0;
+                    observations.push(self.take());
+                }
+            }
+        }
+        Ok(Traversal {
+            observations,
+            distance_m: distance,
+            reached: true,
+        })
+    }
+
+    fn observe(&mut self) -> Result<Observation, Self::Error> {
+        Ok(self.take())
+    }
+
+    fn look_around(&mut self, steps: usize) -> Result<Vec<Observation>, Self::Error> {
+        let start = self.pose.yaw;
+        let steps = steps.max(1);
+        let mut out = Vec::with_capacity(steps);
+        for k in 0..steps {
+            self.pose.yaw = start + std::f32::consts::TAU * k as f32 / steps as f32;
+            out.push(self.take());
+        }
+        self.pose.yaw = start;
+        Ok(out)
+    }
+}
