@@ -39,6 +39,23 @@ pub enum SimCommand {
         #[arg(long, short)]
         out: PathBuf,
     },
+    /// Record a coverage tour of every room: the "pre-collected RGB-D data" of the paper.
+    ///
+    /// Writes rgb/, depth/ (16-bit mm), instance/, detections/, poses.txt (TUM) and
+    /// intrinsics.json; see docs/simulator.md.
+    ///
+    /// Example: openobject-nav sim record --scene house.json --out rec/ --perfect
+    Record {
+        /// The scene file.
+        #[arg(long)]
+        scene: PathBuf,
+        /// The recording folder (created).
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Turn every perception error off.
+        #[arg(long)]
+        perfect: bool,
+    },
     /// Render what the robot's camera sees from a pose: RGB and depth side by side (PNG).
     ///
     /// Example: openobject-nav sim view --scene house.json --x 9.0 --y 3.0 --yaw 90 --out view.png
@@ -85,6 +102,79 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
                     scene.doors.len(),
                     scene.objects.len() - carried,
                     carried,
+                    out.display()
+                );
+            }
+            Ok(())
+        }
+        SimCommand::Record {
+            scene,
+            out,
+            perfect,
+        } => {
+            use oon_nav::Robot;
+            let scene = oon_sim::Scene::load(&scene)?;
+            let cfg = &ctx.config;
+            let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
+            let door = scene.doors.first().map(|d| (d.start + d.end) * 0.5);
+            let seed_point = door.or_else(|| scene.floor_bounds().map(|(lo, hi)| (lo + hi) * 0.5));
+            let start = seed_point
+                .and_then(|p| nav.nearest_free(p, 1.0))
+                .map(|c| nav.grid.cell_center(c))
+                .ok_or_else(|| {
+                    anyhow::anyhow!("{}: no navigable place to start from", scene.name)
+                })?;
+            let mut perception = cfg.perception.clone();
+            perception.perfect |= perfect;
+            let mut robot = oon_sim::SimRobot::new(
+                &scene,
+                &nav,
+                &cfg.robot,
+                &perception,
+                oon_nav::RobotPose {
+                    position_in_world: start,
+                    yaw: 0.0,
+                },
+            )?;
+            let k = oon_geom::PinholeIntrinsics::from_hfov(
+                cfg.robot.image_width,
+                cfg.robot.image_height,
+                cfg.robot.hfov_deg,
+            );
+            robot.record_into(oon_sim::RecordingWriter::create(&out, &k)?);
+            let tour = oon_sim::recording::coverage_tour(&scene, &nav, start);
+            let bar = indicatif::ProgressBar::new(tour.len() as u64);
+            if ctx.quiet {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+            }
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} rooms {msg}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            let mut skipped = 0;
+            for (room, waypoints) in &tour {
+                bar.set_message(room.clone());
+                if waypoints.is_empty() && robot.pose().position_in_world.distance(start) > 0.0 {
+                    skipped += 1;
+                } else {
+                    robot.move_along(waypoints)?;
+                    robot.look_around(8)?;
+                }
+                bar.inc(1);
+            }
+            bar.finish_and_clear();
+            if skipped > 0 {
+                tracing::warn!(
+                    skipped,
+                    "rooms with no reachable free floor near their centre were not visited"
+                );
+            }
+            let frames = robot.take_recorder().map_or(0, |w| w.len());
+            if !ctx.quiet {
+                println!(
+                    "recorded {frames} frames of {} ({} rooms) -> {}",
+                    scene.name,
+                    tour.len() - skipped,
                     out.display()
                 );
             }

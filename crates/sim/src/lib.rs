@@ -16,6 +16,7 @@ mod nav_grid;
 pub mod perception;
 pub mod priors;
 pub mod procthor;
+pub mod recording;
 pub mod render;
 mod robot;
 mod scene;
@@ -27,6 +28,7 @@ pub use gt_map::GtMapBuilder;
 pub use nav_grid::NavGrid;
 pub use perception::Perception;
 pub use priors::HousePriors;
+pub use recording::{Recording, RecordingWriter};
 pub use render::{Frame, Renderer, camera_pose};
 pub use robot::{SimRobot, SimRobotError};
 pub use scene::{

@@ -5,6 +5,9 @@ use oon_config::{PerceptionConfig, RobotConfig};
 use oon_geom::PinholeIntrinsics;
 use oon_nav::{Observation, Robot, RobotPose, Traversal};
 
+use oon_config::files::FileError;
+
+use crate::recording::RecordingWriter;
 use crate::render::camera_pose;
 use crate::{NavGrid, Perception, Renderer, Scene};
 
@@ -23,6 +26,7 @@ pub enum SimRobotError {
 
 /// A simulated robot in a scene: [`Robot`] over the renderer, the perception model and the
 /// navigable grid. Frames are numbered in the order they are taken, which seeds their noise.
+/// Its only error is failing to write a recording it was asked to keep.
 pub struct SimRobot<'a> {
     scene: &'a Scene,
     nav: &'a NavGrid,
@@ -33,6 +37,7 @@ pub struct SimRobot<'a> {
     pose: RobotPose,
     frames: u64,
     time_s: f64,
+    recorder: Option<RecordingWriter>,
 }
 
 impl<'a> SimRobot<'a> {
@@ -65,7 +70,19 @@ impl<'a> SimRobot<'a> {
             pose: start,
             frames: 0,
             time_s: 0.0,
+            recorder: None,
         })
+    }
+
+    /// Writes every frame the robot takes from now on, with its ground-truth instance image,
+    /// into `writer`.
+    pub fn record_into(&mut self, writer: RecordingWriter) {
+        self.recorder = Some(writer);
+    }
+
+    /// The recording, if one is being written: call at the end to finish it.
+    pub fn take_recorder(&mut self) -> Option<RecordingWriter> {
+        self.recorder.take()
     }
 
     /// Frames taken so far.
@@ -80,7 +97,7 @@ impl<'a> SimRobot<'a> {
             .is_some_and(|c| self.nav.grid.is_free(c))
     }
 
-    fn take(&mut self) -> Observation {
+    fn take(&mut self) -> Result<Observation, FileError> {
         let pose = camera_pose(
             self.pose.position_in_world,
             self.pose.yaw,
@@ -90,15 +107,18 @@ impl<'a> SimRobot<'a> {
         frame.rgbd.time_s = self.time_s;
         let detections = self.perception.forward(self.scene, &frame, self.frames);
         self.frames += 1;
-        Observation {
+        if let Some(w) = self.recorder.as_mut() {
+            w.push(&frame, &detections)?;
+        }
+        Ok(Observation {
             frame: frame.rgbd,
             detections,
-        }
+        })
     }
 }
 
 impl Robot for SimRobot<'_> {
-    type Error = std::convert::Infallible;
+    type Error = FileError;
 
     fn pose(&self) -> RobotPose {
         self.pose
@@ -137,7 +157,7 @@ impl Robot for SimRobot<'_> {
                 self.time_s += f64::from(d / self.cfg.speed_mps);
                 if since_obs + 1e-6 >= self.cfg.observe_every_m {
                     since_obs = 0.0;
-                    observations.push(self.take());
+                    observations.push(self.take()?);
                 }
             }
         }
@@ -149,7 +169,7 @@ impl Robot for SimRobot<'_> {
     }
 
     fn observe(&mut self) -> Result<Observation, Self::Error> {
-        Ok(self.take())
+        self.take()
     }
 
     fn look_around(&mut self, steps: usize) -> Result<Vec<Observation>, Self::Error> {
@@ -158,7 +178,7 @@ impl Robot for SimRobot<'_> {
         let mut out = Vec::with_capacity(steps);
         for k in 0..steps {
             self.pose.yaw = start + std::f32::consts::TAU * k as f32 / steps as f32;
-            out.push(self.take());
+            out.push(self.take()?);
         }
         self.pose.yaw = start;
         Ok(out)

@@ -347,3 +347,80 @@ fn the_simulated_robot_walks_planned_paths_and_sees_things() {
         .is_err()
     );
 }
+
+#[test]
+fn recordings_round_trip_through_their_loader() {
+    use oon_nav::{Robot, RobotPose};
+    let mut cfg = Config::default();
+    cfg.robot.image_width = 80;
+    cfg.robot.image_height = 60;
+    let s = house(2, Some(4));
+    let nav = NavGrid::from_scene(&s, cfg.grid.cell_m, cfg.robot.radius_m);
+    let d = &s.doors[0];
+    let start = nav.grid.cell_center(
+        nav.nearest_free((d.start + d.end) * 0.5, 0.5)
+            .expect("free"),
+    );
+    let dir = tempfile::tempdir().expect("tempdir");
+    let rec_dir = dir.path().join("rec");
+    let k = oon_geom::PinholeIntrinsics::from_hfov(80, 60, cfg.robot.hfov_deg);
+    let mut robot = oon_sim::SimRobot::new(
+        &s,
+        &nav,
+        &cfg.robot,
+        &cfg.perception,
+        RobotPose {
+            position_in_world: start,
+            yaw: 0.0,
+        },
+    )
+    .expect("starts");
+    robot.record_into(oon_sim::RecordingWriter::create(&rec_dir, &k).expect("creates"));
+    let tour = oon_sim::recording::coverage_tour(&s, &nav, start);
+    assert_eq!(tour.len(), 4, "every room is visited");
+    let mut taken = Vec::new();
+    for (_, w) in tour.iter().take(2) {
+        taken.extend(robot.move_along(w).expect("moves").observations);
+        taken.extend(robot.look_around(4).expect("looks"));
+    }
+    assert_eq!(robot.take_recorder().expect("recorder").len(), taken.len());
+
+    let rec = oon_sim::Recording::open(&rec_dir).expect("opens");
+    assert_eq!(rec.len(), taken.len());
+    for (i, obs) in taken.iter().enumerate() {
+        let (frame, detections) = rec.frame(i).expect("frame loads");
+        assert_eq!(frame.rgb, obs.frame.rgb);
+        for (a, b) in frame.depth_m.iter().zip(&obs.frame.depth_m) {
+            assert!((a - b).abs() <= 0.0005 + 1e-6, "{a} vs {b}");
+        }
+        let (p, q) = (frame.world_from_camera, obs.frame.world_from_camera);
+        assert!(
+            (p.translation - q.translation).length() < 1e-5
+                && p.rotation.dot(q.rotation).abs() > 1.0 - 1e-6
+        );
+        assert!((frame.time_s - obs.frame.time_s).abs() < 1e-5);
+        assert_eq!(detections, obs.detections);
+    }
+
+    // Bad recordings: a pose that is not a rotation, a missing image.
+    let poses = rec_dir.join("poses.txt");
+    let text = std::fs::read_to_string(&poses).expect("reads");
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines[1] = "0.5 1.0 1.0 0.88 0.0 0.0 0.0 2.0";
+    std::fs::write(&poses, lines.join("\n")).expect("writes");
+    let Err(err) = oon_sim::Recording::open(&rec_dir) else {
+        panic!("a quaternion of norm 2 must be rejected")
+    };
+    assert!(
+        err.to_string().contains("poses.txt")
+            && err.to_string().contains("line 2")
+            && err.to_string().contains("norm"),
+        "{err}"
+    );
+    std::fs::write(&poses, &text).expect("writes");
+    std::fs::remove_file(rec_dir.join("rgb/000001.png")).expect("removes");
+    let Err(err) = oon_sim::Recording::open(&rec_dir).expect("opens").frame(1) else {
+        panic!("a missing image must be an error")
+    };
+    assert!(err.to_string().contains("000001.png"), "{err}");
+}

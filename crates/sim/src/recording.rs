@@ -1,0 +1,441 @@
+//! Recorded RGB-D datasets: what `sim record` writes and the mapping pipeline reads.
+//!
+//! Layout of a recording folder:
+//! - `intrinsics.json`: `{"width", "height", "fx", "fy", "cx", "cy", "depth_scale"}`
+//!   (depth PNG value / `depth_scale` = metres);
+//! - `poses.txt`: one line per frame, TUM order `time tx ty tz qx qy qz qw`, camera-to-world
+//!   (OpenCV camera frame), `#` comments allowed;
+//! - `rgb/NNNNNN.png` (8-bit RGB), `depth/NNNNNN.png` (16-bit millimetres, 0 = no reading),
+//!   `instance/NNNNNN.png` (16-bit: 1 + scene object index, 0 = none);
+//! - `detections/NNNNNN.json`: `{"detections": [{"mask_runs": [start, length, …],
+//!   "captions", "confidence", "mean_depth_m", "source_id"}]}`, masks as runs of row-major
+//!   pixel indices.
+
+use std::path::{Path, PathBuf};
+
+use image::{ImageBuffer, Luma, Rgb, RgbImage};
+use oon_config::files::{FileError, read_json, write_atomic, write_json};
+use oon_geom::{PinholeIntrinsics, Pose};
+use oon_mapping::{Detection, RgbdFrame};
+use serde::{Deserialize, Serialize};
+
+use crate::Frame;
+
+/// Depth PNG units per metre.
+pub const DEPTH_SCALE: f32 = 1000.0;
+
+#[derive(Serialize, Deserialize)]
+struct IntrinsicsFile {
+    width: u32,
+    height: u32,
+    fx: f32,
+    fy: f32,
+    cx: f32,
+    cy: f32,
+    depth_scale: f32,
+}
+
+#[derive(Serialize, Deserialize)]
+struct DetectionRecord {
+    mask_runs: Vec<u32>,
+    captions: Vec<String>,
+    confidence: f32,
+    mean_depth_m: f32,
+    #[serde(default)]
+    source_id: Option<String>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct DetectionsFile {
+    detections: Vec<DetectionRecord>,
+}
+
+/// Writes frames of a recording one by one.
+pub struct RecordingWriter {
+    dir: PathBuf,
+    poses: String,
+    count: usize,
+}
+
+fn io(file: &Path) -> impl Fn(std::io::Error) -> FileError + '_ {
+    move |source| FileError::Write {
+        file: file.to_owned(),
+        source,
+    }
+}
+
+fn png_bytes<P: image::Pixel<Subpixel = S> + image::PixelWithColorType, S: image::Primitive>(
+    img: &ImageBuffer<P, Vec<S>>,
+    file: &Path,
+) -> Result<Vec<u8>, FileError>
+where
+    [S]: image::EncodableLayout,
+{
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| FileError::invalid(file, ".", format!("cannot encode PNG: {e}")))?;
+    Ok(bytes)
+}
+
+impl RecordingWriter {
+    /// Starts a recording in `dir` (created if needed) for a camera with `intrinsics`.
+    pub fn create(dir: &Path, intrinsics: &PinholeIntrinsics) -> Result<Self, FileError> {
+        for sub in ["rgb", "depth", "instance", "detections"] {
+            std::fs::create_dir_all(dir.join(sub)).map_err(io(&dir.join(sub)))?;
+        }
+        let k = intrinsics;
+        write_json(
+            &dir.join("intrinsics.json"),
+            &IntrinsicsFile {
+                width: k.width,
+                height: k.height,
+                fx: k.fx,
+                fy: k.fy,
+                cx: k.cx,
+                cy: k.cy,
+                depth_scale: DEPTH_SCALE,
+            },
+            true,
+        )?;
+        Ok(Self {
+            dir: dir.to_owned(),
+            poses: "# time tx ty tz qx qy qz qw (camera-to-world, OpenCV camera frame)\n"
+                .to_owned(),
+            count: 0,
+        })
+    }
+
+    /// Appends one frame and its detections.
+    pub fn push(&mut self, frame: &Frame, detections: &[Detection]) -> Result<(), FileError> {
+        let name = format!("{:06}", self.count);
+        let k = &frame.rgbd.intrinsics;
+        let rgb = RgbImage::from_fn(k.width, k.height, |u, v| {
+            Rgb(frame.rgbd.rgb[(v * k.width + u) as usize])
+        });
+        let depth: ImageBuffer<Luma<u16>, Vec<u16>> =
+            ImageBuffer::from_fn(k.width, k.height, |u, v| {
+                let d = frame.rgbd.depth_m[(v * k.width + u) as usize];
+                Luma([if d.is_finite() && d > 0.0 {
+                    (d * DEPTH_SCALE).round().min(65535.0) as u16
+                } else {
+                    0
+                }])
+            });
+        let instance: ImageBuffer<Luma<u16>, Vec<u16>> =
+            ImageBuffer::from_fn(k.width, k.height, |u, v| {
+                Luma([frame.instance[(v * k.width + u) as usize].min(65535) as u16])
+            });
+        for (sub, bytes) in [
+            ("rgb", png_bytes(&rgb, &self.dir)?),
+            ("depth", png_bytes(&depth, &self.dir)?),
+            ("instance", png_bytes(&instance, &self.dir)?),
+        ] {
+            let file = self.dir.join(sub).join(format!("{name}.png"));
+            write_atomic(&file, &bytes).map_err(io(&file))?;
+        }
+        let records = DetectionsFile {
+            detections: detections
+                .iter()
+                .map(|d| DetectionRecord {
+                    mask_runs: to_runs(&d.mask),
+                    captions: d.captions.clone(),
+                    confidence: d.confidence,
+                    mean_depth_m: d.mean_depth_m,
+                    source_id: d.source_id.clone(),
+                })
+                .collect(),
+        };
+        write_json(
+            &self.dir.join("detections").join(format!("{name}.json")),
+            &records,
+            false,
+        )?;
+        let p = &frame.rgbd.world_from_camera;
+        let (t, q) = (p.translation, p.rotation);
+        self.poses.push_str(&format!(
+            "{:.6} {} {} {} {} {} {} {}\n",
+            frame.rgbd.time_s, t.x, t.y, t.z, q.x, q.y, q.z, q.w
+        ));
+        let poses = self.dir.join("poses.txt");
+        write_atomic(&poses, self.poses.as_bytes()).map_err(io(&poses))?;
+        self.count += 1;
+        Ok(())
+    }
+
+    /// Frames written so far.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// Whether no frame was written yet.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+}
+
+/// Row-major pixel indices (ascending) as `[start, length, …]` runs.
+fn to_runs(mask: &[u32]) -> Vec<u32> {
+    let mut runs: Vec<u32> = Vec::new();
+    for &i in mask {
+        match runs.len() {
+            n if n >= 2 && runs[n - 2] + runs[n - 1] == i => runs[n - 1] += 1,
+            _ => runs.extend([i, 1]),
+        }
+    }
+    runs
+}
+
+fn from_runs(runs: &[u32], pixels: u32, file: &Path, at: &str) -> Result<Vec<u32>, FileError> {
+    if !runs.len().is_multiple_of(2) {
+        return Err(FileError::invalid(
+            file,
+            at,
+            "mask_runs must hold start/length pairs",
+        ));
+    }
+    let mut out = Vec::new();
+    for pair in runs.chunks(2) {
+        let (s, n) = (pair[0], pair[1]);
+        if s.checked_add(n).is_none_or(|e| e > pixels) {
+            return Err(FileError::invalid(
+                file,
+                at,
+                format!("run {s}+{n} leaves the {pixels}-pixel image"),
+            ));
+        }
+        out.extend(s..s + n);
+    }
+    Ok(out)
+}
+
+/// A recording on disk, read frame by frame.
+pub struct Recording {
+    dir: PathBuf,
+    intrinsics: PinholeIntrinsics,
+    depth_scale: f32,
+    poses: Vec<(f64, Pose)>,
+}
+
+impl Recording {
+    /// Opens a recording folder: reads `intrinsics.json` and `poses.txt`. A pose that is not
+    /// a rigid transform (NaN, a quaternion whose norm is not 1) is an error naming its line.
+    pub fn open(dir: &Path) -> Result<Self, FileError> {
+        let k: IntrinsicsFile = read_json(&dir.join("intrinsics.json"))?;
+        let poses_file = dir.join("poses.txt");
+        let text = std::fs::read_to_string(&poses_file).map_err(|source| FileError::Read {
+            file: poses_file.clone(),
+            source,
+        })?;
+        let mut poses = Vec::new();
+        for (n, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let at = format!("line {}", n + 1);
+            let v: Vec<f64> = line
+                .split_whitespace()
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .map_err(|e| {
+                    FileError::invalid(&poses_file, at.clone(), format!("not a number: {e}"))
+                })?;
+            if v.len() != 8 {
+                return Err(FileError::invalid(
+                    &poses_file,
+                    at,
+                    format!(
+                        "expected 8 values (time tx ty tz qx qy qz qw), got {}",
+                        v.len()
+                    ),
+                ));
+            }
+            let f = |i: usize| v[i] as f32;
+            let pose = Pose::from_tum([f(1), f(2), f(3), f(4), f(5), f(6), f(7)])
+                .map_err(|e| FileError::invalid(&poses_file, at, e.to_string()))?;
+            poses.push((v[0], pose));
+        }
+        Ok(Self {
+            dir: dir.to_owned(),
+            intrinsics: PinholeIntrinsics {
+                width: k.width,
+                height: k.height,
+                fx: k.fx,
+                fy: k.fy,
+                cx: k.cx,
+                cy: k.cy,
+            },
+            depth_scale: k.depth_scale,
+            poses,
+        })
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.poses.len()
+    }
+
+    /// Whether the recording has no frame.
+    pub fn is_empty(&self) -> bool {
+        self.poses.is_empty()
+    }
+
+    /// The camera.
+    pub fn intrinsics(&self) -> &PinholeIntrinsics {
+        &self.intrinsics
+    }
+
+    /// Frame `i` and its detections. A missing or unreadable image names its file.
+    pub fn frame(&self, i: usize) -> Result<(RgbdFrame, Vec<Detection>), FileError> {
+        let name = format!("{i:06}");
+        let (time_s, world_from_camera) = *self.poses.get(i).ok_or_else(|| {
+            FileError::invalid(
+                &self.dir.join("poses.txt"),
+                format!("frame {i}"),
+                "no such frame",
+            )
+        })?;
+        let k = self.intrinsics;
+        let open = |sub: &str| -> Result<image::DynamicImage, FileError> {
+            let file = self.dir.join(sub).join(format!("{name}.png"));
+            let img = image::open(&file)
+                .map_err(|e| FileError::invalid(&file, ".", format!("cannot read image: {e}")))?;
+            if img.width() != k.width || img.height() != k.height {
+                return Err(FileError::invalid(
+                    &file,
+                    ".",
+                    format!(
+                        "{}×{} image, intrinsics say {}×{}",
+                        img.width(),
+                        img.height(),
+                        k.width,
+                        k.height
+                    ),
+                ));
+            }
+            Ok(img)
+        };
+        let rgb = open("rgb")?.to_rgb8().pixels().map(|p| p.0).collect();
+        let depth_m = open("depth")?
+            .to_luma16()
+            .pixels()
+            .map(|p| {
+                if p.0[0] == 0 {
+                    0.0
+                } else {
+                    f32::from(p.0[0]) / self.depth_scale
+                }
+            })
+            .collect();
+        let det_file = self.dir.join("detections").join(format!("{name}.json"));
+        let records: DetectionsFile = read_json(&det_file)?;
+        let pixels = k.width * k.height;
+        let detections = records
+            .detections
+            .into_iter()
+            .enumerate()
+            .map(|(j, r)| {
+                Ok(Detection {
+                    mask: from_runs(
+                        &r.mask_runs,
+                        pixels,
+                        &det_file,
+                        &format!("detections[{j}].mask_runs"),
+                    )?,
+                    captions: r.captions,
+                    confidence: r.confidence,
+                    mean_depth_m: r.mean_depth_m,
+                    source_id: r.source_id,
+                })
+            })
+            .collect::<Result<Vec<_>, FileError>>()?;
+        Ok((
+            RgbdFrame {
+                intrinsics: k,
+                world_from_camera,
+                rgb,
+                depth_m,
+                time_s,
+            },
+            detections,
+        ))
+    }
+}
+
+/// A coverage tour for recording the "pre-collected RGB-D data": from `start`, visit every
+/// room (breadth-first over the doors from the room holding `start`), walking to the free
+/// cell nearest its centre and looking around there. Returns, per room, the waypoints to walk
+/// (empty when the room has no reachable free cell near its centre).
+pub fn coverage_tour(
+    scene: &crate::Scene,
+    nav: &crate::NavGrid,
+    start: glam::Vec2,
+) -> Vec<(String, Vec<glam::Vec2>)> {
+    use std::collections::{BTreeSet, VecDeque};
+    let first = scene
+        .room_at(start)
+        .map(|r| r.id.clone())
+        .or_else(|| scene.rooms.first().map(|r| r.id.clone()));
+    let mut order = Vec::new();
+    let mut seen = BTreeSet::new();
+    let mut queue: VecDeque<String> = first.into_iter().collect();
+    while let Some(r) = queue.pop_front() {
+        if !seen.insert(r.clone()) {
+            continue;
+        }
+        order.push(r.clone());
+        for d in &scene.doors {
+            for (a, b) in [(&d.rooms[0], &d.rooms[1]), (&d.rooms[1], &d.rooms[0])] {
+                if *a == r && !seen.contains(b) {
+                    queue.push_back(b.clone());
+                }
+            }
+        }
+    }
+    for r in &scene.rooms {
+        if !seen.contains(&r.id) {
+            order.push(r.id.clone());
+        }
+    }
+    let mut here = start;
+    order
+        .into_iter()
+        .map(|id| {
+            let room = scene.rooms.iter().find(|r| r.id == id);
+            let waypoints = room
+                .and_then(|r| {
+                    let n = r.floor_polygon.len().max(1) as f32;
+                    let centre = r.floor_polygon.iter().copied().sum::<glam::Vec2>() / n;
+                    let goal = nav.nearest_free(centre, 2.0)?;
+                    nav.path(here, nav.grid.cell_center(goal))
+                })
+                .map(|p| p.points_in_world(&nav.grid))
+                .unwrap_or_default();
+            if let Some(last) = waypoints.last() {
+                here = *last;
+            }
+            (id, waypoints)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_round_trip() {
+        let mask = vec![3, 4, 5, 9, 10, 20];
+        let runs = to_runs(&mask);
+        assert_eq!(runs, [3, 3, 9, 2, 20, 1]);
+        assert_eq!(
+            from_runs(&runs, 100, Path::new("x"), "m").expect("valid"),
+            mask
+        );
+        assert!(from_runs(&[95, 10], 100, Path::new("x"), "m").is_err());
+        assert!(from_runs(&[1], 100, Path::new("x"), "m").is_err());
+    }
+}
