@@ -26,14 +26,7 @@ pub fn save_rgb_depth(frame: &Frame, depth_max_m: f32, out: &Path) -> anyhow::Re
             img.put_pixel(w + u, v, Rgb([g, g, g]));
         }
     }
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )
-    .context("cannot encode PNG")?;
-    oon_config::files::write_atomic(out, &bytes)
-        .with_context(|| format!("cannot write {}", out.display()))
+    write_png(&img, out)
 }
 
 /// Room fill colours by type.
@@ -136,6 +129,11 @@ pub fn save_top_down(
             }
         }
     }
+    write_png(&img, out)
+}
+
+/// Encodes an image as PNG and writes it atomically.
+fn write_png(img: &RgbImage, out: &Path) -> anyhow::Result<()> {
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),

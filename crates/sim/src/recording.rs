@@ -26,12 +26,8 @@ pub const DEPTH_SCALE: f32 = 1000.0;
 
 #[derive(Serialize, Deserialize)]
 struct IntrinsicsFile {
-    width: u32,
-    height: u32,
-    fx: f32,
-    fy: f32,
-    cx: f32,
-    cy: f32,
+    #[serde(flatten)]
+    intrinsics: PinholeIntrinsics,
     depth_scale: f32,
 }
 
@@ -86,16 +82,10 @@ impl RecordingWriter {
         for sub in ["rgb", "depth", "instance", "detections"] {
             std::fs::create_dir_all(dir.join(sub)).map_err(io(&dir.join(sub)))?;
         }
-        let k = intrinsics;
         write_json(
             &dir.join("intrinsics.json"),
             &IntrinsicsFile {
-                width: k.width,
-                height: k.height,
-                fx: k.fx,
-                fy: k.fy,
-                cx: k.cx,
-                cy: k.cy,
+                intrinsics: *intrinsics,
                 depth_scale: DEPTH_SCALE,
             },
             true,
@@ -260,14 +250,7 @@ impl Recording {
         }
         Ok(Self {
             dir: dir.to_owned(),
-            intrinsics: PinholeIntrinsics {
-                width: k.width,
-                height: k.height,
-                fx: k.fx,
-                fy: k.fy,
-                cx: k.cx,
-                cy: k.cy,
-            },
+            intrinsics: k.intrinsics,
             depth_scale: k.depth_scale,
             poses,
         })

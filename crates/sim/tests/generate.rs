@@ -33,6 +33,15 @@ fn house(seed: u64, rooms: Option<usize>) -> Scene {
         .expect("generates")
 }
 
+/// The free cell at the middle of the house's first doorway (free by construction).
+fn doorway(s: &Scene, nav: &NavGrid) -> Vec2 {
+    let d = &s.doors[0];
+    nav.grid.cell_center(
+        nav.nearest_free((d.start + d.end) * 0.5, 0.5)
+            .expect("doorway is free"),
+    )
+}
+
 #[test]
 fn houses_are_valid_and_have_the_rooms_asked_for() {
     for (seed, k) in [(1, 3), (2, 5), (3, 8), (4, 12)] {
@@ -267,11 +276,7 @@ fn the_simulated_robot_walks_planned_paths_and_sees_things() {
     let cfg = Config::default();
     let s = house(3, Some(5));
     let nav = NavGrid::from_scene(&s, cfg.grid.cell_m, cfg.robot.radius_m);
-    let d = &s.doors[0];
-    let start = nav.grid.cell_center(
-        nav.nearest_free((d.start + d.end) * 0.5, 0.5)
-            .expect("free"),
-    );
+    let start = doorway(&s, &nav);
     let field = nav.field_from(start).expect("field");
     let target = s
         .objects
@@ -356,11 +361,7 @@ fn recordings_round_trip_through_their_loader() {
     cfg.robot.image_height = 60;
     let s = house(2, Some(4));
     let nav = NavGrid::from_scene(&s, cfg.grid.cell_m, cfg.robot.radius_m);
-    let d = &s.doors[0];
-    let start = nav.grid.cell_center(
-        nav.nearest_free((d.start + d.end) * 0.5, 0.5)
-            .expect("free"),
-    );
+    let start = doorway(&s, &nav);
     let dir = tempfile::tempdir().expect("tempdir");
     let rec_dir = dir.path().join("rec");
     let k = oon_geom::PinholeIntrinsics::from_hfov(80, 60, cfg.robot.hfov_deg);
