@@ -1,7 +1,9 @@
 //! Rendering speed in the real 10-room ProcTHOR house and generation time per house.
 //! Run: `cargo bench -p oon-sim` (needs `scripts/fetch-assets.sh` and `../shared/data`).
-//! Frames per second = 1 / the median time of a `render` row; the 640×480 row against the
-//! 320×240 baseline shows how cost follows pixel count (4×).
+//! Frames per second = 1 / the median time of a row. `render` is the rasteriser the simulator
+//! uses; `ray_cast`, the per-pixel BVH ray caster it is tested against, is the baseline
+//! measured in the same run. The 640×480 rows against 320×240 show how cost follows pixel
+//! count (4×).
 
 use std::sync::OnceLock;
 
@@ -9,11 +11,10 @@ use glam::Vec2;
 use oon_config::{AssetHome, Config};
 use oon_geom::PinholeIntrinsics;
 use oon_sim::procthor::import_house;
-use oon_sim::{HouseGenerator, HousePriors, Renderer, Scene, camera_pose};
+use oon_sim::{HouseGenerator, HousePriors, Renderer, camera_pose};
 
 struct Fixture {
     priors: HousePriors,
-    house: Scene,
     renderer: Renderer,
 }
 
@@ -38,11 +39,7 @@ fn fixture() -> &'static Fixture {
         .unwrap_or_else(|e| panic!("{e}"));
         let robot = Config::default().robot;
         let renderer = Renderer::new(&house, (robot.depth_min_m, robot.depth_max_m));
-        Fixture {
-            priors,
-            house,
-            renderer,
-        }
+        Fixture { priors, renderer }
     })
 }
 
@@ -58,8 +55,17 @@ fn render(b: divan::Bencher, (w, h): (u32, u32)) {
     let robot = Config::default().robot;
     let k = PinholeIntrinsics::from_hfov(w, h, robot.hfov_deg);
     let pose = camera_pose(Vec2::new(12.0, 7.0), 3.0, robot.camera_height_m);
-    let _ = &f.house;
     b.bench(|| f.renderer.forward(&k, &pose));
+}
+
+/// The same frame by the reference ray caster.
+#[divan::bench(args = [(320, 240), (640, 480)], sample_count = 30)]
+fn ray_cast(b: divan::Bencher, (w, h): (u32, u32)) {
+    let f = fixture();
+    let robot = Config::default().robot;
+    let k = PinholeIntrinsics::from_hfov(w, h, robot.hfov_deg);
+    let pose = camera_pose(Vec2::new(12.0, 7.0), 3.0, robot.camera_height_m);
+    b.bench(|| f.renderer.ray_cast(&k, &pose));
 }
 
 /// Generating a furnished 10-room house.

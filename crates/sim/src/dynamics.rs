@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::generate::{Rect, spot_on_top};
+use crate::generate::{Rect, spot_on};
 use crate::priors::HousePriors;
 use crate::{Scene, SceneObject};
 
@@ -16,7 +16,7 @@ use crate::{Scene, SceneObject};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MovePolicy {
-    /// Any other carrier with room on top, uniformly (as the paper moves them).
+    /// Any other carrier with room on a surface, uniformly (as the paper moves them).
     Uniform,
     /// Carriers weighted by how often ProcTHOR found the item's type on their type.
     Prior,
@@ -96,7 +96,7 @@ impl<'a> Dynamics<'a> {
             let before = scene.objects[i].bbox.center;
             for ci in order.into_iter().map(|o| carriers[o]) {
                 let taken = taken_on(scene, ci, Some(i));
-                if let Some((center, _)) = spot_on_top(&scene.objects[ci].bbox, size, &taken, rng) {
+                if let Some((center, _)) = spot_on(&scene.objects[ci], size, &taken, rng) {
                     let carrier = scene.objects[ci].clone();
                     let o = &mut scene.objects[i];
                     o.bbox.center = center;
@@ -142,7 +142,7 @@ impl<'a> Dynamics<'a> {
         let carriers = self.carriers(scene, None);
         let &ci = carriers.choose(rng)?;
         let taken = taken_on(scene, ci, None);
-        let (center, _) = spot_on_top(&scene.objects[ci].bbox, object.bbox.size(), &taken, rng)?;
+        let (center, _) = spot_on(&scene.objects[ci], object.bbox.size(), &taken, rng)?;
         object.bbox.center = center;
         object.parent = Some(scene.objects[ci].id.clone());
         object.room = scene.objects[ci].room.clone();

@@ -474,7 +474,8 @@ impl<'a> HouseGenerator<'a> {
         self.priors.assets.get(a).map(|i| ((*a).clone(), i.clone()))
     }
 
-    /// Small objects on top of every receptacle, then same-category distractors.
+    /// Small objects on the surfaces (tops, shelves, seats) of every receptacle, then
+    /// same-category distractors.
     fn place_items(&self, scene: &mut Scene, rng: &mut ChaCha8Rng) {
         let carriers: Vec<usize> = (0..scene.objects.len())
             .filter(|&i| {
@@ -546,7 +547,7 @@ impl<'a> HouseGenerator<'a> {
         }
     }
 
-    /// One object of type `t` on top of `carrier`, clear of the items already there.
+    /// One object of type `t` on a surface of `carrier`, clear of the items already there.
     fn item_on(
         &self,
         carrier: &SceneObject,
@@ -564,7 +565,7 @@ impl<'a> HouseGenerator<'a> {
             .collect();
         let asset = (*assets.choose(rng)?).clone();
         let info = self.priors.assets.get(&asset)?.clone();
-        let (center, fp) = spot_on_top(&carrier.bbox, info.size, taken, rng)?;
+        let (center, fp) = spot_on(carrier, info.size, taken, rng)?;
         taken.push(fp);
         let (_, colour) = COLOURS.choose(rng)?;
         Some(SceneObject {
@@ -585,15 +586,22 @@ impl<'a> HouseGenerator<'a> {
     }
 }
 
-/// A free spot for an object of `size` on the top of `carrier`, clear of `taken` footprints
-/// (2 cm apart, 3 cm from the edge): the object's centre and footprint.
-pub(crate) fn spot_on_top(
-    carrier: &Obb,
+/// A free spot for an object of `size` on one of the surfaces of `carrier` (its top, a
+/// shelf, a seat: [`crate::furniture::surfaces`]) with room for its height, clear of `taken`
+/// footprints (2 cm apart, 3 cm from the edge): the object's centre and footprint.
+pub(crate) fn spot_on(
+    carrier: &SceneObject,
     size: Vec3,
     taken: &[Rect],
     rng: &mut ChaCha8Rng,
 ) -> Option<(Vec3, Rect)> {
-    let top = carrier.aabb();
+    let fitting: Vec<f32> = crate::furniture::surfaces(carrier)
+        .into_iter()
+        .filter(|s| s.clearance_m >= size.z + 0.02)
+        .map(|s| s.z_m)
+        .collect();
+    let &z = fitting.choose(rng)?;
+    let top = carrier.bbox.aabb();
     let half = Vec2::new(size.x, size.y) * 0.5;
     let (lo, hi) = (
         top.min.truncate() + half + 0.03,
@@ -609,7 +617,7 @@ pub(crate) fn spot_on_top(
             max: p + half,
         };
         if !taken.iter().any(|r| r.overlaps(&fp, 0.02)) {
-            return Some((p.extend(top.max.z + size.z / 2.0 + 0.002), fp));
+            return Some((p.extend(z + size.z / 2.0 + 0.002), fp));
         }
     }
     None

@@ -10,12 +10,14 @@
 pub mod attributes;
 pub mod dynamics;
 mod error;
+pub mod furniture;
 pub mod generate;
 mod gt_map;
 mod nav_grid;
 pub mod perception;
 pub mod priors;
 pub mod procthor;
+mod raster;
 pub mod recording;
 pub mod render;
 mod robot;

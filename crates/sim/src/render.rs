@@ -1,17 +1,21 @@
-//! A ray-casting RGB-D camera: colour, depth (metres along the optical axis) and instance ids
-//! from any pose, with occlusion by walls and furniture.
+//! The RGB-D camera: colour, depth (metres along the optical axis) and instance ids from any
+//! pose, with occlusion by walls and furniture.
 //!
-//! The scene becomes boxes: every object's box, and each wall split into solid pieces around
-//! its door and window holes; the floor and ceiling are planes inside the rooms. A bounding
-//! volume hierarchy over the boxes keeps a ray's cost logarithmic in their number. Objects
-//! inside a box (a closed fridge's contents) are hidden by it, as they would be.
+//! The scene becomes boxes: small objects' boxes, furniture as the parts of its
+//! [`crate::furniture`] form, and each wall split into solid pieces around its door and window
+//! holes; the floor and ceiling are planes inside the rooms. [`Renderer::forward`] rasterises
+//! the boxes' faces into a z-buffer; [`Renderer::ray_cast`] casts a ray per pixel through a
+//! bounding volume hierarchy instead, slower, and kept as the independent reference the
+//! rasteriser is tested against. Objects inside a solid box (a closed fridge's contents) are
+//! hidden by it, as they would be.
 
-use glam::{Mat3, Vec2, Vec3};
+use glam::{Mat3, Mat3A, Vec2, Vec3, Vec3A};
 use oon_geom::grid::CellState;
 use oon_geom::{Obb, OccupancyGrid, PinholeIntrinsics, Pose};
 use oon_mapping::RgbdFrame;
 
-use crate::Scene;
+use crate::raster::{Face, NO_FACE, box_faces, rasterize};
+use crate::{Scene, furniture};
 
 /// What a pixel sees when no object is hit.
 pub const NO_INSTANCE: u32 = 0;
@@ -31,18 +35,18 @@ pub struct Frame {
 /// A box to intersect, in its own frame.
 #[derive(Debug, Clone, Copy)]
 struct Prim {
-    center: Vec3,
-    half: Vec3,
+    center: Vec3A,
+    half: Vec3A,
     /// world → box rotation.
-    box_from_world: Mat3,
+    box_from_world: Mat3A,
     colour: Vec3,
     instance: u32,
 }
 
 #[derive(Debug, Clone, Copy)]
 struct Node {
-    min: Vec3,
-    max: Vec3,
+    min: Vec3A,
+    max: Vec3A,
     /// Leaf: first primitive and count; inner: left child index (right = left + 1), count 0.
     start: u32,
     count: u32,
@@ -52,6 +56,9 @@ struct Node {
 pub struct Renderer {
     prims: Vec<Prim>,
     nodes: Vec<Node>,
+    /// Every box face, for the rasteriser, and the primitive each belongs to.
+    faces: Vec<Face>,
+    face_prim: Vec<u32>,
     /// Which floor cells lie inside a room (free) — the floor and ceiling exist only there.
     inside: OccupancyGrid,
     ceiling_m: f32,
@@ -62,6 +69,8 @@ const WALL_COLOUR: Vec3 = Vec3::new(0.86, 0.84, 0.80);
 const FLOOR_COLOUR: Vec3 = Vec3::new(0.55, 0.45, 0.35);
 const CEILING_COLOUR: Vec3 = Vec3::new(0.95, 0.95, 0.95);
 const LIGHT: Vec3 = Vec3::new(0.35, 0.5, 0.79);
+/// Nothing nearer than this (metres along the ray's axis) is seen.
+const NEAR_M: f32 = 1e-3;
 
 impl Renderer {
     /// Prepares `scene`; depths outside `depth_range` (metres) read as 0.
@@ -110,22 +119,82 @@ impl Renderer {
             }
         }
         for (i, o) in scene.objects.iter().enumerate() {
-            prims.push(prim(&o.bbox, object_colour(o), i as u32 + 1));
+            let instance = i as u32 + 1;
+            if o.pickupable {
+                prims.push(prim(&o.bbox, object_colour(o), instance));
+                continue;
+            }
+            let carried: Vec<f32> = scene
+                .objects
+                .iter()
+                .filter(|c| c.parent.as_deref() == Some(o.id.as_str()))
+                .map(|c| c.bbox.z_interval().0)
+                .collect();
+            for part in furniture::parts(o, &carried, &scene.walls) {
+                prims.push(prim(&part, object_colour(o), instance));
+            }
         }
         let mut r = Self {
             prims,
             nodes: Vec::new(),
+            faces: Vec::new(),
+            face_prim: Vec::new(),
             inside: inside_grid(scene),
             ceiling_m: if ceiling_m > 0.0 { ceiling_m } else { 2.6 },
             depth_range,
         };
         r.build_bvh();
+        for (pi, p) in r.prims.iter().enumerate() {
+            for f in box_faces(p.center, p.half, p.box_from_world.transpose()) {
+                r.faces.push(f);
+                r.face_prim.push(pi as u32);
+            }
+        }
         r
     }
 
     /// Renders a frame from `world_from_camera` (OpenCV camera frame: x right, y down, z
-    /// forward).
+    /// forward) by rasterising the boxes into a z-buffer, then the floor and ceiling per pixel.
     pub fn forward(&self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
+        let camera_in_world = Vec3A::from(world_from_camera.translation);
+        let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
+        let buf = rasterize(
+            &self.faces,
+            intrinsics,
+            world_from_camera_rot.transpose(),
+            camera_in_world,
+            NEAR_M,
+        );
+        self.frame(intrinsics, world_from_camera, |i, camera_in_world, dir| {
+            let mut hit = None;
+            if buf.face[i] != NO_FACE {
+                let face = buf.face[i] as usize;
+                let p = &self.prims[self.face_prim[face] as usize];
+                let normal = self.faces[face].normal_in_world;
+                hit = Some((1.0 / buf.inv_depth[i], shade(p.colour, normal), p.instance));
+            }
+            self.with_floor(camera_in_world, dir, hit)
+        })
+    }
+
+    /// The same frame by casting one ray per pixel through a bounding volume hierarchy: slower
+    /// than [`Self::forward`], and the independent reference it is tested against.
+    pub fn ray_cast(&self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
+        let mut stack = Vec::with_capacity(64);
+        self.frame(intrinsics, world_from_camera, |_, camera_in_world, dir| {
+            let hit = self.cast(camera_in_world, dir, &mut stack);
+            self.with_floor(camera_in_world, dir, hit)
+        })
+    }
+
+    /// Fills a frame pixel by pixel from `shade_pixel(index, camera_in_world, ray_in_world)`,
+    /// whose ray has z = 1 in the camera frame, so a hit's parameter is its depth.
+    fn frame(
+        &self,
+        intrinsics: &PinholeIntrinsics,
+        world_from_camera: &Pose,
+        mut shade_pixel: impl FnMut(usize, Vec3A, Vec3A) -> (f32, Vec3, u32),
+    ) -> Frame {
         let n = intrinsics.pixel_count();
         let mut frame = Frame {
             rgbd: RgbdFrame {
@@ -137,15 +206,14 @@ impl Renderer {
             },
             instance: vec![NO_INSTANCE; n],
         };
-        let origin = world_from_camera.translation;
-        let rot = world_from_camera.rotation_matrix();
-        let mut stack = Vec::with_capacity(64);
+        let camera_in_world = Vec3A::from(world_from_camera.translation);
+        let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
         for v in 0..intrinsics.height {
             for u in 0..intrinsics.width {
                 let i = (v * intrinsics.width + u) as usize;
-                // Unnormalised: its z in the camera frame is 1, so the hit parameter is the depth.
-                let dir = rot * intrinsics.pixel_ray(u as f32, v as f32);
-                let (t, colour, instance) = self.cast(origin, dir, &mut stack);
+                let ray_in_camera = Vec3A::from(intrinsics.pixel_ray(u as f32, v as f32));
+                let ray_in_world = world_from_camera_rot * ray_in_camera;
+                let (t, colour, instance) = shade_pixel(i, camera_in_world, ray_in_world);
                 frame.rgbd.rgb[i] = to_srgb(colour);
                 frame.instance[i] = instance;
                 if t.is_finite() && t >= self.depth_range.0 && t <= self.depth_range.1 {
@@ -156,61 +224,90 @@ impl Renderer {
         frame
     }
 
-    /// The nearest hit along `origin + t·dir`: its t, shaded colour and instance.
-    fn cast(&self, origin: Vec3, dir: Vec3, stack: &mut Vec<u32>) -> (f32, Vec3, u32) {
-        let mut best_t = f32::INFINITY;
-        let mut best: Option<(usize, Vec3)> = None;
-        let inv = dir.recip();
-        stack.clear();
-        if !self.nodes.is_empty() {
-            stack.push(0);
-        }
-        while let Some(ni) = stack.pop() {
-            let node = &self.nodes[ni as usize];
-            if slab(origin, inv, node.min, node.max) >= best_t {
-                continue;
-            }
-            if node.count == 0 {
-                stack.push(node.start);
-                stack.push(node.start + 1);
-                continue;
-            }
-            for pi in node.start..node.start + node.count {
-                let p = &self.prims[pi as usize];
-                if let Some((t, normal)) = hit_box(p, origin, dir)
-                    && t < best_t
-                {
-                    best_t = t;
-                    best = Some((pi as usize, normal));
-                }
-            }
-        }
-        let mut result = best.map(|(pi, normal)| {
-            let p = &self.prims[pi];
-            (best_t, shade(p.colour, normal), p.instance)
-        });
-        // Floor and ceiling planes, inside the rooms.
-        for (z, colour, normal) in [
-            (0.0f32, FLOOR_COLOUR, Vec3::Z),
-            (self.ceiling_m, CEILING_COLOUR, -Vec3::Z),
-        ] {
-            if dir.z.abs() <= 1e-9 {
-                continue;
-            }
+    /// `hit`, or the floor or ceiling where it is nearer and inside a room.
+    fn with_floor(
+        &self,
+        origin: Vec3A,
+        dir: Vec3A,
+        hit: Option<(f32, Vec3, u32)>,
+    ) -> (f32, Vec3, u32) {
+        let nearest = hit.map_or(f32::INFINITY, |h| h.0);
+        if dir.z.abs() > 1e-9 {
+            let (z, colour, normal) = if dir.z < 0.0 {
+                (0.0, FLOOR_COLOUR, Vec3::Z)
+            } else {
+                (self.ceiling_m, CEILING_COLOUR, -Vec3::Z)
+            };
             let t = (z - origin.z) / dir.z;
-            let nearest = result.map_or(f32::INFINITY, |r| r.0);
-            if t > 1e-4 && t < nearest {
-                let p = (origin + dir * t).truncate();
+            if t > NEAR_M && t < nearest {
+                let p = Vec2::new(origin.x + dir.x * t, origin.y + dir.y * t);
                 if self
                     .inside
                     .cell_at(p)
                     .is_some_and(|c| self.inside.is_free(c))
                 {
-                    result = Some((t, shade(colour, normal), NO_INSTANCE));
+                    return (t, shade(colour, normal), NO_INSTANCE);
                 }
             }
         }
-        result.unwrap_or((f32::INFINITY, Vec3::ZERO, NO_INSTANCE))
+        hit.unwrap_or((f32::INFINITY, Vec3::ZERO, NO_INSTANCE))
+    }
+
+    /// The nearest box hit along `origin + t·dir`: its t, shaded colour and instance.
+    /// Children are visited near first, so the bound tightens early.
+    fn cast(
+        &self,
+        origin: Vec3A,
+        dir: Vec3A,
+        stack: &mut Vec<(u32, f32)>,
+    ) -> Option<(f32, Vec3, u32)> {
+        let mut best_t = f32::INFINITY;
+        let mut best: Option<usize> = None;
+        let inv = dir.recip();
+        stack.clear();
+        if let Some(root) = self.nodes.first() {
+            stack.push((0, slab(origin, inv, root.min, root.max)));
+        }
+        while let Some((ni, t_entry)) = stack.pop() {
+            // A node pushed earlier may lie beyond a hit found since.
+            if t_entry >= best_t {
+                continue;
+            }
+            let node = &self.nodes[ni as usize];
+            if node.count == 0 {
+                // Both children at once: skip the missed, descend into the nearer first.
+                let (l, r) = (node.start, node.start + 1);
+                let (nl, nr) = (&self.nodes[l as usize], &self.nodes[r as usize]);
+                let tl = slab(origin, inv, nl.min, nl.max);
+                let tr = slab(origin, inv, nr.min, nr.max);
+                let (near, t_near, far, t_far) = if tl <= tr {
+                    (l, tl, r, tr)
+                } else {
+                    (r, tr, l, tl)
+                };
+                if t_far < best_t {
+                    stack.push((far, t_far));
+                }
+                if t_near < best_t {
+                    stack.push((near, t_near));
+                }
+                continue;
+            }
+            for pi in node.start..node.start + node.count {
+                let p = &self.prims[pi as usize];
+                if let Some(t) = hit_box(p, origin, dir)
+                    && t < best_t
+                {
+                    best_t = t;
+                    best = Some(pi as usize);
+                }
+            }
+        }
+        best.map(|pi| {
+            let p = &self.prims[pi];
+            let normal = box_normal(p, origin + dir * best_t);
+            (best_t, shade(p.colour, normal), p.instance)
+        })
     }
 
     fn build_bvh(&mut self) {
@@ -220,8 +317,8 @@ impl Renderer {
         }
         let n = self.prims.len();
         self.nodes.push(Node {
-            min: Vec3::ZERO,
-            max: Vec3::ZERO,
+            min: Vec3A::ZERO,
+            max: Vec3A::ZERO,
             start: 0,
             count: n as u32,
         });
@@ -230,10 +327,10 @@ impl Renderer {
 
     /// The axis and centre coordinate that split `prims[start..end]` with the least
     /// surface-area cost.
-    fn sah_split(&self, start: usize, end: usize, lo: Vec3, hi: Vec3) -> (usize, f32) {
+    fn sah_split(&self, start: usize, end: usize, lo: Vec3A, hi: Vec3A) -> (usize, f32) {
         const BINS: usize = 12;
-        let area = |a: Vec3, b: Vec3| {
-            let d = (b - a).max(Vec3::ZERO);
+        let area = |a: Vec3A, b: Vec3A| {
+            let d = (b - a).max(Vec3A::ZERO);
             d.x * d.y + d.y * d.z + d.z * d.x
         };
         let mut best = (
@@ -252,8 +349,8 @@ impl Renderer {
             }
             let mut bins = [(
                 0usize,
-                Vec3::splat(f32::INFINITY),
-                Vec3::splat(f32::NEG_INFINITY),
+                Vec3A::splat(f32::INFINITY),
+                Vec3A::splat(f32::NEG_INFINITY),
             ); BINS];
             for p in &self.prims[start..end] {
                 let k = (((p.center[axis] - c0) / (c1 - c0)) * BINS as f32).min(BINS as f32 - 1.0)
@@ -268,8 +365,8 @@ impl Renderer {
                     r.fold(
                         (
                             0usize,
-                            Vec3::splat(f32::INFINITY),
-                            Vec3::splat(f32::NEG_INFINITY),
+                            Vec3A::splat(f32::INFINITY),
+                            Vec3A::splat(f32::NEG_INFINITY),
                         ),
                         |acc, k| {
                             (
@@ -296,7 +393,7 @@ impl Renderer {
 
     fn split(&mut self, node: usize, start: usize, end: usize) {
         let (lo, hi) = self.prims[start..end].iter().map(prim_bounds).fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
             |(a, b), (l, h)| (a.min(l), b.max(h)),
         );
         self.nodes[node].min = lo;
@@ -322,8 +419,8 @@ impl Renderer {
         let left = self.nodes.len();
         for _ in 0..2 {
             self.nodes.push(Node {
-                min: Vec3::ZERO,
-                max: Vec3::ZERO,
+                min: Vec3A::ZERO,
+                max: Vec3A::ZERO,
                 start: 0,
                 count: 0,
             });
@@ -349,18 +446,18 @@ fn inside_grid(scene: &Scene) -> OccupancyGrid {
 
 fn prim(b: &Obb, colour: Vec3, instance: u32) -> Prim {
     Prim {
-        center: b.center,
-        half: b.half_extents.max(Vec3::splat(1e-3)),
-        box_from_world: Mat3::from_quat(b.rotation.inverse()),
+        center: b.center.into(),
+        half: b.half_extents.max(Vec3::splat(1e-3)).into(),
+        box_from_world: Mat3A::from_quat(b.rotation.inverse()),
         colour,
         instance,
     }
 }
 
-fn prim_bounds(p: &Prim) -> (Vec3, Vec3) {
+fn prim_bounds(p: &Prim) -> (Vec3A, Vec3A) {
     // |R| · half, with R = box → world.
     let r = p.box_from_world.transpose();
-    let e = Vec3::new(
+    let e = Vec3A::new(
         r.row(0).abs().dot(p.half),
         r.row(1).abs().dot(p.half),
         r.row(2).abs().dot(p.half),
@@ -369,7 +466,7 @@ fn prim_bounds(p: &Prim) -> (Vec3, Vec3) {
 }
 
 /// Entry parameter of a ray into an axis-aligned box (∞ when missed).
-fn slab(origin: Vec3, inv: Vec3, min: Vec3, max: Vec3) -> f32 {
+fn slab(origin: Vec3A, inv: Vec3A, min: Vec3A, max: Vec3A) -> f32 {
     let t0 = (min - origin) * inv;
     let t1 = (max - origin) * inv;
     let tmin = t0.min(t1).max_element().max(0.0);
@@ -377,28 +474,34 @@ fn slab(origin: Vec3, inv: Vec3, min: Vec3, max: Vec3) -> f32 {
     if tmin <= tmax { tmin } else { f32::INFINITY }
 }
 
-/// Ray–oriented-box intersection: the entry t (> 0) and the world normal of the face hit.
-fn hit_box(p: &Prim, origin: Vec3, dir: Vec3) -> Option<(f32, Vec3)> {
+/// Ray–oriented-box entry parameter t (> 0); `None` when missed or the camera is inside.
+fn hit_box(p: &Prim, origin: Vec3A, dir: Vec3A) -> Option<f32> {
     let o = p.box_from_world * (origin - p.center);
-    let d = p.box_from_world * dir;
-    let inv = d.recip();
+    let inv = (p.box_from_world * dir).recip();
     let t0 = (-p.half - o) * inv;
     let t1 = (p.half - o) * inv;
-    let near = t0.min(t1);
-    let far = t0.max(t1);
-    let tmin = near.max_element();
-    let tmax = far.min_element();
-    if tmax < tmin.max(1e-4) || tmin <= 1e-4 {
-        return None; // missed, or the camera is inside the box
-    }
-    let axis = near.max_position();
-    let mut n_local = Vec3::ZERO;
-    n_local[axis] = -d[axis].signum();
-    Some((tmin, p.box_from_world.transpose() * n_local))
+    let tmin = t0.min(t1).max_element();
+    let tmax = t0.max(t1).min_element();
+    (tmin > NEAR_M && tmax >= tmin).then_some(tmin)
 }
 
-fn shade(colour: Vec3, normal: Vec3) -> Vec3 {
-    let lambert = normal.normalize_or_zero().dot(LIGHT.normalize()).abs();
+/// The world normal of the face of `p` nearest to `point_in_world` (a point on its surface).
+fn box_normal(p: &Prim, point_in_world: Vec3A) -> Vec3 {
+    let local = p.box_from_world * (point_in_world - p.center);
+    // The face whose plane the point is closest to, relative to the box's size.
+    let gap = p.half - local.abs();
+    let axis = gap.min_position();
+    let mut n_local = Vec3A::ZERO;
+    n_local[axis] = local[axis].signum();
+    (p.box_from_world.transpose() * n_local).into()
+}
+
+fn shade(colour: Vec3, normal: impl Into<Vec3>) -> Vec3 {
+    let lambert = normal
+        .into()
+        .normalize_or_zero()
+        .dot(LIGHT.normalize())
+        .abs();
     colour * (0.45 + 0.55 * lambert)
 }
 

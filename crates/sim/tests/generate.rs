@@ -1,37 +1,17 @@
 //! Procedurally generated houses: valid, connected, non-overlapping, items on surfaces,
 //! distractors, deterministic. Needs ProcTHOR's databases: `scripts/fetch-assets.sh`.
 
-use std::collections::{BTreeMap, BTreeSet, VecDeque};
-use std::sync::OnceLock;
+mod common;
 
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+
+use common::{house, priors};
 use glam::Vec2;
-use oon_config::{AssetHome, Config};
+use oon_config::Config;
 use oon_geom::polygon;
 use oon_sim::attributes::colour_name;
-use oon_sim::{HouseGenerator, HousePriors, NavGrid, Scene};
-
-fn priors() -> &'static HousePriors {
-    static P: OnceLock<HousePriors> = OnceLock::new();
-    P.get_or_init(|| {
-        let home = AssetHome::resolve(None);
-        let need = |f: &str| {
-            home.require(home.procthor_db(f))
-                .unwrap_or_else(|e| panic!("{e}"))
-        };
-        HousePriors::load(
-            &need("asset-database.json"),
-            &need("placement-annotations.json"),
-            &need("receptacles.json"),
-        )
-        .expect("priors load")
-    })
-}
-
-fn house(seed: u64, rooms: Option<usize>) -> Scene {
-    HouseGenerator::new(&Config::default().house, priors())
-        .forward(seed, rooms)
-        .expect("generates")
-}
+use oon_sim::furniture::surfaces;
+use oon_sim::{NavGrid, Scene};
 
 /// The free cell at the middle of the house's first doorway (free by construction).
 fn doorway(s: &Scene, nav: &NavGrid) -> Vec2 {
@@ -121,6 +101,7 @@ fn every_room_is_reachable_by_the_robot() {
 
 #[test]
 fn furniture_never_overlaps_and_items_rest_on_surfaces() {
+    let mut on_shelves = 0;
     for seed in 0..12 {
         let s = house(seed, None);
         let furniture: Vec<_> = s.objects.iter().filter(|o| o.parent.is_none()).collect();
@@ -163,12 +144,15 @@ fn furniture_never_overlaps_and_items_rest_on_surfaces() {
                 .object(o.parent.as_deref().expect("parent"))
                 .expect("parent exists");
             let (bottom, _) = o.bbox.z_interval();
-            let (_, top) = p.bbox.z_interval();
+            let levels: Vec<f32> = surfaces(p).iter().map(|s| s.z_m).collect();
             assert!(
-                (bottom - top).abs() < 0.01,
-                "seed {seed}: {} floats ({bottom} vs {top})",
+                levels.iter().any(|z| (bottom - z).abs() < 0.01),
+                "seed {seed}: {} floats ({bottom} vs {levels:?})",
                 o.id
             );
+            if bottom < p.bbox.z_interval().1 - 0.01 {
+                on_shelves += 1;
+            }
             assert!(polygon::contains(
                 &p.bbox.footprint(),
                 o.bbox.center.truncate()
@@ -176,6 +160,10 @@ fn furniture_never_overlaps_and_items_rest_on_surfaces() {
             assert!(o.pickupable && o.color_rgb.is_some());
         }
     }
+    assert!(
+        on_shelves >= 5,
+        "only {on_shelves} items on shelves or seats"
+    );
 }
 
 #[test]
@@ -223,7 +211,8 @@ fn items_move_to_other_carriers_and_rest_on_them() {
             let p = s
                 .object(o.parent.as_deref().expect("carried"))
                 .expect("carrier");
-            assert!((o.bbox.z_interval().0 - p.bbox.z_interval().1).abs() < 0.01);
+            let bottom = o.bbox.z_interval().0;
+            assert!(surfaces(p).iter().any(|s| (bottom - s.z_m).abs() < 0.01));
             assert!(polygon::contains(
                 &p.bbox.footprint(),
                 o.bbox.center.truncate()

@@ -1,8 +1,13 @@
-//! Hand-made scenes shared by the simulator's tests.
+//! Scenes shared by the simulator's tests: hand-made ones, and generated houses (which need
+//! ProcTHOR's databases: `scripts/fetch-assets.sh`).
+#![allow(dead_code)] // each test binary uses its own part
+
+use std::sync::OnceLock;
 
 use glam::{Vec2, Vec3};
+use oon_config::{AssetHome, Config};
 use oon_geom::Obb;
-use oon_sim::{Opening, Room, Scene, SceneObject, Wall};
+use oon_sim::{HouseGenerator, HousePriors, Opening, Room, Scene, SceneObject, Wall};
 
 pub fn object(id: &str, center: Vec3, size: Vec3) -> SceneObject {
     SceneObject {
@@ -61,4 +66,29 @@ pub fn scene() -> Scene {
         Vec3::new(0.4, 0.4, 0.8),
     ));
     s
+}
+
+/// ProcTHOR's priors, loaded once per test binary.
+pub fn priors() -> &'static HousePriors {
+    static P: OnceLock<HousePriors> = OnceLock::new();
+    P.get_or_init(|| {
+        let home = AssetHome::resolve(None);
+        let need = |f: &str| {
+            home.require(home.procthor_db(f))
+                .unwrap_or_else(|e| panic!("{e}"))
+        };
+        HousePriors::load(
+            &need("asset-database.json"),
+            &need("placement-annotations.json"),
+            &need("receptacles.json"),
+        )
+        .expect("priors load")
+    })
+}
+
+/// The generated house of `seed`.
+pub fn house(seed: u64, rooms: Option<usize>) -> Scene {
+    HouseGenerator::new(&Config::default().house, priors())
+        .forward(seed, rooms)
+        .expect("generates")
 }

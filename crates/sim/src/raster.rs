@@ -1,0 +1,270 @@
+//! A z-buffer rasteriser for box faces: what the camera sees first at every pixel centre.
+//!
+//! Each face is a planar quad. Faces turned away from the camera are culled (so a camera
+//! inside a box sees through it, as the ray caster does); the rest are clipped against the
+//! near plane in the camera frame, projected, and filled row by row as convex polygons. The
+//! depth of a pixel is exact, not interpolated between vertices: along the ray `Z · r(u, v)`
+//! with `r = ((u − cx)/fx, (v − cy)/fy, 1)`, a face plane `n · p = d` is met at
+//! `1/Z = (n · r(u, v)) / d`, which is affine in `(u, v)`.
+
+use glam::{Mat3A, Vec3A};
+use oon_geom::PinholeIntrinsics;
+
+/// What no face covers.
+pub(crate) const NO_FACE: u32 = u32::MAX;
+
+/// One face of a box, in the world frame.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Face {
+    /// Corners in order around the face.
+    pub corners_in_world: [Vec3A; 4],
+    /// Outward unit normal.
+    pub normal_in_world: Vec3A,
+}
+
+/// The six faces of the box at `center_in_world` with half extents `half` and rotation
+/// `world_from_box`, normals outward.
+pub(crate) fn box_faces(center_in_world: Vec3A, half: Vec3A, world_from_box: Mat3A) -> [Face; 6] {
+    let corner = |sx: f32, sy: f32, sz: f32| {
+        center_in_world + world_from_box * (half * Vec3A::new(sx, sy, sz))
+    };
+    let axis = |i: usize, s: f32| world_from_box.col(i) * s;
+    let f = |c: [(f32, f32, f32); 4], n: Vec3A| Face {
+        corners_in_world: c.map(|(x, y, z)| corner(x, y, z)),
+        normal_in_world: n,
+    };
+    [
+        f(
+            [(1., -1., -1.), (1., 1., -1.), (1., 1., 1.), (1., -1., 1.)],
+            axis(0, 1.0),
+        ),
+        f(
+            [
+                (-1., -1., -1.),
+                (-1., -1., 1.),
+                (-1., 1., 1.),
+                (-1., 1., -1.),
+            ],
+            axis(0, -1.0),
+        ),
+        f(
+            [(-1., 1., -1.), (-1., 1., 1.), (1., 1., 1.), (1., 1., -1.)],
+            axis(1, 1.0),
+        ),
+        f(
+            [
+                (-1., -1., -1.),
+                (1., -1., -1.),
+                (1., -1., 1.),
+                (-1., -1., 1.),
+            ],
+            axis(1, -1.0),
+        ),
+        f(
+            [(-1., -1., 1.), (1., -1., 1.), (1., 1., 1.), (-1., 1., 1.)],
+            axis(2, 1.0),
+        ),
+        f(
+            [
+                (-1., -1., -1.),
+                (-1., 1., -1.),
+                (1., 1., -1.),
+                (1., -1., -1.),
+            ],
+            axis(2, -1.0),
+        ),
+    ]
+}
+
+/// A depth buffer: per pixel, 1/depth of the nearest face (0 where none) and that face's index.
+#[derive(Debug, Clone)]
+pub(crate) struct DepthBuffer {
+    /// 1 / depth along the optical axis; 0 = nothing.
+    pub inv_depth: Vec<f32>,
+    /// Index into the face list, or [`NO_FACE`].
+    pub face: Vec<u32>,
+}
+
+/// Rasterises `faces` seen by a camera at `camera_in_world` with rotation
+/// `camera_from_world`; faces nearer than `near_m` along the axis are clipped.
+pub(crate) fn rasterize(
+    faces: &[Face],
+    intrinsics: &PinholeIntrinsics,
+    camera_from_world: Mat3A,
+    camera_in_world: Vec3A,
+    near_m: f32,
+) -> DepthBuffer {
+    let (w, h) = (intrinsics.width as usize, intrinsics.height as usize);
+    let mut buf = DepthBuffer {
+        inv_depth: vec![0.0; w * h],
+        face: vec![NO_FACE; w * h],
+    };
+    let k = intrinsics;
+    let mut clipped: Vec<Vec3A> = Vec::with_capacity(8);
+    let mut screen: Vec<(f32, f32)> = Vec::with_capacity(8);
+    for (fi, face) in faces.iter().enumerate() {
+        // Back-face culling: the camera must be on the outer side of the face plane.
+        let d_world = face
+            .normal_in_world
+            .dot(face.corners_in_world[0] - camera_in_world);
+        if d_world >= -1e-6 {
+            continue;
+        }
+        let corners_in_camera = face
+            .corners_in_world
+            .map(|p| camera_from_world * (p - camera_in_world));
+        if corners_in_camera.iter().all(|p| p.z <= near_m) {
+            continue;
+        }
+        clip_near(&corners_in_camera, near_m, &mut clipped);
+        if clipped.len() < 3 {
+            continue;
+        }
+        screen.clear();
+        screen.extend(
+            clipped
+                .iter()
+                .map(|p| (k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy)),
+        );
+        // 1/Z = (n·r(u, v)) / d with n, d the face plane in the camera frame (d < 0 here,
+        // as the camera is outside; both signs flip together).
+        let n = camera_from_world * face.normal_in_world;
+        let d = n.dot(corners_in_camera[0]);
+        let (du, dv) = (n.x / (k.fx * d), n.y / (k.fy * d));
+        let c0 = (n.z - n.x * k.cx / k.fx - n.y * k.cy / k.fy) / d;
+        fill_convex(&screen, w, h, |row, u0, u1| {
+            let base = row * w;
+            let mut inv_z = c0 + du * u0 as f32 + dv * row as f32;
+            for u in u0..=u1 {
+                let i = base + u;
+                if inv_z > buf.inv_depth[i] {
+                    buf.inv_depth[i] = inv_z;
+                    buf.face[i] = fi as u32;
+                }
+                inv_z += du;
+            }
+        });
+    }
+    buf
+}
+
+/// Sutherland–Hodgman against the plane `z = near_m`, keeping `z ≥ near_m`.
+fn clip_near(polygon: &[Vec3A], near_m: f32, out: &mut Vec<Vec3A>) {
+    out.clear();
+    for (i, &a) in polygon.iter().enumerate() {
+        let b = polygon[(i + 1) % polygon.len()];
+        let (ina, inb) = (a.z >= near_m, b.z >= near_m);
+        if ina {
+            out.push(a);
+        }
+        if ina != inb {
+            let t = (near_m - a.z) / (b.z - a.z);
+            out.push(a + (b - a) * t);
+        }
+    }
+}
+
+/// Calls `span(row, u0, u1)` for every image row crossing the convex polygon `vertices`
+/// (pixel coordinates, either winding), with the inclusive range of pixel centres inside it.
+fn fill_convex(
+    vertices: &[(f32, f32)],
+    w: usize,
+    h: usize,
+    mut span: impl FnMut(usize, usize, usize),
+) {
+    let (mut y_lo, mut y_hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for &(_, y) in vertices {
+        y_lo = y_lo.min(y);
+        y_hi = y_hi.max(y);
+    }
+    if !(y_lo.is_finite() && y_hi.is_finite()) {
+        return;
+    }
+    let v0 = y_lo.ceil().max(0.0) as usize;
+    let v1 = y_hi.floor().min(h as f32 - 1.0);
+    if v1 < 0.0 {
+        return;
+    }
+    let v1 = v1 as usize;
+    let n = vertices.len();
+    for v in v0..=v1.min(h.saturating_sub(1)) {
+        let y = v as f32;
+        // The polygon's x-range on this row: where the row crosses its edges.
+        let (mut x_lo, mut x_hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for i in 0..n {
+            let (ax, ay) = vertices[i];
+            let (bx, by) = vertices[(i + 1) % n];
+            let (lo, hi) = if ay <= by { (ay, by) } else { (by, ay) };
+            if y < lo || y > hi {
+                continue;
+            }
+            let x = if (by - ay).abs() < 1e-12 {
+                // A horizontal edge on the row: both ends count.
+                x_lo = x_lo.min(ax.min(bx));
+                x_hi = x_hi.max(ax.max(bx));
+                continue;
+            } else {
+                ax + (bx - ax) * (y - ay) / (by - ay)
+            };
+            x_lo = x_lo.min(x);
+            x_hi = x_hi.max(x);
+        }
+        if x_lo > x_hi {
+            continue;
+        }
+        let u0 = x_lo.ceil().max(0.0);
+        let u1 = x_hi.floor().min(w as f32 - 1.0);
+        if u1 < u0 {
+            continue;
+        }
+        span(v, u0 as usize, u1 as usize);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_square_fills_exactly_the_centres_inside() {
+        let mut rows = Vec::new();
+        fill_convex(
+            &[(1.5, 1.5), (4.5, 1.5), (4.5, 3.5), (1.5, 3.5)],
+            10,
+            10,
+            |v, a, b| rows.push((v, a, b)),
+        );
+        assert_eq!(rows, vec![(2, 2, 4), (3, 2, 4)]);
+    }
+
+    #[test]
+    fn clipping_keeps_the_part_in_front() {
+        let quad = [
+            Vec3A::new(0.0, 0.0, -1.0),
+            Vec3A::new(1.0, 0.0, -1.0),
+            Vec3A::new(1.0, 0.0, 1.0),
+            Vec3A::new(0.0, 0.0, 1.0),
+        ];
+        let mut out = Vec::new();
+        clip_near(&quad, 0.5, &mut out);
+        assert_eq!(out.len(), 4);
+        assert!(out.iter().all(|p| p.z >= 0.5 - 1e-6));
+    }
+
+    #[test]
+    fn box_normals_point_out_of_their_faces() {
+        let faces = box_faces(
+            Vec3A::new(1.0, 2.0, 3.0),
+            Vec3A::new(0.5, 1.0, 1.5),
+            Mat3A::IDENTITY,
+        );
+        for f in faces {
+            let centre = f.corners_in_world.iter().copied().sum::<Vec3A>() / 4.0;
+            assert!(f.normal_in_world.dot(centre - Vec3A::new(1.0, 2.0, 3.0)) > 0.0);
+            // Planar: every corner on the plane through the first.
+            for c in f.corners_in_world {
+                assert!(f.normal_in_world.dot(c - f.corners_in_world[0]).abs() < 1e-6);
+            }
+        }
+    }
+}
