@@ -11,6 +11,7 @@
 //!   "captions", "confidence", "mean_depth_m", "source_id"}]}`, masks as runs of row-major
 //!   pixel indices.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use image::{ImageBuffer, Luma, Rgb, RgbImage};
@@ -46,10 +47,12 @@ struct DetectionsFile {
     detections: Vec<DetectionRecord>,
 }
 
-/// Writes frames of a recording one by one.
+/// Writes frames of a recording one by one. A frame's pose line is appended to `poses.txt`
+/// only after its images and detections are in place, so an interrupted recording is a valid,
+/// shorter one.
 pub struct RecordingWriter {
     dir: PathBuf,
-    poses: String,
+    poses: std::fs::File,
     count: usize,
 }
 
@@ -90,10 +93,18 @@ impl RecordingWriter {
             },
             true,
         )?;
+        let poses = dir.join("poses.txt");
+        write_atomic(
+            &poses,
+            b"# time tx ty tz qx qy qz qw (camera-to-world, OpenCV camera frame)\n",
+        )
+        .map_err(io(&poses))?;
         Ok(Self {
             dir: dir.to_owned(),
-            poses: "# time tx ty tz qx qy qz qw (camera-to-world, OpenCV camera frame)\n"
-                .to_owned(),
+            poses: std::fs::OpenOptions::new()
+                .append(true)
+                .open(&poses)
+                .map_err(io(&poses))?,
             count: 0,
         })
     }
@@ -145,12 +156,14 @@ impl RecordingWriter {
         )?;
         let p = &frame.rgbd.world_from_camera;
         let (t, q) = (p.translation, p.rotation);
-        self.poses.push_str(&format!(
+        let line = format!(
             "{:.6} {} {} {} {} {} {} {}\n",
             frame.rgbd.time_s, t.x, t.y, t.z, q.x, q.y, q.z, q.w
-        ));
-        let poses = self.dir.join("poses.txt");
-        write_atomic(&poses, self.poses.as_bytes()).map_err(io(&poses))?;
+        );
+        // One write of a whole line: appends of this size are not interleaved or split.
+        self.poses
+            .write_all(line.as_bytes())
+            .map_err(io(&self.dir.join("poses.txt")))?;
         self.count += 1;
         Ok(())
     }
