@@ -29,6 +29,13 @@ pub fn save_rgb_depth(frame: &Frame, depth_max_m: f32, out: &Path) -> anyhow::Re
     write_png(&img, out)
 }
 
+/// Writes the frame's colour image alone (an image goal), atomically.
+pub fn save_rgb(frame: &Frame, out: &Path) -> anyhow::Result<()> {
+    let (w, h) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
+    let img = RgbImage::from_fn(w, h, |u, v| Rgb(frame.rgbd.rgb[(v * w + u) as usize]));
+    write_png(&img, out)
+}
+
 /// Room fill colours by type.
 fn room_colour(room_type: &str) -> [u8; 3] {
     match room_type {

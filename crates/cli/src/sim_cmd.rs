@@ -56,6 +56,30 @@ pub enum SimCommand {
         #[arg(long)]
         perfect: bool,
     },
+    /// Make task sequences: 4–5 goals (text, relational, image) with the targets moved after
+    /// the scan and more objects moved before every goal ([tasks] in the config).
+    ///
+    /// Prints the goals; with --out writes tasks.json and each image goal's picture
+    /// (goal-S-G.png).
+    ///
+    /// Example: openobject-nav sim tasks --scene house.json --seed 1 --sequences 3 --out tasks/
+    Tasks {
+        /// The scene file (as scanned).
+        #[arg(long)]
+        scene: PathBuf,
+        /// Seed of the first sequence; the others take the next seeds.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// How many sequences.
+        #[arg(long, default_value_t = 1)]
+        sequences: u64,
+        /// Folder for tasks.json and the goal pictures (created).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Print the sequences as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Render what the robot's camera sees from a pose: RGB and depth side by side (PNG).
     ///
     /// Example: openobject-nav sim view --scene house.json --x 9.0 --y 3.0 --yaw 90 --out view.png
@@ -81,16 +105,98 @@ pub enum SimCommand {
     },
 }
 
+/// ProcTHOR's priors from the asset home.
+fn load_priors(ctx: &AppContext) -> anyhow::Result<HousePriors> {
+    let need = |f: &str| ctx.home.require(ctx.home.procthor_db(f));
+    Ok(HousePriors::load(
+        &need("asset-database.json")?,
+        &need("placement-annotations.json")?,
+        &need("receptacles.json")?,
+    )?)
+}
+
+/// `sim tasks`: sequences, printed and optionally written with their goal pictures.
+fn tasks(
+    ctx: &AppContext,
+    scene_file: &std::path::Path,
+    seed: u64,
+    sequences: u64,
+    out: Option<&std::path::Path>,
+    json: bool,
+) -> anyhow::Result<()> {
+    let scene = oon_sim::Scene::load(scene_file)?;
+    let priors = load_priors(ctx)?;
+    let cfg = &ctx.config;
+    let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
+    let generator = oon_sim::TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors);
+    let seqs = (seed..seed + sequences)
+        .map(|s| generator.forward(&scene, &nav, s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", scene_file.display()))?;
+    let doc = serde_json::json!({
+        "format": "openobject-nav-tasks",
+        "version": 1,
+        "scene": scene.name,
+        "sequences": seqs,
+    });
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", dir.display()))?;
+        oon_config::files::write_json(&dir.join("tasks.json"), &doc, true)?;
+        for seq in &seqs {
+            for i in 0..seq.goals.len() {
+                if let Some(frame) = seq.goal_image(i, &cfg.robot) {
+                    let file = dir.join(format!("goal-{}-{}.png", seq.seed, i));
+                    crate::pictures::save_rgb(&frame, &file)?;
+                }
+            }
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else if !ctx.quiet {
+        let mut t = crate::table::Table::new(&[
+            "seq",
+            "goal",
+            "kind",
+            "given as",
+            "target",
+            "distractors",
+            "changes",
+        ])
+        .right(5)
+        .right(6);
+        for seq in &seqs {
+            for (i, g) in seq.goals.iter().enumerate() {
+                let given = match (&g.text, &g.image_view) {
+                    (Some(text), _) => format!("{text:?}"),
+                    (None, Some(_)) => format!("goal-{}-{i}.png", seq.seed),
+                    (None, None) => String::new(),
+                };
+                t.row(vec![
+                    seq.seed.to_string(),
+                    i.to_string(),
+                    format!("{:?}", g.kind).to_lowercase(),
+                    given,
+                    g.label.clone(),
+                    g.distractor_ids.len().to_string(),
+                    g.changes_before.len().to_string(),
+                ]);
+            }
+        }
+        print!("{}", t.render());
+        if let Some(dir) = out {
+            println!("-> {}", dir.join("tasks.json").display());
+        }
+    }
+    Ok(())
+}
+
 /// Runs a simulator subcommand.
 pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
     match cmd {
         SimCommand::Generate { seed, rooms, out } => {
-            let need = |f: &str| ctx.home.require(ctx.home.procthor_db(f));
-            let priors = HousePriors::load(
-                &need("asset-database.json")?,
-                &need("placement-annotations.json")?,
-                &need("receptacles.json")?,
-            )?;
+            let priors = load_priors(ctx)?;
             let scene = HouseGenerator::new(&ctx.config.house, &priors).forward(seed, rooms)?;
             scene.save(&out)?;
             if !ctx.quiet {
@@ -180,6 +286,13 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        SimCommand::Tasks {
+            scene,
+            seed,
+            sequences,
+            out,
+            json,
+        } => tasks(ctx, &scene, seed, sequences, out.as_deref(), json),
         SimCommand::Map { scene, scale, out } => {
             let scene = oon_sim::Scene::load(&scene)?;
             let nav = oon_sim::NavGrid::from_scene(

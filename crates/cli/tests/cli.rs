@@ -342,3 +342,42 @@ fn sim_generate_is_deterministic_and_view_writes_a_picture() {
     assert!(stderr(&o).contains("bad.json"), "{}", stderr(&o));
     assert!(!png2.exists());
 }
+
+#[test]
+fn sim_tasks_writes_sequences_and_goal_pictures() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("house.json");
+    let o = run(bin()
+        .args(["sim", "generate", "--seed", "4", "--rooms", "6", "--out"])
+        .arg(&scene));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("tasks");
+    let o = run(bin()
+        .args(["sim", "tasks", "--scene"])
+        .arg(&scene)
+        .args(["--seed", "2", "--sequences", "2", "--json", "--out"])
+        .arg(&out));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json on stdout");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("tasks.json")).expect("written"))
+            .expect("json");
+    assert_eq!(doc, written);
+    let seqs = doc["sequences"].as_array().expect("sequences");
+    assert_eq!(seqs.len(), 2);
+    for s in seqs {
+        let goals = s["goals"].as_array().expect("goals");
+        assert!((4..=5).contains(&goals.len()));
+        for (i, g) in goals.iter().enumerate() {
+            let picture = out.join(format!("goal-{}-{i}.png", s["seed"]));
+            assert_eq!(g["kind"] == "image", picture.exists(), "{g}");
+            assert_eq!(g["kind"] == "image", g["text"].is_null(), "{g}");
+        }
+    }
+    // A scene that is not one: the error names the file.
+    let o = run(bin()
+        .args(["sim", "tasks", "--scene"])
+        .arg(dir.path().join("missing.json")));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("missing.json"), "{}", stderr(&o));
+}

@@ -75,6 +75,58 @@ pub struct Config {
     pub house: HouseConfig,
     /// The simulated segmenter + captioner.
     pub perception: PerceptionConfig,
+    /// Task sequences: goals and how the house changes between them.
+    pub tasks: TasksConfig,
+}
+
+/// Task sequences (paper Sec. IV-C): 4–5 goals of three kinds, the targets moved after the
+/// scan, more objects moved between goals.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TasksConfig {
+    /// Fewest goals in a sequence. Default 4 (the paper's sequences have 4 or 5).
+    pub goals_min: usize,
+    /// Most goals in a sequence. Default 5.
+    pub goals_max: usize,
+    /// Chance that each target is moved to another carrier after the scan, before the
+    /// sequence starts. Default 1.0 (the paper moves them all).
+    pub target_move_probability: f64,
+    /// Other carried objects moved before each goal. Default 2.
+    pub moves_per_goal: usize,
+    /// Chance, before each goal, that a new instance of the goal's category (another colour)
+    /// appears somewhere. Default 0.25.
+    pub new_distractor_probability: f64,
+    /// How moved objects choose their carrier: `uniform` (as the paper) or `prior`
+    /// (ProcTHOR's receptacle frequencies). Default `uniform`.
+    pub move_policy: String,
+    /// Image goals are views from this close to the target, metres. Default 0.7.
+    pub image_view_min_m: f32,
+    /// … and at most this far. Default 1.8.
+    pub image_view_max_m: f32,
+    /// An image goal's view must show at least this many pixels of the target at the
+    /// robot's image size. Default 300.
+    pub image_view_min_pixels: usize,
+    /// A goal is reached on a navigable cell within this distance of the target's footprint,
+    /// metres; targets no such cell can be reached from the start are not chosen.
+    /// Default 1.0 (Habitat ObjectNav's success distance).
+    pub success_radius_m: f32,
+}
+
+impl Default for TasksConfig {
+    fn default() -> Self {
+        Self {
+            goals_min: 4,
+            goals_max: 5,
+            target_move_probability: 1.0,
+            moves_per_goal: 2,
+            new_distractor_probability: 0.25,
+            move_policy: "uniform".to_owned(),
+            image_view_min_m: 0.7,
+            image_view_max_m: 1.8,
+            image_view_min_pixels: 300,
+            success_radius_m: 1.0,
+        }
+    }
 }
 
 /// The simulated perception model: how a segmenter + captioner fails. Miss and caption-error
@@ -479,6 +531,7 @@ impl Config {
             ("robot.observe_every_m", self.robot.observe_every_m),
             ("robot.speed_mps", self.robot.speed_mps),
             ("grid.cell_m", self.grid.cell_m),
+            ("tasks.success_radius_m", self.tasks.success_radius_m),
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -535,6 +588,37 @@ impl Config {
         }
         if self.query.top_k == 0 {
             return Err(bad("query.top_k", "must be at least 1"));
+        }
+        if !(1 <= self.tasks.goals_min && self.tasks.goals_min <= self.tasks.goals_max) {
+            return Err(bad(
+                "tasks.goals_min",
+                "must be at least 1 and at most tasks.goals_max",
+            ));
+        }
+        for (field, v) in [
+            (
+                "tasks.target_move_probability",
+                self.tasks.target_move_probability,
+            ),
+            (
+                "tasks.new_distractor_probability",
+                self.tasks.new_distractor_probability,
+            ),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(bad(field, &format!("must be in [0, 1], got {v}")));
+            }
+        }
+        if !matches!(self.tasks.move_policy.as_str(), "uniform" | "prior") {
+            return Err(bad("tasks.move_policy", "must be \"uniform\" or \"prior\""));
+        }
+        if !(0.0 < self.tasks.image_view_min_m
+            && self.tasks.image_view_min_m < self.tasks.image_view_max_m)
+        {
+            return Err(bad(
+                "tasks.image_view_min_m",
+                "must be positive and below tasks.image_view_max_m",
+            ));
         }
         if self.gt_map.max_points_per_object < 8 {
             return Err(bad("gt_map.max_points_per_object", "must be at least 8"));

@@ -71,49 +71,67 @@ impl<'a> Dynamics<'a> {
             items.swap(i, j);
         }
         items.truncate(k);
-        let mut log = Vec::new();
-        for i in items {
-            let from = scene.objects[i].parent.clone();
-            let carriers = self.carriers(scene, from.as_deref());
-            let weights: Vec<f64> = carriers
-                .iter()
-                .map(|&c| match policy {
-                    MovePolicy::Uniform => 1.0,
-                    MovePolicy::Prior => {
-                        let t = &scene.objects[i].object_type;
-                        let r = &scene.objects[c].object_type;
-                        0.5 + self
-                            .priors
-                            .receptacles
-                            .get(r)
-                            .and_then(|l| l.iter().find(|e| &e.0 == t))
-                            .map_or(0.0, |e| f64::from(e.1))
-                    }
-                })
-                .collect();
-            let order = weighted_order(&weights, rng);
-            let size = scene.objects[i].bbox.size();
-            let before = scene.objects[i].bbox.center;
-            for ci in order.into_iter().map(|o| carriers[o]) {
-                let taken = taken_on(scene, ci, Some(i));
-                if let Some((center, _)) = spot_on(&scene.objects[ci], size, &taken, rng) {
-                    let carrier = scene.objects[ci].clone();
-                    let o = &mut scene.objects[i];
-                    o.bbox.center = center;
-                    o.parent = Some(carrier.id.clone());
-                    o.room = carrier.room.clone();
-                    log.push(Change {
-                        object_id: o.id.clone(),
-                        from,
-                        to: o.parent.clone(),
-                        from_center: Some(before),
-                        to_center: Some(center),
-                    });
-                    break;
+        items
+            .into_iter()
+            .filter_map(|i| {
+                let id = scene.objects[i].id.clone();
+                self.move_item(scene, &id, policy, rng)
+            })
+            .collect()
+    }
+
+    /// Moves the carried object `object_id` to another carrier with room on a surface
+    /// (`None` if it is not carried or finds no room anywhere; then it stays).
+    pub fn move_item(
+        &self,
+        scene: &mut Scene,
+        object_id: &str,
+        policy: MovePolicy,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Change> {
+        let i = scene
+            .objects
+            .iter()
+            .position(|o| o.id == object_id && o.parent.is_some())?;
+        let from = scene.objects[i].parent.clone();
+        let carriers = self.carriers(scene, from.as_deref());
+        let weights: Vec<f64> = carriers
+            .iter()
+            .map(|&c| match policy {
+                MovePolicy::Uniform => 1.0,
+                MovePolicy::Prior => {
+                    let t = &scene.objects[i].object_type;
+                    let r = &scene.objects[c].object_type;
+                    0.5 + self
+                        .priors
+                        .receptacles
+                        .get(r)
+                        .and_then(|l| l.iter().find(|e| &e.0 == t))
+                        .map_or(0.0, |e| f64::from(e.1))
                 }
+            })
+            .collect();
+        let order = weighted_order(&weights, rng);
+        let size = scene.objects[i].bbox.size();
+        let before = scene.objects[i].bbox.center;
+        for ci in order.into_iter().map(|o| carriers[o]) {
+            let taken = taken_on(scene, ci, Some(i));
+            if let Some((center, _)) = spot_on(&scene.objects[ci], size, &taken, rng) {
+                let carrier = scene.objects[ci].clone();
+                let o = &mut scene.objects[i];
+                o.bbox.center = center;
+                o.parent = Some(carrier.id.clone());
+                o.room = carrier.room.clone();
+                return Some(Change {
+                    object_id: o.id.clone(),
+                    from,
+                    to: o.parent.clone(),
+                    from_center: Some(before),
+                    to_center: Some(center),
+                });
             }
         }
-        log
+        None
     }
 
     /// Removes a carried object (it left the house).

@@ -22,6 +22,7 @@ pub mod recording;
 pub mod render;
 mod robot;
 mod scene;
+pub mod tasks;
 
 pub use dynamics::{Change, Dynamics, MovePolicy};
 pub use error::SceneError;
@@ -31,8 +32,9 @@ pub use nav_grid::NavGrid;
 pub use perception::Perception;
 pub use priors::HousePriors;
 pub use recording::{Recording, RecordingWriter};
-pub use render::{Frame, Renderer, camera_pose};
+pub use render::{Frame, Renderer, camera_pose, look_at_pose};
 pub use robot::{SimRobot, SimRobotError};
 pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,
 };
+pub use tasks::{Goal, GoalKind, TaskError, TaskGenerator, TaskSequence};

@@ -574,9 +574,40 @@ pub fn camera_pose(position_in_world: Vec2, yaw: f32, height_m: f32) -> Pose {
     )
 }
 
+/// The pose of a camera at `camera_in_world` looking at `target_in_world`, its image rows
+/// level (x right, y down, z forward, as OpenCV). The target must not be straight above or
+/// below the camera.
+pub fn look_at_pose(camera_in_world: Vec3, target_in_world: Vec3) -> Pose {
+    let forward = (target_in_world - camera_in_world).normalize();
+    let right = forward.cross(Vec3::Z).normalize();
+    let down = forward.cross(right);
+    Pose::new(
+        glam::Quat::from_mat3(&Mat3::from_cols(right, down, forward)).normalize(),
+        camera_in_world,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn look_at_centres_its_target_and_level_look_at_is_camera_pose() {
+        let eye = Vec3::new(1.0, 2.0, 0.88);
+        let target = Vec3::new(2.0, 3.0, 0.3);
+        let p = look_at_pose(eye, target);
+        let k = PinholeIntrinsics::from_hfov(101, 77, 79.0);
+        let px = k
+            .project(p.inverse().transform_point(target))
+            .expect("in front");
+        assert!(
+            (px.x - k.cx).abs() < 1e-3 && (px.y - k.cy).abs() < 1e-3,
+            "{px}"
+        );
+        let level = look_at_pose(eye, Vec3::new(1.0, 5.0, 0.88));
+        let same = camera_pose(Vec2::new(1.0, 2.0), std::f32::consts::FRAC_PI_2, 0.88);
+        assert!(level.rotation.angle_between(same.rotation) < 1e-4);
+    }
 
     #[test]
     fn wall_pieces_leave_holes_open() {

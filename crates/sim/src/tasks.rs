@@ -1,0 +1,556 @@
+//! Task sequences, as in the paper's long-sequence experiment (Sec. IV-C): 4–5 goals in a
+//! house, each a carried object given as text ("the black mug"), as a relation ("the mug on
+//! the dining table", "the mug in the kitchen") or as an image (a rendered view of it), with
+//! same-category distractors present. The targets are moved after the scan, more objects are
+//! moved before every goal, and new instances of a goal's category may appear.
+//!
+//! Descriptions and goal images are made from the scene as it was scanned — what a user who
+//! last saw the object there would say — and each names its target uniquely in that scene.
+//! Everything follows from the scene, the config and the seed.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use glam::{Vec2, Vec3};
+use oon_config::{RobotConfig, TasksConfig};
+use oon_geom::plan::GeodesicField;
+use oon_geom::{PinholeIntrinsics, Pose};
+use oon_llm::names::type_phrase;
+use rand::seq::{IndexedRandom, SliceRandom};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::attributes::{COLOURS, colour_name, material_adjective};
+use crate::furniture::{Form, form};
+use crate::render::{Frame, look_at_pose};
+use crate::{Change, Dynamics, HousePriors, MovePolicy, NavGrid, Renderer, Scene, SceneObject};
+
+/// How a goal is given to the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalKind {
+    /// Attributes and category: "the black mug".
+    Text,
+    /// The object by where it was: "the mug on the dining table", "the mug in the kitchen".
+    Relational,
+    /// A picture of the object.
+    Image,
+}
+
+/// Where an image goal's picture is taken in the scanned scene: a camera at the robot's
+/// camera height, aimed at the target's centre.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ImageView {
+    /// The camera's position, world frame.
+    pub camera_in_world: Vec3,
+    /// The point it looks at (the target's centre), world frame.
+    pub look_at_in_world: Vec3,
+    /// Pixels of the target in the picture at the robot's image size.
+    pub target_pixels: usize,
+}
+
+impl ImageView {
+    /// The camera pose.
+    pub fn world_from_camera(&self) -> Pose {
+        look_at_pose(self.camera_in_world, self.look_at_in_world)
+    }
+}
+
+/// One goal of a sequence.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Goal {
+    /// Text, relational or image.
+    pub kind: GoalKind,
+    /// The instruction for text and relational goals.
+    pub text: Option<String>,
+    /// The picture's pose for image goals ([`TaskSequence::goal_image`] renders it).
+    pub image_view: Option<ImageView>,
+    /// A full description of the target for people and logs (never given to the robot).
+    pub label: String,
+    /// The scene object to find.
+    pub target_id: String,
+    /// Other objects of the target's category in the house when the goal is given.
+    pub distractor_ids: Vec<String>,
+    /// What changed in the house since the previous goal (since the scan, for the first).
+    pub changes_before: Vec<Change>,
+}
+
+/// A sequence of goals in one house.
+#[derive(Debug, Clone, Serialize)]
+pub struct TaskSequence {
+    /// The seed it was made from.
+    pub seed: u64,
+    /// Where the robot starts, world x–y.
+    pub start_in_world: Vec2,
+    /// Its heading at the start, radians.
+    pub start_yaw: f32,
+    /// The goals, in order.
+    pub goals: Vec<Goal>,
+    /// The house as scanned, and as it is when each goal is given.
+    #[serde(skip)]
+    scanned: Scene,
+    #[serde(skip)]
+    scenes: Vec<Scene>,
+}
+
+impl TaskSequence {
+    /// The house as it was scanned (what descriptions and goal images show).
+    pub fn scanned(&self) -> &Scene {
+        &self.scanned
+    }
+
+    /// The house when goal `i` is given: after its `changes_before`.
+    pub fn scene_at(&self, i: usize) -> Option<&Scene> {
+        self.scenes.get(i)
+    }
+
+    /// The picture of image goal `i`, rendered in the scanned house with the robot's camera.
+    pub fn goal_image(&self, i: usize, robot: &RobotConfig) -> Option<Frame> {
+        let view = self.goals.get(i)?.image_view?;
+        let renderer = Renderer::new(&self.scanned, (robot.depth_min_m, robot.depth_max_m));
+        let k = PinholeIntrinsics::from_hfov(robot.image_width, robot.image_height, robot.hfov_deg);
+        Some(renderer.forward(&k, &view.world_from_camera()))
+    }
+}
+
+/// Why no sequence could be made.
+#[derive(Debug, thiserror::Error)]
+pub enum TaskError {
+    /// The house has too few reachable carried objects.
+    #[error("the house has {found} reachable carried objects; a sequence needs {needed}")]
+    TooFewTargets {
+        /// Goals asked for.
+        needed: usize,
+        /// Reachable carried objects found.
+        found: usize,
+    },
+    /// No navigable cell to start from.
+    #[error("the house has no navigable cell to start from")]
+    NoStart,
+}
+
+/// Makes task sequences from the config's `[tasks]` and `[robot]` sections.
+pub struct TaskGenerator<'a> {
+    cfg: &'a TasksConfig,
+    robot: &'a RobotConfig,
+    priors: &'a HousePriors,
+}
+
+impl<'a> TaskGenerator<'a> {
+    /// A generator with ProcTHOR's priors (for moving and adding objects).
+    pub fn new(cfg: &'a TasksConfig, robot: &'a RobotConfig, priors: &'a HousePriors) -> Self {
+        Self { cfg, robot, priors }
+    }
+
+    /// The sequence of `seed` in `scene` (as scanned), on its navigable grid `nav`.
+    pub fn forward(
+        &self,
+        scene: &Scene,
+        nav: &NavGrid,
+        seed: u64,
+    ) -> Result<TaskSequence, TaskError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7A5C_0F5E_u64.rotate_left(17));
+        let free: Vec<usize> = (0..nav.grid.len())
+            .filter(|&i| nav.grid.is_free(nav.grid.cell_of_index(i)))
+            .collect();
+        // A start from which most of the house is reachable (not a closet cut off by furniture).
+        let (start_cell, field) = (0..8)
+            .filter_map(|_| {
+                let c = nav.grid.cell_of_index(*free.choose(&mut rng)?);
+                let f = GeodesicField::new(&nav.grid, c);
+                let reached = free
+                    .iter()
+                    .filter(|&&i| f.reachable(nav.grid.cell_of_index(i)))
+                    .count();
+                Some((reached, c, f))
+            })
+            .max_by_key(|t| t.0)
+            .map(|(_, c, f)| (c, f))
+            .ok_or(TaskError::NoStart)?;
+        let reachable = |s: &Scene, o: &SceneObject| {
+            nav.reach_cell(&o.bbox, self.cfg.success_radius_m, &field)
+                .is_some()
+                && s.object(o.parent.as_deref().unwrap_or("")).is_some()
+        };
+        let (candidates, n) = self.candidates(scene, &reachable, &mut rng)?;
+        let mut kinds: Vec<GoalKind> = [GoalKind::Text, GoalKind::Relational, GoalKind::Image]
+            .into_iter()
+            .cycle()
+            .take(n)
+            .collect();
+        kinds.shuffle(&mut rng);
+        let renderer = Renderer::new(scene, (self.robot.depth_min_m, self.robot.depth_max_m));
+        // The first candidates that can be named uniquely (or shown), in the kinds drawn.
+        let mut goals: Vec<Goal> = Vec::with_capacity(n);
+        for ti in candidates {
+            if goals.len() == n {
+                break;
+            }
+            let kind = kinds[goals.len()];
+            if let Some(g) = self.describe(scene, &renderer, nav, ti, kind, &mut rng) {
+                goals.push(g);
+            }
+        }
+        if goals.len() < self.cfg.goals_min {
+            return Err(TaskError::TooFewTargets {
+                needed: self.cfg.goals_min,
+                found: goals.len(),
+            });
+        }
+
+        // The house changes: targets after the scan, other objects and new distractors
+        // before every goal.
+        let dynamics = Dynamics::new(self.priors);
+        let policy = if self.cfg.move_policy == "prior" {
+            MovePolicy::Prior
+        } else {
+            MovePolicy::Uniform
+        };
+        let mut house = scene.clone();
+        let mut scenes = Vec::with_capacity(goals.len());
+        for gi in 0..goals.len() {
+            let mut rng = Dynamics::rng(seed, gi as u64);
+            let mut changes = Vec::new();
+            if gi == 0 {
+                for g in &goals {
+                    if rng.random_bool(self.cfg.target_move_probability) {
+                        changes.extend(dynamics.move_item(
+                            &mut house,
+                            &g.target_id,
+                            policy,
+                            &mut rng,
+                        ));
+                    }
+                }
+            }
+            let target = goals[gi].target_id.clone();
+            let others: Vec<String> = house
+                .objects
+                .iter()
+                .filter(|o| o.parent.is_some() && o.pickupable && o.id != target)
+                .map(|o| o.id.clone())
+                .collect();
+            for id in others.choose_multiple(&mut rng, self.cfg.moves_per_goal) {
+                changes.extend(dynamics.move_item(&mut house, id, policy, &mut rng));
+            }
+            if rng.random_bool(self.cfg.new_distractor_probability)
+                && let Some(o) = self.new_instance(&house, &target, gi, seed, &mut rng)
+            {
+                changes.extend(dynamics.add_item(&mut house, o, &mut rng));
+            }
+            // A target moved out of reach is moved on (a few times at most).
+            for _ in 0..5 {
+                let o = house.object(&target).cloned();
+                if o.as_ref().is_none_or(|o| reachable(&house, o)) {
+                    break;
+                }
+                changes.extend(dynamics.move_item(&mut house, &target, policy, &mut rng));
+            }
+            let ttype = scene.object(&target).map(|o| o.object_type.clone());
+            goals[gi].distractor_ids = house
+                .objects
+                .iter()
+                .filter(|o| Some(&o.object_type) == ttype.as_ref() && o.id != target)
+                .map(|o| o.id.clone())
+                .collect();
+            goals[gi].changes_before = changes;
+            scenes.push(house.clone());
+        }
+        Ok(TaskSequence {
+            seed,
+            start_in_world: nav.grid.cell_center(start_cell),
+            start_yaw: rng.random_range(-std::f32::consts::PI..std::f32::consts::PI),
+            goals,
+            scanned: scene.clone(),
+            scenes,
+        })
+    }
+
+    /// Candidate targets in the order to try them — reachable carried objects, one per
+    /// category while categories last, categories with distractors first — and how many
+    /// goals to make.
+    fn candidates(
+        &self,
+        scene: &Scene,
+        reachable: &dyn Fn(&Scene, &SceneObject) -> bool,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<(Vec<usize>, usize), TaskError> {
+        let mut by_type: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+        for (i, o) in scene.objects.iter().enumerate() {
+            if o.pickupable && o.parent.is_some() && reachable(scene, o) {
+                by_type.entry(&o.object_type).or_default().push(i);
+            }
+        }
+        let found: usize = by_type.values().map(Vec::len).sum();
+        let n = rng.random_range(self.cfg.goals_min..=self.cfg.goals_max);
+        if found < self.cfg.goals_min {
+            return Err(TaskError::TooFewTargets {
+                needed: self.cfg.goals_min,
+                found,
+            });
+        }
+        let mut groups: Vec<Vec<usize>> = by_type.into_values().collect();
+        groups.shuffle(rng);
+        for g in &mut groups {
+            g.shuffle(rng);
+        }
+        // Categories with distractors first (stable, so the shuffle decides among equals).
+        groups.sort_by_key(|g| usize::from(g.len() < 2));
+        let mut out = Vec::with_capacity(found);
+        let longest = groups.iter().map(Vec::len).max().unwrap_or(0);
+        for round in 0..longest {
+            out.extend(groups.iter().filter_map(|g| g.get(round)));
+        }
+        // The goal order is not the order of preference.
+        out[..n.min(found)].shuffle(rng);
+        Ok((out, n))
+    }
+
+    /// The goal for target `ti` of the wanted kind, or of another kind when that one cannot
+    /// name it uniquely (or, for an image, no good view exists); `None` when none can.
+    fn describe(
+        &self,
+        scene: &Scene,
+        renderer: &Renderer,
+        nav: &NavGrid,
+        ti: usize,
+        kind: GoalKind,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Goal> {
+        let o = &scene.objects[ti];
+        let order = match kind {
+            GoalKind::Text => [GoalKind::Text, GoalKind::Relational, GoalKind::Image],
+            GoalKind::Relational => [GoalKind::Relational, GoalKind::Text, GoalKind::Image],
+            GoalKind::Image => [GoalKind::Image, GoalKind::Text, GoalKind::Relational],
+        };
+        let on_carrier_first = rng.random_bool(0.5);
+        let mut goal = Goal {
+            kind: GoalKind::Text,
+            text: None,
+            image_view: None,
+            label: label(scene, o),
+            target_id: o.id.clone(),
+            distractor_ids: Vec::new(),
+            changes_before: Vec::new(),
+        };
+        for k in order {
+            match k {
+                GoalKind::Text => {
+                    if let Some(t) = text_goal(scene, o) {
+                        goal.kind = k;
+                        goal.text = Some(t);
+                        return Some(goal);
+                    }
+                }
+                GoalKind::Relational => {
+                    if let Some(t) = relational_goal(scene, o, on_carrier_first) {
+                        goal.kind = k;
+                        goal.text = Some(t);
+                        return Some(goal);
+                    }
+                }
+                GoalKind::Image => {
+                    if let Some(v) = self.image_view(renderer, nav, ti, o) {
+                        goal.kind = k;
+                        goal.image_view = Some(v);
+                        return Some(goal);
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// The pose near `o` from which the robot's camera sees most of it.
+    fn image_view(
+        &self,
+        renderer: &Renderer,
+        nav: &NavGrid,
+        ti: usize,
+        o: &SceneObject,
+    ) -> Option<ImageView> {
+        // Search on a small image; the pixel threshold scales with the area.
+        const SEARCH_W: u32 = 80;
+        let r = self.robot;
+        let search_h = (SEARCH_W * r.image_height / r.image_width).max(1);
+        let k_small = PinholeIntrinsics::from_hfov(SEARCH_W, search_h, r.hfov_deg);
+        let scale = (r.image_width * r.image_height) as f32 / (SEARCH_W * search_h) as f32;
+        let instance = ti as u32 + 1;
+        let look_at = o.bbox.center;
+        let target = look_at.truncate();
+        let mut best: Option<(usize, Vec3)> = None;
+        let mut d = self.cfg.image_view_min_m;
+        while d <= self.cfg.image_view_max_m + 1e-4 {
+            for a in 0..24 {
+                let angle = a as f32 * std::f32::consts::TAU / 24.0;
+                let at = target + Vec2::from_angle(angle) * d;
+                if !nav.grid.cell_at(at).is_some_and(|c| nav.grid.is_free(c)) {
+                    continue;
+                }
+                let eye = at.extend(r.camera_height_m);
+                let f = renderer.forward(&k_small, &look_at_pose(eye, look_at));
+                let n = f.instance.iter().filter(|&&i| i == instance).count();
+                if best.is_none_or(|b| n > b.0) {
+                    best = Some((n, eye));
+                }
+            }
+            d += 0.25;
+        }
+        let (n, eye) = best?;
+        if (n as f32 * scale) < self.cfg.image_view_min_pixels as f32 {
+            return None;
+        }
+        let k = PinholeIntrinsics::from_hfov(r.image_width, r.image_height, r.hfov_deg);
+        let f = renderer.forward(&k, &look_at_pose(eye, look_at));
+        let target_pixels = f.instance.iter().filter(|&&i| i == instance).count();
+        (target_pixels >= self.cfg.image_view_min_pixels).then_some(ImageView {
+            camera_in_world: eye,
+            look_at_in_world: look_at,
+            target_pixels,
+        })
+    }
+
+    /// A new object of the target's category, in a colour none of its kind has, to put
+    /// somewhere in the house.
+    fn new_instance(
+        &self,
+        house: &Scene,
+        target_id: &str,
+        goal: usize,
+        seed: u64,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<SceneObject> {
+        let t = house.object(target_id)?;
+        let used: BTreeSet<&str> = house
+            .objects
+            .iter()
+            .filter(|o| o.object_type == t.object_type)
+            .filter_map(|o| o.color_rgb.map(colour_name))
+            .collect();
+        let fresh: Vec<&(&str, [f32; 3])> =
+            COLOURS.iter().filter(|(n, _)| !used.contains(n)).collect();
+        let (_, rgb) = fresh.choose(rng)?;
+        let assets = self.priors.assets.assets_of_type(&t.object_type);
+        let asset = assets.choose(rng)?;
+        let info = self.priors.assets.get(asset)?;
+        Some(SceneObject {
+            id: format!("{}|new|{seed}|{goal}", t.object_type),
+            object_type: t.object_type.clone(),
+            asset_id: Some(asset.clone()),
+            bbox: oon_geom::Obb::upright(t.bbox.center, info.size, 0.0),
+            parent: None,
+            room: None,
+            pickupable: true,
+            color_rgb: Some(*rgb),
+            materials: info.materials.clone(),
+            openness: None,
+        })
+    }
+}
+
+/// "black ceramic mug": colour, material and category.
+fn full_noun(o: &SceneObject) -> String {
+    let mut words: Vec<String> = Vec::new();
+    if let Some(rgb) = o.color_rgb {
+        words.push(colour_name(rgb).to_owned());
+    }
+    if let Some(m) = o.materials.iter().find_map(|m| material_adjective(m)) {
+        words.push(m.to_owned());
+    }
+    words.push(type_phrase(&o.object_type));
+    words.join(" ")
+}
+
+/// "the black ceramic mug on the dining table in the kitchen".
+fn label(scene: &Scene, o: &SceneObject) -> String {
+    let mut s = format!("the {}", full_noun(o));
+    if let Some(c) = o.parent.as_deref().and_then(|p| scene.object(p)) {
+        s += &format!(" {} the {}", preposition(c), type_phrase(&c.object_type));
+    }
+    if let Some(r) = room_of(scene, o) {
+        s += &format!(" in the {}", type_phrase(&r.room_type));
+    }
+    s
+}
+
+/// Others of `o`'s category in the scene.
+fn same_kind<'s>(scene: &'s Scene, o: &'s SceneObject) -> impl Iterator<Item = &'s SceneObject> {
+    scene
+        .objects
+        .iter()
+        .filter(move |x| x.object_type == o.object_type && x.id != o.id)
+}
+
+/// The shortest of "the black mug", "the ceramic mug", "the black ceramic mug" that no other
+/// object of the scene fits (attributes and category; `None` without a unique one).
+fn text_goal(scene: &Scene, o: &SceneObject) -> Option<String> {
+    let noun = type_phrase(&o.object_type);
+    let colour = |x: &SceneObject| x.color_rgb.map(colour_name);
+    let material = |x: &SceneObject| x.materials.iter().find_map(|m| material_adjective(m));
+    let (c, m) = (colour(o), material(o));
+    let options = [(c, None), (None, m), (c, m)];
+    options
+        .into_iter()
+        .filter(|&(wc, wm)| wc.is_some() || wm.is_some())
+        .find(|&(wc, wm)| {
+            !same_kind(scene, o).any(|x| {
+                wc.is_none_or(|w| colour(x) == Some(w)) && wm.is_none_or(|w| material(x) == Some(w))
+            })
+        })
+        .map(|(wc, wm)| {
+            let words: Vec<&str> = [wc, wm].into_iter().flatten().collect();
+            format!("the {} {noun}", words.join(" "))
+        })
+}
+
+/// "the mug on the dining table" or "the mug in the kitchen", whichever is unique (the
+/// carrier first when `on_carrier_first`).
+fn relational_goal(scene: &Scene, o: &SceneObject, on_carrier_first: bool) -> Option<String> {
+    let noun = type_phrase(&o.object_type);
+    let carrier_type = |x: &SceneObject| {
+        x.parent
+            .as_deref()
+            .and_then(|p| scene.object(p))
+            .map(|c| c.object_type.clone())
+    };
+    let room_type = |x: &SceneObject| room_of(scene, x).map(|r| r.room_type.clone());
+    let on = carrier_type(o)
+        .filter(|t| !same_kind(scene, o).any(|x| carrier_type(x).as_ref() == Some(t)));
+    let on = on.and_then(|_| {
+        let c = scene.object(o.parent.as_deref()?)?;
+        Some(format!(
+            "the {noun} {} the {}",
+            preposition(c),
+            type_phrase(&c.object_type)
+        ))
+    });
+    let room = room_type(o)
+        .filter(|t| !same_kind(scene, o).any(|x| room_type(x).as_ref() == Some(t)))
+        .map(|t| format!("the {noun} in the {}", type_phrase(&t)));
+    if on_carrier_first {
+        on.or(room)
+    } else {
+        room.or(on)
+    }
+}
+
+/// "in" a fridge, sink or box; "on" anything else.
+fn preposition(carrier: &SceneObject) -> &'static str {
+    let closed = matches!(
+        carrier.object_type.as_str(),
+        "Fridge" | "Cabinet" | "Drawer" | "Microwave" | "Box" | "Safe"
+    );
+    if closed || form(&carrier.object_type) == Form::Basin {
+        "in"
+    } else {
+        "on"
+    }
+}
+
+/// The room an object is in: its own field, else where its centre lies.
+fn room_of<'s>(scene: &'s Scene, o: &SceneObject) -> Option<&'s crate::Room> {
+    o.room
+        .as_deref()
+        .and_then(|id| scene.rooms.iter().find(|r| r.id == id))
+        .or_else(|| scene.room_at(o.bbox.center.truncate()))
+}

@@ -1,0 +1,146 @@
+//! Task sequences: 4–5 goals of three kinds naming their targets uniquely, distractors
+//! present, targets moved, image goals that show the target, and determinism. Needs
+//! ProcTHOR's databases: `scripts/fetch-assets.sh`.
+
+mod common;
+
+use std::collections::BTreeSet;
+
+use common::{house, priors};
+use oon_config::Config;
+use oon_llm::names::type_phrase;
+use oon_sim::attributes::{colour_name, material_adjective};
+use oon_sim::procthor::import_house;
+use oon_sim::{GoalKind, NavGrid, Scene, SceneObject, TaskGenerator, TaskSequence};
+
+fn sequence(scene: &Scene, seed: u64) -> TaskSequence {
+    let cfg = Config::default();
+    let nav = NavGrid::from_scene(scene, cfg.grid.cell_m, cfg.robot.radius_m);
+    TaskGenerator::new(&cfg.tasks, &cfg.robot, priors())
+        .forward(scene, &nav, seed)
+        .expect("a sequence")
+}
+
+/// Every phrase a person could use for `o` in `scene`, built independently of the generator.
+fn phrases(scene: &Scene, o: &SceneObject) -> BTreeSet<String> {
+    let noun = type_phrase(&o.object_type);
+    let mut out = BTreeSet::new();
+    let c = o.color_rgb.map(colour_name);
+    let m = o.materials.iter().find_map(|m| material_adjective(m));
+    for words in [[c, None], [None, m], [c, m]] {
+        let words: Vec<&str> = words.into_iter().flatten().collect();
+        if !words.is_empty() {
+            out.insert(format!("the {} {noun}", words.join(" ")));
+        }
+    }
+    if let Some(p) = o.parent.as_deref().and_then(|p| scene.object(p)) {
+        for prep in ["on", "in"] {
+            out.insert(format!(
+                "the {noun} {prep} the {}",
+                type_phrase(&p.object_type)
+            ));
+        }
+    }
+    let room = o
+        .room
+        .as_deref()
+        .and_then(|id| scene.rooms.iter().find(|r| r.id == id))
+        .or_else(|| scene.room_at(o.bbox.center.truncate()));
+    if let Some(r) = room {
+        out.insert(format!("the {noun} in the {}", type_phrase(&r.room_type)));
+    }
+    out
+}
+
+fn procthor() -> Scene {
+    import_house(
+        &oon_config::data_dir().join("procthor-houses/procthor_train_1.json"),
+        &priors().assets,
+    )
+    .expect("imports")
+}
+
+#[test]
+fn sequences_have_unique_goals_of_every_kind_with_distractors_and_moved_targets() {
+    let cfg = Config::default();
+    let mut scenes: Vec<Scene> = (0..5).map(|s| house(s, Some(6))).collect();
+    scenes.push(procthor());
+    let mut kinds = BTreeSet::new();
+    let (mut goals, mut with_distractors, mut moved) = (0, 0, 0);
+    for (si, scene) in scenes.iter().enumerate() {
+        for seed in 0..3 {
+            let seq = sequence(scene, seed);
+            assert!(
+                (4..=5).contains(&seq.goals.len()),
+                "{} goals",
+                seq.goals.len()
+            );
+            let scanned = seq.scanned();
+            for (i, g) in seq.goals.iter().enumerate() {
+                goals += 1;
+                kinds.insert(format!("{:?}", g.kind));
+                assert_eq!(g.kind == GoalKind::Image, g.image_view.is_some());
+                assert_eq!(g.kind == GoalKind::Image, g.text.is_none());
+                if let Some(text) = &g.text {
+                    let matching: Vec<&str> = scanned
+                        .objects
+                        .iter()
+                        .filter(|o| phrases(scanned, o).contains(text))
+                        .map(|o| o.id.as_str())
+                        .collect();
+                    assert_eq!(
+                        matching,
+                        vec![g.target_id.as_str()],
+                        "scene {si} seed {seed}: {text:?} must name only its target"
+                    );
+                }
+                if let Some(v) = g.image_view {
+                    assert!(v.target_pixels >= cfg.tasks.image_view_min_pixels, "{v:?}");
+                    let frame = seq.goal_image(i, &cfg.robot).expect("renders");
+                    let idx = scanned
+                        .objects
+                        .iter()
+                        .position(|o| o.id == g.target_id)
+                        .expect("target") as u32
+                        + 1;
+                    let seen = frame.instance.iter().filter(|&&x| x == idx).count();
+                    assert_eq!(seen, v.target_pixels);
+                }
+                let now = seq.scene_at(i).expect("scene at goal");
+                let t = now.object(&g.target_id).expect("target still there");
+                assert!(t.parent.is_some(), "the target is carried");
+                for d in &g.distractor_ids {
+                    assert_eq!(
+                        now.object(d).expect("distractor").object_type,
+                        t.object_type
+                    );
+                }
+                with_distractors += usize::from(!g.distractor_ids.is_empty());
+                let moved_now = seq.goals[..=i]
+                    .iter()
+                    .flat_map(|g| &g.changes_before)
+                    .any(|c| c.object_id == g.target_id && c.from.is_some());
+                moved += usize::from(moved_now);
+            }
+        }
+    }
+    assert_eq!(kinds.len(), 3, "{kinds:?}");
+    assert!(
+        with_distractors * 2 >= goals,
+        "{with_distractors} of {goals} with distractors"
+    );
+    assert!(moved * 10 >= goals * 9, "{moved} of {goals} targets moved");
+}
+
+#[test]
+fn same_seed_same_sequence() {
+    let s = house(3, Some(5));
+    let json = |seq: &TaskSequence| serde_json::to_string(seq).expect("serialises");
+    assert_eq!(json(&sequence(&s, 11)), json(&sequence(&s, 11)));
+    assert_ne!(json(&sequence(&s, 11)), json(&sequence(&s, 12)));
+    let a = sequence(&s, 11);
+    let b = sequence(&s, 11);
+    for i in 0..a.goals.len() {
+        assert_eq!(a.scene_at(i), b.scene_at(i));
+    }
+}
