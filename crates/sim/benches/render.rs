@@ -1,8 +1,8 @@
 //! Rendering speed in the real 10-room ProcTHOR house and generation time per house.
 //! Run: `cargo bench -p oon-sim` (needs `scripts/fetch-assets.sh` and `../shared/data`).
-//! Frames per second = 1 / the median time of a row. `render` is the rasteriser the simulator
-//! uses; `ray_cast`, the per-pixel BVH ray caster it is tested against, is the baseline
-//! measured in the same run. The 640×480 rows against 320×240 show how cost follows pixel
+//! Each row prints frames per second (`item/s`) under its times. `render` is the rasteriser
+//! the simulator uses; `ray_cast`, the per-pixel BVH ray caster it is tested against, is the
+//! baseline measured in the same run. The 640×480 rows against 320×240 show how cost follows pixel
 //! count (4×).
 
 use std::sync::OnceLock;
@@ -55,7 +55,8 @@ fn render(b: divan::Bencher, (w, h): (u32, u32)) {
     let robot = Config::default().robot;
     let k = PinholeIntrinsics::from_hfov(w, h, robot.hfov_deg);
     let pose = camera_pose(Vec2::new(12.0, 7.0), 3.0, robot.camera_height_m);
-    b.bench(|| f.renderer.forward(&k, &pose));
+    b.counter(divan::counter::ItemsCount::new(1usize))
+        .bench(|| f.renderer.forward(&k, &pose));
 }
 
 /// The same frame by the reference ray caster.
@@ -65,7 +66,8 @@ fn ray_cast(b: divan::Bencher, (w, h): (u32, u32)) {
     let robot = Config::default().robot;
     let k = PinholeIntrinsics::from_hfov(w, h, robot.hfov_deg);
     let pose = camera_pose(Vec2::new(12.0, 7.0), 3.0, robot.camera_height_m);
-    b.bench(|| f.renderer.ray_cast(&k, &pose));
+    b.counter(divan::counter::ItemsCount::new(1usize))
+        .bench(|| f.renderer.ray_cast(&k, &pose));
 }
 
 /// Generating a furnished 10-room house.
