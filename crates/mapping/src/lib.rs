@@ -8,9 +8,11 @@
 //!
 //! This crate knows nothing of navigation.
 
+pub mod datasets;
 mod detection;
 mod map;
 
+pub use datasets::{FolderDataset, ReplicaDataset, RgbdSource, TumDataset};
 pub use detection::{Detection, RgbdFrame};
 
 pub use map::{

@@ -179,6 +179,20 @@ impl RecordingWriter {
     }
 }
 
+/// A recording is an RGB-D dataset like any other (its detections come through
+/// [`Recording::frame`]).
+impl oon_mapping::RgbdSource for Recording {
+    fn len(&self) -> usize {
+        Recording::len(self)
+    }
+    fn intrinsics(&self) -> PinholeIntrinsics {
+        self.intrinsics
+    }
+    fn frame(&self, i: usize) -> Result<RgbdFrame, FileError> {
+        Recording::frame(self, i).map(|(f, _)| f)
+    }
+}
+
 /// Row-major pixel indices (ascending) as `[start, length, …]` runs.
 fn to_runs(mask: &[u32]) -> Vec<u32> {
     let mut runs: Vec<u32> = Vec::new();
