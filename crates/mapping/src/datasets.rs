@@ -52,15 +52,81 @@ fn again(e: &FileError) -> FileError {
     }
 }
 
-/// What a loader knows about a dataset once opened.
+/// The dataset layouts this crate reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// The real Kinect sample's layout: `camera.toml`, `pose.txt` (line N = frame N,
+    /// `tx ty tz qx qy qz qw`, camera-to-world), `color/N.png`, `depth/N.pgm` (16-bit), N from 1.
+    Folder,
+    /// TUM RGB-D: `rgb.txt` and `depth.txt` (`timestamp file`), `groundtruth.txt` (`timestamp
+    /// tx ty tz qx qy qz qw`); each depth image is paired with the nearest colour image and the
+    /// nearest ground-truth pose within 20 ms. Depth PNGs are 16-bit at 5000 per metre. The
+    /// camera comes from a `camera.toml` in the folder, else from the sequence name
+    /// (freiburg1/2/3 calibrations published with the dataset).
+    Tum,
+    /// The Replica layout of NICE-SLAM and ConceptGraphs: `results/frameNNNNNN.jpg`,
+    /// `results/depthNNNNNN.png` (16-bit), `traj.txt` (one camera-to-world 4×4 matrix per line,
+    /// row-major, OpenCV camera frame). The camera comes from `cam_params.json` in the folder or
+    /// its parent (`{"camera": {"w", "h", "fx", "fy", "cx", "cy", "scale"}}`), else Replica's
+    /// published one (1200×680, f = 600, depth scale 6553.5).
+    Replica,
+}
+
+impl Layout {
+    /// The layout of `dir`, recognised by its index files, or `None`.
+    pub fn detect(dir: &Path) -> Option<Layout> {
+        if dir.join("pose.txt").is_file() && dir.join("camera.toml").is_file() {
+            Some(Layout::Folder)
+        } else if dir.join("rgb.txt").is_file() && dir.join("depth.txt").is_file() {
+            Some(Layout::Tum)
+        } else if dir.join("traj.txt").is_file() && dir.join("results").is_dir() {
+            Some(Layout::Replica)
+        } else {
+            None
+        }
+    }
+}
+
+/// A posed RGB-D dataset on disk, indexed when opened; frames are read on demand.
 #[derive(Debug)]
-struct Index {
+pub struct RgbdDataset {
+    layout: Layout,
     intrinsics: PinholeIntrinsics,
     depth_scale: f32,
     entries: Vec<Entry>,
 }
 
-impl Index {
+impl RgbdDataset {
+    /// Opens `dir` in whichever layout its index files show.
+    pub fn open(dir: &Path) -> Result<Self, FileError> {
+        match Layout::detect(dir) {
+            Some(Layout::Folder) => Self::open_folder(dir),
+            Some(Layout::Tum) => Self::open_tum(dir),
+            Some(Layout::Replica) => Self::open_replica(dir),
+            None => Err(FileError::invalid(
+                dir,
+                ".",
+                "not an RGB-D dataset: expected pose.txt + camera.toml, rgb.txt + depth.txt \
+                 (TUM) or traj.txt + results/ (Replica)",
+            )),
+        }
+    }
+
+    /// Which layout it was read from.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+}
+
+impl RgbdSource for RgbdDataset {
+    fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    fn intrinsics(&self) -> PinholeIntrinsics {
+        self.intrinsics
+    }
+
     fn frame(&self, i: usize) -> Result<RgbdFrame, FileError> {
         let e = self.entries.get(i).ok_or_else(|| {
             FileError::invalid(
@@ -158,16 +224,9 @@ fn tum_pose(v: &[f64], file: &Path, at: &str) -> Result<Pose, FileError> {
     Pose::from_tum(arr).map_err(|e| FileError::invalid(file, at, e.to_string()))
 }
 
-/// The real Kinect sample's layout: `camera.toml`, `pose.txt` (line N = frame N,
-/// `tx ty tz qx qy qz qw`, camera-to-world), `color/N.png`, `depth/N.pgm` (16-bit), N from 1.
-#[derive(Debug)]
-pub struct FolderDataset {
-    index: Index,
-}
-
-impl FolderDataset {
-    /// Opens the folder.
-    pub fn open(dir: &Path) -> Result<Self, FileError> {
+impl RgbdDataset {
+    /// Opens a folder in [`Layout::Folder`].
+    pub fn open_folder(dir: &Path) -> Result<Self, FileError> {
         let (intrinsics, depth_scale) = read_camera_toml(&dir.join("camera.toml"))?;
         let poses_file = dir.join("pose.txt");
         let text = read_text(&poses_file)?;
@@ -190,43 +249,20 @@ impl FolderDataset {
             });
         }
         Ok(Self {
-            index: Index {
-                intrinsics,
-                depth_scale,
-                entries,
-            },
+            layout: Layout::Folder,
+            intrinsics,
+            depth_scale,
+            entries,
         })
     }
-}
-
-impl RgbdSource for FolderDataset {
-    fn len(&self) -> usize {
-        self.index.entries.len()
-    }
-    fn intrinsics(&self) -> PinholeIntrinsics {
-        self.index.intrinsics
-    }
-    fn frame(&self, i: usize) -> Result<RgbdFrame, FileError> {
-        self.index.frame(i)
-    }
-}
-
-/// TUM RGB-D: `rgb.txt` and `depth.txt` (`timestamp file`), `groundtruth.txt` (`timestamp tx
-/// ty tz qx qy qz qw`); each depth image is paired with the nearest colour image and the
-/// nearest ground-truth pose within 20 ms. Depth PNGs are 16-bit at 5000 per metre. The camera
-/// comes from a `camera.toml` in the folder, else from the sequence name (freiburg1/2/3
-/// calibrations published with the dataset).
-#[derive(Debug)]
-pub struct TumDataset {
-    index: Index,
 }
 
 /// Largest time difference when pairing TUM streams, seconds.
 const TUM_MAX_DT_S: f64 = 0.02;
 
-impl TumDataset {
-    /// Opens the sequence folder.
-    pub fn open(dir: &Path) -> Result<Self, FileError> {
+impl RgbdDataset {
+    /// Opens a TUM RGB-D sequence folder ([`Layout::Tum`]).
+    pub fn open_tum(dir: &Path) -> Result<Self, FileError> {
         let (intrinsics, depth_scale) = if dir.join("camera.toml").exists() {
             read_camera_toml(&dir.join("camera.toml"))?
         } else {
@@ -319,24 +355,11 @@ impl TumDataset {
             });
         }
         Ok(Self {
-            index: Index {
-                intrinsics,
-                depth_scale,
-                entries,
-            },
+            layout: Layout::Tum,
+            intrinsics,
+            depth_scale,
+            entries,
         })
-    }
-}
-
-impl RgbdSource for TumDataset {
-    fn len(&self) -> usize {
-        self.index.entries.len()
-    }
-    fn intrinsics(&self) -> PinholeIntrinsics {
-        self.index.intrinsics
-    }
-    fn frame(&self, i: usize) -> Result<RgbdFrame, FileError> {
-        self.index.frame(i)
     }
 }
 
@@ -345,10 +368,6 @@ impl RgbdSource for TumDataset {
 /// row-major, OpenCV camera frame). The camera comes from `cam_params.json` in the folder or
 /// its parent (`{"camera": {"w", "h", "fx", "fy", "cx", "cy", "scale"}}`), else Replica's
 /// published one (1200×680, f = 600, depth scale 6553.5).
-#[derive(Debug)]
-pub struct ReplicaDataset {
-    index: Index,
-}
 
 #[derive(Debug, Deserialize)]
 struct ReplicaCamFile {
@@ -366,9 +385,10 @@ struct ReplicaCam {
     scale: f32,
 }
 
-impl ReplicaDataset {
-    /// Opens the scene folder (the one holding `results/` and `traj.txt`).
-    pub fn open(dir: &Path) -> Result<Self, FileError> {
+impl RgbdDataset {
+    /// Opens a Replica scene folder, the one holding `results/` and `traj.txt`
+    /// ([`Layout::Replica`]).
+    pub fn open_replica(dir: &Path) -> Result<Self, FileError> {
         let cam_file = [dir.join("cam_params.json"), dir.join("../cam_params.json")]
             .into_iter()
             .find(|p| p.exists());
@@ -443,24 +463,11 @@ impl ReplicaDataset {
             });
         }
         Ok(Self {
-            index: Index {
-                intrinsics,
-                depth_scale,
-                entries,
-            },
+            layout: Layout::Replica,
+            intrinsics,
+            depth_scale,
+            entries,
         })
-    }
-}
-
-impl RgbdSource for ReplicaDataset {
-    fn len(&self) -> usize {
-        self.index.entries.len()
-    }
-    fn intrinsics(&self) -> PinholeIntrinsics {
-        self.index.intrinsics
-    }
-    fn frame(&self, i: usize) -> Result<RgbdFrame, FileError> {
-        self.index.frame(i)
     }
 }
 

@@ -12,7 +12,7 @@ pub mod datasets;
 mod detection;
 mod map;
 
-pub use datasets::{FolderDataset, ReplicaDataset, RgbdSource, TumDataset};
+pub use datasets::{Layout, RgbdDataset, RgbdSource};
 pub use detection::{Detection, RgbdFrame};
 
 pub use map::{

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use image::{ImageBuffer, Luma, Rgb, RgbImage};
-use oon_mapping::{FolderDataset, ReplicaDataset, RgbdSource, TumDataset};
+use oon_mapping::{Layout, RgbdDataset, RgbdSource};
 
 fn kinect() -> PathBuf {
     oon_config::data_dir().join("rgbd-kinect-5frames")
@@ -12,7 +12,8 @@ fn kinect() -> PathBuf {
 
 #[test]
 fn the_real_kinect_frames_load_with_sensible_depth() {
-    let d = FolderDataset::open(&kinect()).expect("opens");
+    let d = RgbdDataset::open(&kinect()).expect("opens");
+    assert_eq!(d.layout(), Layout::Folder);
     assert_eq!(d.len(), 5);
     let k = d.intrinsics();
     assert_eq!((k.width, k.height, k.fx), (640, 480, 518.0));
@@ -80,7 +81,7 @@ fn tum_pairs_streams_by_time_and_reports_bad_poses_per_frame() {
          10.301 1 2 3 0 0 0.5 0.5\n",
     )
     .expect("writes");
-    let ds = TumDataset::open(d).expect("opens");
+    let ds = RgbdDataset::open_tum(d).expect("opens");
     assert_eq!(ds.len(), 4);
     let f = ds.frame(0).expect("frame 0");
     assert_eq!(f.depth_m[0], 0.0, "no reading stays 0");
@@ -120,7 +121,7 @@ fn replica_reads_trajectory_matrices_and_rejects_broken_ones() {
          2 0 0 0 0 2 0 0 0 0 2 0 0 0 0 1\n",
     )
     .expect("writes");
-    let ds = ReplicaDataset::open(d).expect("opens");
+    let ds = RgbdDataset::open_replica(d).expect("opens");
     assert_eq!(ds.len(), 3);
     let f = ds.frame(0).expect("frame 0");
     let p = f.world_from_camera;
@@ -152,7 +153,7 @@ fn a_wrong_sized_image_and_a_bad_camera_file_are_clear_errors() {
     std::fs::write(d.join("pose.txt"), "0 0 0 0 0 0 1\n").expect("writes");
     write_png_rgb(&d.join("color/1.png"), 5, 3);
     std::fs::write(d.join("depth/1.pgm"), b"P5\n4 3\n65535\n").expect("writes");
-    let ds = FolderDataset::open(d).expect("opens");
+    let ds = RgbdDataset::open_folder(d).expect("opens");
     let e = ds.frame(0).expect_err("wrong size").to_string();
     assert!(e.contains("1.png") && e.contains("5×3"), "{e}");
     write_png_rgb(&d.join("color/1.png"), 4, 3);
@@ -164,7 +165,7 @@ fn a_wrong_sized_image_and_a_bad_camera_file_are_clear_errors() {
         "width = 4\nheight = 3\nfx = -5.0\nfy = 5.0\ncx = 1.5\ncy = 1.0\ndepth_scale = 1000.0\n",
     )
     .expect("writes");
-    let e = FolderDataset::open(d)
+    let e = RgbdDataset::open_folder(d)
         .expect_err("negative focal length")
         .to_string();
     assert!(e.contains("camera.toml") && e.contains("fx"), "{e}");
