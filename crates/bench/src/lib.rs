@@ -1,8 +1,11 @@
-//! Evaluation for openobject-nav: how a built graph compares with a scene's ground truth.
+//! Evaluation for openobject-nav: how a built instance map or graph compares with a scene's
+//! ground truth.
 //!
 //! This crate reads the method's outputs and the simulator's ground truth; it changes
 //! neither.
 
 mod graph_eval;
+mod map_eval;
 
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph};
+pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, visible_objects};

@@ -5,6 +5,7 @@
 
 mod embed_cmd;
 mod graph_cmd;
+mod map_cmd;
 mod models;
 mod pictures;
 mod scene_cmd;
@@ -50,6 +51,10 @@ enum Command {
     /// Build, show and evaluate Carrier-Relationship Scene Graphs.
     #[command(subcommand)]
     Graph(graph_cmd::GraphCommand),
+    /// Build an instance map from RGB-D frames and detections, or evaluate one.
+    ///
+    /// Example: openobject-nav map --frames rec --out map.json --stride 2
+    Map(map_cmd::MapArgs),
     /// Find objects in a graph by text: "the black cup", "the kettle on the kitchen counter".
     ///
     /// Example: openobject-nav query --graph crsg.json "a watch on the dining table"
@@ -113,6 +118,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Embed(args) => embed_cmd::run(args, &ctx),
         Command::Graph(cmd) => graph_cmd::run(cmd, &ctx),
         Command::Sim(cmd) => sim_cmd::run(cmd, &ctx),
+        Command::Map(args) => map_cmd::run(args, &ctx),
         Command::Query(args) => graph_cmd::query(args, &ctx),
         Command::Config(ConfigCommand::Show) => {
             print!("{}", ctx.config.to_toml_string());

@@ -77,6 +77,132 @@ pub struct Config {
     pub perception: PerceptionConfig,
     /// Task sequences: goals and how the house changes between them.
     pub tasks: TasksConfig,
+    /// RGB-D mapping: fusing detections into an instance map (ConceptGraphs' defaults).
+    pub mapping: MappingConfig,
+    /// Comparing an instance map with a scene's ground truth.
+    pub map_eval: MapEvalConfig,
+}
+
+/// How `map eval` compares an instance map with the scene it was made of.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MapEvalConfig {
+    /// Only objects whose box is larger than this along some axis count, metres. Default 0.1.
+    pub min_size_m: f32,
+    /// A map object matches a scene object when its box centre is within this distance of
+    /// the object's, metres … Default 0.25.
+    pub match_radius_m: f32,
+    /// … and at least this share of its points lies in the object's box grown by
+    /// `box_margin_m`. Default 0.5.
+    pub min_inside_share: f32,
+    /// Margin around a scene object's box for the inside test, metres. Default 0.05.
+    pub box_margin_m: f32,
+    /// With a recording, an object counts only when it shows at least this many pixels …
+    /// Default 200.
+    pub visible_min_pixels: usize,
+    /// … in at least this many frames. Default 3 (the mapping's `min_detections`).
+    pub visible_min_frames: usize,
+}
+
+impl Default for MapEvalConfig {
+    fn default() -> Self {
+        Self {
+            min_size_m: 0.1,
+            match_radius_m: 0.25,
+            min_inside_share: 0.5,
+            box_margin_m: 0.05,
+            visible_min_pixels: 200,
+            visible_min_frames: 3,
+        }
+    }
+}
+
+/// RGB-D mapping (DESIGN.md, "Instance map"): back-projection, per-detection denoising,
+/// association with the map's objects and merging. The defaults are ConceptGraphs', the system
+/// the paper extends.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MappingConfig {
+    /// Use every n-th frame. Default 1.
+    pub frame_stride: usize,
+    /// Depth readings nearer than this are ignored, metres. Default 0.1.
+    pub depth_min_m: f32,
+    /// Depth readings farther than this are ignored, metres. Default 5.0.
+    pub depth_max_m: f32,
+    /// Voxel side for downsampling every point cloud, metres. Default 0.025.
+    pub voxel_m: f32,
+    /// DBSCAN neighbourhood radius for denoising a detection or an object, metres. Default 0.1.
+    pub dbscan_eps_m: f32,
+    /// DBSCAN density (neighbours including the point). Default 10.
+    pub dbscan_min_points: usize,
+    /// Detections with fewer points after denoising are dropped. Default 16.
+    pub min_points: usize,
+    /// Detections whose mask covers more of the image are dropped. Default 0.5.
+    pub max_mask_fraction: f32,
+    /// A detection joins the object with the highest `spatial + appearance` similarity when
+    /// it exceeds this; otherwise it starts a new object. Spatial = share of its points within
+    /// one voxel of the object's; appearance = CLIP cosine when both have CLIP features, else
+    /// the SBERT cosine of the captions. Default 1.2.
+    pub association_threshold: f32,
+    /// An object keeps at most this many points (re-downsampled beyond). Default 5000.
+    pub max_points_per_object: usize,
+    /// Every this many processed frames, objects are denoised and near-duplicates merged.
+    /// Default 20.
+    pub merge_every_frames: usize,
+    /// Two objects merge when the share of the smaller one's points within one voxel of the
+    /// other's exceeds this … Default 0.7.
+    pub merge_overlap: f32,
+    /// … and their CLIP cosine (when both have one) exceeds this … Default 0.7.
+    pub merge_visual_similarity: f32,
+    /// … and their caption (SBERT) cosine exceeds this. Default 0.7.
+    pub merge_text_similarity: f32,
+    /// Objects made of fewer detections are dropped at the end. Default 3.
+    pub min_detections: usize,
+    /// Structure (floor and wall) points are taken from every n-th pixel, in both directions,
+    /// outside the detections. Default 4.
+    pub structure_pixel_stride: u32,
+    /// Voxel side of the structure points, metres. Default 0.05.
+    pub structure_voxel_m: f32,
+    /// The world frame's up direction. Default `[0, 0, 1]` (the simulator's and imported
+    /// houses' frame).
+    pub world_up: [f32; 3],
+    /// A structure point whose surface normal is this close to up (cosine) is horizontal.
+    /// Default 0.9.
+    pub horizontal_min_cos: f32,
+    /// … and one whose normal is at most this close to up (|cosine|) is vertical: a wall.
+    /// Default 0.25.
+    pub vertical_max_cos: f32,
+    /// Horizontal points this close to the floor level (the lowest well-populated level)
+    /// are floor, metres. Default 0.05.
+    pub floor_tolerance_m: f32,
+}
+
+impl Default for MappingConfig {
+    fn default() -> Self {
+        Self {
+            frame_stride: 1,
+            depth_min_m: 0.1,
+            depth_max_m: 5.0,
+            voxel_m: 0.025,
+            dbscan_eps_m: 0.1,
+            dbscan_min_points: 10,
+            min_points: 16,
+            max_mask_fraction: 0.5,
+            association_threshold: 1.2,
+            max_points_per_object: 5000,
+            merge_every_frames: 20,
+            merge_overlap: 0.7,
+            merge_visual_similarity: 0.7,
+            merge_text_similarity: 0.7,
+            min_detections: 3,
+            structure_pixel_stride: 4,
+            structure_voxel_m: 0.05,
+            world_up: [0.0, 0.0, 1.0],
+            horizontal_min_cos: 0.9,
+            vertical_max_cos: 0.25,
+            floor_tolerance_m: 0.05,
+        }
+    }
 }
 
 /// Task sequences (paper Sec. IV-C): 4–5 goals of three kinds, the targets moved after the
@@ -532,6 +658,11 @@ impl Config {
             ("robot.speed_mps", self.robot.speed_mps),
             ("grid.cell_m", self.grid.cell_m),
             ("tasks.success_radius_m", self.tasks.success_radius_m),
+            ("mapping.depth_max_m", self.mapping.depth_max_m),
+            ("mapping.voxel_m", self.mapping.voxel_m),
+            ("mapping.dbscan_eps_m", self.mapping.dbscan_eps_m),
+            ("mapping.structure_voxel_m", self.mapping.structure_voxel_m),
+            ("mapping.floor_tolerance_m", self.mapping.floor_tolerance_m),
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -627,6 +758,32 @@ impl Config {
             return Err(bad(
                 "robot.image_width",
                 "the image needs at least one pixel",
+            ));
+        }
+        let m = &self.mapping;
+        if m.frame_stride == 0 || m.merge_every_frames == 0 || m.structure_pixel_stride == 0 {
+            return Err(bad(
+                "mapping.frame_stride",
+                "frame_stride, merge_every_frames and structure_pixel_stride must be at least 1",
+            ));
+        }
+        if !(m.depth_min_m >= 0.0 && m.depth_min_m < m.depth_max_m) {
+            return Err(bad(
+                "mapping.depth_min_m",
+                "must be non-negative and below mapping.depth_max_m",
+            ));
+        }
+        if !(m.max_mask_fraction > 0.0 && m.max_mask_fraction <= 1.0) {
+            return Err(bad("mapping.max_mask_fraction", "must be in (0, 1]"));
+        }
+        if m.max_points_per_object < 8 {
+            return Err(bad("mapping.max_points_per_object", "must be at least 8"));
+        }
+        let up = m.world_up;
+        if !(up.iter().all(|x| x.is_finite()) && up.iter().map(|x| x * x).sum::<f32>() > 0.25) {
+            return Err(bad(
+                "mapping.world_up",
+                "must be a finite direction (it is normalised)",
             ));
         }
         if self.embed.batch_size == 0 {

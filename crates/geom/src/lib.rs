@@ -24,5 +24,6 @@ pub use dbscan::Dbscan;
 pub use grid::{Cell, OccupancyGrid};
 pub use index::PointIndex;
 pub use pose::{Pose, PoseError};
+pub use voxel::VoxelSet;
 
 pub use glam::{Quat, Vec2, Vec3};

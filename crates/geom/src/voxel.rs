@@ -1,6 +1,7 @@
-//! Voxel-grid downsampling.
+//! Voxel grids: downsampling, and sets of occupied voxels for fast overlap tests.
 
-use std::collections::BTreeMap;
+use std::collections::{HashMap, HashSet};
+use std::hash::{BuildHasherDefault, Hasher};
 
 use glam::Vec3;
 
@@ -9,6 +10,35 @@ pub fn voxel_key(point: Vec3, voxel_m: f32) -> [i32; 3] {
     let v = (point / voxel_m).floor();
     [v.x as i32, v.y as i32, v.z as i32]
 }
+
+/// A voxel key packed into one integer (21 bits per axis: ±1,048,576 voxels, ±26 km at
+/// 2.5 cm). Keys outside that range wrap, which only merges voxels kilometres apart.
+fn pack([x, y, z]: [i32; 3]) -> u64 {
+    const M: i64 = (1 << 21) - 1;
+    let f = |c: i32| ((i64::from(c) + (1 << 20)) & M) as u64;
+    (f(x) << 42) | (f(y) << 21) | f(z)
+}
+
+/// A multiply-shift hasher for packed voxel keys: keys are already well spread integers, and
+/// SipHash would cost more than the rest of a lookup. Not for untrusted keys.
+#[derive(Default, Clone, Copy)]
+pub struct VoxelHasher(u64);
+
+impl Hasher for VoxelHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(5) ^ u64::from(b)).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        }
+    }
+    fn write_u64(&mut self, k: u64) {
+        self.0 = (k ^ (k >> 29)).wrapping_mul(0xbf58_476d_1ce4_e5b9) ^ (k >> 32);
+    }
+}
+
+type VoxelBuild = BuildHasherDefault<VoxelHasher>;
 
 /// Replaces the points in each occupied voxel (side `voxel_m`, grid anchored at the frame's
 /// origin) by their centroid. Non-finite points are dropped.
@@ -23,21 +53,93 @@ pub fn voxel_downsample(points: &[Vec3], voxel_m: f32) -> Vec<Vec3> {
         return points.iter().copied().filter(|p| p.is_finite()).collect();
     }
     // f64 sums so that the centroid does not depend on summation order beyond rounding.
-    let mut cells: BTreeMap<[i32; 3], ([f64; 3], u32)> = BTreeMap::new();
+    let mut cells: HashMap<u64, ([i32; 3], [f64; 3], u32), VoxelBuild> =
+        HashMap::with_capacity_and_hasher(points.len() / 4, VoxelBuild::default());
     for p in points.iter().filter(|p| p.is_finite()) {
-        let e = cells.entry(voxel_key(*p, voxel_m)).or_insert(([0.0; 3], 0));
-        e.0[0] += f64::from(p.x);
-        e.0[1] += f64::from(p.y);
-        e.0[2] += f64::from(p.z);
-        e.1 += 1;
+        let key = voxel_key(*p, voxel_m);
+        let e = cells.entry(pack(key)).or_insert((key, [0.0; 3], 0));
+        e.1[0] += f64::from(p.x);
+        e.1[1] += f64::from(p.y);
+        e.1[2] += f64::from(p.z);
+        e.2 += 1;
     }
+    let mut cells: Vec<([i32; 3], [f64; 3], u32)> = cells.into_values().collect();
+    cells.sort_unstable_by_key(|c| c.0);
     cells
-        .into_values()
-        .map(|(s, n)| {
+        .into_iter()
+        .map(|(_, s, n)| {
             let n = f64::from(n);
             Vec3::new((s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32)
         })
         .collect()
+}
+
+/// The set of voxels (side `voxel_m`) that some point occupies: the spatial part of instance
+/// association and merging ("the share of A's points within one voxel of B's").
+#[derive(Debug, Clone)]
+pub struct VoxelSet {
+    voxel_m: f32,
+    keys: HashSet<u64, VoxelBuild>,
+}
+
+impl VoxelSet {
+    /// An empty set of voxels of side `voxel_m`.
+    pub fn new(voxel_m: f32) -> Self {
+        Self {
+            voxel_m,
+            keys: HashSet::default(),
+        }
+    }
+
+    /// The voxels of `points`.
+    pub fn from_points(points: &[Vec3], voxel_m: f32) -> Self {
+        let mut s = Self::new(voxel_m);
+        for p in points {
+            s.insert(*p);
+        }
+        s
+    }
+
+    /// Marks the voxel of `point`; whether it was new. Non-finite points are ignored.
+    pub fn insert(&mut self, point: Vec3) -> bool {
+        point.is_finite() && self.keys.insert(pack(voxel_key(point, self.voxel_m)))
+    }
+
+    /// Whether the voxel of `point` is occupied.
+    pub fn contains(&self, point: Vec3) -> bool {
+        self.keys.contains(&pack(voxel_key(point, self.voxel_m)))
+    }
+
+    /// Whether the voxel of `point` or one of its 26 neighbours is occupied: `point` is
+    /// within one voxel of an occupied one.
+    pub fn near(&self, point: Vec3) -> bool {
+        let [x, y, z] = voxel_key(point, self.voxel_m);
+        if self.keys.contains(&pack([x, y, z])) {
+            return true;
+        }
+        (-1..=1).any(|dx| {
+            (-1..=1)
+                .any(|dy| (-1..=1).any(|dz| self.keys.contains(&pack([x + dx, y + dy, z + dz]))))
+        })
+    }
+
+    /// The share of `points` within one voxel of this set (0 for no points).
+    pub fn overlap_ratio(&self, points: &[Vec3]) -> f32 {
+        if points.is_empty() || self.keys.is_empty() {
+            return 0.0;
+        }
+        points.iter().filter(|p| self.near(**p)).count() as f32 / points.len() as f32
+    }
+
+    /// Number of occupied voxels.
+    pub fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// Whether no voxel is occupied.
+    pub fn is_empty(&self) -> bool {
+        self.keys.is_empty()
+    }
 }
 
 #[cfg(test)]
@@ -76,6 +178,28 @@ mod tests {
             for (x, y) in a.iter().zip(&b) {
                 prop_assert!((*x - *y).length() < 1e-5);
             }
+        }
+    }
+
+    #[test]
+    fn voxel_sets_answer_within_one_voxel() {
+        let set = VoxelSet::from_points(&[Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0)], 0.1);
+        assert_eq!(set.len(), 2);
+        assert!(set.contains(Vec3::new(0.05, 0.05, 0.05)));
+        assert!(!set.contains(Vec3::new(0.15, 0.0, 0.0)));
+        assert!(set.near(Vec3::new(0.15, -0.05, 0.0)));
+        assert!(!set.near(Vec3::new(0.25, 0.0, 0.0)));
+        assert!(set.near(Vec3::new(-1.0e6, 0.0, 0.0)) == set.contains(Vec3::new(-1.0e6, 0.0, 0.0)));
+        let pts = [Vec3::new(0.01, 0.0, 0.0), Vec3::new(5.0, 0.0, 0.0)];
+        assert_eq!(set.overlap_ratio(&pts), 0.5);
+        assert_eq!(set.overlap_ratio(&[]), 0.0);
+        assert!(!VoxelSet::new(0.1).insert(Vec3::NAN));
+    }
+
+    proptest! {
+        #[test]
+        fn packed_keys_are_distinct_for_distinct_voxels(a in prop::array::uniform3(-100_000i32..100_000), b in prop::array::uniform3(-100_000i32..100_000)) {
+            prop_assert_eq!(pack(a) == pack(b), a == b);
         }
     }
 

@@ -11,8 +11,6 @@ pub struct Detection {
     pub captions: Vec<String>,
     /// The detector's confidence in [0, 1].
     pub confidence: f32,
-    /// Mean depth of the mask's valid pixels, metres.
-    pub mean_depth_m: f32,
     /// The ground-truth object it shows, for simulated detections only (`None` for a false
     /// positive or real data). For evaluation: the method never reads it.
     #[serde(default)]

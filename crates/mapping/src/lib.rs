@@ -10,10 +10,16 @@
 
 pub mod datasets;
 mod detection;
+pub mod fusion;
 mod map;
+pub mod pipeline;
+pub mod segment;
 
 pub use datasets::{Layout, RgbdDataset, RgbdSource};
 pub use detection::{Detection, RgbdFrame};
+pub use fusion::{FeaturedDetection, FrameStats, Fusion, FusionError};
+pub use pipeline::{MapReport, Mapper, SkippedFrame};
+pub use segment::{FileSegmenter, SegmentError, Segmenter};
 
 pub use map::{
     CaptionCount, InstanceMap, MAP_FORMAT, MAP_VERSION, MapError, MapObject, Structure,

@@ -100,7 +100,6 @@ impl Perception {
                 mask,
                 captions,
                 confidence: if c.perfect { 1.0 } else { 1.0 - p_miss },
-                mean_depth_m: mean_depth,
                 source_id: Some(object.id.clone()),
             });
         }
@@ -231,18 +230,12 @@ fn false_positive(frame: &Frame, rng: &mut ChaCha8Rng, min_pixels: usize) -> Opt
     if mask.len() < min_pixels {
         return None;
     }
-    let depth = mask
-        .iter()
-        .map(|&j| frame.rgbd.depth_m[j as usize])
-        .sum::<f32>()
-        / mask.len() as f32;
     let noun = FALSE_POSITIVE_NOUNS.choose(rng).copied().unwrap_or("box");
     let colour = COLOURS.choose(rng).map(|c| c.0).unwrap_or("gray");
     Some(Detection {
         mask,
         captions: vec![format!("{colour} {noun}"), noun.to_owned()],
         confidence: rng.random_range(0.3..0.6),
-        mean_depth_m: depth,
         source_id: None,
     })
 }

@@ -7,9 +7,9 @@
 //!   (OpenCV camera frame), `#` comments allowed;
 //! - `rgb/NNNNNN.png` (8-bit RGB), `depth/NNNNNN.png` (16-bit millimetres, 0 = no reading),
 //!   `instance/NNNNNN.png` (16-bit: 1 + scene object index, 0 = none);
-//! - `detections/NNNNNN.json`: `{"detections": [{"mask_runs": [start, length, …],
-//!   "captions", "confidence", "mean_depth_m", "source_id"}]}`, masks as runs of row-major
-//!   pixel indices.
+//! - `detections/NNNNNN.png` + `detections/NNNNNN.json`: the simulated segmenter's output in
+//!   the detection-file format of [`oon_mapping::segment`] (a label image and captions), so a
+//!   recording reads like a dataset with an external segmenter's files.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use image::{ImageBuffer, Luma, Rgb, RgbImage};
 use oon_config::files::{FileError, read_json, write_atomic, write_json};
 use oon_geom::{PinholeIntrinsics, Pose};
-use oon_mapping::{Detection, RgbdFrame};
+use oon_mapping::{Detection, FileSegmenter, RgbdFrame};
 use serde::{Deserialize, Serialize};
 
 use crate::Frame;
@@ -30,21 +30,6 @@ struct IntrinsicsFile {
     #[serde(flatten)]
     intrinsics: PinholeIntrinsics,
     depth_scale: f32,
-}
-
-#[derive(Serialize, Deserialize)]
-struct DetectionRecord {
-    mask_runs: Vec<u32>,
-    captions: Vec<String>,
-    confidence: f32,
-    mean_depth_m: f32,
-    #[serde(default)]
-    source_id: Option<String>,
-}
-
-#[derive(Serialize, Deserialize)]
-struct DetectionsFile {
-    detections: Vec<DetectionRecord>,
 }
 
 /// Writes frames of a recording one by one. A frame's pose line is appended to `poses.txt`
@@ -137,23 +122,8 @@ impl RecordingWriter {
             let file = self.dir.join(sub).join(format!("{name}.png"));
             write_atomic(&file, &bytes).map_err(io(&file))?;
         }
-        let records = DetectionsFile {
-            detections: detections
-                .iter()
-                .map(|d| DetectionRecord {
-                    mask_runs: to_runs(&d.mask),
-                    captions: d.captions.clone(),
-                    confidence: d.confidence,
-                    mean_depth_m: d.mean_depth_m,
-                    source_id: d.source_id.clone(),
-                })
-                .collect(),
-        };
-        write_json(
-            &self.dir.join("detections").join(format!("{name}.json")),
-            &records,
-            false,
-        )?;
+        FileSegmenter::new(&self.dir.join("detections"))
+            .write(self.count, k.width, k.height, detections)?;
         let p = &frame.rgbd.world_from_camera;
         let (t, q) = (p.translation, p.rotation);
         let line = format!(
@@ -191,41 +161,6 @@ impl oon_mapping::RgbdSource for Recording {
     fn frame(&self, i: usize) -> Result<RgbdFrame, FileError> {
         Recording::frame(self, i).map(|(f, _)| f)
     }
-}
-
-/// Row-major pixel indices (ascending) as `[start, length, …]` runs.
-fn to_runs(mask: &[u32]) -> Vec<u32> {
-    let mut runs: Vec<u32> = Vec::new();
-    for &i in mask {
-        match runs.len() {
-            n if n >= 2 && runs[n - 2] + runs[n - 1] == i => runs[n - 1] += 1,
-            _ => runs.extend([i, 1]),
-        }
-    }
-    runs
-}
-
-fn from_runs(runs: &[u32], pixels: u32, file: &Path, at: &str) -> Result<Vec<u32>, FileError> {
-    if !runs.len().is_multiple_of(2) {
-        return Err(FileError::invalid(
-            file,
-            at,
-            "mask_runs must hold start/length pairs",
-        ));
-    }
-    let mut out = Vec::new();
-    for pair in runs.chunks(2) {
-        let (s, n) = (pair[0], pair[1]);
-        if s.checked_add(n).is_none_or(|e| e > pixels) {
-            return Err(FileError::invalid(
-                file,
-                at,
-                format!("run {s}+{n} leaves the {pixels}-pixel image"),
-            ));
-        }
-        out.extend(s..s + n);
-    }
-    Ok(out)
 }
 
 /// A recording on disk, read frame by frame.
@@ -298,6 +233,34 @@ impl Recording {
         &self.intrinsics
     }
 
+    /// The ground-truth instance image of frame `i`: per pixel, 1 + the index of the scene
+    /// object it shows, 0 for none.
+    pub fn instance(&self, i: usize) -> Result<Vec<u32>, FileError> {
+        let file = self.dir.join("instance").join(format!("{i:06}.png"));
+        let img = image::open(&file)
+            .map_err(|e| FileError::invalid(&file, ".", format!("cannot read image: {e}")))?;
+        let k = self.intrinsics;
+        if (img.width(), img.height()) != (k.width, k.height) {
+            return Err(FileError::invalid(
+                &file,
+                ".",
+                format!(
+                    "{}×{} image, intrinsics say {}×{}",
+                    img.width(),
+                    img.height(),
+                    k.width,
+                    k.height
+                ),
+            ));
+        }
+        Ok(img
+            .into_luma16()
+            .into_raw()
+            .into_iter()
+            .map(u32::from)
+            .collect())
+    }
+
     /// Frame `i` and its detections. A missing or unreadable image names its file.
     pub fn frame(&self, i: usize) -> Result<(RgbdFrame, Vec<Detection>), FileError> {
         let name = format!("{i:06}");
@@ -340,28 +303,8 @@ impl Recording {
                 }
             })
             .collect();
-        let det_file = self.dir.join("detections").join(format!("{name}.json"));
-        let records: DetectionsFile = read_json(&det_file)?;
-        let pixels = k.width * k.height;
-        let detections = records
-            .detections
-            .into_iter()
-            .enumerate()
-            .map(|(j, r)| {
-                Ok(Detection {
-                    mask: from_runs(
-                        &r.mask_runs,
-                        pixels,
-                        &det_file,
-                        &format!("detections[{j}].mask_runs"),
-                    )?,
-                    captions: r.captions,
-                    confidence: r.confidence,
-                    mean_depth_m: r.mean_depth_m,
-                    source_id: r.source_id,
-                })
-            })
-            .collect::<Result<Vec<_>, FileError>>()?;
+        let detections =
+            FileSegmenter::new(&self.dir.join("detections")).read(i, k.width, k.height)?;
         Ok((
             RgbdFrame {
                 intrinsics: k,
@@ -430,22 +373,4 @@ pub fn coverage_tour(
             (id, waypoints)
         })
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn runs_round_trip() {
-        let mask = vec![3, 4, 5, 9, 10, 20];
-        let runs = to_runs(&mask);
-        assert_eq!(runs, [3, 3, 9, 2, 20, 1]);
-        assert_eq!(
-            from_runs(&runs, 100, Path::new("x"), "m").expect("valid"),
-            mask
-        );
-        assert!(from_runs(&[95, 10], 100, Path::new("x"), "m").is_err());
-        assert!(from_runs(&[1], 100, Path::new("x"), "m").is_err());
-    }
 }

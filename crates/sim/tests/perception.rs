@@ -40,7 +40,13 @@ fn perfect_perception_reports_every_visible_object_truthfully() {
     for &p in &mug.mask {
         assert_eq!(f.instance[p as usize], 3, "mask pixels belong to the mug");
     }
-    assert!((mug.mean_depth_m - 2.0).abs() < 0.1, "{}", mug.mean_depth_m);
+    let depth: f32 = mug
+        .mask
+        .iter()
+        .map(|&p| f.rgbd.depth_m[p as usize])
+        .sum::<f32>()
+        / mug.mask.len() as f32;
+    assert!((depth - 2.0).abs() < 0.1, "{depth}");
     assert!(dets.iter().all(|d| d.confidence == 1.0));
 }
 

@@ -1,0 +1,183 @@
+//! `openobject-nav map …`: RGB-D frames + detections → an instance map, and its evaluation.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use oon_mapping::{FileSegmenter, Mapper, RgbdDataset, RgbdSource};
+
+use crate::table::Table;
+use crate::{AppContext, models};
+
+/// `map --frames DIR --out map.json`, or `map eval …`.
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct MapArgs {
+    #[command(subcommand)]
+    command: Option<MapCommand>,
+    /// The RGB-D dataset: a simulator recording, a TUM RGB-D sequence, a Replica scene
+    /// folder, or a folder like ../shared/data/rgbd-kinect-5frames.
+    #[arg(long, required = true, value_name = "DIR")]
+    frames: Option<PathBuf>,
+    /// The detection files (NNNNNN.png + NNNNNN.json per frame, see docs/mapping.md);
+    /// default DIR/detections.
+    #[arg(long, value_name = "DIR")]
+    detections: Option<PathBuf>,
+    /// Where to write the instance map (atomically).
+    #[arg(long, short, required = true)]
+    out: Option<PathBuf>,
+    /// Use every n-th frame (default mapping.frame_stride).
+    #[arg(long)]
+    stride: Option<usize>,
+}
+
+#[derive(Subcommand)]
+enum MapCommand {
+    /// Compare an instance map with a scene's ground truth: instance precision and recall
+    /// (objects larger than map_eval.min_size_m; a match is the same instance, most of its
+    /// points in the object's box, within map_eval.match_radius_m) and centroid error.
+    ///
+    /// Example: openobject-nav map eval --map map.json --scene house.json --frames rec --json
+    Eval {
+        /// The instance map.
+        #[arg(long)]
+        map: PathBuf,
+        /// The scene it was made of.
+        #[arg(long)]
+        scene: PathBuf,
+        /// The simulator recording the map was made from: then only objects it shows
+        /// (map_eval.visible_min_pixels in map_eval.visible_min_frames frames) count.
+        #[arg(long, value_name = "DIR")]
+        frames: Option<PathBuf>,
+        /// Print `{"precision", "recall", "centroid_error_median_m", "matched",
+        /// "true_objects", …}`.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Opens `dir` as a simulator recording (it has `intrinsics.json`) or any other dataset.
+fn open_source(dir: &Path) -> anyhow::Result<Box<dyn RgbdSource>> {
+    Ok(if dir.join("intrinsics.json").is_file() {
+        Box::new(oon_sim::Recording::open(dir)?)
+    } else {
+        Box::new(RgbdDataset::open(dir)?)
+    })
+}
+
+/// Runs `map`.
+pub fn run(args: MapArgs, ctx: &AppContext) -> anyhow::Result<()> {
+    if let Some(MapCommand::Eval {
+        map,
+        scene,
+        frames,
+        json,
+    }) = args.command
+    {
+        return eval(ctx, &map, &scene, frames.as_deref(), json);
+    }
+    let (Some(frames), Some(out)) = (args.frames, args.out) else {
+        anyhow::bail!("give --frames DIR and --out FILE");
+    };
+    let source = open_source(&frames)?;
+    let det_dir = args.detections.unwrap_or_else(|| frames.join("detections"));
+    if !det_dir.is_dir() {
+        anyhow::bail!(
+            "no detections at {}: give --detections DIR (per frame NNNNNN.png + NNNNNN.json, \
+             see docs/mapping.md)",
+            det_dir.display()
+        );
+    }
+    let mut segmenter = FileSegmenter::new(&det_dir);
+    let encoder = models::text_encoder(ctx)?;
+    let stride = args
+        .stride
+        .unwrap_or(ctx.config.mapping.frame_stride)
+        .max(1);
+    let todo = source.len().div_ceil(stride);
+    let bar = indicatif::ProgressBar::new(todo as u64);
+    if ctx.quiet {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} frames {per_sec} {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mapper = Mapper::new(&ctx.config.mapping, encoder.as_ref());
+    let name = frames.display().to_string();
+    let (map, report) = mapper.run(
+        source.as_ref(),
+        &mut segmenter,
+        Some(stride),
+        &name,
+        |done| bar.set_position(done as u64),
+    )?;
+    bar.finish_and_clear();
+    map.save(&out)?;
+    if !report.skipped.is_empty() {
+        tracing::warn!(
+            skipped = report.skipped.len(),
+            first = %report.skipped[0].reason,
+            "frames skipped"
+        );
+    }
+    if !ctx.quiet {
+        let s = report.stats;
+        println!(
+            "mapped {} of {} frames ({} skipped): {} detections ({} too small, {} too large), \
+             {} objects, {} wall and {} floor points -> {}",
+            report.fused,
+            report.frames,
+            report.skipped.len(),
+            s.detections,
+            s.too_small,
+            s.too_large,
+            report.objects,
+            map.structure.wall_points_in_world.len(),
+            map.structure.floor_points_in_world.len(),
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn eval(
+    ctx: &AppContext,
+    map_file: &Path,
+    scene: &Path,
+    frames: Option<&Path>,
+    json: bool,
+) -> anyhow::Result<()> {
+    let map = oon_mapping::InstanceMap::load(map_file)?;
+    let scene = oon_sim::Scene::load(scene)?;
+    let cfg = &ctx.config.map_eval;
+    let visible = match frames {
+        Some(dir) => {
+            let rec = oon_sim::Recording::open(dir)
+                .with_context(|| format!("{} is not a simulator recording", dir.display()))?;
+            Some(oon_bench::visible_objects(&scene, &rec, cfg)?)
+        }
+        None => None,
+    };
+    let eval = oon_bench::evaluate_map(&map, &scene, visible.as_ref(), cfg);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&eval)?);
+        return Ok(());
+    }
+    let mut t = Table::new(&["metric", "value"]).right(1);
+    for (k, v) in [
+        ("precision", format!("{:.3}", eval.precision)),
+        ("recall", format!("{:.3}", eval.recall)),
+        (
+            "centroid error, median (m)",
+            format!("{:.3}", eval.centroid_error_median_m),
+        ),
+        ("matched", eval.matched.to_string()),
+        ("true objects", eval.true_objects.to_string()),
+        ("map objects counted", eval.map_objects.to_string()),
+    ] {
+        t.row(vec![k.to_owned(), v]);
+    }
+    print!("{}", t.render());
+    Ok(())
+}

@@ -1,0 +1,583 @@
+//! Fusion: posed RGB-D frames and their detections → an open-vocabulary instance map
+//! (ConceptGraphs' association and merging, DESIGN.md "Instance map").
+//!
+//! For each detection: back-project the mask's valid depth pixels into the world, voxel-
+//! downsample, keep DBSCAN's largest cluster, and drop it when too small (or its mask too
+//! large). It is then compared with the objects that existed when the frame arrived:
+//! `spatial` = the share of its points within one voxel of the object's, `appearance` = CLIP
+//! cosine when both have CLIP features, else the SBERT cosine of their captions. It joins the
+//! best object when `spatial + appearance` exceeds the threshold, else becomes a new object.
+//! Every few frames objects are denoised and near-duplicates merged; at the end objects seen
+//! too few times are dropped. Pixels outside the detections give the structure points: floor
+//! (horizontal, at the floor level) and walls (vertical).
+//!
+//! Pure: no I/O; encoders run before (see [`crate::pipeline`]).
+
+use std::collections::BTreeMap;
+
+use glam::Vec3;
+use oon_config::MappingConfig;
+use oon_embed::{Embedding, cosine, normalize};
+use oon_geom::{Aabb, Dbscan, Obb, VoxelSet, voxel::voxel_downsample};
+
+use crate::{CaptionCount, Detection, InstanceMap, MapObject, RgbdFrame};
+
+/// A detection with its encoded features, ready to fuse.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeaturedDetection {
+    /// The detection.
+    pub detection: Detection,
+    /// SBERT feature of its first caption (unit length).
+    pub text_feature: Embedding,
+    /// CLIP feature of its image crop (unit length), when an image encoder ran.
+    pub clip_feature: Option<Embedding>,
+}
+
+/// Why a frame cannot be fused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FusionError {
+    /// Depth or colour does not have one value per pixel of the intrinsics.
+    #[error("frame has {depth} depth values and {rgb} colours for a {width}×{height} camera")]
+    FrameSize {
+        /// Depth values.
+        depth: usize,
+        /// Colour values.
+        rgb: usize,
+        /// Camera width.
+        width: u32,
+        /// Camera height.
+        height: u32,
+    },
+    /// A mask names a pixel outside the image.
+    #[error("detection {detection} has pixel {pixel}, outside the {pixels}-pixel image")]
+    MaskOutside {
+        /// Index of the detection in the frame.
+        detection: usize,
+        /// The pixel.
+        pixel: u32,
+        /// Pixels in the image.
+        pixels: usize,
+    },
+}
+
+/// What happened to one frame's detections.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    /// Detections given.
+    pub detections: usize,
+    /// Dropped: mask larger than `max_mask_fraction` of the image.
+    pub too_large: usize,
+    /// Dropped: fewer than `min_points` points after denoising.
+    pub too_small: usize,
+    /// Joined an existing object.
+    pub associated: usize,
+    /// Started a new object.
+    pub created: usize,
+    /// Mask pixels without a usable depth (NaN, 0, out of range).
+    pub invalid_depth_pixels: usize,
+}
+
+impl std::ops::AddAssign for FrameStats {
+    fn add_assign(&mut self, o: Self) {
+        self.detections += o.detections;
+        self.too_large += o.too_large;
+        self.too_small += o.too_small;
+        self.associated += o.associated;
+        self.created += o.created;
+        self.invalid_depth_pixels += o.invalid_depth_pixels;
+    }
+}
+
+/// One object being built.
+#[derive(Debug, Clone)]
+struct Track {
+    /// One point per occupied voxel.
+    points_in_world: Vec<Vec3>,
+    voxels: VoxelSet,
+    aabb: Aabb,
+    captions: Vec<CaptionCount>,
+    text_sum: Vec<f32>,
+    text_feature: Vec<f32>,
+    clip_sum: Option<Vec<f32>>,
+    clip_feature: Option<Vec<f32>>,
+    detections: u32,
+    depth_sum: f64,
+    last_seen_s: f64,
+    sources: BTreeMap<String, u32>,
+    /// Changed since it was last denoised.
+    dirty: bool,
+}
+
+/// A detection's share of its points within one voxel of `t`'s.
+fn spatial(t: &Track, points: &[Vec3]) -> f32 {
+    t.voxels.overlap_ratio(points)
+}
+
+fn aabb_touch(a: &Aabb, b: &Aabb, margin: f32) -> bool {
+    (a.min - Vec3::splat(margin)).cmple(b.max).all()
+        && (b.min - Vec3::splat(margin)).cmple(a.max).all()
+}
+
+fn unit(v: &[f32]) -> Vec<f32> {
+    let mut u = v.to_vec();
+    normalize(&mut u);
+    u
+}
+
+fn add_into(sum: &mut [f32], v: &[f32]) {
+    for (s, x) in sum.iter_mut().zip(v) {
+        *s += x;
+    }
+}
+
+impl Track {
+    fn new(
+        points_in_world: Vec<Vec3>,
+        aabb: Aabb,
+        d: &FeaturedDetection,
+        depth: f32,
+        t: f64,
+        voxel_m: f32,
+    ) -> Self {
+        let mut track = Self {
+            voxels: VoxelSet::from_points(&points_in_world, voxel_m),
+            points_in_world,
+            aabb,
+            captions: Vec::new(),
+            text_sum: d.text_feature.clone(),
+            text_feature: unit(&d.text_feature),
+            clip_sum: d.clip_feature.clone(),
+            clip_feature: d.clip_feature.as_deref().map(unit),
+            detections: 1,
+            depth_sum: f64::from(depth),
+            last_seen_s: t,
+            sources: BTreeMap::new(),
+            dirty: true,
+        };
+        track.add_labels(&d.detection, 1);
+        track
+    }
+
+    fn add_labels(&mut self, d: &Detection, n: u32) {
+        for c in &d.captions {
+            match self.captions.iter_mut().find(|x| x.text == *c) {
+                Some(x) => x.count += n,
+                None => self.captions.push(CaptionCount {
+                    text: c.clone(),
+                    count: n,
+                }),
+            }
+        }
+        if let Some(s) = &d.source_id {
+            *self.sources.entry(s.clone()).or_default() += n;
+        }
+    }
+
+    fn add_points(&mut self, points: &[Vec3]) {
+        for p in points {
+            if self.voxels.insert(*p) {
+                self.points_in_world.push(*p);
+            }
+        }
+        if let Some(a) = Aabb::from_points(&self.points_in_world) {
+            self.aabb = a;
+        }
+        self.dirty = true;
+    }
+
+    fn absorb(&mut self, points: &[Vec3], d: &FeaturedDetection, depth: f32, t: f64) {
+        self.add_points(points);
+        add_into(&mut self.text_sum, &d.text_feature);
+        self.text_feature = unit(&self.text_sum);
+        match (&mut self.clip_sum, &d.clip_feature) {
+            (Some(sum), Some(f)) => {
+                add_into(sum, f);
+                self.clip_feature = Some(unit(sum));
+            }
+            (None, Some(f)) => {
+                self.clip_sum = Some(f.clone());
+                self.clip_feature = Some(unit(f));
+            }
+            _ => {}
+        }
+        self.detections += 1;
+        self.depth_sum += f64::from(depth);
+        self.last_seen_s = self.last_seen_s.max(t);
+        self.add_labels(&d.detection, 1);
+    }
+
+    fn merge(&mut self, other: Track) {
+        self.add_points(&other.points_in_world);
+        add_into(&mut self.text_sum, &other.text_sum);
+        self.text_feature = unit(&self.text_sum);
+        match (&mut self.clip_sum, other.clip_sum) {
+            (Some(sum), Some(f)) => add_into(sum, &f),
+            (s @ None, Some(f)) => *s = Some(f),
+            _ => {}
+        }
+        self.clip_feature = self.clip_sum.as_deref().map(unit);
+        self.detections += other.detections;
+        self.depth_sum += other.depth_sum;
+        self.last_seen_s = self.last_seen_s.max(other.last_seen_s);
+        for c in other.captions {
+            match self.captions.iter_mut().find(|x| x.text == c.text) {
+                Some(x) => x.count += c.count,
+                None => self.captions.push(c),
+            }
+        }
+        for (s, n) in other.sources {
+            *self.sources.entry(s).or_default() += n;
+        }
+    }
+
+    /// Appearance similarity: CLIP when both have it, else the captions' SBERT features.
+    fn appearance(&self, text: &[f32], clip: Option<&[f32]>) -> f32 {
+        match (&self.clip_feature, clip) {
+            (Some(a), Some(b)) => cosine(a, b),
+            _ => cosine(&self.text_feature, text),
+        }
+    }
+}
+
+/// The fusion state: objects so far and the structure points.
+pub struct Fusion {
+    cfg: MappingConfig,
+    up: Vec3,
+    tracks: Vec<Track>,
+    frames: usize,
+    dbscan: Dbscan,
+    horizontal: (VoxelSet, Vec<Vec3>),
+    vertical: (VoxelSet, Vec<Vec3>),
+    camera_heights: Vec<f32>,
+    stats: FrameStats,
+}
+
+impl Fusion {
+    /// An empty map with these parameters (validated by the config's `validate`).
+    pub fn new(cfg: &MappingConfig) -> Self {
+        let up = Vec3::from_array(cfg.world_up).normalize_or(Vec3::Z);
+        Self {
+            cfg: cfg.clone(),
+            up,
+            tracks: Vec::new(),
+            frames: 0,
+            dbscan: Dbscan::new(cfg.dbscan_eps_m, cfg.dbscan_min_points),
+            horizontal: (VoxelSet::new(cfg.structure_voxel_m), Vec::new()),
+            vertical: (VoxelSet::new(cfg.structure_voxel_m), Vec::new()),
+            camera_heights: Vec::new(),
+            stats: FrameStats::default(),
+        }
+    }
+
+    /// Objects so far (before the final filter).
+    pub fn len(&self) -> usize {
+        self.tracks.len()
+    }
+
+    /// Whether there is no object yet.
+    pub fn is_empty(&self) -> bool {
+        self.tracks.is_empty()
+    }
+
+    /// Totals over all frames so far.
+    pub fn stats(&self) -> FrameStats {
+        self.stats
+    }
+
+    /// The world points of one detection: back-projected valid depth of its mask, voxel-
+    /// downsampled and denoised; with the mean depth of its valid pixels and the count of
+    /// invalid ones.
+    fn detection_points(&self, frame: &RgbdFrame, mask: &[u32]) -> (Vec<Vec3>, f32, usize) {
+        let k = &frame.intrinsics;
+        let w = k.width as usize;
+        let (lo, hi) = (self.cfg.depth_min_m, self.cfg.depth_max_m);
+        let mut points = Vec::with_capacity(mask.len());
+        let (mut sum, mut invalid) = (0f64, 0usize);
+        for &p in mask {
+            let z = frame.depth_m[p as usize];
+            if !(z.is_finite() && z >= lo && z <= hi && z > 0.0) {
+                invalid += 1;
+                continue;
+            }
+            sum += f64::from(z);
+            let (u, v) = ((p as usize % w) as f32, (p as usize / w) as f32);
+            points.push(
+                frame
+                    .world_from_camera
+                    .transform_point(k.unproject(u, v, z)),
+            );
+        }
+        let mean = if points.is_empty() {
+            0.0
+        } else {
+            (sum / points.len() as f64) as f32
+        };
+        let mut points = voxel_downsample(&points, self.cfg.voxel_m);
+        if points.len() >= self.cfg.min_points {
+            points = self.dbscan.largest_cluster(&points);
+        }
+        (points, mean, invalid)
+    }
+
+    /// Fuses one frame and its detections.
+    pub fn forward(
+        &mut self,
+        frame: &RgbdFrame,
+        detections: &[FeaturedDetection],
+    ) -> Result<FrameStats, FusionError> {
+        let k = &frame.intrinsics;
+        let n = k.pixel_count();
+        if frame.depth_m.len() != n || frame.rgb.len() != n {
+            return Err(FusionError::FrameSize {
+                depth: frame.depth_m.len(),
+                rgb: frame.rgb.len(),
+                width: k.width,
+                height: k.height,
+            });
+        }
+        for (i, d) in detections.iter().enumerate() {
+            if let Some(&p) = d.detection.mask.iter().find(|&&p| p as usize >= n) {
+                return Err(FusionError::MaskOutside {
+                    detection: i,
+                    pixel: p,
+                    pixels: n,
+                });
+            }
+        }
+        let mut stats = FrameStats {
+            detections: detections.len(),
+            ..FrameStats::default()
+        };
+        let existing = self.tracks.len();
+        let mut covered = vec![false; n];
+        let voxel = self.cfg.voxel_m;
+        for d in detections {
+            let mask = &d.detection.mask;
+            if mask.len() as f32 > self.cfg.max_mask_fraction * n as f32 {
+                stats.too_large += 1;
+                continue; // a wall- or floor-sized mask: its pixels stay structure
+            }
+            for &p in mask {
+                covered[p as usize] = true;
+            }
+            let (points, depth, invalid) = self.detection_points(frame, mask);
+            stats.invalid_depth_pixels += invalid;
+            let Some(aabb) =
+                Aabb::from_points(&points).filter(|_| points.len() >= self.cfg.min_points)
+            else {
+                stats.too_small += 1;
+                continue;
+            };
+            let best = self.tracks[..existing]
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| aabb_touch(&t.aabb, &aabb, voxel))
+                .filter_map(|(i, t)| {
+                    let s = spatial(t, &points);
+                    (s > 0.0).then(|| {
+                        let a = t.appearance(&d.text_feature, d.clip_feature.as_deref());
+                        (i, s + a)
+                    })
+                })
+                .filter(|(_, score)| *score > self.cfg.association_threshold)
+                .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)));
+            match best {
+                Some((i, _)) => {
+                    self.tracks[i].absorb(&points, d, depth, frame.time_s);
+                    stats.associated += 1;
+                }
+                None => {
+                    self.tracks
+                        .push(Track::new(points, aabb, d, depth, frame.time_s, voxel));
+                    stats.created += 1;
+                }
+            }
+        }
+        self.add_structure(frame, &covered);
+        self.frames += 1;
+        if self.frames.is_multiple_of(self.cfg.merge_every_frames) {
+            self.denoise_and_merge();
+        }
+        self.stats += stats;
+        Ok(stats)
+    }
+
+    /// Floor and wall points from the pixels no detection covers: every `stride`-th pixel
+    /// with a surface normal from its right and lower neighbours.
+    fn add_structure(&mut self, frame: &RgbdFrame, covered: &[bool]) {
+        let k = &frame.intrinsics;
+        let s = self.cfg.structure_pixel_stride as usize;
+        let (w, h) = (k.width as usize, k.height as usize);
+        let (lo, hi) = (self.cfg.depth_min_m, self.cfg.depth_max_m);
+        let pose = &frame.world_from_camera;
+        self.camera_heights.push(pose.translation.dot(self.up));
+        let point = |u: usize, v: usize| -> Option<(f32, Vec3)> {
+            let i = v * w + u;
+            let z = frame.depth_m[i];
+            (z.is_finite() && z >= lo && z <= hi && z > 0.0 && !covered[i])
+                .then(|| (z, pose.transform_point(k.unproject(u as f32, v as f32, z))))
+        };
+        for v in (0..h.saturating_sub(s)).step_by(s) {
+            for u in (0..w.saturating_sub(s)).step_by(s) {
+                let (Some((z, p)), Some((zr, pr)), Some((zd, pd))) =
+                    (point(u, v), point(u + s, v), point(u, v + s))
+                else {
+                    continue;
+                };
+                // Neighbours on another surface (a depth jump) give no normal.
+                let jump = 0.05 * z;
+                if (zr - z).abs() > jump || (zd - z).abs() > jump {
+                    continue;
+                }
+                let normal = (pr - p).cross(pd - p).normalize_or_zero();
+                let c = normal.dot(self.up).abs();
+                if c >= self.cfg.horizontal_min_cos {
+                    if self.horizontal.0.insert(p) {
+                        self.horizontal.1.push(p);
+                    }
+                } else if c <= self.cfg.vertical_max_cos && self.vertical.0.insert(p) {
+                    self.vertical.1.push(p);
+                }
+            }
+        }
+    }
+
+    /// Denoises the objects that changed, then merges pairs that overlap and look alike.
+    fn denoise_and_merge(&mut self) {
+        let voxel = self.cfg.voxel_m;
+        for t in self.tracks.iter_mut().filter(|t| t.dirty) {
+            let kept = self.dbscan.largest_cluster(&t.points_in_world);
+            if !kept.is_empty() && kept.len() < t.points_in_world.len() {
+                t.voxels = VoxelSet::from_points(&kept, voxel);
+                t.points_in_world = kept;
+                if let Some(a) = Aabb::from_points(&t.points_in_world) {
+                    t.aabb = a;
+                }
+            }
+            t.dirty = false;
+        }
+        let mut i = 0;
+        while i < self.tracks.len() {
+            let mut j = i + 1;
+            while j < self.tracks.len() {
+                if self.should_merge(i, j) {
+                    let other = self.tracks.remove(j);
+                    self.tracks[i].merge(other);
+                } else {
+                    j += 1;
+                }
+            }
+            i += 1;
+        }
+    }
+
+    fn should_merge(&self, i: usize, j: usize) -> bool {
+        let (a, b) = (&self.tracks[i], &self.tracks[j]);
+        if !aabb_touch(&a.aabb, &b.aabb, self.cfg.voxel_m) {
+            return false;
+        }
+        let (small, large) = if a.points_in_world.len() <= b.points_in_world.len() {
+            (a, b)
+        } else {
+            (b, a)
+        };
+        if spatial(large, &small.points_in_world) <= self.cfg.merge_overlap {
+            return false;
+        }
+        if let (Some(x), Some(y)) = (&a.clip_feature, &b.clip_feature)
+            && cosine(x, y) <= self.cfg.merge_visual_similarity
+        {
+            return false;
+        }
+        cosine(&a.text_feature, &b.text_feature) > self.cfg.merge_text_similarity
+    }
+
+    /// The floor level: the most populated height bin of the horizontal points below the
+    /// mean camera height (the ceiling is above it), or `None` without horizontal points.
+    fn floor_level(&self) -> Option<f32> {
+        let cam = if self.camera_heights.is_empty() {
+            f32::INFINITY
+        } else {
+            self.camera_heights.iter().sum::<f32>() / self.camera_heights.len() as f32
+        };
+        let bin = self.cfg.floor_tolerance_m;
+        let mut bins: BTreeMap<i64, usize> = BTreeMap::new();
+        for p in &self.horizontal.1 {
+            let h = p.dot(self.up);
+            if h < cam {
+                *bins.entry((h / bin).floor() as i64).or_default() += 1;
+            }
+        }
+        let (&b, _) = bins.iter().max_by(|x, y| x.1.cmp(y.1).then(y.0.cmp(x.0)))?;
+        Some((b as f32 + 0.5) * bin)
+    }
+
+    /// Final denoise and merge, then the map: objects with at least `min_detections`
+    /// detections, points capped, captions most frequent first; floor and wall points.
+    pub fn finish(mut self, source: &str) -> InstanceMap {
+        for t in &mut self.tracks {
+            t.dirty = true;
+        }
+        self.denoise_and_merge();
+        let mut map = InstanceMap::new(source);
+        let z_up = self.up.abs_diff_eq(Vec3::Z, 1e-4);
+        let floor = self.floor_level();
+        for t in std::mem::take(&mut self.tracks) {
+            if (t.detections as usize) < self.cfg.min_detections {
+                continue;
+            }
+            let points = cap_points(
+                t.points_in_world,
+                self.cfg.voxel_m,
+                self.cfg.max_points_per_object,
+            );
+            let bbox = if z_up {
+                Obb::upright_from_points_pca(&points)
+            } else {
+                Obb::from_points_pca(&points)
+            };
+            let Some(bbox) = bbox else { continue };
+            let mut captions = t.captions;
+            captions.sort_by_key(|c| std::cmp::Reverse(c.count));
+            let source_id = t
+                .sources
+                .iter()
+                .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+                .map(|(s, _)| s.clone());
+            map.objects.push(MapObject {
+                id: map.objects.len() as u32,
+                points_in_world: points,
+                bbox,
+                captions,
+                text_feature: t.text_feature,
+                clip_feature: t.clip_feature,
+                detections: t.detections,
+                mean_depth_m: (t.depth_sum / f64::from(t.detections.max(1))) as f32,
+                last_seen_s: t.last_seen_s,
+                source_id,
+            });
+        }
+        if let Some(floor) = floor {
+            let tol = self.cfg.floor_tolerance_m;
+            map.structure.floor_points_in_world = self
+                .horizontal
+                .1
+                .iter()
+                .copied()
+                .filter(|p| (p.dot(self.up) - floor).abs() <= tol)
+                .collect();
+        }
+        map.structure.wall_points_in_world = self.vertical.1;
+        map
+    }
+}
+
+/// At most `cap` points: re-downsampled with voxels growing by a quarter until they fit.
+fn cap_points(mut points: Vec<Vec3>, voxel_m: f32, cap: usize) -> Vec<Vec3> {
+    let mut v = voxel_m;
+    while points.len() > cap {
+        v *= 1.25;
+        points = voxel_downsample(&points, v);
+    }
+    points
+}
