@@ -55,32 +55,40 @@ fn larger_than(b: &Obb, size_m: f32) -> bool {
     b.size().max_element() > size_m
 }
 
-/// The scene objects a simulator recording shows with at least `visible_min_pixels` pixels
-/// in at least `visible_min_frames` frames (from its ground-truth instance images).
+/// Per frame of a simulator recording, (1 + scene object index, visible pixels), from its
+/// ground-truth instance images: what [`oon_sim::SimRobot::visibility`] gives online.
+pub fn recording_visibility(rec: &Recording) -> Result<Vec<Vec<(u32, u32)>>, FileError> {
+    (0..rec.len())
+        .map(|i| Ok(oon_sim::instance_counts(&rec.instance(i)?)))
+        .collect()
+}
+
+/// The scene objects shown with at least `visible_min_pixels` pixels in at least
+/// `visible_min_frames` frames of `visibility` (per frame: 1 + object index, pixels).
 pub fn visible_objects(
     scene: &Scene,
-    rec: &Recording,
+    visibility: &[Vec<(u32, u32)>],
     cfg: &MapEvalConfig,
-) -> Result<BTreeSet<String>, FileError> {
+) -> BTreeSet<String> {
     let mut frames_seen = vec![0usize; scene.objects.len()];
-    for i in 0..rec.len() {
-        let mut pixels = vec![0usize; scene.objects.len()];
-        for id in rec.instance(i)? {
-            if let Some(p) = (id as usize).checked_sub(1).and_then(|k| pixels.get_mut(k)) {
-                *p += 1;
+    for frame in visibility {
+        for &(id, pixels) in frame {
+            if let Some(n) = (id as usize)
+                .checked_sub(1)
+                .and_then(|k| frames_seen.get_mut(k))
+                && pixels as usize >= cfg.visible_min_pixels
+            {
+                *n += 1;
             }
         }
-        for (seen, p) in frames_seen.iter_mut().zip(pixels) {
-            *seen += usize::from(p >= cfg.visible_min_pixels);
-        }
     }
-    Ok(scene
+    scene
         .objects
         .iter()
         .zip(frames_seen)
         .filter(|(_, n)| *n >= cfg.visible_min_frames)
         .map(|(o, _)| o.id.clone())
-        .collect())
+        .collect()
 }
 
 /// Compares `map` with `scene`; with `visible`, only those scene objects count.

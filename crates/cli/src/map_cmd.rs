@@ -54,6 +54,22 @@ enum MapCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The mapping experiment: scan generated houses and the real ProcTHOR house with the
+    /// simulated robot, with perfect and with default perception, fuse each scan, and print
+    /// instance precision / recall, centroid error and the graph's edge F1 against the truth.
+    ///
+    /// Example: openobject-nav map bench --seeds 1,2,3
+    Bench {
+        /// Seeds of the generated houses.
+        #[arg(long, value_delimiter = ',', default_values_t = [1u64, 2, 3])]
+        seeds: Vec<u64>,
+        /// Leave out the ProcTHOR house (../shared/data/procthor-houses/procthor_train_1.json).
+        #[arg(long)]
+        no_procthor: bool,
+        /// Print the rows as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Opens `dir` as a simulator recording (it has `intrinsics.json`) or any other dataset.
@@ -75,6 +91,14 @@ pub fn run(args: MapArgs, ctx: &AppContext) -> anyhow::Result<()> {
     }) = args.command
     {
         return eval(ctx, &map, &scene, frames.as_deref(), json);
+    }
+    if let Some(MapCommand::Bench {
+        seeds,
+        no_procthor,
+        json,
+    }) = args.command
+    {
+        return bench(ctx, &seeds, !no_procthor, json);
     }
     let (Some(frames), Some(out)) = (args.frames, args.out) else {
         anyhow::bail!("give --frames DIR and --out FILE");
@@ -155,7 +179,8 @@ fn eval(
         Some(dir) => {
             let rec = oon_sim::Recording::open(dir)
                 .with_context(|| format!("{} is not a simulator recording", dir.display()))?;
-            Some(oon_bench::visible_objects(&scene, &rec, cfg)?)
+            let visibility = oon_bench::recording_visibility(&rec)?;
+            Some(oon_bench::visible_objects(&scene, &visibility, cfg))
         }
         None => None,
     };
@@ -177,6 +202,83 @@ fn eval(
         ("map objects counted", eval.map_objects.to_string()),
     ] {
         t.row(vec![k.to_owned(), v]);
+    }
+    print!("{}", t.render());
+    Ok(())
+}
+
+fn bench(ctx: &AppContext, seeds: &[u64], procthor: bool, json: bool) -> anyhow::Result<()> {
+    let priors = crate::sim_cmd::load_priors(ctx)?;
+    let mut scenes = Vec::new();
+    for &seed in seeds {
+        scenes.push(oon_sim::HouseGenerator::new(&ctx.config.house, &priors).forward(seed, None)?);
+    }
+    if procthor {
+        let file = oon_config::data_dir().join("procthor-houses/procthor_train_1.json");
+        scenes.push(oon_sim::procthor::import_house(&file, &priors.assets)?);
+    }
+    let encoder = models::text_encoder(ctx)?;
+    let commonsense = models::commonsense(ctx, encoder.clone())?;
+    let bar = indicatif::ProgressBar::new(2 * scenes.len() as u64);
+    if ctx.quiet || json {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} scans {msg} {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut runs = Vec::new();
+    for scene in &scenes {
+        for perfect in [true, false] {
+            bar.set_message(scene.name.clone());
+            runs.push(oon_bench::map_scene(
+                scene,
+                &ctx.config,
+                perfect,
+                encoder.as_ref(),
+                &commonsense,
+            )?);
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    if json {
+        println!("{}", serde_json::to_string_pretty(&runs)?);
+        return Ok(());
+    }
+    let mut t = Table::new(&[
+        "house",
+        "perception",
+        "frames",
+        "true objects",
+        "precision",
+        "recall",
+        "centroid median (m)",
+        "edge P",
+        "edge R",
+        "edge F1",
+    ]);
+    for i in 2..10 {
+        t = t.right(i);
+    }
+    for r in &runs {
+        t.row(vec![
+            r.house.clone(),
+            if r.perfect {
+                "perfect"
+            } else {
+                "default noise"
+            }
+            .to_owned(),
+            r.frames.to_string(),
+            r.eval.true_objects.to_string(),
+            format!("{:.3}", r.eval.precision),
+            format!("{:.3}", r.eval.recall),
+            format!("{:.3}", r.eval.centroid_error_median_m),
+            format!("{:.3}", r.edges.precision),
+            format!("{:.3}", r.edges.recall),
+            format!("{:.3}", r.edges.f1),
+        ]);
     }
     print!("{}", t.render());
     Ok(())

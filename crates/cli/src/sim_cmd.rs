@@ -106,7 +106,7 @@ pub enum SimCommand {
 }
 
 /// ProcTHOR's priors from the asset home.
-fn load_priors(ctx: &AppContext) -> anyhow::Result<HousePriors> {
+pub fn load_priors(ctx: &AppContext) -> anyhow::Result<HousePriors> {
     let need = |f: &str| ctx.home.require(ctx.home.procthor_db(f));
     Ok(HousePriors::load(
         &need("asset-database.json")?,
@@ -218,18 +218,12 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
             out,
             perfect,
         } => {
-            use oon_nav::Robot;
             let scene = oon_sim::Scene::load(&scene)?;
             let cfg = &ctx.config;
             let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
-            let door = scene.doors.first().map(|d| (d.start + d.end) * 0.5);
-            let seed_point = door.or_else(|| scene.floor_bounds().map(|(lo, hi)| (lo + hi) * 0.5));
-            let start = seed_point
-                .and_then(|p| nav.nearest_free(p, 1.0))
-                .map(|c| nav.grid.cell_center(c))
-                .ok_or_else(|| {
-                    anyhow::anyhow!("{}: no navigable place to start from", scene.name)
-                })?;
+            let start = oon_sim::scan_start(&scene, &nav).ok_or_else(|| {
+                anyhow::anyhow!("{}: no navigable place to start from", scene.name)
+            })?;
             let mut perception = cfg.perception.clone();
             perception.perfect |= perfect;
             let mut robot = oon_sim::SimRobot::new(
@@ -248,8 +242,8 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 cfg.robot.hfov_deg,
             );
             robot.record_into(oon_sim::RecordingWriter::create(&out, &k)?);
-            let tour = oon_sim::recording::coverage_tour(&scene, &nav, start);
-            let bar = indicatif::ProgressBar::new(tour.len() as u64);
+            let rooms = oon_sim::recording::coverage_tour(&scene, &nav, start).len();
+            let bar = indicatif::ProgressBar::new(rooms as u64);
             if ctx.quiet {
                 bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
             }
@@ -257,21 +251,21 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} rooms {msg}")
                     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
-            let mut skipped = 0;
-            for (room, waypoints) in &tour {
-                bar.set_message(room.clone());
-                if waypoints.is_empty() && robot.pose().position_in_world.distance(start) > 0.0 {
-                    skipped += 1;
-                } else {
-                    robot.move_along(waypoints)?;
-                    robot.look_around(8)?;
-                }
-                bar.inc(1);
-            }
+            let scan = oon_sim::scan(
+                &mut robot,
+                &scene,
+                &nav,
+                8,
+                |room| {
+                    bar.set_message(room.to_owned());
+                    bar.inc(1);
+                },
+                |_| (),
+            )?;
             bar.finish_and_clear();
-            if skipped > 0 {
+            if scan.rooms_skipped > 0 {
                 tracing::warn!(
-                    skipped,
+                    skipped = scan.rooms_skipped,
                     "rooms with no reachable free floor near their centre were not visited"
                 );
             }
@@ -280,7 +274,7 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 println!(
                     "recorded {frames} frames of {} ({} rooms) -> {}",
                     scene.name,
-                    tour.len() - skipped,
+                    scan.rooms_visited,
                     out.display()
                 );
             }

@@ -31,8 +31,8 @@ pub use gt_map::GtMapBuilder;
 pub use nav_grid::NavGrid;
 pub use perception::Perception;
 pub use priors::HousePriors;
-pub use recording::{Recording, RecordingWriter};
-pub use render::{Frame, Renderer, camera_pose, look_at_pose};
+pub use recording::{Recording, RecordingWriter, Scan, scan, scan_start};
+pub use render::{Frame, Renderer, camera_pose, instance_counts, look_at_pose};
 pub use robot::{SimRobot, SimRobotError};
 pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,

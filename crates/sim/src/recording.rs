@@ -374,3 +374,58 @@ pub fn coverage_tour(
         })
         .collect()
 }
+
+/// Where a scan starts: the free cell nearest the first door (else the middle of the floor).
+pub fn scan_start(scene: &crate::Scene, nav: &crate::NavGrid) -> Option<glam::Vec2> {
+    let door = scene.doors.first().map(|d| (d.start + d.end) * 0.5);
+    let seed_point = door.or_else(|| scene.floor_bounds().map(|(lo, hi)| (lo + hi) * 0.5));
+    seed_point
+        .and_then(|p| nav.nearest_free(p, 1.0))
+        .map(|c| nav.grid.cell_center(c))
+}
+
+/// How a scan went.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Scan {
+    /// Observations taken.
+    pub observations: usize,
+    /// Rooms visited.
+    pub rooms_visited: usize,
+    /// Rooms with no reachable free floor near their centre, not visited.
+    pub rooms_skipped: usize,
+}
+
+/// The "pre-collected RGB-D data" of the paper: `robot` walks the [`coverage_tour`] from
+/// where it stands and looks around (`look_steps` headings) in every room. `on_room` is told
+/// each room as it is started; every observation goes to `sink` as it is taken, so a long
+/// scan is never held in memory.
+pub fn scan(
+    robot: &mut crate::SimRobot<'_>,
+    scene: &crate::Scene,
+    nav: &crate::NavGrid,
+    look_steps: usize,
+    mut on_room: impl FnMut(&str),
+    mut sink: impl FnMut(oon_nav::Observation),
+) -> Result<Scan, FileError> {
+    use oon_nav::Robot;
+    let start = robot.pose().position_in_world;
+    let mut out = Scan {
+        observations: 0,
+        rooms_visited: 0,
+        rooms_skipped: 0,
+    };
+    for (room, waypoints) in coverage_tour(scene, nav, start) {
+        on_room(&room);
+        if waypoints.is_empty() && robot.pose().position_in_world.distance(start) > 0.0 {
+            out.rooms_skipped += 1;
+            continue;
+        }
+        let walked = robot.move_along(&waypoints)?.observations;
+        for o in walked.into_iter().chain(robot.look_around(look_steps)?) {
+            out.observations += 1;
+            sink(o);
+        }
+        out.rooms_visited += 1;
+    }
+    Ok(out)
+}

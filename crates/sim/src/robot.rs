@@ -38,6 +38,7 @@ pub struct SimRobot<'a> {
     frames: u64,
     time_s: f64,
     recorder: Option<RecordingWriter>,
+    visibility: Vec<Vec<(u32, u32)>>,
 }
 
 impl<'a> SimRobot<'a> {
@@ -71,6 +72,7 @@ impl<'a> SimRobot<'a> {
             frames: 0,
             time_s: 0.0,
             recorder: None,
+            visibility: Vec::new(),
         })
     }
 
@@ -90,6 +92,12 @@ impl<'a> SimRobot<'a> {
         self.frames
     }
 
+    /// Ground truth for evaluation, per frame taken: (1 + scene object index, visible pixels),
+    /// by index. The method never reads it.
+    pub fn visibility(&self) -> &[Vec<(u32, u32)>] {
+        &self.visibility
+    }
+
     fn free(&self, p: Vec2) -> bool {
         self.nav
             .grid
@@ -107,6 +115,8 @@ impl<'a> SimRobot<'a> {
         frame.rgbd.time_s = self.time_s;
         let detections = self.perception.forward(self.scene, &frame, self.frames);
         self.frames += 1;
+        self.visibility
+            .push(crate::render::instance_counts(&frame.instance));
         if let Some(w) = self.recorder.as_mut() {
             w.push(&frame, &detections)?;
         }
