@@ -1,20 +1,26 @@
-//! Text encoders for openobject-nav.
+//! Text and image encoders for openobject-nav.
 //!
 //! [`TextEncoder`] is the interface the rest of the system sees: text in, unit-length vector
 //! out. [`SbertEncoder`] is all-MiniLM-L6-v2 (Sentence-BERT) run through candle on the CPU;
 //! [`CachedEncoder`] wraps any encoder so a text is encoded once per process.
+//! [`ImageEncoder`] is the same for images; [`ClipEncoder`] is OpenAI CLIP through candle and
+//! implements both, with image and text vectors in one space.
 //!
 //! This crate knows nothing of what the embeddings are for.
 
 mod cache;
+mod clip;
 mod sbert;
 
 use std::path::PathBuf;
 
 pub use cache::CachedEncoder;
+pub use clip::{
+    CLIP_MEAN, CLIP_STD, ClipEncoder, ImageEncoder, RgbImage, RgbImageRef, preprocess_clip,
+};
 pub use sbert::SbertEncoder;
 
-/// Errors from loading or running a text encoder.
+/// Errors from loading or running a text or image encoder.
 #[derive(Debug, thiserror::Error)]
 pub enum EmbedError {
     /// A model file is missing or unreadable.
@@ -28,6 +34,9 @@ pub enum EmbedError {
     /// The tokenizer rejected an input or could not be configured.
     #[error("tokenizer: {0}")]
     Tokenizer(String),
+    /// An input image is empty or its pixel buffer does not match its size.
+    #[error("image: {0}")]
+    Image(String),
     /// The model's tensors are not what the architecture expects, or a computation failed.
     #[error("model: {0}")]
     Model(#[from] candle_core::Error),
