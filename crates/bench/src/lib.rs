@@ -9,8 +9,5 @@ mod map_eval;
 mod mapping_run;
 
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph};
-pub use map_eval::{
-    EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_visibility,
-    visible_objects,
-};
+pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, map_scene};

@@ -13,7 +13,7 @@ use oon_config::files::FileError;
 use oon_crsg::Crsg;
 use oon_geom::Obb;
 use oon_mapping::InstanceMap;
-use oon_sim::{Recording, Scene};
+use oon_sim::{Recording, Scene, SeenLog};
 use serde::Serialize;
 
 /// One matched pair.
@@ -55,57 +55,44 @@ fn larger_than(b: &Obb, size_m: f32) -> bool {
     b.size().max_element() > size_m
 }
 
-/// Per frame of a simulator recording, (1 + scene object index, visible pixels), from its
-/// ground-truth instance images: what [`oon_sim::SimRobot::visibility`] gives online.
-pub fn recording_visibility(rec: &Recording) -> Result<Vec<Vec<(u32, u32)>>, FileError> {
-    (0..rec.len())
-        .map(|i| Ok(oon_sim::instance_counts(&rec.instance(i)?)))
-        .collect()
-}
-
-/// The scene objects shown with at least `visible_min_pixels` pixels in at least
-/// `visible_min_frames` frames of `visibility` (per frame: 1 + object index, pixels).
-pub fn visible_objects(
-    scene: &Scene,
-    visibility: &[Vec<(u32, u32)>],
-    cfg: &MapEvalConfig,
-) -> BTreeSet<String> {
-    let mut frames_seen = vec![0usize; scene.objects.len()];
-    for frame in visibility {
-        for &(id, pixels) in frame {
-            if let Some(n) = (id as usize)
-                .checked_sub(1)
-                .and_then(|k| frames_seen.get_mut(k))
-                && pixels as usize >= cfg.visible_min_pixels
-            {
-                *n += 1;
-            }
-        }
+/// What a simulator recording showed of each object of `scene`, from its ground-truth
+/// instance images and depth.
+pub fn recording_seen(rec: &Recording, scene: &Scene, voxel_m: f32) -> Result<SeenLog, FileError> {
+    let mut log = SeenLog::new(scene.objects.len(), voxel_m);
+    for i in 0..rec.len() {
+        let (frame, _) = rec.frame(i)?;
+        log.add(&frame, &rec.instance(i)?);
     }
-    scene
-        .objects
-        .iter()
-        .zip(frames_seen)
-        .filter(|(_, n)| *n >= cfg.visible_min_frames)
-        .map(|(o, _)| o.id.clone())
-        .collect()
+    Ok(log)
 }
 
-/// Compares `map` with `scene`; with `visible`, only those scene objects count.
+/// Compares `map` with `scene`. With `seen` (what the scan showed), only objects it showed
+/// enough count, and true centroids are those of the seen surfaces; without, every object
+/// larger than `min_size_m` counts and true centroids are box centres. A map object's
+/// centroid is the mean of its points.
 pub fn evaluate_map(
     map: &InstanceMap,
     scene: &Scene,
-    visible: Option<&BTreeSet<String>>,
+    seen: Option<&SeenLog>,
     cfg: &MapEvalConfig,
 ) -> MapEval {
-    let counts = |id: &str, b: &Obb| {
-        larger_than(b, cfg.min_size_m) && visible.is_none_or(|v| v.contains(id))
+    let visible: Option<BTreeSet<usize>> =
+        seen.map(|s| s.visible(cfg.visible_min_pixels, cfg.visible_min_frames));
+    let counts_index = |si: usize| {
+        larger_than(&scene.objects[si].bbox, cfg.min_size_m)
+            && visible.as_ref().is_none_or(|v| v.contains(&si))
+    };
+    let true_centre = |si: usize| {
+        seen.and_then(|s| s.centroid(si))
+            .unwrap_or(scene.objects[si].bbox.center)
     };
     // Candidate pairs, nearest first; ties by ids so the result is deterministic.
     let mut pairs: Vec<(f32, usize, usize)> = Vec::new();
     for (mi, m) in map.objects.iter().enumerate() {
+        let n = m.points_in_world.len().max(1) as f32;
+        let centre = m.points_in_world.iter().copied().sum::<glam::Vec3>() / n;
         for (si, s) in scene.objects.iter().enumerate() {
-            let d = m.bbox.center.distance(s.bbox.center);
+            let d = centre.distance(true_centre(si));
             if d > cfg.match_radius_m || m.points_in_world.is_empty() {
                 continue;
             }
@@ -131,7 +118,7 @@ pub fn evaluate_map(
         }
     }
     let true_ids: Vec<usize> = (0..scene.objects.len())
-        .filter(|&si| counts(&scene.objects[si].id, &scene.objects[si].bbox))
+        .filter(|&si| counts_index(si))
         .collect();
     let mut matches = Vec::new();
     let mut uncounted = Vec::new();
@@ -140,7 +127,7 @@ pub fn evaluate_map(
         match map_used.get(&mi) {
             Some(&(si, d)) => {
                 let s = &scene.objects[si];
-                if counts(&s.id, &s.bbox) {
+                if counts_index(si) {
                     map_objects += 1;
                     matches.push(ObjectMatch {
                         map_id: m.id,
@@ -199,6 +186,11 @@ pub struct EdgeScore {
     pub found: usize,
     /// True edges counted.
     pub truth: usize,
+    /// True edges the estimate lacks, as (carried, carrier) scene ids.
+    pub missed: Vec<(String, String)>,
+    /// Estimated edges the truth lacks, as (carried, carrier) scene ids, `?` for an end that
+    /// matches no scene object.
+    pub spurious: Vec<(String, String)>,
 }
 
 /// Scores `found` (built from the map `eval` evaluated) against `truth` (built from the
@@ -224,6 +216,8 @@ pub fn edge_score(found: &Crsg, truth: &Crsg, eval: &MapEval) -> EdgeScore {
         .collect();
     let uncounted: BTreeSet<u32> = eval.uncounted.iter().copied().collect();
     let (mut found_n, mut right) = (0, 0);
+    let mut hit = BTreeSet::new();
+    let mut spurious = Vec::new();
     for o in &found.objects {
         let Some(carrier) = o.carrier else { continue };
         // Edges touching an object that does not count (a small or unseen scene object)
@@ -232,10 +226,22 @@ pub fn edge_score(found: &Crsg, truth: &Crsg, eval: &MapEval) -> EdgeScore {
             continue;
         }
         found_n += 1;
-        if let (Some(c), Some(p)) = (scene_of.get(&o.id), scene_of.get(&carrier)) {
-            right += usize::from(true_edges.contains(&(*c, *p)));
+        let (c, p) = (scene_of.get(&o.id), scene_of.get(&carrier));
+        if let (Some(c), Some(p)) = (c, p)
+            && true_edges.contains(&(*c, *p))
+        {
+            right += 1;
+            hit.insert((*c, *p));
+        } else {
+            let name = |x: Option<&&str>| x.map_or("?".to_owned(), |s| (*s).to_owned());
+            spurious.push((name(c), name(p)));
         }
     }
+    let missed = true_edges
+        .iter()
+        .filter(|e| !hit.contains(*e))
+        .map(|(c, p)| ((*c).to_owned(), (*p).to_owned()))
+        .collect();
     let precision = if found_n == 0 {
         0.0
     } else {
@@ -257,5 +263,7 @@ pub fn edge_score(found: &Crsg, truth: &Crsg, eval: &MapEval) -> EdgeScore {
         f1,
         found: found_n,
         truth: true_edges.len(),
+        missed,
+        spurious,
     }
 }

@@ -9,7 +9,7 @@ use oon_mapping::{Fusion, FusionError, InstanceMap, Mapper};
 use oon_sim::{GtMapBuilder, NavGrid, Scene, SimRobot, SimRobotError};
 use serde::Serialize;
 
-use crate::{EdgeScore, MapEval, edge_score, evaluate_map, visible_objects};
+use crate::{EdgeScore, MapEval, edge_score, evaluate_map};
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]
@@ -76,6 +76,7 @@ pub fn map_scene(
             yaw: 0.0,
         },
     )?;
+    robot.keep_seen_log(cfg.mapping.voxel_m);
     let mapper = Mapper::new(&cfg.mapping, encoder);
     let mut fusion = Fusion::new(&cfg.mapping);
     let mut failure: Option<MappingRunError> = None;
@@ -102,8 +103,7 @@ pub fn map_scene(
         return Err(e);
     }
     let map = fusion.finish(&format!("scan of {}", scene.name));
-    let visible = visible_objects(scene, robot.visibility(), &cfg.map_eval);
-    let eval = evaluate_map(&map, scene, Some(&visible), &cfg.map_eval);
+    let eval = evaluate_map(&map, scene, robot.seen_log(), &cfg.map_eval);
     let builder = CrsgBuilder::new(&cfg.crsg);
     let truth_map = GtMapBuilder::new(&cfg.gt_map).forward(scene, encoder)?;
     let (truth, _) = builder.forward(&truth_map, encoder, commonsense)?;

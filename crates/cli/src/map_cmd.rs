@@ -175,16 +175,19 @@ fn eval(
     let map = oon_mapping::InstanceMap::load(map_file)?;
     let scene = oon_sim::Scene::load(scene)?;
     let cfg = &ctx.config.map_eval;
-    let visible = match frames {
+    let seen = match frames {
         Some(dir) => {
             let rec = oon_sim::Recording::open(dir)
                 .with_context(|| format!("{} is not a simulator recording", dir.display()))?;
-            let visibility = oon_bench::recording_visibility(&rec)?;
-            Some(oon_bench::visible_objects(&scene, &visibility, cfg))
+            Some(oon_bench::recording_seen(
+                &rec,
+                &scene,
+                ctx.config.mapping.voxel_m,
+            )?)
         }
         None => None,
     };
-    let eval = oon_bench::evaluate_map(&map, &scene, visible.as_ref(), cfg);
+    let eval = oon_bench::evaluate_map(&map, &scene, seen.as_ref(), cfg);
     if json {
         println!("{}", serde_json::to_string_pretty(&eval)?);
         return Ok(());

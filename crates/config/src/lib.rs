@@ -510,6 +510,13 @@ pub struct CrsgConfig {
     /// Free regions smaller than this are not rooms (wall thickness, closets of noise), m².
     /// Default 1.0.
     pub min_room_area_m2: f32,
+    /// With floor points, grid cells farther than this from seen floor are not free (never
+    /// seen: outside, behind a window), metres. Default 0.3.
+    pub room_known_radius_m: f32,
+    /// When the map has no door objects, rooms are split where the free space is narrower
+    /// than twice this (a doorway), metres; 0 turns the split off. Default 0.45 (half of
+    /// ProcTHOR's 0.9 m doors).
+    pub room_split_radius_m: f32,
     /// Objects whose centre falls on a wall cell are assigned to the nearest room within
     /// this distance, metres. Default 0.5.
     pub room_assign_radius_m: f32,
@@ -565,6 +572,8 @@ impl Default for CrsgConfig {
             door_query: "door".to_owned(),
             door_sim_threshold: 0.6,
             min_room_area_m2: 1.0,
+            room_known_radius_m: 0.3,
+            room_split_radius_m: 0.45,
             room_assign_radius_m: 0.5,
             room_types: ["Kitchen", "LivingRoom", "Bedroom", "Bathroom"]
                 .map(str::to_owned)

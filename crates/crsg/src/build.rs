@@ -82,6 +82,7 @@ impl CrsgBuilder {
             .collect();
         let segmentation = RoomSegmenter::new(cfg).forward(
             &map.structure.wall_points_in_world,
+            &map.structure.floor_points_in_world,
             floor_z,
             &door_boxes,
         );

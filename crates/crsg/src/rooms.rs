@@ -76,10 +76,15 @@ impl RoomSegmenter {
     }
 
     /// Segments the rooms. `floor_z` is the floor's height in the world frame; `doors` are
-    /// the boxes of the objects recognised as doors.
+    /// the boxes of the objects recognised as doors. With `floor_points_in_world` (the floor
+    /// a camera saw), cells farther than `room_known_radius_m` from seen floor are not free
+    /// (unseen: outside, or behind a window), and when no door is known, rooms are split
+    /// where the free space narrows below a doorway (erosion by `room_split_radius_m`, then
+    /// the cores grown back breadth-first).
     pub fn forward(
         &self,
         wall_points_in_world: &[Vec3],
+        floor_points_in_world: &[Vec3],
         floor_z: f32,
         doors: &[Obb],
     ) -> RoomSegmentation {
@@ -131,11 +136,47 @@ impl RoomSegmenter {
             );
         }
 
+        if !floor_points_in_world.is_empty() {
+            let mut floor = OccupancyGrid::new(
+                grid.origin_in_world,
+                cell,
+                grid.width,
+                grid.height,
+                CellState::Free,
+            );
+            for p in floor_points_in_world {
+                if let Some(c) = floor.cell_at(p.truncate()) {
+                    floor.set(c, CellState::Occupied);
+                }
+            }
+            let known = floor.inflate(self.cfg.room_known_radius_m);
+            for i in 0..grid.len() {
+                let c = grid.cell_of_index(i);
+                if known.get(c) != CellState::Occupied {
+                    grid.set(c, CellState::Occupied);
+                }
+            }
+        }
+
         let n = grid.len();
         let mut labels: Vec<Option<u32>> = vec![None; n];
         let mut regions: Vec<Vec<usize>> = Vec::new();
         let mut seen = vec![false; n];
         let min_cells = (self.cfg.min_room_area_m2 / (cell * cell)).ceil() as usize;
+        if doors.is_empty()
+            && !floor_points_in_world.is_empty()
+            && self.cfg.room_split_radius_m > 0.0
+        {
+            split_at_narrows(
+                &grid,
+                self.cfg.room_split_radius_m,
+                min_cells,
+                &mut labels,
+                &mut regions,
+            );
+            grow_into_walls(&grid, &mut labels, &mut regions, self.cfg.wall_dilate_cells);
+            return self.finish(grid, labels, regions);
+        }
         for start in 0..n {
             if seen[start] || grid.get(grid.cell_of_index(start)) != CellState::Free {
                 continue;
@@ -150,7 +191,16 @@ impl RoomSegmenter {
             }
         }
         grow_into_walls(&grid, &mut labels, &mut regions, self.cfg.wall_dilate_cells);
+        self.finish(grid, labels, regions)
+    }
 
+    fn finish(
+        &self,
+        grid: OccupancyGrid,
+        labels: Vec<Option<u32>>,
+        regions: Vec<Vec<usize>>,
+    ) -> RoomSegmentation {
+        let cell = grid.cell_m;
         let rooms = regions
             .iter()
             .enumerate()
@@ -168,6 +218,69 @@ impl RoomSegmenter {
 }
 
 const FOUR: [(i32, i32); 4] = [(1, 0), (-1, 0), (0, 1), (0, -1)];
+
+/// Morphological room splitting: the free space eroded by `radius_m` falls apart at doorways
+/// into room cores; cores of at least a quarter of `min_cells` (not touching the border) are
+/// grown back over the free cells breadth-first, all at once, so each doorway cell goes to
+/// the nearer core. Grown regions smaller than `min_cells` are dropped.
+fn split_at_narrows(
+    grid: &OccupancyGrid,
+    radius_m: f32,
+    min_cells: usize,
+    labels: &mut [Option<u32>],
+    regions: &mut Vec<Vec<usize>>,
+) {
+    let eroded = grid.inflate(radius_m);
+    let n = grid.len();
+    let mut seen = vec![false; n];
+    let mut queue = VecDeque::new();
+    let mut cores = 0u32;
+    for start in 0..n {
+        if seen[start] || eroded.get(eroded.cell_of_index(start)) != CellState::Free {
+            continue;
+        }
+        let (core, touches_border) = flood(&eroded, start, &mut seen);
+        if touches_border || core.len() * 4 < min_cells {
+            continue;
+        }
+        for &i in &core {
+            labels[i] = Some(cores);
+            queue.push_back(i);
+        }
+        cores += 1;
+    }
+    while let Some(i) = queue.pop_front() {
+        let Some(l) = labels[i] else { continue };
+        let c = grid.cell_of_index(i);
+        for (dx, dy) in FOUR {
+            let nb = Cell::new(c.x + dx, c.y + dy);
+            if let Some(j) = grid.flat_index(nb)
+                && labels[j].is_none()
+                && grid.get(nb) == CellState::Free
+            {
+                labels[j] = Some(l);
+                queue.push_back(j);
+            }
+        }
+    }
+    let mut grown: Vec<Vec<usize>> = vec![Vec::new(); cores as usize];
+    for (i, l) in labels.iter().enumerate() {
+        if let Some(l) = l {
+            grown[*l as usize].push(i);
+        }
+    }
+    // Renumber the big enough regions in order.
+    let mut renumber = vec![None; cores as usize];
+    for (l, cells) in grown.into_iter().enumerate() {
+        if cells.len() >= min_cells {
+            renumber[l] = Some(regions.len() as u32);
+            regions.push(cells);
+        }
+    }
+    for l in labels.iter_mut() {
+        *l = l.and_then(|x| renumber[x as usize]);
+    }
+}
 
 /// The 4-connected free region holding `start`, and whether it reaches the grid's border.
 fn flood(grid: &OccupancyGrid, start: usize, seen: &mut [bool]) -> (Vec<usize>, bool) {
@@ -348,10 +461,10 @@ mod tests {
         }
         let cfg = CrsgConfig::default();
         // Without the door, the gap joins the two halves into one room.
-        let one = RoomSegmenter::new(&cfg).forward(&walls, 0.0, &[]);
+        let one = RoomSegmenter::new(&cfg).forward(&walls, &[], 0.0, &[]);
         assert_eq!(one.rooms.len(), 1);
         let door = Obb::upright(Vec3::new(4.0, 2.0, 1.0), Vec3::new(0.04, 1.0, 2.0), 0.0);
-        let seg = RoomSegmenter::new(&cfg).forward(&walls, 0.0, &[door]);
+        let seg = RoomSegmenter::new(&cfg).forward(&walls, &[], 0.0, &[door]);
         assert_eq!(seg.rooms.len(), 2);
         for r in &seg.rooms {
             assert!((r.area_m2 - 16.0).abs() < 1.0, "{}", r.area_m2);
@@ -375,7 +488,7 @@ mod tests {
 
     #[test]
     fn no_walls_no_rooms() {
-        let seg = RoomSegmenter::new(&CrsgConfig::default()).forward(&[], 0.0, &[]);
+        let seg = RoomSegmenter::new(&CrsgConfig::default()).forward(&[], &[], 0.0, &[]);
         assert!(seg.rooms.is_empty());
         assert_eq!(seg.room_at(Vec2::ZERO, 1.0), None);
     }

@@ -22,6 +22,7 @@ pub mod recording;
 pub mod render;
 mod robot;
 mod scene;
+mod seen;
 pub mod tasks;
 
 pub use dynamics::{Change, Dynamics, MovePolicy};
@@ -32,9 +33,10 @@ pub use nav_grid::NavGrid;
 pub use perception::Perception;
 pub use priors::HousePriors;
 pub use recording::{Recording, RecordingWriter, Scan, scan, scan_start};
-pub use render::{Frame, Renderer, camera_pose, instance_counts, look_at_pose};
+pub use render::{Frame, Renderer, camera_pose, look_at_pose};
 pub use robot::{SimRobot, SimRobotError};
 pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,
 };
+pub use seen::SeenLog;
 pub use tasks::{Goal, GoalKind, TaskError, TaskGenerator, TaskSequence};

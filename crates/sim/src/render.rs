@@ -562,16 +562,6 @@ fn wall_pieces(len: f32, height: f32, holes: &[(f32, f32, f32, f32)]) -> Vec<(f3
     out
 }
 
-/// The pixel count of every instance in an instance image: (instance, pixels) by instance,
-/// [`NO_INSTANCE`] left out.
-pub fn instance_counts(instance: &[u32]) -> Vec<(u32, u32)> {
-    let mut counts: std::collections::BTreeMap<u32, u32> = std::collections::BTreeMap::new();
-    for &id in instance.iter().filter(|&&id| id != NO_INSTANCE) {
-        *counts.entry(id).or_default() += 1;
-    }
-    counts.into_iter().collect()
-}
-
 /// The camera pose of a robot standing at `position_in_world` (x–y) facing `yaw` (radians,
 /// counter-clockwise from +x), its camera `height_m` above the floor, looking level.
 pub fn camera_pose(position_in_world: Vec2, yaw: f32, height_m: f32) -> Pose {

@@ -38,7 +38,7 @@ pub struct SimRobot<'a> {
     frames: u64,
     time_s: f64,
     recorder: Option<RecordingWriter>,
-    visibility: Vec<Vec<(u32, u32)>>,
+    seen: Option<crate::SeenLog>,
 }
 
 impl<'a> SimRobot<'a> {
@@ -72,7 +72,7 @@ impl<'a> SimRobot<'a> {
             frames: 0,
             time_s: 0.0,
             recorder: None,
-            visibility: Vec::new(),
+            seen: None,
         })
     }
 
@@ -92,10 +92,15 @@ impl<'a> SimRobot<'a> {
         self.frames
     }
 
-    /// Ground truth for evaluation, per frame taken: (1 + scene object index, visible pixels),
-    /// by index. The method never reads it.
-    pub fn visibility(&self) -> &[Vec<(u32, u32)>] {
-        &self.visibility
+    /// From now on, log what every frame shows of each scene object (ground truth for
+    /// evaluation; the method never reads it), pooling points in voxels of `voxel_m`.
+    pub fn keep_seen_log(&mut self, voxel_m: f32) {
+        self.seen = Some(crate::SeenLog::new(self.scene.objects.len(), voxel_m));
+    }
+
+    /// The log started by [`SimRobot::keep_seen_log`].
+    pub fn seen_log(&self) -> Option<&crate::SeenLog> {
+        self.seen.as_ref()
     }
 
     fn free(&self, p: Vec2) -> bool {
@@ -115,8 +120,9 @@ impl<'a> SimRobot<'a> {
         frame.rgbd.time_s = self.time_s;
         let detections = self.perception.forward(self.scene, &frame, self.frames);
         self.frames += 1;
-        self.visibility
-            .push(crate::render::instance_counts(&frame.instance));
+        if let Some(log) = self.seen.as_mut() {
+            log.add(&frame.rgbd, &frame.instance);
+        }
         if let Some(w) = self.recorder.as_mut() {
             w.push(&frame, &detections)?;
         }
