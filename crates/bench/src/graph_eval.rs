@@ -124,7 +124,8 @@ pub fn evaluate_graph(scene: &Scene, graph: &Crsg) -> Result<GraphEval, EvalErro
 
 /// Rasterises every room of both on one 5 cm grid and matches them one to one, greedily
 /// by descending IoU.
-fn match_rooms(scene: &Scene, graph: &Crsg) -> Vec<RoomMatch> {
+/// Each scene room with the graph room matched to it (by floor IoU, one to one).
+pub fn match_rooms(scene: &Scene, graph: &Crsg) -> Vec<RoomMatch> {
     let polys_true: Vec<&[Vec2]> = scene
         .rooms
         .iter()

@@ -8,6 +8,6 @@ mod graph_eval;
 mod map_eval;
 mod mapping_run;
 
-pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph};
+pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
-pub use mapping_run::{MappingRun, MappingRunError, map_scene};
+pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};

@@ -184,6 +184,8 @@ pub struct EdgeScore {
     pub f1: f32,
     /// Estimated edges counted.
     pub found: usize,
+    /// Of those, the ones the truth has.
+    pub right: usize,
     /// True edges counted.
     pub truth: usize,
     /// True edges the estimate lacks, as (carried, carrier) scene ids.
@@ -262,6 +264,7 @@ pub fn edge_score(found: &Crsg, truth: &Crsg, eval: &MapEval) -> EdgeScore {
         recall,
         f1,
         found: found_n,
+        right,
         truth: true_edges.len(),
         missed,
         spurious,

@@ -47,6 +47,12 @@ pub struct MappingRun {
     pub eval: MapEval,
     /// Carrier → carried edges of the graph from the map against the ground-truth graph.
     pub edges: EdgeScore,
+    /// Mean IoU of the scene's rooms with the graph's rooms (0 for a missed room).
+    pub room_iou_mean: f32,
+    /// Rooms in the graph built from the map.
+    pub rooms_found: usize,
+    /// Rooms in the scene.
+    pub rooms_true: usize,
     /// The map itself.
     #[serde(skip)]
     pub map: InstanceMap,
@@ -109,7 +115,11 @@ pub fn map_scene(
     let (truth, _) = builder.forward(&truth_map, encoder, commonsense)?;
     let (found, _) = builder.forward(&map, encoder, commonsense)?;
     let edges = edge_score(&found, &truth, &eval);
+    let rooms = crate::graph_eval::match_rooms(scene, &found);
     Ok(MappingRun {
+        room_iou_mean: rooms.iter().map(|r| r.iou).sum::<f32>() / rooms.len().max(1) as f32,
+        rooms_found: found.rooms.len(),
+        rooms_true: scene.rooms.len(),
         house: scene.name.clone(),
         perfect,
         frames: scan.observations,
@@ -117,4 +127,71 @@ pub fn map_scene(
         edges,
         map,
     })
+}
+
+/// Several runs pooled: counts summed, then the ratios (micro-averages); the centroid
+/// median over all matches; room IoU averaged over all scene rooms.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PooledRuns {
+    /// Frames fused.
+    pub frames: usize,
+    /// True objects.
+    pub true_objects: usize,
+    /// Matched / counted map objects.
+    pub precision: f32,
+    /// Matched / true objects.
+    pub recall: f32,
+    /// Median centroid error over every match, metres.
+    pub centroid_error_median_m: f32,
+    /// Right / found edges.
+    pub edge_precision: f32,
+    /// Right / true edges.
+    pub edge_recall: f32,
+    /// Their harmonic mean.
+    pub edge_f1: f32,
+    /// Rooms found.
+    pub rooms_found: usize,
+    /// Rooms in the scenes.
+    pub rooms_true: usize,
+    /// Mean room IoU over every scene room.
+    pub room_iou_mean: f32,
+}
+
+/// Pools `runs`.
+pub fn pooled(runs: &[&MappingRun]) -> PooledRuns {
+    let sum = |f: &dyn Fn(&MappingRun) -> usize| runs.iter().map(|r| f(r)).sum::<usize>();
+    let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f32 / b as f32 };
+    let matched = sum(&|r| r.eval.matched);
+    let right_n = sum(&|r| r.edges.right);
+    let (p, rc) = (
+        ratio(right_n, sum(&|r| r.edges.found)),
+        ratio(right_n, sum(&|r| r.edges.truth)),
+    );
+    let mut errors: Vec<f32> = runs
+        .iter()
+        .flat_map(|r| r.eval.matches.iter().map(|m| m.centroid_error_m))
+        .collect();
+    errors.sort_by(f32::total_cmp);
+    let rooms_true = sum(&|r| r.rooms_true);
+    PooledRuns {
+        frames: sum(&|r| r.frames),
+        true_objects: sum(&|r| r.eval.true_objects),
+        precision: ratio(matched, sum(&|r| r.eval.map_objects)),
+        recall: ratio(matched, sum(&|r| r.eval.true_objects)),
+        centroid_error_median_m: errors.get(errors.len() / 2).copied().unwrap_or(0.0),
+        edge_precision: p,
+        edge_recall: rc,
+        edge_f1: if p + rc > 0.0 {
+            2.0 * p * rc / (p + rc)
+        } else {
+            0.0
+        },
+        rooms_found: sum(&|r| r.rooms_found),
+        rooms_true,
+        room_iou_mean: runs
+            .iter()
+            .map(|r| r.room_iou_mean * r.rooms_true as f32)
+            .sum::<f32>()
+            / rooms_true.max(1) as f32,
+    }
 }

@@ -260,8 +260,10 @@ fn bench(ctx: &AppContext, seeds: &[u64], procthor: bool, json: bool) -> anyhow:
         "edge P",
         "edge R",
         "edge F1",
+        "rooms found / true",
+        "room IoU",
     ]);
-    for i in 2..10 {
+    for i in 2..12 {
         t = t.right(i);
     }
     for r in &runs {
@@ -281,6 +283,27 @@ fn bench(ctx: &AppContext, seeds: &[u64], procthor: bool, json: bool) -> anyhow:
             format!("{:.3}", r.edges.precision),
             format!("{:.3}", r.edges.recall),
             format!("{:.3}", r.edges.f1),
+            format!("{} / {}", r.rooms_found, r.rooms_true),
+            format!("{:.3}", r.room_iou_mean),
+        ]);
+    }
+    for perfect in [true, false] {
+        let rows: Vec<&oon_bench::MappingRun> =
+            runs.iter().filter(|r| r.perfect == perfect).collect();
+        let p = oon_bench::pooled(&rows);
+        t.row(vec![
+            "all, pooled".to_owned(),
+            if perfect { "perfect" } else { "default noise" }.to_owned(),
+            p.frames.to_string(),
+            p.true_objects.to_string(),
+            format!("{:.3}", p.precision),
+            format!("{:.3}", p.recall),
+            format!("{:.3}", p.centroid_error_median_m),
+            format!("{:.3}", p.edge_precision),
+            format!("{:.3}", p.edge_recall),
+            format!("{:.3}", p.edge_f1),
+            format!("{} / {}", p.rooms_found, p.rooms_true),
+            format!("{:.3}", p.room_iou_mean),
         ]);
     }
     print!("{}", t.render());

@@ -175,6 +175,15 @@ pub struct MappingConfig {
     /// Horizontal points this close to the floor level (the lowest well-populated level)
     /// are floor, metres. Default 0.05.
     pub floor_tolerance_m: f32,
+    /// Furniture seen from one side only is extended back to a wall behind it: only objects
+    /// at least this tall, metres … Default 0.3.
+    pub extrude_min_height_m: f32,
+    /// … at most this deep along the direction they were seen from, metres … Default 0.3.
+    pub extrude_max_thickness_m: f32,
+    /// … by at most this much, metres … Default 1.0.
+    pub extrude_max_m: f32,
+    /// … when at least this many wall points lie behind them. Default 5.
+    pub extrude_wall_min_points: usize,
 }
 
 impl Default for MappingConfig {
@@ -201,6 +210,10 @@ impl Default for MappingConfig {
             horizontal_min_cos: 0.9,
             vertical_max_cos: 0.25,
             floor_tolerance_m: 0.05,
+            extrude_min_height_m: 0.3,
+            extrude_max_thickness_m: 0.3,
+            extrude_max_m: 1.0,
+            extrude_wall_min_points: 5,
         }
     }
 }
@@ -784,6 +797,9 @@ impl Config {
         }
         if !(m.max_mask_fraction > 0.0 && m.max_mask_fraction <= 1.0) {
             return Err(bad("mapping.max_mask_fraction", "must be in (0, 1]"));
+        }
+        if m.extrude_wall_min_points == 0 {
+            return Err(bad("mapping.extrude_wall_min_points", "must be at least 1"));
         }
         if m.max_points_per_object < 8 {
             return Err(bad("mapping.max_points_per_object", "must be at least 8"));

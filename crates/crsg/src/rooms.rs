@@ -113,7 +113,9 @@ impl RoomSegmenter {
             .iter()
             .copied()
             .fold(Vec2::splat(f32::NEG_INFINITY), Vec2::max);
-        let mut walls = OccupancyGrid::covering(lo, hi, 3.0 * cell, cell, CellState::Free);
+        // The margin reaches past the seen-floor radius, so that unseen cells ring the house.
+        let margin = (3.0 * cell).max(self.cfg.room_known_radius_m + 2.0 * cell);
+        let mut walls = OccupancyGrid::covering(lo, hi, margin, cell, CellState::Free);
         for p in &band {
             if let Some(c) = walls.cell_at(*p) {
                 walls.set(c, CellState::Occupied);
@@ -137,25 +139,11 @@ impl RoomSegmenter {
         }
 
         if !floor_points_in_world.is_empty() {
-            let mut floor = OccupancyGrid::new(
-                grid.origin_in_world,
-                cell,
-                grid.width,
-                grid.height,
-                CellState::Free,
+            mark_unseen(
+                &mut grid,
+                floor_points_in_world,
+                self.cfg.room_known_radius_m,
             );
-            for p in floor_points_in_world {
-                if let Some(c) = floor.cell_at(p.truncate()) {
-                    floor.set(c, CellState::Occupied);
-                }
-            }
-            let known = floor.inflate(self.cfg.room_known_radius_m);
-            for i in 0..grid.len() {
-                let c = grid.cell_of_index(i);
-                if known.get(c) != CellState::Occupied {
-                    grid.set(c, CellState::Occupied);
-                }
-            }
         }
 
         let n = grid.len();
@@ -218,6 +206,46 @@ impl RoomSegmenter {
 }
 
 const FOUR: [(i32, i32); 4] = [(1, 0), (-1, 0), (0, 1), (0, -1)];
+
+/// Marks occupied every free cell that is not within `radius_m` of seen floor, walking over
+/// free cells only (so what is known does not leak through walls).
+fn mark_unseen(grid: &mut OccupancyGrid, floor_points_in_world: &[Vec3], radius_m: f32) {
+    let steps = (radius_m / grid.cell_m + 1e-4).floor() as u32;
+    let mut dist: Vec<Option<u32>> = vec![None; grid.len()];
+    let mut queue = VecDeque::new();
+    for p in floor_points_in_world {
+        if let Some(c) = grid.cell_at(p.truncate())
+            && let Some(i) = grid.flat_index(c)
+            && grid.get(c) == CellState::Free
+            && dist[i].is_none()
+        {
+            dist[i] = Some(0);
+            queue.push_back(i);
+        }
+    }
+    while let Some(i) = queue.pop_front() {
+        let Some(d) = dist[i].filter(|d| *d < steps) else {
+            continue;
+        };
+        let c = grid.cell_of_index(i);
+        for (dx, dy) in FOUR {
+            let nb = Cell::new(c.x + dx, c.y + dy);
+            if let Some(j) = grid.flat_index(nb)
+                && dist[j].is_none()
+                && grid.get(nb) == CellState::Free
+            {
+                dist[j] = Some(d + 1);
+                queue.push_back(j);
+            }
+        }
+    }
+    for (i, d) in dist.iter().enumerate() {
+        let c = grid.cell_of_index(i);
+        if d.is_none() && grid.get(c) == CellState::Free {
+            grid.set(c, CellState::Occupied);
+        }
+    }
+}
 
 /// Morphological room splitting: the free space eroded by `radius_m` falls apart at doorways
 /// into room cores; cores of at least a quarter of `min_cells` (not touching the border) are
@@ -484,6 +512,49 @@ mod tests {
             "on the wall: nearest room"
         );
         assert_eq!(seg.room_at(Vec2::new(20.0, 20.0), 0.5), None);
+    }
+
+    #[test]
+    fn seen_floor_closes_wall_gaps_and_doorways_split_rooms_without_doors() {
+        let mut walls = rectangle_walls(0.0, 0.0, 8.0, 4.0);
+        // A 1.2 m hole in the outer wall the camera never saw past (a window), at y = 0.
+        walls.retain(|p| !(p.y < 0.01 && (5.0..6.2).contains(&p.x)));
+        for i in 0..=80 {
+            let y = i as f32 * 0.05;
+            if !(1.55..=2.45).contains(&y) {
+                for k in 0..=50 {
+                    walls.push(Vec3::new(4.0, y, k as f32 * 0.05));
+                }
+            }
+        }
+        // Floor seen inside the house only, every 5 cm.
+        let floor: Vec<Vec3> = (1..160)
+            .flat_map(|i| (1..80).map(move |j| Vec3::new(i as f32 * 0.05, j as f32 * 0.05, 0.0)))
+            .collect();
+        let cfg = CrsgConfig::default();
+        // Walls alone: the hole joins the house to the outside, no room at all.
+        assert!(
+            RoomSegmenter::new(&cfg)
+                .forward(&walls, &[], 0.0, &[])
+                .rooms
+                .is_empty()
+        );
+        let seg = RoomSegmenter::new(&cfg).forward(&walls, &floor, 0.0, &[]);
+        assert_eq!(seg.rooms.len(), 2, "{:?}", seg.rooms);
+        for r in &seg.rooms {
+            assert!((r.area_m2 - 16.0).abs() < 1.5, "{}", r.area_m2);
+        }
+        assert_ne!(
+            seg.room_at(Vec2::new(1.0, 1.0), 0.5),
+            seg.room_at(Vec2::new(7.0, 3.0), 0.5)
+        );
+        // Turned off, the doorway joins them again.
+        let joined = RoomSegmenter::new(&CrsgConfig {
+            room_split_radius_m: 0.0,
+            ..cfg
+        })
+        .forward(&walls, &floor, 0.0, &[]);
+        assert_eq!(joined.rooms.len(), 1);
     }
 
     #[test]

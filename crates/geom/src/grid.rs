@@ -219,7 +219,8 @@ impl OccupancyGrid {
     /// centre is occupied too: the configuration space of a round robot of that radius.
     /// Unknown cells stay unknown unless reached by the margin.
     pub fn inflate(&self, radius_m: f32) -> OccupancyGrid {
-        let r = (radius_m / self.cell_m).max(0.0);
+        // A hair over the exact ratio, so that 0.45 m / 0.05 m is 9 cells and not 8.99.
+        let r = (radius_m / self.cell_m + 1e-4).max(0.0);
         let reach = r.floor() as i32;
         let offsets: Vec<(i32, i32)> = (-reach..=reach)
             .flat_map(|dy| (-reach..=reach).map(move |dx| (dx, dy)))

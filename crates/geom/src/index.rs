@@ -7,7 +7,7 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 /// to points by their index in the slice given to [`PointIndex::new`].
 pub struct PointIndex {
     tree: Option<ImmutableKdTree<f32, 3>>,
-    len: usize,
+    points: Vec<Vec3>,
 }
 
 impl PointIndex {
@@ -32,18 +32,23 @@ impl PointIndex {
         };
         Self {
             tree,
-            len: points.len(),
+            points: points.to_vec(),
         }
     }
 
     /// Number of points indexed.
     pub fn len(&self) -> usize {
-        self.len
+        self.points.len()
     }
 
     /// Whether the index holds no point.
     pub fn is_empty(&self) -> bool {
-        self.len == 0
+        self.points.is_empty()
+    }
+
+    /// Point `i` of the indexed set.
+    pub fn point(&self, i: usize) -> Vec3 {
+        self.points[i]
     }
 
     /// The nearest point to `query`: its index and Euclidean distance.

@@ -104,6 +104,9 @@ struct Track {
     depth_sum: f64,
     last_seen_s: f64,
     sources: BTreeMap<String, u32>,
+    /// Sum of the horizontal unit directions from the camera to the object, one per
+    /// detection: where it was seen from.
+    view_sum: Vec3,
     /// Changed since it was last denoised.
     dirty: bool,
 }
@@ -135,7 +138,7 @@ impl Track {
         points_in_world: Vec<Vec3>,
         aabb: Aabb,
         d: &FeaturedDetection,
-        depth: f32,
+        (depth, view): (f32, Vec3),
         t: f64,
         voxel_m: f32,
     ) -> Self {
@@ -152,6 +155,7 @@ impl Track {
             depth_sum: f64::from(depth),
             last_seen_s: t,
             sources: BTreeMap::new(),
+            view_sum: view,
             dirty: true,
         };
         track.add_labels(&d.detection, 1);
@@ -185,8 +189,15 @@ impl Track {
         self.dirty = true;
     }
 
-    fn absorb(&mut self, points: &[Vec3], d: &FeaturedDetection, depth: f32, t: f64) {
+    fn absorb(
+        &mut self,
+        points: &[Vec3],
+        d: &FeaturedDetection,
+        (depth, view): (f32, Vec3),
+        t: f64,
+    ) {
         self.add_points(points);
+        self.view_sum += view;
         add_into(&mut self.text_sum, &d.text_feature);
         self.text_feature = unit(&self.text_sum);
         match (&mut self.clip_sum, &d.clip_feature) {
@@ -217,6 +228,7 @@ impl Track {
         }
         self.clip_feature = self.clip_sum.as_deref().map(unit);
         self.detections += other.detections;
+        self.view_sum += other.view_sum;
         self.depth_sum += other.depth_sum;
         self.last_seen_s = self.last_seen_s.max(other.last_seen_s);
         for c in other.captions {
@@ -368,6 +380,9 @@ impl Fusion {
                 stats.too_small += 1;
                 continue;
             };
+            let centre = points.iter().copied().sum::<Vec3>() / points.len() as f32;
+            let to_object = centre - frame.world_from_camera.translation;
+            let view = (to_object - self.up * to_object.dot(self.up)).normalize_or_zero();
             let best = self.tracks[..existing]
                 .iter()
                 .enumerate()
@@ -383,12 +398,18 @@ impl Fusion {
                 .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)));
             match best {
                 Some((i, _)) => {
-                    self.tracks[i].absorb(&points, d, depth, frame.time_s);
+                    self.tracks[i].absorb(&points, d, (depth, view), frame.time_s);
                     stats.associated += 1;
                 }
                 None => {
-                    self.tracks
-                        .push(Track::new(points, aabb, d, depth, frame.time_s, voxel));
+                    self.tracks.push(Track::new(
+                        points,
+                        aabb,
+                        d,
+                        (depth, view),
+                        frame.time_s,
+                        voxel,
+                    ));
                     stats.created += 1;
                 }
             }
@@ -522,6 +543,7 @@ impl Fusion {
         let mut map = InstanceMap::new(source);
         let z_up = self.up.abs_diff_eq(Vec3::Z, 1e-4);
         let floor = self.floor_level();
+        let walls = oon_geom::PointIndex::new(&self.vertical.1);
         for t in std::mem::take(&mut self.tracks) {
             if (t.detections as usize) < self.cfg.min_detections {
                 continue;
@@ -536,7 +558,10 @@ impl Fusion {
             } else {
                 Obb::from_points_pca(&points)
             };
-            let Some(bbox) = bbox else { continue };
+            let Some(mut bbox) = bbox else { continue };
+            if z_up {
+                self.extrude_to_wall(&mut bbox, t.view_sum, &walls);
+            }
             let mut captions = t.captions;
             captions.sort_by_key(|c| std::cmp::Reverse(c.count));
             let source_id = t
@@ -569,6 +594,60 @@ impl Fusion {
         }
         map.structure.wall_points_in_world = self.vertical.1;
         map
+    }
+}
+
+impl Fusion {
+    /// A piece of furniture seen from one side only is a thin slab; when a wall stands not
+    /// far behind it (away from where it was seen from), it is taken to reach back to that
+    /// wall, as furniture stands against walls. Only upright boxes at least
+    /// `extrude_min_height_m` tall and at most `extrude_max_thickness_m` deep along the
+    /// viewing direction are extended, by at most `extrude_max_m`, and only when at least
+    /// `extrude_wall_min_points` wall points lie behind them within their width (at any
+    /// height above their bottom).
+    fn extrude_to_wall(&self, bbox: &mut Obb, view_sum: Vec3, walls: &oon_geom::PointIndex) {
+        let c = &self.cfg;
+        let h = bbox.half_extents;
+        let dir = Vec3::new(view_sum.x, view_sum.y, 0.0).normalize_or_zero();
+        if 2.0 * h.z < c.extrude_min_height_m || dir == Vec3::ZERO || walls.is_empty() {
+            return;
+        }
+        let (ax, ay) = (bbox.rotation * Vec3::X, bbox.rotation * Vec3::Y);
+        let (axis, depth_half, width_half, is_x) = if ax.dot(dir).abs() >= ay.dot(dir).abs() {
+            (ax * ax.dot(dir).signum(), h.x, h.y, true)
+        } else {
+            (ay * ay.dot(dir).signum(), h.y, h.x, false)
+        };
+        if 2.0 * depth_half > c.extrude_max_thickness_m {
+            return;
+        }
+        let far = bbox.center + axis * depth_half;
+        let lateral = axis.cross(Vec3::Z);
+        let (bottom, _) = bbox.z_interval();
+        let reach = c.extrude_max_m + width_half + 3.0;
+        let mut behind: Vec<f32> = walls
+            .within(far, reach)
+            .into_iter()
+            .filter_map(|i| {
+                let p = walls.point(i);
+                let t = (p - far).dot(axis);
+                // Any height: the wall right behind is hidden by the object itself.
+                let inside = (p - bbox.center).dot(lateral).abs() <= width_half && p.z >= bottom;
+                (inside && t > 0.0 && t <= c.extrude_max_m).then_some(t)
+            })
+            .collect();
+        if behind.len() < c.extrude_wall_min_points {
+            return;
+        }
+        behind.sort_by(f32::total_cmp);
+        // The k-th nearest, so that a few stray points do not stop it short.
+        let d = behind[c.extrude_wall_min_points - 1];
+        bbox.center += axis * (0.5 * d);
+        if is_x {
+            bbox.half_extents.x += 0.5 * d;
+        } else {
+            bbox.half_extents.y += 0.5 * d;
+        }
     }
 }
 

@@ -168,6 +168,9 @@ struct RawWall {
     id: String,
     room_id: String,
     polygon: Vec<RawXyz>,
+    /// ProcTHOR's invisible walls between the rooms of an open plan: no wall stands there.
+    #[serde(default)]
+    empty: bool,
 }
 
 #[derive(Deserialize)]
@@ -306,6 +309,9 @@ pub fn import_house(file: &Path, assets: &AssetDatabase) -> Result<Scene, SceneE
                 format!("no room {:?}", w.room_id),
             ));
         };
+        if w.empty {
+            continue; // an open-plan boundary: nothing to see or bump into
+        }
         scene.walls.push(Wall {
             id: w.id.clone(),
             room,
