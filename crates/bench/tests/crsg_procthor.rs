@@ -49,6 +49,19 @@ fn house(name: &str) -> PathBuf {
     oon_config::data_dir().join("procthor-houses").join(name)
 }
 
+/// The rooms joined by ProcTHOR's invisible (`"empty": true`) walls, read from the raw file.
+fn open_plan_rooms(file: &std::path::Path) -> std::collections::BTreeSet<String> {
+    let text = std::fs::read_to_string(file).expect("reads");
+    let raw: serde_json::Value = serde_json::from_str(&text).expect("json");
+    raw["walls"]
+        .as_array()
+        .expect("walls")
+        .iter()
+        .filter(|w| w["empty"].as_bool() == Some(true))
+        .filter_map(|w| w["roomId"].as_str().map(str::to_owned))
+        .collect()
+}
+
 fn build(scene: &Scene) -> Crsg {
     let m = models();
     let cfg = Config::default();
@@ -82,9 +95,30 @@ fn graph_matches_the_house_ground_truth() {
         assert!(e.edge_precision >= 0.9, "{name}: {:?}", e.spurious_edges);
         assert!(e.edge_recall >= 0.9, "{name}: {:?}", e.missed_edges);
         assert!(e.carrier_recall >= 0.95, "{name}");
-        assert!(e.room_iou_mean >= 0.8, "{name}: {:?}", e.rooms);
-        assert_eq!(e.rooms_found, e.rooms_true, "{name}");
         assert!(e.room_type_accuracy >= 0.8, "{name}: {:?}", e.rooms);
+        // Rooms of an open plan (only ProcTHOR's invisible "empty" walls between them) are
+        // one room to any segmentation from what can be seen; every walled room is found.
+        let open_plan = open_plan_rooms(&house(name));
+        assert!(open_plan.len() >= 2, "this house has an open plan: {open_plan:?}");
+        for r in e.rooms.iter().filter(|r| !open_plan.contains(&r.true_id)) {
+            assert!(r.iou >= 0.9, "{name}: {r:?}");
+        }
+        let holding: std::collections::BTreeSet<Option<u32>> = open_plan
+            .iter()
+            .map(|id| {
+                let room = scene.rooms.iter().find(|r| &r.id == id).expect("room");
+                let n = room.floor_polygon.len() as f32;
+                let centre = room.floor_polygon.iter().copied().sum::<glam::Vec2>() / n;
+                graph
+                    .rooms
+                    .iter()
+                    .find(|g| oon_geom::polygon::contains(&g.polygon_in_world, centre))
+                    .map(|g| g.id)
+            })
+            .collect();
+        assert_eq!(holding.len(), 1, "{name}: the open plan is one graph room: {holding:?}");
+        assert!(holding.iter().all(Option::is_some), "{name}: {holding:?}");
+        assert_eq!(e.rooms_found, e.rooms_true - (open_plan.len() - 1), "{name}");
     }
 }
 
