@@ -99,7 +99,10 @@ fn graph_matches_the_house_ground_truth() {
         // Rooms of an open plan (only ProcTHOR's invisible "empty" walls between them) are
         // one room to any segmentation from what can be seen; every walled room is found.
         let open_plan = open_plan_rooms(&house(name));
-        assert!(open_plan.len() >= 2, "this house has an open plan: {open_plan:?}");
+        assert!(
+            open_plan.len() >= 2,
+            "this house has an open plan: {open_plan:?}"
+        );
         for r in e.rooms.iter().filter(|r| !open_plan.contains(&r.true_id)) {
             assert!(r.iou >= 0.9, "{name}: {r:?}");
         }
@@ -116,9 +119,17 @@ fn graph_matches_the_house_ground_truth() {
                     .map(|g| g.id)
             })
             .collect();
-        assert_eq!(holding.len(), 1, "{name}: the open plan is one graph room: {holding:?}");
+        assert_eq!(
+            holding.len(),
+            1,
+            "{name}: the open plan is one graph room: {holding:?}"
+        );
         assert!(holding.iter().all(Option::is_some), "{name}: {holding:?}");
-        assert_eq!(e.rooms_found, e.rooms_true - (open_plan.len() - 1), "{name}");
+        assert_eq!(
+            e.rooms_found,
+            e.rooms_true - (open_plan.len() - 1),
+            "{name}"
+        );
     }
 }
 

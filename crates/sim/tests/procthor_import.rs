@@ -40,7 +40,12 @@ fn imports_the_ten_room_house() {
     );
     // 82 walls in the file, 4 of them ProcTHOR's invisible open-plan boundaries.
     assert_eq!(scene.walls.len(), 78);
-    assert!(!scene.walls.iter().any(|w| w.id == "wall|3|8.77|5.26|8.77|8.77"));
+    assert!(
+        !scene
+            .walls
+            .iter()
+            .any(|w| w.id == "wall|3|8.77|5.26|8.77|8.77")
+    );
     assert_eq!(scene.doors.len(), 8);
     assert_eq!(scene.windows.len(), 8);
     assert_eq!(
