@@ -56,14 +56,21 @@ fn larger_than(b: &Obb, size_m: f32) -> bool {
 }
 
 /// What a simulator recording showed of each object of `scene`, from its ground-truth
-/// instance images and depth.
-pub fn recording_seen(rec: &Recording, scene: &Scene, voxel_m: f32) -> Result<SeenLog, FileError> {
+/// instance images and depth; with the frames that could not be read (bad pose, missing or
+/// broken file), which are left out as the mapping leaves them out.
+pub fn recording_seen(rec: &Recording, scene: &Scene, voxel_m: f32) -> (SeenLog, Vec<FileError>) {
     let mut log = SeenLog::new(scene.objects.len(), voxel_m);
+    let mut skipped = Vec::new();
     for i in 0..rec.len() {
-        let (frame, _) = rec.frame(i)?;
-        log.add(&frame, &rec.instance(i)?);
+        match rec
+            .frame(i)
+            .and_then(|(frame, _)| Ok((frame, rec.instance(i)?)))
+        {
+            Ok((frame, instance)) => log.add(&frame, &instance),
+            Err(e) => skipped.push(e),
+        }
     }
-    Ok(log)
+    (log, skipped)
 }
 
 /// Compares `map` with `scene`. With `seen` (what the scan showed), only objects it showed

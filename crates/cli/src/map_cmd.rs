@@ -29,6 +29,10 @@ pub struct MapArgs {
     /// Use every n-th frame (default mapping.frame_stride).
     #[arg(long)]
     stride: Option<usize>,
+    /// Also give every object a CLIP feature of its image crops, from this OpenAI-CLIP
+    /// folder (config.json, model.safetensors, tokenizer.json; see docs/clip.md).
+    #[arg(long, value_name = "DIR")]
+    clip: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -127,7 +131,14 @@ pub fn run(args: MapArgs, ctx: &AppContext) -> anyhow::Result<()> {
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} frames {per_sec} {eta}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let mapper = Mapper::new(&ctx.config.mapping, encoder.as_ref());
+    let clip = match &args.clip {
+        Some(dir) => Some(oon_embed::ClipEncoder::load(dir)?),
+        None => None,
+    };
+    let mut mapper = Mapper::new(&ctx.config.mapping, encoder.as_ref());
+    if let Some(clip) = &clip {
+        mapper = mapper.with_image_encoder(clip);
+    }
     let name = frames.display().to_string();
     let (map, report) = mapper.run(
         source.as_ref(),
@@ -179,11 +190,12 @@ fn eval(
         Some(dir) => {
             let rec = oon_sim::Recording::open(dir)
                 .with_context(|| format!("{} is not a simulator recording", dir.display()))?;
-            Some(oon_bench::recording_seen(
-                &rec,
-                &scene,
-                ctx.config.mapping.voxel_m,
-            )?)
+            let (seen, skipped) =
+                oon_bench::recording_seen(&rec, &scene, ctx.config.mapping.voxel_m);
+            if let Some(first) = skipped.first() {
+                tracing::warn!(skipped = skipped.len(), %first, "unreadable frames left out");
+            }
+            Some(seen)
         }
         None => None,
     };

@@ -381,3 +381,96 @@ fn sim_tasks_writes_sequences_and_goal_pictures() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("missing.json"), "{}", stderr(&o));
 }
+
+#[test]
+fn map_from_a_recording_skips_broken_frames_then_evaluates_and_builds_a_graph() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (scene, rec) = (dir.path().join("h.json"), dir.path().join("rec"));
+    let o = run(bin()
+        .args([
+            "-q", "sim", "generate", "--seed", "3", "--rooms", "3", "--out",
+        ])
+        .arg(&scene));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(bin()
+        .args(["-q", "sim", "record", "--perfect", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&rec));
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Break three frames the way real logs break: a NaN pose, a missing depth image, a
+    // malformed detections file; and blank a fourth frame's depth (a sensor dropout).
+    let poses = rec.join("poses.txt");
+    let text = std::fs::read_to_string(&poses).expect("reads");
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    lines[3] = "0.9 NaN 1.0 0.88 0.0 0.0 0.0 1.0".to_owned(); // frame 2 (line 1 is a header)
+    std::fs::write(&poses, lines.join("\n") + "\n").expect("writes");
+    std::fs::remove_file(rec.join("depth/000004.png")).expect("removes");
+    std::fs::write(rec.join("detections/000006.json"), "{\"detections\": [").expect("writes");
+    let blank: image::ImageBuffer<image::Luma<u16>, Vec<u16>> = {
+        let d = image::open(rec.join("depth/000008.png")).expect("depth");
+        image::ImageBuffer::new(d.width(), d.height())
+    };
+    blank.save(rec.join("depth/000008.png")).expect("saves");
+
+    let map = dir.path().join("map.json");
+    let o = run(bin()
+        .args(["map", "--frames"])
+        .arg(&rec)
+        .arg("--out")
+        .arg(&map));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("(3 skipped)"), "{out}");
+    let err = stderr(&o);
+    assert!(err.contains("frames skipped"), "{err}");
+
+    let o = run(bin()
+        .args(["map", "eval", "--json", "--map"])
+        .arg(&map)
+        .arg("--scene")
+        .arg(&scene)
+        .arg("--frames")
+        .arg(&rec));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    for key in [
+        "precision",
+        "recall",
+        "centroid_error_median_m",
+        "matched",
+        "true_objects",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing: {v}");
+    }
+    assert!(v["precision"].as_f64().expect("number") >= 0.75, "{v}");
+    assert!(v["recall"].as_f64().expect("number") >= 0.75, "{v}");
+    assert!(v["true_objects"].as_u64().expect("number") >= 5, "{v}");
+
+    let graph = dir.path().join("g.json");
+    let o = run(bin()
+        .args(["-q", "graph", "build", "--map"])
+        .arg(&map)
+        .arg("--out")
+        .arg(&graph));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(bin().args(["graph", "show", "--json"]).arg(&graph));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    assert!(
+        !v["rooms"].as_array().expect("rooms").is_empty(),
+        "rooms from the map's walls and floor"
+    );
+
+    // No detections: a clear error, nothing written.
+    let none = dir.path().join("none.json");
+    let o = run(bin()
+        .args(["map", "--detections"])
+        .arg(dir.path().join("nowhere"))
+        .arg("--frames")
+        .arg(&rec)
+        .arg("--out")
+        .arg(&none));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--detections"), "{}", stderr(&o));
+    assert!(!none.exists());
+}

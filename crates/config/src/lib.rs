@@ -163,6 +163,10 @@ pub struct MappingConfig {
     pub structure_pixel_stride: u32,
     /// Voxel side of the structure points, metres. Default 0.05.
     pub structure_voxel_m: f32,
+    /// A structure pixel's normal comes from its neighbours a stride away; when their depth
+    /// differs by more than this share, they are on another surface and it gets none.
+    /// Default 0.15 (a floor seen at a grazing angle changes this fast).
+    pub structure_max_depth_jump: f32,
     /// The world frame's up direction. Default `[0, 0, 1]` (the simulator's and imported
     /// houses' frame).
     pub world_up: [f32; 3],
@@ -184,6 +188,9 @@ pub struct MappingConfig {
     pub extrude_max_m: f32,
     /// … when at least this many wall points lie behind them. Default 5.
     pub extrude_wall_min_points: usize,
+    /// A detection's image crop for CLIP is its mask's box grown by this share of its size on
+    /// each side. Default 0.1.
+    pub crop_padding: f32,
 }
 
 impl Default for MappingConfig {
@@ -206,6 +213,7 @@ impl Default for MappingConfig {
             min_detections: 3,
             structure_pixel_stride: 4,
             structure_voxel_m: 0.05,
+            structure_max_depth_jump: 0.15,
             world_up: [0.0, 0.0, 1.0],
             horizontal_min_cos: 0.9,
             vertical_max_cos: 0.25,
@@ -214,6 +222,7 @@ impl Default for MappingConfig {
             extrude_max_thickness_m: 0.3,
             extrude_max_m: 1.0,
             extrude_wall_min_points: 5,
+            crop_padding: 0.1,
         }
     }
 }
@@ -797,6 +806,9 @@ impl Config {
         }
         if !(m.max_mask_fraction > 0.0 && m.max_mask_fraction <= 1.0) {
             return Err(bad("mapping.max_mask_fraction", "must be in (0, 1]"));
+        }
+        if !(m.crop_padding >= 0.0 && m.crop_padding <= 2.0) {
+            return Err(bad("mapping.crop_padding", "must be in [0, 2]"));
         }
         if m.extrude_wall_min_points == 0 {
             return Err(bad("mapping.extrude_wall_min_points", "must be at least 1"));

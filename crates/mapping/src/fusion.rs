@@ -446,7 +446,7 @@ impl Fusion {
                     continue;
                 };
                 // Neighbours on another surface (a depth jump) give no normal.
-                let jump = 0.05 * z;
+                let jump = self.cfg.structure_max_depth_jump * z;
                 if (zr - z).abs() > jump || (zd - z).abs() > jump {
                     continue;
                 }
@@ -659,4 +659,309 @@ fn cap_points(mut points: Vec<Vec3>, voxel_m: f32, cap: usize) -> Vec<Vec3> {
         points = voxel_downsample(&points, v);
     }
     points
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Mat3;
+    use oon_geom::{PinholeIntrinsics, Pose};
+
+    const K: PinholeIntrinsics = PinholeIntrinsics {
+        width: 160,
+        height: 120,
+        fx: 100.0,
+        fy: 100.0,
+        cx: 80.0,
+        cy: 60.0,
+    };
+
+    /// A tiny ray caster: boxes (id 1, 2, …) on a floor (z = 0) before a wall (x = 4).
+    /// Returns the frame and the box id seen at each pixel (0 = floor or wall).
+    fn view(camera_in_world: Vec3, boxes: &[Aabb]) -> (RgbdFrame, Vec<u32>) {
+        // Looking along +x, level: camera x = world −y, camera y = world −z.
+        let rotation = Mat3::from_cols(-Vec3::Y, -Vec3::Z, Vec3::X);
+        let pose = Pose::from_rotation_matrix(rotation, camera_in_world).expect("rigid");
+        let (mut depth, mut ids) = (Vec::new(), Vec::new());
+        for v in 0..K.height {
+            for u in 0..K.width {
+                let d = rotation * K.pixel_ray(u as f32, v as f32);
+                let o = camera_in_world;
+                let mut best = (f32::INFINITY, 0u32);
+                if d.z < 0.0 {
+                    best = best.min_by_t(-o.z / d.z, 0);
+                }
+                if d.x > 0.0 {
+                    best = best.min_by_t((4.0 - o.x) / d.x, 0);
+                }
+                for (i, b) in boxes.iter().enumerate() {
+                    let t1 = (b.min - o) / d;
+                    let t2 = (b.max - o) / d;
+                    let enter = t1.min(t2).max_element();
+                    let exit = t1.max(t2).min_element();
+                    if enter <= exit && enter > 0.0 {
+                        best = best.min_by_t(enter, i as u32 + 1);
+                    }
+                }
+                depth.push(best.0);
+                ids.push(best.1);
+            }
+        }
+        let frame = RgbdFrame {
+            intrinsics: K,
+            world_from_camera: pose,
+            rgb: vec![[128, 128, 128]; depth.len()],
+            depth_m: depth,
+            time_s: camera_in_world.y as f64,
+        };
+        (frame, ids)
+    }
+
+    trait MinByT {
+        fn min_by_t(self, t: f32, id: u32) -> Self;
+    }
+    impl MinByT for (f32, u32) {
+        fn min_by_t(self, t: f32, id: u32) -> Self {
+            if t > 0.0 && t < self.0 { (t, id) } else { self }
+        }
+    }
+
+    fn boxes() -> Vec<Aabb> {
+        vec![
+            Aabb {
+                min: Vec3::new(2.0, -0.4, 0.0),
+                max: Vec3::new(2.3, -0.1, 0.3),
+            },
+            Aabb {
+                min: Vec3::new(2.0, 0.2, 0.0),
+                max: Vec3::new(2.3, 0.5, 0.3),
+            },
+        ]
+    }
+
+    fn feature(i: usize) -> Vec<f32> {
+        let mut f = vec![0.0; 4];
+        f[i] = 1.0;
+        f
+    }
+
+    /// Detections of the boxes in view, captioned and featured by `captions[id − 1]`.
+    fn detections(ids: &[u32], captions: &[(&str, usize)]) -> Vec<FeaturedDetection> {
+        (1..=captions.len() as u32)
+            .map(|id| {
+                let (caption, f) = captions[id as usize - 1];
+                FeaturedDetection {
+                    detection: Detection {
+                        mask: (0..ids.len() as u32)
+                            .filter(|&p| ids[p as usize] == id)
+                            .collect(),
+                        captions: vec![caption.to_owned()],
+                        confidence: 1.0,
+                        source_id: Some(format!("box{id}")),
+                    },
+                    text_feature: feature(f),
+                    clip_feature: None,
+                }
+            })
+            .collect()
+    }
+
+    fn map_of(
+        views: &[f32],
+        captions: &[(&str, usize)],
+        cfg: &MappingConfig,
+    ) -> (InstanceMap, FrameStats) {
+        let mut fusion = Fusion::new(cfg);
+        for &y in views {
+            let (frame, ids) = view(Vec3::new(0.0, y, 0.5), &boxes());
+            fusion
+                .forward(&frame, &detections(&ids, captions))
+                .expect("fuses");
+        }
+        let stats = fusion.stats();
+        (fusion.finish("test"), stats)
+    }
+
+    #[test]
+    fn boxes_seen_from_several_views_become_one_object_each() {
+        let cfg = MappingConfig::default();
+        let (map, stats) = map_of(
+            &[-0.1, 0.0, 0.1, 0.05],
+            &[("red box", 0), ("blue box", 1)],
+            &cfg,
+        );
+        assert_eq!(stats.created, 2, "{stats:?}");
+        assert_eq!(stats.associated, 6, "{stats:?}");
+        assert_eq!(map.objects.len(), 2);
+        for (o, b) in map.objects.iter().zip(boxes()) {
+            assert_eq!(o.detections, 4);
+            assert_eq!(o.captions[0].count, 4);
+            assert!(
+                o.points_in_world
+                    .iter()
+                    .all(|p| b.contains(*p) || b.to_obb().distance_to_point(*p) < 0.03)
+            );
+            // Seen from the front: the box's front face and top.
+            let (lo, hi) = o.bbox.z_interval();
+            assert!(lo.abs() < 0.03 && (hi - 0.3).abs() < 0.03, "{lo} {hi}");
+            assert!((o.mean_depth_m - 2.1).abs() < 0.2, "{}", o.mean_depth_m);
+            assert!(o.source_id.is_some());
+        }
+        let floor = &map.structure.floor_points_in_world;
+        assert!(
+            floor.len() > 100 && floor.iter().all(|p| p.z.abs() < 0.06),
+            "{}",
+            floor.len()
+        );
+        let walls = &map.structure.wall_points_in_world;
+        assert!(walls.len() > 100);
+        assert!(walls.iter().filter(|p| (p.x - 4.0).abs() < 0.05).count() * 10 > walls.len() * 9);
+        map.validate(std::path::Path::new("test"))
+            .expect("valid map");
+    }
+
+    #[test]
+    fn same_place_different_thing_is_a_new_object_and_too_few_sightings_are_dropped() {
+        let cfg = MappingConfig::default();
+        // The left box is called "red box" twice, then "lamp" (orthogonal feature) twice:
+        // spatial 1 + appearance 0 stays under the 1.2 threshold, so two objects of two
+        // detections each, both under min_detections = 3.
+        let mut fusion = Fusion::new(&cfg);
+        for (i, y) in [-0.1f32, 0.0, 0.1, 0.05].into_iter().enumerate() {
+            let (frame, ids) = view(Vec3::new(0.0, y, 0.5), &boxes());
+            let caption = if i < 2 { ("red box", 0) } else { ("lamp", 2) };
+            fusion
+                .forward(&frame, &detections(&ids, &[caption]))
+                .expect("fuses");
+        }
+        assert_eq!(fusion.len(), 2);
+        assert!(fusion.finish("test").objects.is_empty());
+        let (kept, _) = map_of(
+            &[0.0, 0.1],
+            &[("red box", 0)],
+            &MappingConfig {
+                min_detections: 2,
+                ..cfg
+            },
+        );
+        assert_eq!(kept.objects.len(), 1);
+    }
+
+    #[test]
+    fn holes_in_depth_are_skipped_and_counted() {
+        let cfg = MappingConfig::default();
+        let mut fusion = Fusion::new(&cfg);
+        let (mut frame, ids) = view(Vec3::new(0.0, 0.0, 0.5), &boxes());
+        let dets = detections(&ids, &[("red box", 0), ("blue box", 1)]);
+        let mask = &dets[0].detection.mask;
+        for (j, &p) in mask.iter().enumerate() {
+            frame.depth_m[p as usize] = match j % 3 {
+                0 => f32::NAN,
+                1 => 0.0,
+                _ => frame.depth_m[p as usize],
+            };
+        }
+        frame.depth_m[0] = f32::INFINITY;
+        let stats = fusion.forward(&frame, &dets).expect("fuses");
+        assert_eq!(
+            stats.invalid_depth_pixels,
+            mask.len().div_ceil(3) + (mask.len() + 1) / 3
+        );
+        assert_eq!(stats.created, 2);
+        let map = Fusion::finish(fusion, "test");
+        assert!(map.objects.is_empty(), "one sighting each");
+        assert!(
+            map.structure
+                .floor_points_in_world
+                .iter()
+                .all(|p| p.is_finite())
+        );
+    }
+
+    #[test]
+    fn huge_and_tiny_masks_are_dropped_and_bad_frames_are_errors() {
+        let mut fusion = Fusion::new(&MappingConfig::default());
+        let (frame, _) = view(Vec3::new(0.0, 0.0, 0.5), &boxes());
+        let all: Vec<u32> = (0..K.pixel_count() as u32).collect();
+        let det = |mask: Vec<u32>| FeaturedDetection {
+            detection: Detection {
+                mask,
+                captions: vec!["x".into()],
+                confidence: 1.0,
+                source_id: None,
+            },
+            text_feature: feature(0),
+            clip_feature: None,
+        };
+        let stats = fusion
+            .forward(&frame, &[det(all), det(vec![0, 1, 2])])
+            .expect("fuses");
+        assert_eq!((stats.too_large, stats.too_small, stats.created), (1, 1, 0));
+        let err = fusion
+            .forward(&frame, &[det(vec![K.pixel_count() as u32])])
+            .expect_err("outside");
+        assert!(matches!(err, FusionError::MaskOutside { .. }), "{err}");
+        let mut short = frame.clone();
+        short.depth_m.pop();
+        assert!(matches!(
+            fusion.forward(&short, &[]),
+            Err(FusionError::FrameSize { .. })
+        ));
+    }
+
+    #[test]
+    fn same_frames_same_map() {
+        let cfg = MappingConfig {
+            merge_every_frames: 2,
+            ..MappingConfig::default()
+        };
+        let run = || {
+            map_of(
+                &[-0.1, 0.0, 0.1, 0.05, 0.02],
+                &[("red box", 0), ("blue box", 1)],
+                &cfg,
+            )
+            .0
+        };
+        assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn a_slab_before_a_wall_reaches_back_to_it() {
+        let cfg = MappingConfig::default();
+        let fusion = Fusion::new(&cfg);
+        let wall: Vec<Vec3> = (0..40)
+            .flat_map(|i| {
+                (0..20).map(move |k| Vec3::new(3.0, -1.0 + i as f32 * 0.05, k as f32 * 0.1))
+            })
+            .collect();
+        let index = oon_geom::PointIndex::new(&wall);
+        // A 1 m wide, 0.8 m tall front face at x = 2.4, seen from −x.
+        let mut b = Obb::upright(Vec3::new(2.4, 0.0, 0.4), Vec3::new(0.02, 1.0, 0.8), 0.0);
+        fusion.extrude_to_wall(&mut b, Vec3::X, &index);
+        let (lo, hi) = (b.center.x - b.half_extents.x, b.center.x + b.half_extents.x);
+        assert!(
+            (lo - 2.39).abs() < 1e-3 && (hi - 3.0).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        // Seen from the other side, or too far from the wall, or a low thing: unchanged.
+        for (mut b, view) in [
+            (
+                Obb::upright(Vec3::new(2.4, 0.0, 0.4), Vec3::new(0.02, 1.0, 0.8), 0.0),
+                -Vec3::X,
+            ),
+            (
+                Obb::upright(Vec3::new(1.0, 0.0, 0.4), Vec3::new(0.02, 1.0, 0.8), 0.0),
+                Vec3::X,
+            ),
+            (
+                Obb::upright(Vec3::new(2.4, 0.0, 0.1), Vec3::new(0.02, 1.0, 0.2), 0.0),
+                Vec3::X,
+            ),
+        ] {
+            let before = b;
+            fusion.extrude_to_wall(&mut b, view, &index);
+            assert_eq!(b, before);
+        }
+    }
 }

@@ -168,12 +168,14 @@ pub struct Recording {
     dir: PathBuf,
     intrinsics: PinholeIntrinsics,
     depth_scale: f32,
-    poses: Vec<(f64, Pose)>,
+    /// Per frame: its time and pose, or why its pose line is unusable.
+    poses: Vec<Result<(f64, Pose), FileError>>,
 }
 
 impl Recording {
-    /// Opens a recording folder: reads `intrinsics.json` and `poses.txt`. A pose that is not
-    /// a rigid transform (NaN, a quaternion whose norm is not 1) is an error naming its line.
+    /// Opens a recording folder: reads `intrinsics.json` and `poses.txt`. A pose line that is
+    /// not a rigid transform (NaN, a quaternion whose norm is not 1) or not 8 numbers makes
+    /// its frame an error naming the line (the other frames load).
     pub fn open(dir: &Path) -> Result<Self, FileError> {
         let k: IntrinsicsFile = read_json(&dir.join("intrinsics.json"))?;
         let poses_file = dir.join("poses.txt");
@@ -187,28 +189,11 @@ impl Recording {
             if line.is_empty() || line.starts_with('#') {
                 continue;
             }
-            let at = format!("line {}", n + 1);
-            let v: Vec<f64> = line
-                .split_whitespace()
-                .map(str::parse)
-                .collect::<Result<_, _>>()
-                .map_err(|e| {
-                    FileError::invalid(&poses_file, at.clone(), format!("not a number: {e}"))
-                })?;
-            if v.len() != 8 {
-                return Err(FileError::invalid(
-                    &poses_file,
-                    at,
-                    format!(
-                        "expected 8 values (time tx ty tz qx qy qz qw), got {}",
-                        v.len()
-                    ),
-                ));
-            }
-            let f = |i: usize| v[i] as f32;
-            let pose = Pose::from_tum([f(1), f(2), f(3), f(4), f(5), f(6), f(7)])
-                .map_err(|e| FileError::invalid(&poses_file, at, e.to_string()))?;
-            poses.push((v[0], pose));
+            poses.push(parse_pose_line(
+                line,
+                &poses_file,
+                &format!("line {}", n + 1),
+            ));
         }
         Ok(Self {
             dir: dir.to_owned(),
@@ -261,16 +246,32 @@ impl Recording {
             .collect())
     }
 
-    /// Frame `i` and its detections. A missing or unreadable image names its file.
+    /// Frame `i` and its detections. A missing or unreadable image names its file; a bad
+    /// pose names its line.
     pub fn frame(&self, i: usize) -> Result<(RgbdFrame, Vec<Detection>), FileError> {
         let name = format!("{i:06}");
-        let (time_s, world_from_camera) = *self.poses.get(i).ok_or_else(|| {
-            FileError::invalid(
-                &self.dir.join("poses.txt"),
-                format!("frame {i}"),
-                "no such frame",
-            )
-        })?;
+        let (time_s, world_from_camera) = match self.poses.get(i) {
+            None => {
+                return Err(FileError::invalid(
+                    &self.dir.join("poses.txt"),
+                    format!("frame {i}"),
+                    "no such frame",
+                ));
+            }
+            Some(Err(FileError::Invalid {
+                file,
+                json_path,
+                reason,
+            })) => return Err(FileError::invalid(file, json_path.clone(), reason.clone())),
+            Some(Err(e)) => {
+                return Err(FileError::invalid(
+                    &self.dir.join("poses.txt"),
+                    format!("frame {i}"),
+                    e.to_string(),
+                ));
+            }
+            Some(Ok(p)) => *p,
+        };
         let k = self.intrinsics;
         let open = |sub: &str| -> Result<image::DynamicImage, FileError> {
             let file = self.dir.join(sub).join(format!("{name}.png"));
@@ -373,6 +374,29 @@ pub fn coverage_tour(
             (id, waypoints)
         })
         .collect()
+}
+
+/// One `poses.txt` line: `time tx ty tz qx qy qz qw`.
+fn parse_pose_line(line: &str, file: &Path, at: &str) -> Result<(f64, Pose), FileError> {
+    let v: Vec<f64> = line
+        .split_whitespace()
+        .map(str::parse)
+        .collect::<Result<_, _>>()
+        .map_err(|e| FileError::invalid(file, at, format!("not a number: {e}")))?;
+    if v.len() != 8 {
+        return Err(FileError::invalid(
+            file,
+            at,
+            format!(
+                "expected 8 values (time tx ty tz qx qy qz qw), got {}",
+                v.len()
+            ),
+        ));
+    }
+    let f = |i: usize| v[i] as f32;
+    let pose = Pose::from_tum([f(1), f(2), f(3), f(4), f(5), f(6), f(7)])
+        .map_err(|e| FileError::invalid(file, at, e.to_string()))?;
+    Ok((v[0], pose))
 }
 
 /// Where a scan starts: the free cell nearest the first door (else the middle of the floor).

@@ -398,7 +398,10 @@ fn recordings_round_trip_through_their_loader() {
     let mut lines: Vec<&str> = text.lines().collect();
     lines[1] = "0.5 1.0 1.0 0.88 0.0 0.0 0.0 2.0";
     std::fs::write(&poses, lines.join("\n")).expect("writes");
-    let Err(err) = oon_sim::Recording::open(&rec_dir) else {
+    // Line 1 is the header: line 2 is frame 0.
+    let rec = oon_sim::Recording::open(&rec_dir).expect("the other frames still load");
+    rec.frame(1).expect("frame 1 is fine");
+    let Err(err) = rec.frame(0) else {
         panic!("a quaternion of norm 2 must be rejected")
     };
     assert!(
