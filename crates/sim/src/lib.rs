@@ -30,7 +30,7 @@ pub use error::SceneError;
 pub use generate::{GenerateError, HouseGenerator};
 pub use gt_map::GtMapBuilder;
 pub use nav_grid::NavGrid;
-pub use perception::Perception;
+pub use perception::{Perception, SimSegmenter};
 pub use priors::HousePriors;
 pub use recording::{Recording, RecordingWriter, Scan, scan, scan_start};
 pub use render::{Frame, Renderer, camera_pose, look_at_pose};

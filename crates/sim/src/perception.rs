@@ -239,3 +239,37 @@ fn false_positive(frame: &Frame, rng: &mut ChaCha8Rng, min_pixels: usize) -> Opt
         source_id: None,
     })
 }
+
+/// The perception model as a [`oon_mapping::Segmenter`]: each frame's detections come from
+/// rendering the scene at the frame's camera and running [`Perception`] on that, so any
+/// posed frames of a scene (a recording's, a trajectory's) can be mapped with fresh noise
+/// without re-recording.
+pub struct SimSegmenter<'a> {
+    scene: &'a Scene,
+    renderer: crate::Renderer,
+    perception: Perception,
+}
+
+impl<'a> SimSegmenter<'a> {
+    /// A segmenter for `scene` with this perception model and the camera's depth range.
+    pub fn new(scene: &'a Scene, cfg: &PerceptionConfig, depth_range_m: (f32, f32)) -> Self {
+        Self {
+            scene,
+            renderer: crate::Renderer::new(scene, depth_range_m),
+            perception: Perception::new(cfg),
+        }
+    }
+}
+
+impl oon_mapping::Segmenter for SimSegmenter<'_> {
+    fn segment(
+        &mut self,
+        index: usize,
+        frame: &oon_mapping::RgbdFrame,
+    ) -> Result<Vec<Detection>, oon_mapping::SegmentError> {
+        let rendered = self
+            .renderer
+            .forward(&frame.intrinsics, &frame.world_from_camera);
+        Ok(self.perception.forward(self.scene, &rendered, index as u64))
+    }
+}

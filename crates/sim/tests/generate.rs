@@ -391,6 +391,19 @@ fn recordings_round_trip_through_their_loader() {
         assert!((frame.time_s - obs.frame.time_s).abs() < 1e-5);
         assert_eq!(detections, obs.detections);
     }
+    // The perception model as a segmenter over the recorded frames gives what was recorded.
+    let mut segmenter = oon_sim::SimSegmenter::new(
+        &s,
+        &cfg.perception,
+        (cfg.robot.depth_min_m, cfg.robot.depth_max_m),
+    );
+    let mut same = 0;
+    for (i, obs) in taken.iter().enumerate() {
+        let (frame, _) = rec.frame(i).expect("frame loads");
+        let again = oon_mapping::Segmenter::segment(&mut segmenter, i, &frame).expect("segments");
+        same += usize::from(again == obs.detections);
+    }
+    assert!(same * 10 >= taken.len() * 9, "{same} of {} frames", taken.len());
 
     // Bad recordings: a pose that is not a rotation, a missing image.
     let poses = rec_dir.join("poses.txt");
