@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The main job, from a fresh clone: fetches the assets (a no-op when present), builds the
 # release binary, imports the real ProcTHOR house, builds its Carrier-Relationship Scene
-# Graph, shows it, scores it against the house's ground truth and answers a few queries.
+# Graph, shows it, scores it against the house's ground truth and answers a few queries; then
+# scans the house with the simulated robot, fuses the scan into an instance map, scores the
+# map and builds the graph from it.
 # Pass another ProcTHOR house file as the first argument to use that one instead.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -28,4 +30,11 @@ for goal in "the kettle on the kitchen counter" "a book in the bedroom" "somethi
   "$bin" query --graph "$out/crsg.json" --top 3 "$goal"
 done
 echo
-echo "files in $out/: scene.json (the house), crsg.json (its graph), tree.txt, eval.txt"
+echo "== the same house from RGB-D: a simulated scan, fused into an instance map"
+"$bin" sim record --scene "$out/scene.json" --out "$out/scan"
+"$bin" map --frames "$out/scan" --out "$out/map.json"
+"$bin" map eval --map "$out/map.json" --scene "$out/scene.json" --frames "$out/scan"
+"$bin" graph build --map "$out/map.json" --out "$out/crsg-from-scan.json"
+echo
+echo "files in $out/: scene.json (the house), crsg.json (its graph), tree.txt, eval.txt,"
+echo "scan/ (RGB-D frames + detections), map.json (the instance map), crsg-from-scan.json"

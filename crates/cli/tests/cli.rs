@@ -184,18 +184,19 @@ fn graph_build_show_eval_and_query() {
         .arg("--out")
         .arg(&graph));
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("10 rooms"), "{}", stdout(&o));
+    // 10 rooms in the house, three of them one open plan without walls: 8 segmented rooms.
+    assert!(stdout(&o).contains("8 rooms"), "{}", stdout(&o));
 
     let o = run(bin().args(["graph", "show"]).arg(&graph));
     let tree = stdout(&o);
-    assert!(tree.starts_with("building (10 rooms"), "{tree}");
+    assert!(tree.starts_with("building (8 rooms"), "{tree}");
     assert!(
         tree.contains("Kitchen") && tree.contains("kettle"),
         "{tree}"
     );
     let o = run(bin().args(["graph", "show", "--json"]).arg(&graph));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
-    assert_eq!(v["rooms"].as_array().map(Vec::len), Some(10));
+    assert_eq!(v["rooms"].as_array().map(Vec::len), Some(8));
 
     let o = run(bin()
         .args(["graph", "eval", "--json", "--scene"])

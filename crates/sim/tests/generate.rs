@@ -403,7 +403,11 @@ fn recordings_round_trip_through_their_loader() {
         let again = oon_mapping::Segmenter::segment(&mut segmenter, i, &frame).expect("segments");
         same += usize::from(again == obs.detections);
     }
-    assert!(same * 10 >= taken.len() * 9, "{same} of {} frames", taken.len());
+    assert!(
+        same * 10 >= taken.len() * 9,
+        "{same} of {} frames",
+        taken.len()
+    );
 
     // Bad recordings: a pose that is not a rotation, a missing image.
     let poses = rec_dir.join("poses.txt");
