@@ -81,6 +81,45 @@ pub struct Config {
     pub mapping: MappingConfig,
     /// Comparing an instance map with a scene's ground truth.
     pub map_eval: MapEvalConfig,
+    /// The navigation MDP (paper Sec. III-C).
+    pub nav: NavConfig,
+}
+
+/// The navigation MDP (paper Sec. III-C): the candidate priority of Eq. 6 and the thresholds
+/// of the transitions. ω1, α and ω2 are the paper's; it gives no values for σ1, σ2 and r,
+/// so those are ours.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NavConfig {
+    /// ω1 of Eq. 6: weight of the SBERT similarity. Default 3.
+    pub omega1: f32,
+    /// α of Eq. 6: how fast confidence falls with the mean depth d̃ a candidate was seen at,
+    /// per metre. Default 0.1.
+    pub alpha: f32,
+    /// ω2 of Eq. 6: weight of the path length d, per metre. Default 1.
+    pub omega2: f32,
+    /// σ1: an object newly seen on an unexplored carrier becomes a candidate when its SBERT
+    /// similarity to the target exceeds this. Default 0.5.
+    pub candidate_similarity: f32,
+    /// σ2: a carried object on the explored carrier is the target when its combined
+    /// verification score exceeds this. Default 0.65.
+    pub success_score: f32,
+    /// r: carriers seen within this distance of the robot on the way, holding no candidate,
+    /// count as explored (CR_observed), metres. Default 1.5.
+    pub observe_radius_m: f32,
+}
+
+impl Default for NavConfig {
+    fn default() -> Self {
+        Self {
+            omega1: 3.0,
+            alpha: 0.1,
+            omega2: 1.0,
+            candidate_similarity: 0.5,
+            success_score: 0.65,
+            observe_radius_m: 1.5,
+        }
+    }
 }
 
 /// How `map eval` compares an instance map with the scene it was made of.
@@ -694,6 +733,8 @@ impl Config {
             ("mapping.dbscan_eps_m", self.mapping.dbscan_eps_m),
             ("mapping.structure_voxel_m", self.mapping.structure_voxel_m),
             ("mapping.floor_tolerance_m", self.mapping.floor_tolerance_m),
+            ("nav.omega1", self.nav.omega1),
+            ("nav.observe_radius_m", self.nav.observe_radius_m),
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -790,6 +831,17 @@ impl Config {
                 "robot.image_width",
                 "the image needs at least one pixel",
             ));
+        }
+        if !(self.nav.alpha >= 0.0 && self.nav.omega2 >= 0.0) {
+            return Err(bad("nav.alpha", "alpha and omega2 must not be negative"));
+        }
+        for (field, v) in [
+            ("nav.candidate_similarity", self.nav.candidate_similarity),
+            ("nav.success_score", self.nav.success_score),
+        ] {
+            if !(-1.0..=1.0).contains(&v) {
+                return Err(bad(field, &format!("must be in [-1, 1], got {v}")));
+            }
         }
         let m = &self.mapping;
         if m.frame_stride == 0 || m.merge_every_frames == 0 || m.structure_pixel_stride == 0 {

@@ -1,9 +1,12 @@
 //! Navigation for openobject-nav.
 //!
-//! For now this crate holds the boundary with the robot: [`Robot`], which the simulator
-//! implements and a real robot implements over its own transport, so the same episode loop
-//! drives both. The target lookup, the MDP policy and the episode loop come here next.
+//! The boundary with the robot: [`Robot`], which the simulator implements and a real robot
+//! implements over its own transport, so the same episode loop drives both; and the paper's
+//! fixed-policy MDP ([`policy`]: state, actions, π with the priority of Eq. 6, the
+//! transitions of Eq. 7–8). Target lookup, adaptation and the episode loop come next.
 
+pub mod policy;
 mod robot;
 
+pub use policy::{Action, Candidate, Decision, MdpState, Policy, Reason};
 pub use robot::{Observation, Robot, RobotPose, Traversal};
