@@ -559,6 +559,17 @@ pub struct CrsgConfig {
     pub wall_band_max_m: f32,
     /// Cell size of the room-segmentation grid, metres. Default 0.05.
     pub room_cell_m: f32,
+    /// Adaptation: an observed object is a graph carrier when their centres are this close in
+    /// x–y, metres … Default 0.6.
+    pub adapt_carrier_distance_m: f32,
+    /// … a carried object seen again when within this distance of where it is listed,
+    /// metres … Default 0.3.
+    pub adapt_object_distance_m: f32,
+    /// … and both need at least this appearance similarity (CLIP, else SBERT). Default 0.5.
+    pub adapt_min_similarity: f32,
+    /// A listed object the camera should have seen (its centre in view, the depth there not
+    /// more than this short of it) but did not is removed, metres. Default 0.1.
+    pub adapt_visible_margin_m: f32,
     /// Wall cells are grown by this many cells before flood fill, closing gaps between
     /// sparse wall points. Default 1.
     pub wall_dilate_cells: u32,
@@ -629,6 +640,10 @@ impl Default for CrsgConfig {
             wall_band_min_m: 0.3,
             wall_band_max_m: 2.0,
             room_cell_m: 0.05,
+            adapt_carrier_distance_m: 0.6,
+            adapt_object_distance_m: 0.3,
+            adapt_min_similarity: 0.5,
+            adapt_visible_margin_m: 0.1,
             wall_dilate_cells: 1,
             door_query: "door".to_owned(),
             door_sim_threshold: 0.6,

@@ -151,6 +151,10 @@ pub struct Crsg {
     pub rooms: Vec<RoomNode>,
     /// Every object node, by id.
     pub objects: Vec<ObjectNode>,
+    /// Ids below this were given out once (adaptation never reuses the id of a removed
+    /// object); 0 in graphs that never lost one.
+    #[serde(default)]
+    pub next_object_id: u32,
 }
 
 impl Crsg {
@@ -162,6 +166,7 @@ impl Crsg {
             source: source.into(),
             rooms: Vec::new(),
             objects: Vec::new(),
+            next_object_id: 0,
         }
     }
 

@@ -5,9 +5,11 @@
 //! - [`carriers`]: the carrier layer, Eq. 2–4;
 //! - [`support`]: the object layer, `h(Oj, Oi)` of Eq. 5 and `C(Oj)`.
 //!
-//! [`CrsgBuilder`] runs them in order; [`query`] answers text and relational goals; the graph
+//! [`CrsgBuilder`] runs them in order; [`query`] answers text and relational goals;
+//! [`adapt`] updates what carriers carry from new observations (Sec. III-D); the graph
 //! saves and loads as versioned JSON. This crate knows nothing of how frames were made.
 
+pub mod adapt;
 mod build;
 pub mod carriers;
 mod graph;
@@ -15,6 +17,7 @@ pub mod query;
 pub mod rooms;
 pub mod support;
 
+pub use adapt::{AdaptReport, Adapter, CameraView};
 pub use build::CrsgBuilder;
 pub use graph::{
     CRSG_FORMAT, CRSG_VERSION, Crsg, CrsgError, Layer, ObjectNode, RoomNode, SupportKind,

@@ -1,0 +1,325 @@
+//! CRSG adaptation (paper Sec. III-D): while the robot moves, what it sees updates what the
+//! graph says carriers carry.
+//!
+//! 1. Observed objects are matched to the graph's carriers: the nearest carrier whose centre
+//!    is within `adapt_carrier_distance_m` (x–y) and whose appearance (CLIP when both have
+//!    it, else SBERT of the captions) is at least `adapt_min_similarity`.
+//! 2. For each matched carrier, the other observed objects it carries (`h` of Eq. 5, against
+//!    the graph's carrier box, which is more complete than one view of it) are paired with
+//!    the objects the graph lists on it (centre within `adapt_object_distance_m`, appearance
+//!    at least `adapt_min_similarity`): paired ones are kept (their box and time updated),
+//!    unpaired observed ones are added as new nodes on that carrier.
+//! 3. A listed object that is not paired although the camera sees its place clearly (its
+//!    centre projects into the image, and the depth there does not stop more than
+//!    `adapt_visible_margin_m` short of it) is removed: it is no longer there.
+//!
+//! Pure: the caller turns frames into observed objects (for instance with the mapping
+//! crate's fusion over one frame).
+
+use oon_config::CrsgConfig;
+use oon_embed::cosine;
+use oon_geom::{PinholeIntrinsics, Pose};
+
+use crate::support::Support;
+use crate::{Crsg, Layer, ObjectNode};
+
+/// The camera a set of observed objects was seen with: to tell whether a listed object's
+/// place was in view.
+#[derive(Debug, Clone, Copy)]
+pub struct CameraView<'a> {
+    /// The camera.
+    pub intrinsics: PinholeIntrinsics,
+    /// Where it was.
+    pub world_from_camera: Pose,
+    /// Its depth image, metres, 0 or NaN for no reading.
+    pub depth_m: &'a [f32],
+}
+
+/// What one adaptation step changed.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AdaptReport {
+    /// (index of the observed object, graph carrier id) for every matched carrier.
+    pub matched_carriers: Vec<(usize, u32)>,
+    /// Listed objects seen again in place.
+    pub kept: Vec<u32>,
+    /// New nodes, as (object id, carrier id).
+    pub added: Vec<(u32, u32)>,
+    /// Removed nodes, as (object id, the carrier it was listed on).
+    pub removed: Vec<(u32, u32)>,
+}
+
+/// Applies observations to a graph.
+pub struct Adapter {
+    cfg: CrsgConfig,
+}
+
+fn appearance(a: &ObjectNode, b: &ObjectNode) -> f32 {
+    match (&a.clip_feature, &b.clip_feature) {
+        (Some(x), Some(y)) => cosine(x, y),
+        _ => cosine(&a.text_feature, &b.text_feature),
+    }
+}
+
+impl Adapter {
+    /// An adapter with the `adapt_*` and object-layer parameters of `cfg`.
+    pub fn new(cfg: &CrsgConfig) -> Self {
+        Self { cfg: cfg.clone() }
+    }
+
+    /// Whether the camera saw the place of `o` clearly.
+    fn in_clear_view(&self, o: &ObjectNode, view: &CameraView<'_>) -> bool {
+        let k = &view.intrinsics;
+        let point_in_camera = view
+            .world_from_camera
+            .inverse()
+            .transform_point(o.bbox.center);
+        let Some(px) = k.project(point_in_camera) else {
+            return false;
+        };
+        let (u, v) = (px.x.floor(), px.y.floor());
+        if u < 0.0 || v < 0.0 || u >= k.width as f32 || v >= k.height as f32 {
+            return false;
+        }
+        let d = view.depth_m[(v as u32 * k.width + u as u32) as usize];
+        d.is_finite() && d > 0.0 && d + self.cfg.adapt_visible_margin_m >= point_in_camera.z
+    }
+
+    /// Updates `graph` with `observed` (objects seen in one view, world frame) seen through
+    /// `view`; `floor_z` is the floor height the graph was built with.
+    pub fn forward(
+        &self,
+        graph: &mut Crsg,
+        observed: &[ObjectNode],
+        view: &CameraView<'_>,
+        floor_z: f32,
+    ) -> AdaptReport {
+        let c = &self.cfg;
+        let mut report = AdaptReport::default();
+        for (i, o) in observed.iter().enumerate() {
+            let best = graph
+                .carriers()
+                .filter(|cr| appearance(o, cr) >= c.adapt_min_similarity)
+                .map(|cr| {
+                    (
+                        cr.id,
+                        cr.bbox.center.truncate().distance(o.bbox.center.truncate()),
+                    )
+                })
+                .filter(|(_, d)| *d <= c.adapt_carrier_distance_m)
+                .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            if let Some((id, _)) = best
+                && !report.matched_carriers.iter().any(|m| m.1 == id)
+            {
+                report.matched_carriers.push((i, id));
+            }
+        }
+        let support = Support::new(c);
+        let as_carrier: Vec<usize> = report.matched_carriers.iter().map(|m| m.0).collect();
+        let mut next_id = graph
+            .objects
+            .iter()
+            .map(|o| o.id + 1)
+            .max()
+            .unwrap_or(0)
+            .max(graph.next_object_id);
+        for &(_, carrier_id) in &report.matched_carriers.clone() {
+            let Some(carrier) = graph.object(carrier_id).cloned() else {
+                continue;
+            };
+            let seen_on: Vec<(usize, crate::SupportKind)> = observed
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| !as_carrier.contains(i))
+                .filter_map(|(i, o)| support.h(&carrier, o, floor_z).map(|m| (i, m.kind)))
+                .collect();
+            let listed: Vec<u32> = graph.carried_by(carrier_id).map(|o| o.id).collect();
+            let mut paired_listed = Vec::new();
+            for (i, kind) in seen_on {
+                let o = &observed[i];
+                let pair = listed
+                    .iter()
+                    .filter(|id| !paired_listed.contains(*id))
+                    .filter_map(|&id| graph.object(id).map(|g| (id, g)))
+                    .filter(|(_, g)| appearance(o, g) >= c.adapt_min_similarity)
+                    .map(|(id, g)| (id, g.bbox.center.distance(o.bbox.center)))
+                    .filter(|(_, d)| *d <= c.adapt_object_distance_m)
+                    .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+                match pair {
+                    Some((id, _)) => {
+                        paired_listed.push(id);
+                        if let Ok(k) = graph.objects.binary_search_by_key(&id, |n| n.id) {
+                            let g = &mut graph.objects[k];
+                            g.bbox = o.bbox;
+                            g.points_in_world = o.points_in_world.clone();
+                            g.last_seen_s = g.last_seen_s.max(o.last_seen_s);
+                            g.detections += o.detections;
+                        }
+                        report.kept.push(id);
+                    }
+                    None => {
+                        let mut node = o.clone();
+                        node.id = next_id;
+                        next_id += 1;
+                        node.layer = Layer::Object;
+                        node.carrier = Some(carrier_id);
+                        node.support = Some(kind);
+                        node.room = carrier.room;
+                        report.added.push((node.id, carrier_id));
+                        graph.objects.push(node);
+                    }
+                }
+            }
+            for id in listed {
+                if paired_listed.contains(&id) {
+                    continue;
+                }
+                let gone = graph
+                    .object(id)
+                    .is_some_and(|g| self.in_clear_view(g, view));
+                if gone && let Ok(k) = graph.objects.binary_search_by_key(&id, |n| n.id) {
+                    graph.objects.remove(k);
+                    report.removed.push((id, carrier_id));
+                }
+            }
+        }
+        graph.next_object_id = next_id;
+        report
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::test_node;
+    use glam::{Mat3, Vec3};
+
+    fn captioned(mut n: ObjectNode, feature: Vec<f32>) -> ObjectNode {
+        n.text_feature = feature;
+        n
+    }
+
+    const TABLE: [f32; 3] = [1.0, 0.0, 0.0];
+    const MUG: [f32; 3] = [0.0, 1.0, 0.0];
+
+    /// Tables A (id 1, at x = 0) and B (id 2, at x = 6), a mug (id 3) listed on A.
+    fn graph() -> Crsg {
+        let mut g = Crsg::new("test");
+        let mut a = captioned(
+            test_node(1, Vec3::new(0.0, 0.0, 0.375), Vec3::new(1.0, 0.8, 0.75)),
+            TABLE.to_vec(),
+        );
+        a.layer = Layer::Carrier;
+        let mut b = captioned(
+            test_node(2, Vec3::new(6.0, 0.0, 0.375), Vec3::new(1.0, 0.8, 0.75)),
+            TABLE.to_vec(),
+        );
+        b.layer = Layer::Carrier;
+        let mut mug = captioned(
+            test_node(3, Vec3::new(0.1, 0.0, 0.8), Vec3::new(0.1, 0.1, 0.1)),
+            MUG.to_vec(),
+        );
+        mug.carrier = Some(1);
+        g.objects = vec![a, b, mug];
+        g
+    }
+
+    /// A camera 2 m in front of (−x of) `x`, looking at it along +x, seeing nothing nearer
+    /// than 10 m but what is listed.
+    fn looking_at(x: f32, depth: &mut Vec<f32>) -> CameraView<'_> {
+        let k = PinholeIntrinsics::from_hfov(64, 48, 90.0);
+        *depth = vec![10.0; k.pixel_count()];
+        let rotation = Mat3::from_cols(-Vec3::Y, -Vec3::Z, Vec3::X);
+        CameraView {
+            intrinsics: k,
+            world_from_camera: Pose::from_rotation_matrix(rotation, Vec3::new(x - 2.0, 0.0, 0.9))
+                .expect("rigid"),
+            depth_m: depth,
+        }
+    }
+
+    fn seen_table(x: f32) -> ObjectNode {
+        // One view of a table: its front half.
+        captioned(
+            test_node(
+                100,
+                Vec3::new(x - 0.2, 0.0, 0.375),
+                Vec3::new(0.6, 0.8, 0.75),
+            ),
+            TABLE.to_vec(),
+        )
+    }
+
+    fn seen_mug(x: f32) -> ObjectNode {
+        captioned(
+            test_node(101, Vec3::new(x, 0.05, 0.8), Vec3::new(0.1, 0.1, 0.1)),
+            MUG.to_vec(),
+        )
+    }
+
+    #[test]
+    fn a_mug_moved_from_table_a_to_table_b_leaves_a_and_appears_on_b() {
+        let mut g = graph();
+        let adapter = Adapter::new(&CrsgConfig::default());
+        // The robot sees table A, empty.
+        let mut depth = Vec::new();
+        let r = adapter.forward(
+            &mut g,
+            &[seen_table(0.0)],
+            &looking_at(0.0, &mut depth),
+            0.0,
+        );
+        assert_eq!(r.matched_carriers, [(0, 1)]);
+        assert_eq!(r.removed, [(3, 1)]);
+        assert!(g.object(3).is_none() && g.carried_by(1).count() == 0);
+        // Then table B, with the mug.
+        let r = adapter.forward(
+            &mut g,
+            &[seen_table(6.0), seen_mug(6.1)],
+            &looking_at(6.0, &mut depth),
+            0.0,
+        );
+        assert_eq!(r.matched_carriers, [(0, 2)]);
+        assert_eq!(r.added, [(4, 2)]);
+        let on_b: Vec<u32> = g.carried_by(2).map(|o| o.id).collect();
+        assert_eq!(on_b, [4]);
+        assert_eq!(g.object(4).map(|o| o.layer), Some(Layer::Object));
+        // Seen again: kept, not added twice.
+        let r = adapter.forward(
+            &mut g,
+            &[seen_table(6.0), seen_mug(6.12)],
+            &looking_at(6.0, &mut depth),
+            0.0,
+        );
+        assert_eq!((r.kept.as_slice(), r.added.len()), ([4].as_slice(), 0));
+    }
+
+    #[test]
+    fn what_the_camera_could_not_see_stays() {
+        let mut g = graph();
+        let adapter = Adapter::new(&CrsgConfig::default());
+        // Table A seen, but something stands in front of the mug (depth 1 m at every pixel).
+        let mut depth = Vec::new();
+        let mut view = looking_at(0.0, &mut depth);
+        let near = vec![1.0; view.depth_m.len()];
+        view.depth_m = &near;
+        let r = adapter.forward(&mut g, &[seen_table(0.0)], &view, 0.0);
+        assert!(r.removed.is_empty());
+        assert!(g.object(3).is_some());
+        // Looking away from A (at B): nothing about A changes.
+        let r = adapter.forward(
+            &mut g,
+            &[seen_table(6.0)],
+            &looking_at(6.0, &mut depth),
+            0.0,
+        );
+        assert_eq!(r.matched_carriers, [(0, 2)]);
+        assert!(r.removed.is_empty() && g.object(3).is_some());
+        // Something unlike a table where table A stands is no table: no match.
+        let chair = captioned(
+            test_node(100, Vec3::new(0.0, 0.0, 0.4), Vec3::new(0.5, 0.5, 0.8)),
+            MUG.to_vec(),
+        );
+        let r = adapter.forward(&mut g, &[chair], &looking_at(0.0, &mut depth), 0.0);
+        assert!(r.matched_carriers.is_empty());
+    }
+}
