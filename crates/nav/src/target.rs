@@ -1,0 +1,238 @@
+//! Target lookup (paper Sec. III-C): the goal (text, relational text, or image) against the
+//! current CRSG gives `O_target`; its SBERT feature is the reference every candidate's `ss`
+//! is measured against, and the objects on carriers that resemble it form `CT_0`.
+//!
+//! Image goals use CLIP when an image encoder is configured; otherwise the goal image goes
+//! through the segmenter + captioner that perceives the scene and is matched by its
+//! captions. [`LookupPath`] says which ran.
+
+use oon_config::QueryConfig;
+use oon_crsg::{Crsg, CrsgError, QueryEngine, QueryHit};
+use oon_embed::{Embedding, TextEncoder, cosine};
+
+use crate::policy::Candidate;
+
+/// A navigation goal as the lookup takes it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GoalInput {
+    /// "the black mug", "the mug on the dining table".
+    Text(String),
+    /// An image goal's CLIP feature.
+    ImageClip(Embedding),
+    /// An image goal's captions, from the segmenter + captioner (most likely first).
+    ImageCaptions(Vec<String>),
+}
+
+/// Which way the goal was matched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LookupPath {
+    /// SBERT of the goal text, relations scored with the carrier and room.
+    Text,
+    /// CLIP of the goal image against the objects' CLIP features.
+    Clip,
+    /// SBERT of the goal image's captions.
+    Captions,
+}
+
+/// The result of a lookup.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    /// `O_target`, when the graph holds anything like the goal.
+    pub object_id: Option<u32>,
+    /// The reference feature for `ss`: `O_target`'s SBERT feature, or the goal's own when
+    /// nothing matched.
+    pub reference: Embedding,
+    /// Which way the goal was matched.
+    pub path: LookupPath,
+    /// The ranked matches.
+    pub hits: Vec<QueryHit>,
+}
+
+/// Looks goals up in a graph.
+pub struct TargetLookup<'a> {
+    graph: &'a Crsg,
+    encoder: &'a dyn TextEncoder,
+    cfg: QueryConfig,
+}
+
+impl<'a> TargetLookup<'a> {
+    /// A lookup over `graph` with `encoder` (SBERT).
+    pub fn new(graph: &'a Crsg, encoder: &'a dyn TextEncoder, cfg: &QueryConfig) -> Self {
+        Self {
+            graph,
+            encoder,
+            cfg: cfg.clone(),
+        }
+    }
+
+    /// `O_target` for `goal`.
+    pub fn forward(&self, goal: &GoalInput) -> Result<Target, CrsgError> {
+        let engine = QueryEngine::new(self.graph, self.encoder, &self.cfg);
+        let (hits, path, fallback) = match goal {
+            GoalInput::Text(t) => (engine.text(t)?, LookupPath::Text, t.clone()),
+            GoalInput::ImageClip(f) => (engine.image(f), LookupPath::Clip, String::new()),
+            GoalInput::ImageCaptions(c) => {
+                let text = c.first().cloned().unwrap_or_default();
+                (engine.text(&text)?, LookupPath::Captions, text)
+            }
+        };
+        let object_id = hits.first().map(|h| h.object_id);
+        let reference = match object_id.and_then(|id| self.graph.object(id)) {
+            Some(o) => o.text_feature.clone(),
+            None if !fallback.is_empty() => self.encoder.encode(&fallback)?,
+            None => Vec::new(),
+        };
+        Ok(Target {
+            object_id,
+            reference,
+            path,
+            hits,
+        })
+    }
+
+    /// `CT_0`: the carried objects whose SBERT similarity to the target's reference exceeds
+    /// `sigma1`, with `O_target` itself always among them when it is carried.
+    pub fn candidates(&self, target: &Target, sigma1: f32) -> Vec<Candidate> {
+        self.graph
+            .objects
+            .iter()
+            .filter_map(|o| {
+                let carrier = o.carrier?;
+                let ss = cosine(&o.text_feature, &target.reference);
+                (ss > sigma1 || Some(o.id) == target.object_id).then_some(Candidate {
+                    object: o.id,
+                    carrier,
+                    similarity: ss,
+                    mean_depth_m: o.mean_depth_m,
+                })
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oon_crsg::{Layer, ObjectNode};
+    use oon_embed::EmbedError;
+    use oon_geom::Obb;
+    use oon_mapping::CaptionCount;
+
+    /// A fake encoder for these unit tests: one axis per known word, summed and normalised.
+    struct FakeEncoder;
+    const WORDS: [&str; 5] = ["mug", "cup", "book", "table", "red"];
+    impl TextEncoder for FakeEncoder {
+        fn dim(&self) -> usize {
+            WORDS.len() + 1
+        }
+        fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, EmbedError> {
+            Ok(texts
+                .iter()
+                .map(|t| {
+                    let mut v = vec![0.0; WORDS.len() + 1];
+                    for w in t.split_whitespace() {
+                        let i = WORDS.iter().position(|k| *k == w).unwrap_or(WORDS.len());
+                        v[i] += if w == "cup" { 0.0 } else { 1.0 };
+                        if w == "cup" {
+                            v[0] += 0.8; // a cup is nearly a mug
+                            v[1] += 0.6;
+                        }
+                    }
+                    oon_embed::normalize(&mut v);
+                    v
+                })
+                .collect())
+        }
+    }
+
+    fn node(id: u32, caption: &str, carrier: Option<u32>, clip: Option<Vec<f32>>) -> ObjectNode {
+        let feature = FakeEncoder.encode(caption).expect("encodes");
+        ObjectNode {
+            id,
+            layer: if carrier.is_none() {
+                Layer::Carrier
+            } else {
+                Layer::Object
+            },
+            captions: vec![CaptionCount {
+                text: caption.to_owned(),
+                count: 1,
+            }],
+            text_feature: feature,
+            clip_feature: clip,
+            bbox: Obb::upright(
+                glam::Vec3::new(id as f32, 0.0, 0.5),
+                glam::Vec3::splat(0.2),
+                0.0,
+            ),
+            points_in_world: Vec::new(),
+            room: None,
+            carrier,
+            support: None,
+            detections: 3,
+            mean_depth_m: 1.5,
+            last_seen_s: 0.0,
+            source_id: None,
+        }
+    }
+
+    fn graph() -> Crsg {
+        let mut g = Crsg::new("test");
+        g.objects = vec![
+            node(0, "table", None, None),
+            node(1, "red mug", Some(0), Some(vec![1.0, 0.0])),
+            node(2, "cup", Some(0), Some(vec![0.6, 0.8])),
+            node(3, "book", Some(0), Some(vec![0.0, 1.0])),
+        ];
+        g
+    }
+
+    #[test]
+    fn text_goals_pick_the_target_and_its_lookalikes() {
+        let g = graph();
+        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default());
+        let t = lookup
+            .forward(&GoalInput::Text("red mug".into()))
+            .expect("looks up");
+        assert_eq!((t.object_id, t.path), (Some(1), LookupPath::Text));
+        let ids: Vec<u32> = lookup
+            .candidates(&t, 0.5)
+            .iter()
+            .map(|c| c.object)
+            .collect();
+        assert_eq!(ids, [1, 2], "the mug and the cup, not the book");
+        let c = lookup.candidates(&t, 0.5)[0];
+        assert!((c.similarity - 1.0).abs() < 1e-5 && c.carrier == 0 && c.mean_depth_m == 1.5);
+        // Even above every threshold, the target itself stays a candidate.
+        assert_eq!(lookup.candidates(&t, 0.999_999).len(), 1);
+    }
+
+    #[test]
+    fn image_goals_go_by_clip_or_by_captions() {
+        let g = graph();
+        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default());
+        let t = lookup
+            .forward(&GoalInput::ImageClip(vec![0.1, 1.0]))
+            .expect("looks up");
+        assert_eq!((t.object_id, t.path), (Some(3), LookupPath::Clip));
+        let t = lookup
+            .forward(&GoalInput::ImageCaptions(vec![
+                "book".into(),
+                "red book".into(),
+            ]))
+            .expect("looks up");
+        assert_eq!((t.object_id, t.path), (Some(3), LookupPath::Captions));
+    }
+
+    #[test]
+    fn a_goal_that_matches_nothing_keeps_its_own_feature_and_has_no_candidates() {
+        let g = Crsg::new("empty");
+        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default());
+        let t = lookup
+            .forward(&GoalInput::Text("red mug".into()))
+            .expect("looks up");
+        assert_eq!(t.object_id, None);
+        assert_eq!(t.reference, FakeEncoder.encode("red mug").expect("encodes"));
+        assert!(lookup.candidates(&t, 0.5).is_empty());
+    }
+}
