@@ -2,7 +2,6 @@
 
 use oon_config::CrsgConfig;
 use oon_embed::{TextEncoder, cosine};
-use oon_geom::voxel::voxel_downsample;
 use oon_llm::Commonsense;
 use oon_mapping::InstanceMap;
 use serde::Serialize;
@@ -47,22 +46,7 @@ impl CrsgBuilder {
         let mut nodes: Vec<ObjectNode> = map
             .objects
             .iter()
-            .map(|o| ObjectNode {
-                id: o.id,
-                layer: Layer::Object,
-                captions: o.captions.clone(),
-                text_feature: o.text_feature.clone(),
-                clip_feature: o.clip_feature.clone(),
-                bbox: o.bbox,
-                points_in_world: voxel_downsample(&o.points_in_world, cfg.graph_voxel_m),
-                room: None,
-                carrier: None,
-                support: None,
-                detections: o.detections,
-                mean_depth_m: o.mean_depth_m,
-                last_seen_s: o.last_seen_s,
-                source_id: o.source_id.clone(),
-            })
+            .map(|o| ObjectNode::from_map_object(o, cfg.graph_voxel_m))
             .collect();
         nodes.sort_by_key(|n| n.id);
 

@@ -102,6 +102,27 @@ pub struct ObjectNode {
 }
 
 impl ObjectNode {
+    /// A node of the object layer (no carrier, no room yet) for an instance-map object, its
+    /// points re-downsampled at `voxel_m`.
+    pub fn from_map_object(o: &oon_mapping::MapObject, voxel_m: f32) -> Self {
+        Self {
+            id: o.id,
+            layer: Layer::Object,
+            captions: o.captions.clone(),
+            text_feature: o.text_feature.clone(),
+            clip_feature: o.clip_feature.clone(),
+            bbox: o.bbox,
+            points_in_world: oon_geom::voxel::voxel_downsample(&o.points_in_world, voxel_m),
+            room: None,
+            carrier: None,
+            support: None,
+            detections: o.detections,
+            mean_depth_m: o.mean_depth_m,
+            last_seen_s: o.last_seen_s,
+            source_id: o.source_id.clone(),
+        }
+    }
+
     /// The most frequent caption.
     pub fn caption(&self) -> &str {
         self.top_captions(1).first().copied().unwrap_or("")

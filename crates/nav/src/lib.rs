@@ -3,12 +3,15 @@
 //! The boundary with the robot: [`Robot`], which the simulator implements and a real robot
 //! implements over its own transport, so the same episode loop drives both; and the paper's
 //! fixed-policy MDP ([`policy`]: state, actions, π with the priority of Eq. 6, the
-//! transitions of Eq. 7–8) and the target lookup ([`target`]). The episode loop comes next.
+//! transitions of Eq. 7–8), the target lookup ([`target`]) and what a step tells the
+//! transition ([`observe`]). The episode loop comes next.
 
+pub mod observe;
 pub mod policy;
 mod robot;
 pub mod target;
 
+pub use observe::StepJudge;
 pub use policy::{Action, Candidate, Decision, MdpState, Policy, Reason};
 pub use robot::{Observation, Robot, RobotPose, Traversal};
 pub use target::{GoalInput, LookupPath, Target, TargetLookup};
