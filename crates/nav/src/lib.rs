@@ -7,11 +7,13 @@
 //! transition ([`observe`]). The episode loop comes next.
 
 pub mod observe;
+pub mod planner;
 pub mod policy;
 mod robot;
 pub mod target;
 
 pub use observe::StepJudge;
+pub use planner::GridPlanner;
 pub use policy::{Action, Candidate, Decision, MdpState, Policy, Reason};
 pub use robot::{Observation, Robot, RobotPose, Traversal};
 pub use target::{GoalInput, LookupPath, Target, TargetLookup};

@@ -1,0 +1,176 @@
+//! Path lengths for the policy from a real planner: a geodesic distance field over the
+//! navigable occupancy grid, from where the robot stands, to the nearest free cell within
+//! `reach_m` of each object's footprint (where the robot can see and "reach" it).
+//!
+//! One field per decision point (tens of milliseconds on a house-sized 5 cm grid; the
+//! decision itself is microseconds, see `cargo bench -p oon-nav`).
+
+use glam::Vec2;
+use oon_crsg::Crsg;
+use oon_geom::plan::{GeodesicField, astar};
+use oon_geom::{Cell, OccupancyGrid};
+
+use crate::policy::PathLengths;
+
+/// Geodesic path lengths from one point to the graph's objects.
+pub struct GridPlanner<'a> {
+    grid: &'a OccupancyGrid,
+    graph: &'a Crsg,
+    reach_m: f32,
+    from: Cell,
+    field: GeodesicField,
+}
+
+impl<'a> GridPlanner<'a> {
+    /// Distances from `from_in_world` over the free cells of `grid` (already inflated by the
+    /// robot's radius) to the objects of `graph`; `None` when `from_in_world` is not on a free
+    /// cell.
+    pub fn new(
+        grid: &'a OccupancyGrid,
+        graph: &'a Crsg,
+        from_in_world: Vec2,
+        reach_m: f32,
+    ) -> Option<Self> {
+        let from = grid.cell_at(from_in_world).filter(|c| grid.is_free(*c))?;
+        Some(Self {
+            grid,
+            graph,
+            reach_m,
+            from,
+            field: GeodesicField::new(grid, from),
+        })
+    }
+
+    /// The reachable free cell within `reach_m` of `object`'s footprint that is nearest
+    /// along the grid, with its distance in metres.
+    pub fn approach(&self, object: u32) -> Option<(Cell, f32)> {
+        let o = self.graph.object(object)?;
+        let b = o.bbox.aabb();
+        let g = self.grid;
+        let lo = g.cell_at(b.min.truncate() - Vec2::splat(self.reach_m));
+        let hi = g.cell_at(b.max.truncate() + Vec2::splat(self.reach_m));
+        let clamp = |c: Option<Cell>, edge: Cell| c.unwrap_or(edge);
+        let (lo, hi) = (
+            clamp(lo, Cell::new(0, 0)),
+            clamp(hi, Cell::new(g.width as i32 - 1, g.height as i32 - 1)),
+        );
+        let z = o.bbox.center.z;
+        let mut best: Option<(Cell, f64)> = None;
+        for y in lo.y.max(0)..=hi.y.min(g.height as i32 - 1) {
+            for x in lo.x.max(0)..=hi.x.min(g.width as i32 - 1) {
+                let c = Cell::new(x, y);
+                let d = self.field.distance_m(c);
+                if !d.is_finite() || best.is_some_and(|b| b.1 <= d) {
+                    continue;
+                }
+                let at = g.cell_center(c);
+                if o.bbox.distance_to_point(at.extend(z)) <= self.reach_m {
+                    best = Some((c, d));
+                }
+            }
+        }
+        best.map(|(c, d)| (c, d as f32))
+    }
+
+    /// The planned path to `object`'s approach cell, world x–y points.
+    pub fn path_to(&self, object: u32) -> Option<Vec<Vec2>> {
+        let (goal, _) = self.approach(object)?;
+        astar(self.grid, self.from, goal).map(|p| p.points_in_world(self.grid))
+    }
+}
+
+impl PathLengths for GridPlanner<'_> {
+    /// From the planner's own origin; another `from` gets `None` (build a new planner).
+    fn path_length_m(&self, from: Vec2, object: u32) -> Option<f32> {
+        if self.grid.cell_at(from) != Some(self.from) {
+            return None;
+        }
+        self.approach(object).map(|(_, d)| d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oon_crsg::{Layer, ObjectNode};
+    use oon_geom::Obb;
+    use oon_geom::grid::CellState;
+
+    fn node(id: u32, x: f32, y: f32) -> ObjectNode {
+        ObjectNode {
+            id,
+            layer: Layer::Carrier,
+            captions: Vec::new(),
+            text_feature: Vec::new(),
+            clip_feature: None,
+            bbox: Obb::upright(
+                glam::Vec3::new(x, y, 0.4),
+                glam::Vec3::new(0.4, 0.4, 0.8),
+                0.0,
+            ),
+            points_in_world: Vec::new(),
+            room: None,
+            carrier: None,
+            support: None,
+            detections: 3,
+            mean_depth_m: 2.0,
+            last_seen_s: 0.0,
+            source_id: None,
+        }
+    }
+
+    #[test]
+    fn lengths_follow_the_grid_around_walls_and_boxed_in_objects_are_unreachable() {
+        // 10 m × 6 m; a wall at x = 5 with a door at y 0.5–1.5.
+        let mut g = OccupancyGrid::new(Vec2::ZERO, 0.05, 200, 120, CellState::Free);
+        g.mark_segment(
+            Vec2::new(5.0, 1.5),
+            Vec2::new(5.0, 6.0),
+            0.05,
+            CellState::Occupied,
+        );
+        // A closet around (8.75, 4.75), its walls more than the reach from the object.
+        for (a, b) in [
+            ((7.5, 3.5), (10.0, 3.5)),
+            ((10.0, 3.5), (10.0, 6.0)),
+            ((10.0, 6.0), (7.5, 6.0)),
+            ((7.5, 6.0), (7.5, 3.5)),
+        ] {
+            g.mark_segment(
+                Vec2::new(a.0, a.1),
+                Vec2::new(b.0, b.1),
+                0.05,
+                CellState::Occupied,
+            );
+        }
+        let mut graph = Crsg::new("test");
+        graph.objects = vec![node(1, 3.0, 5.0), node(2, 6.5, 5.0), node(3, 8.75, 4.75)];
+        let from = Vec2::new(3.0, 3.0);
+        let p = GridPlanner::new(&g, &graph, from, 1.0).expect("free start");
+        let near = p.path_length_m(from, 1).expect("reachable");
+        assert!(
+            (near - 0.8).abs() < 0.1,
+            "2 m less the box half-size and the reach: {near}"
+        );
+        let far = p.path_length_m(from, 2).expect("through the door");
+        assert!(
+            far > 5.0,
+            "around the wall, not the 3.3 m straight line to the approach: {far}"
+        );
+        assert_eq!(p.path_length_m(from, 3), None, "boxed in");
+        assert_eq!(
+            p.path_length_m(Vec2::new(1.0, 1.0), 1),
+            None,
+            "another origin"
+        );
+        let path = p.path_to(2).expect("a path");
+        assert!(
+            path.iter().any(|q| (q.x - 5.0).abs() < 0.1 && q.y < 1.6),
+            "through the door"
+        );
+        assert!(
+            GridPlanner::new(&g, &graph, Vec2::new(5.0, 3.0), 1.0).is_none(),
+            "in the wall"
+        );
+    }
+}
