@@ -14,9 +14,6 @@ use crate::{EdgeScore, MapEval, edge_score, evaluate_map};
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum MappingRunError {
-    /// The scene has no navigable floor to start from.
-    #[error("{0}: no navigable place to start the scan from")]
-    NoStart(String),
     /// The robot could not be placed.
     #[error(transparent)]
     Robot(#[from] SimRobotError),
@@ -68,20 +65,9 @@ pub fn map_scene(
     commonsense: &dyn Commonsense,
 ) -> Result<MappingRun, MappingRunError> {
     let nav = NavGrid::from_scene(scene, cfg.grid.cell_m, cfg.robot.radius_m);
-    let start = oon_sim::scan_start(scene, &nav)
-        .ok_or_else(|| MappingRunError::NoStart(scene.name.clone()))?;
     let mut perception = cfg.perception.clone();
     perception.perfect |= perfect;
-    let mut robot = SimRobot::new(
-        scene,
-        &nav,
-        &cfg.robot,
-        &perception,
-        oon_nav::RobotPose {
-            position_in_world: start,
-            yaw: 0.0,
-        },
-    )?;
+    let mut robot = SimRobot::at_scan_start(scene, &nav, &cfg.robot, &perception)?;
     robot.keep_seen_log(cfg.mapping.voxel_m);
     let mapper = Mapper::new(&cfg.mapping, encoder);
     let mut fusion = Fusion::new(&cfg.mapping);

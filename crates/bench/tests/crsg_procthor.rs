@@ -2,48 +2,16 @@
 //! Needs `scripts/fetch-assets.sh` and `../shared/data`.
 
 use std::path::PathBuf;
-use std::sync::{Arc, OnceLock};
 
 use oon_bench::evaluate_graph;
-use oon_config::{AssetHome, Config};
+use oon_config::Config;
 use oon_crsg::{Crsg, CrsgBuilder, CrsgError, QueryEngine};
-use oon_embed::{CachedEncoder, SbertEncoder, TextEncoder};
-use oon_llm::ProcthorPrior;
-use oon_sim::procthor::{AssetDatabase, import_house};
+use oon_sim::procthor::import_house;
 use oon_sim::{GtMapBuilder, Scene};
 
-struct Models {
-    encoder: Arc<dyn TextEncoder>,
-    prior: ProcthorPrior,
-    assets: AssetDatabase,
-}
+mod common;
 
-fn models() -> &'static Models {
-    static M: OnceLock<Models> = OnceLock::new();
-    M.get_or_init(|| {
-        let home = AssetHome::resolve(None);
-        let need = |p| home.require(p).unwrap_or_else(|e| panic!("{e}"));
-        need(home.sbert_dir().join("model.safetensors"));
-        let cfg = Config::default();
-        let encoder: Arc<dyn TextEncoder> = Arc::new(CachedEncoder::new(
-            SbertEncoder::new(&home.sbert_dir(), &cfg.embed).expect("model loads"),
-        ));
-        let prior = ProcthorPrior::load(
-            &need(home.procthor_db("receptacles.json")),
-            &need(home.procthor_db("placement-annotations.json")),
-            encoder.clone(),
-            &cfg.commonsense,
-        )
-        .expect("prior loads");
-        let assets = AssetDatabase::load(&need(home.procthor_db("asset-database.json")))
-            .expect("assets load");
-        Models {
-            encoder,
-            prior,
-            assets,
-        }
-    })
-}
+use common::models;
 
 fn house(name: &str) -> PathBuf {
     oon_config::data_dir().join("procthor-houses").join(name)
@@ -77,7 +45,7 @@ fn build(scene: &Scene) -> Crsg {
 #[test]
 fn graph_matches_the_house_ground_truth() {
     for name in ["procthor_train_1.json", "procthor_train_1_laptop.json"] {
-        let scene = import_house(&house(name), &models().assets).expect("imports");
+        let scene = import_house(&house(name), &models().priors.assets).expect("imports");
         let graph = build(&scene);
         let e = evaluate_graph(&scene, &graph).expect("evaluates");
         println!(
@@ -135,7 +103,8 @@ fn graph_matches_the_house_ground_truth() {
 
 #[test]
 fn relational_queries_find_the_right_kind_of_object_on_the_right_kind_of_carrier() {
-    let scene = import_house(&house("procthor_train_1.json"), &models().assets).expect("imports");
+    let scene =
+        import_house(&house("procthor_train_1.json"), &models().priors.assets).expect("imports");
     let graph = build(&scene);
     let engine = QueryEngine::new(&graph, models().encoder.as_ref(), &Config::default().query);
     let scene_type = |graph_id: u32| {
@@ -174,7 +143,8 @@ fn relational_queries_find_the_right_kind_of_object_on_the_right_kind_of_carrier
 
 #[test]
 fn builds_are_deterministic_and_round_trip() {
-    let scene = import_house(&house("procthor_train_1.json"), &models().assets).expect("imports");
+    let scene =
+        import_house(&house("procthor_train_1.json"), &models().priors.assets).expect("imports");
     let a = build(&scene);
     let b = build(&scene);
     let dir = tempfile::tempdir().expect("tempdir");
@@ -208,7 +178,7 @@ fn builds_are_deterministic_and_round_trip() {
 #[test]
 fn builds_from_a_saved_instance_map_too() {
     let m = models();
-    let scene = import_house(&house("procthor_train_1.json"), &m.assets).expect("imports");
+    let scene = import_house(&house("procthor_train_1.json"), &m.priors.assets).expect("imports");
     let cfg = Config::default();
     let map = GtMapBuilder::new(&cfg.gt_map)
         .forward(&scene, m.encoder.as_ref())

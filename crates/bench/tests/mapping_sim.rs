@@ -3,13 +3,11 @@
 //! instance maps and compared with the ground truth. Prints the table; needs
 //! `scripts/fetch-assets.sh` and `../shared/data`.
 
-use std::sync::Arc;
+mod common;
 
 use oon_bench::{MappingRun, map_scene, pooled};
-use oon_config::{AssetHome, Config};
-use oon_embed::{CachedEncoder, SbertEncoder, TextEncoder};
-use oon_llm::ProcthorPrior;
-use oon_sim::{HouseGenerator, HousePriors, procthor::import_house};
+use oon_config::Config;
+use oon_sim::{HouseGenerator, procthor::import_house};
 
 fn row(r: &MappingRun) -> String {
     format!(
@@ -34,35 +32,13 @@ fn row(r: &MappingRun) -> String {
 
 #[test]
 fn scans_of_generated_and_procthor_houses_map_their_objects() {
-    let home = AssetHome::resolve(None);
-    let need = |p| home.require(p).unwrap_or_else(|e| panic!("{e}"));
     let cfg = Config::default();
-    let encoder: Arc<dyn TextEncoder> = Arc::new(CachedEncoder::new(
-        SbertEncoder::new(
-            need(home.sbert_dir().join("model.safetensors"))
-                .parent()
-                .expect("model folder"),
-            &cfg.embed,
-        )
-        .expect("model loads"),
-    ));
-    let prior = ProcthorPrior::load(
-        &need(home.procthor_db("receptacles.json")),
-        &need(home.procthor_db("placement-annotations.json")),
-        encoder.clone(),
-        &cfg.commonsense,
-    )
-    .expect("prior loads");
-    let priors = HousePriors::load(
-        &need(home.procthor_db("asset-database.json")),
-        &need(home.procthor_db("placement-annotations.json")),
-        &need(home.procthor_db("receptacles.json")),
-    )
-    .expect("priors load");
+    let m = common::models();
+    let (encoder, prior, priors) = (&m.encoder, &m.prior, &m.priors);
     let mut scenes: Vec<_> = [1, 2, 3]
         .into_iter()
         .map(|seed| {
-            HouseGenerator::new(&cfg.house, &priors)
+            HouseGenerator::new(&cfg.house, priors)
                 .forward(seed, None)
                 .expect("generates")
         })
@@ -77,7 +53,7 @@ fn scans_of_generated_and_procthor_houses_map_their_objects() {
     let mut runs = Vec::new();
     for scene in &scenes {
         for perfect in [true, false] {
-            let r = map_scene(scene, &cfg, perfect, encoder.as_ref(), &prior).expect("maps");
+            let r = map_scene(scene, &cfg, perfect, encoder.as_ref(), prior).expect("maps");
             println!("{}", row(&r));
             runs.push(r);
         }
@@ -114,6 +90,6 @@ fn scans_of_generated_and_procthor_houses_map_their_objects() {
         assert!(r.rooms_found >= 1, "{}", row(r));
     }
     // Same scan, same map, bit for bit.
-    let again = map_scene(&scenes[1], &cfg, false, encoder.as_ref(), &prior).expect("maps");
+    let again = map_scene(&scenes[1], &cfg, false, encoder.as_ref(), prior).expect("maps");
     assert_eq!(again.map, runs[3].map);
 }

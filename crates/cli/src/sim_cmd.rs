@@ -221,21 +221,11 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
             let scene = oon_sim::Scene::load(&scene)?;
             let cfg = &ctx.config;
             let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
-            let start = oon_sim::scan_start(&scene, &nav).ok_or_else(|| {
-                anyhow::anyhow!("{}: no navigable place to start from", scene.name)
-            })?;
             let mut perception = cfg.perception.clone();
             perception.perfect |= perfect;
-            let mut robot = oon_sim::SimRobot::new(
-                &scene,
-                &nav,
-                &cfg.robot,
-                &perception,
-                oon_nav::RobotPose {
-                    position_in_world: start,
-                    yaw: 0.0,
-                },
-            )?;
+            let mut robot =
+                oon_sim::SimRobot::at_scan_start(&scene, &nav, &cfg.robot, &perception)?;
+            let start = oon_nav::Robot::pose(&robot).position_in_world;
             let k = oon_geom::PinholeIntrinsics::from_hfov(
                 cfg.robot.image_width,
                 cfg.robot.image_height,

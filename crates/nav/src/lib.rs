@@ -11,6 +11,8 @@ pub mod planner;
 pub mod policy;
 mod robot;
 pub mod target;
+#[cfg(test)]
+mod test_nodes;
 
 pub use observe::StepJudge;
 pub use planner::GridPlanner;

@@ -86,30 +86,18 @@ impl StepJudge {
 mod tests {
     use super::*;
     use crate::target::LookupPath;
-    use oon_crsg::{Layer, ObjectNode};
-    use oon_geom::Obb;
+    use oon_crsg::ObjectNode;
 
     fn node(id: u32, x: f32, feature: [f32; 2], carrier: Option<u32>) -> ObjectNode {
-        ObjectNode {
+        let mut n = crate::test_nodes::node(
             id,
-            layer: if carrier.is_some() {
-                Layer::Object
-            } else {
-                Layer::Carrier
-            },
-            captions: Vec::new(),
-            text_feature: feature.to_vec(),
-            clip_feature: None,
-            bbox: Obb::upright(glam::Vec3::new(x, 0.0, 0.5), glam::Vec3::splat(0.5), 0.0),
-            points_in_world: Vec::new(),
-            room: None,
+            glam::Vec3::new(x, 0.0, 0.5),
+            glam::Vec3::splat(0.5),
+            feature.to_vec(),
             carrier,
-            support: None,
-            detections: 3,
-            mean_depth_m: 2.0,
-            last_seen_s: 0.0,
-            source_id: None,
-        }
+        );
+        n.mean_depth_m = 2.0;
+        n
     }
 
     #[test]

@@ -92,31 +92,17 @@ impl PathLengths for GridPlanner<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use oon_crsg::{Layer, ObjectNode};
-    use oon_geom::Obb;
+    use oon_crsg::ObjectNode;
     use oon_geom::grid::CellState;
 
     fn node(id: u32, x: f32, y: f32) -> ObjectNode {
-        ObjectNode {
+        crate::test_nodes::node(
             id,
-            layer: Layer::Carrier,
-            captions: Vec::new(),
-            text_feature: Vec::new(),
-            clip_feature: None,
-            bbox: Obb::upright(
-                glam::Vec3::new(x, y, 0.4),
-                glam::Vec3::new(0.4, 0.4, 0.8),
-                0.0,
-            ),
-            points_in_world: Vec::new(),
-            room: None,
-            carrier: None,
-            support: None,
-            detections: 3,
-            mean_depth_m: 2.0,
-            last_seen_s: 0.0,
-            source_id: None,
-        }
+            glam::Vec3::new(x, y, 0.4),
+            glam::Vec3::new(0.4, 0.4, 0.8),
+            Vec::new(),
+            None,
+        )
     }
 
     #[test]

@@ -113,10 +113,8 @@ impl<'a> TargetLookup<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use oon_crsg::{Layer, ObjectNode};
+    use oon_crsg::ObjectNode;
     use oon_embed::EmbedError;
-    use oon_geom::Obb;
-    use oon_mapping::CaptionCount;
 
     /// A fake encoder for these unit tests: one axis per known word, summed and normalised.
     struct FakeEncoder;
@@ -147,33 +145,16 @@ mod tests {
 
     fn node(id: u32, caption: &str, carrier: Option<u32>, clip: Option<Vec<f32>>) -> ObjectNode {
         let feature = FakeEncoder.encode(caption).expect("encodes");
-        ObjectNode {
+        let mut n = crate::test_nodes::node(
             id,
-            layer: if carrier.is_none() {
-                Layer::Carrier
-            } else {
-                Layer::Object
-            },
-            captions: vec![CaptionCount {
-                text: caption.to_owned(),
-                count: 1,
-            }],
-            text_feature: feature,
-            clip_feature: clip,
-            bbox: Obb::upright(
-                glam::Vec3::new(id as f32, 0.0, 0.5),
-                glam::Vec3::splat(0.2),
-                0.0,
-            ),
-            points_in_world: Vec::new(),
-            room: None,
+            glam::Vec3::new(id as f32, 0.0, 0.5),
+            glam::Vec3::splat(0.2),
+            feature,
             carrier,
-            support: None,
-            detections: 3,
-            mean_depth_m: 1.5,
-            last_seen_s: 0.0,
-            source_id: None,
-        }
+        );
+        n.captions[0].text = caption.to_owned();
+        n.clip_feature = clip;
+        n
     }
 
     fn graph() -> Crsg {

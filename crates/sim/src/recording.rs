@@ -218,10 +218,9 @@ impl Recording {
         &self.intrinsics
     }
 
-    /// The ground-truth instance image of frame `i`: per pixel, 1 + the index of the scene
-    /// object it shows, 0 for none.
-    pub fn instance(&self, i: usize) -> Result<Vec<u32>, FileError> {
-        let file = self.dir.join("instance").join(format!("{i:06}.png"));
+    /// Image `sub/NNNNNN.png` of frame `i`, checked against the intrinsics' size.
+    fn image(&self, sub: &str, i: usize) -> Result<image::DynamicImage, FileError> {
+        let file = self.dir.join(sub).join(format!("{i:06}.png"));
         let img = image::open(&file)
             .map_err(|e| FileError::invalid(&file, ".", format!("cannot read image: {e}")))?;
         let k = self.intrinsics;
@@ -238,7 +237,14 @@ impl Recording {
                 ),
             ));
         }
-        Ok(img
+        Ok(img)
+    }
+
+    /// The ground-truth instance image of frame `i`: per pixel, 1 + the index of the scene
+    /// object it shows, 0 for none.
+    pub fn instance(&self, i: usize) -> Result<Vec<u32>, FileError> {
+        Ok(self
+            .image("instance", i)?
             .into_luma16()
             .into_raw()
             .into_iter()
@@ -249,7 +255,6 @@ impl Recording {
     /// Frame `i` and its detections. A missing or unreadable image names its file; a bad
     /// pose names its line.
     pub fn frame(&self, i: usize) -> Result<(RgbdFrame, Vec<Detection>), FileError> {
-        let name = format!("{i:06}");
         let (time_s, world_from_camera) = match self.poses.get(i) {
             None => {
                 return Err(FileError::invalid(
@@ -273,25 +278,7 @@ impl Recording {
             Some(Ok(p)) => *p,
         };
         let k = self.intrinsics;
-        let open = |sub: &str| -> Result<image::DynamicImage, FileError> {
-            let file = self.dir.join(sub).join(format!("{name}.png"));
-            let img = image::open(&file)
-                .map_err(|e| FileError::invalid(&file, ".", format!("cannot read image: {e}")))?;
-            if img.width() != k.width || img.height() != k.height {
-                return Err(FileError::invalid(
-                    &file,
-                    ".",
-                    format!(
-                        "{}×{} image, intrinsics say {}×{}",
-                        img.width(),
-                        img.height(),
-                        k.width,
-                        k.height
-                    ),
-                ));
-            }
-            Ok(img)
-        };
+        let open = |sub: &str| self.image(sub, i);
         let rgb = open("rgb")?.to_rgb8().pixels().map(|p| p.0).collect();
         let depth_m = open("depth")?
             .to_luma16()

@@ -22,6 +22,9 @@ pub enum SimRobotError {
         /// World y.
         y: f32,
     },
+    /// The scene has no navigable floor near its first door or floor centre to start from.
+    #[error("{0}: no navigable place to start from")]
+    NoStart(String),
 }
 
 /// A simulated robot in a scene: [`Robot`] over the renderer, the perception model and the
@@ -74,6 +77,27 @@ impl<'a> SimRobot<'a> {
             recorder: None,
             seen: None,
         })
+    }
+
+    /// A robot at the start of a scan ([`crate::scan_start`]), facing +x, with `perception`.
+    pub fn at_scan_start(
+        scene: &'a Scene,
+        nav: &'a NavGrid,
+        robot: &RobotConfig,
+        perception: &PerceptionConfig,
+    ) -> Result<Self, SimRobotError> {
+        let start = crate::scan_start(scene, nav)
+            .ok_or_else(|| SimRobotError::NoStart(scene.name.clone()))?;
+        Self::new(
+            scene,
+            nav,
+            robot,
+            perception,
+            RobotPose {
+                position_in_world: start,
+                yaw: 0.0,
+            },
+        )
     }
 
     /// Writes every frame the robot takes from now on, with its ground-truth instance image,
