@@ -64,16 +64,7 @@ fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
         let home = AssetHome::resolve(None);
-        let need = |f: &str| {
-            home.require(home.procthor_db(f))
-                .unwrap_or_else(|e| panic!("{e}"))
-        };
-        let priors = HousePriors::load(
-            &need("asset-database.json"),
-            &need("placement-annotations.json"),
-            &need("receptacles.json"),
-        )
-        .unwrap_or_else(|e| panic!("{e}"));
+        let priors = HousePriors::from_home(&home).unwrap_or_else(|e| panic!("{e}"));
         let cfg = Config::default();
         let scene = HouseGenerator::new(&cfg.house, &priors)
             .forward(1, Some(8))

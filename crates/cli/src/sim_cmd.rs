@@ -107,12 +107,7 @@ pub enum SimCommand {
 
 /// ProcTHOR's priors from the asset home.
 pub fn load_priors(ctx: &AppContext) -> anyhow::Result<HousePriors> {
-    let need = |f: &str| ctx.home.require(ctx.home.procthor_db(f));
-    Ok(HousePriors::load(
-        &need("asset-database.json")?,
-        &need("placement-annotations.json")?,
-        &need("receptacles.json")?,
-    )?)
+    Ok(HousePriors::from_home(&ctx.home)?)
 }
 
 /// `sim tasks`: sequences, printed and optionally written with their goal pictures.

@@ -23,6 +23,20 @@ pub struct HousePriors {
 }
 
 impl HousePriors {
+    /// The priors from the asset home's ProcTHOR databases (`scripts/fetch-assets.sh`); a
+    /// missing file is an error naming it and the script.
+    pub fn from_home(home: &oon_config::AssetHome) -> Result<Self, SceneError> {
+        let need = |f: &str| {
+            home.require(home.procthor_db(f))
+                .map_err(|e| SceneError::invalid(&home.procthor_db(f), ".", e.to_string()))
+        };
+        Self::load(
+            &need("asset-database.json")?,
+            &need("placement-annotations.json")?,
+            &need("receptacles.json")?,
+        )
+    }
+
     /// Loads the three ProcTHOR databases.
     pub fn load(asset_db: &Path, placement: &Path, receptacles: &Path) -> Result<Self, SceneError> {
         let assets = AssetDatabase::load(asset_db)?;

@@ -36,12 +36,7 @@ pub fn models() -> &'static Models {
             &cfg.commonsense,
         )
         .expect("prior loads");
-        let priors = HousePriors::load(
-            &need(home.procthor_db("asset-database.json")),
-            &need(home.procthor_db("placement-annotations.json")),
-            &need(home.procthor_db("receptacles.json")),
-        )
-        .expect("priors load");
+        let priors = HousePriors::from_home(&home).unwrap_or_else(|e| panic!("{e}"));
         Models {
             encoder,
             prior,

@@ -73,16 +73,7 @@ pub fn priors() -> &'static HousePriors {
     static P: OnceLock<HousePriors> = OnceLock::new();
     P.get_or_init(|| {
         let home = AssetHome::resolve(None);
-        let need = |f: &str| {
-            home.require(home.procthor_db(f))
-                .unwrap_or_else(|e| panic!("{e}"))
-        };
-        HousePriors::load(
-            &need("asset-database.json"),
-            &need("placement-annotations.json"),
-            &need("receptacles.json"),
-        )
-        .expect("priors load")
+        HousePriors::from_home(&home).unwrap_or_else(|e| panic!("{e}"))
     })
 }
 
