@@ -7,6 +7,7 @@
 //! transition ([`observe`]). The episode loop comes next.
 
 pub mod observe;
+pub mod picker;
 pub mod planner;
 pub mod policy;
 mod robot;
@@ -15,6 +16,7 @@ pub mod target;
 mod test_nodes;
 
 pub use observe::StepJudge;
+pub use picker::CommonsensePicker;
 pub use planner::GridPlanner;
 pub use policy::{Action, Candidate, Decision, MdpState, Policy, Reason};
 pub use robot::{Observation, Robot, RobotPose, Traversal};

@@ -1,0 +1,169 @@
+//! Rule 3's commonsense choice through the [`Commonsense`] interface: the unexplored carriers
+//! are described by their most frequent captions and the backend (ProcTHOR statistics, or an
+//! LLM) names the one most likely to hold the target. A failed or out-of-range answer is no
+//! answer, so the policy falls back to the nearest carrier; the reason is kept for the trace.
+
+use oon_crsg::Crsg;
+use oon_llm::Commonsense;
+
+use crate::policy::CarrierPicker;
+
+/// Asks a commonsense backend which carrier holds the target.
+pub struct CommonsensePicker<'a> {
+    commonsense: &'a dyn Commonsense,
+    graph: &'a Crsg,
+    target: String,
+    top_captions: usize,
+    /// Why the last question got no usable answer, if it did not.
+    pub last_failure: Option<String>,
+}
+
+impl<'a> CommonsensePicker<'a> {
+    /// Asks `commonsense` about `target` (the goal's caption), describing each carrier of
+    /// `graph` by its `top_captions` most frequent captions.
+    pub fn new(
+        commonsense: &'a dyn Commonsense,
+        graph: &'a Crsg,
+        target: impl Into<String>,
+        top_captions: usize,
+    ) -> Self {
+        Self {
+            commonsense,
+            graph,
+            target: target.into(),
+            top_captions,
+            last_failure: None,
+        }
+    }
+}
+
+impl CarrierPicker for CommonsensePicker<'_> {
+    fn pick(&mut self, carriers: &[u32]) -> Option<u32> {
+        let described: Vec<Vec<String>> = carriers
+            .iter()
+            .map(|id| {
+                self.graph.object(*id).map_or_else(Vec::new, |o| {
+                    o.top_captions(self.top_captions)
+                        .into_iter()
+                        .map(str::to_owned)
+                        .collect()
+                })
+            })
+            .collect();
+        self.last_failure = None;
+        match self.commonsense.choose_carrier(&self.target, &described) {
+            Ok(i) if i < carriers.len() => Some(carriers[i]),
+            Ok(i) => {
+                self.last_failure = Some(format!(
+                    "{} named carrier {i} of {}",
+                    self.commonsense.name(),
+                    carriers.len()
+                ));
+                None
+            }
+            Err(e) => {
+                tracing::warn!(backend = self.commonsense.name(), %e, "no carrier choice");
+                self.last_failure = Some(e.to_string());
+                None
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oon_llm::CommonsenseError;
+
+    /// A fake backend for these unit tests: answers `self.0` for every question, or fails.
+    struct FakeCommonsense(Result<usize, String>);
+    impl Commonsense for FakeCommonsense {
+        fn name(&self) -> &str {
+            "fake"
+        }
+        fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
+            Ok(true)
+        }
+        fn rank_carriers(&self, _: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
+            Ok(vec![0.0; c.len()])
+        }
+        fn choose_carrier(&self, _: &str, _: &[Vec<String>]) -> Result<usize, CommonsenseError> {
+            self.0.clone().map_err(CommonsenseError::InvalidQuestion)
+        }
+        fn room_type(&self, _: &[&str], _: &[String]) -> Result<usize, CommonsenseError> {
+            Ok(0)
+        }
+    }
+
+    /// Carriers 1 and 2 described by their captions; records what it was shown.
+    struct Recorder(std::sync::Mutex<Vec<Vec<String>>>);
+    impl Commonsense for Recorder {
+        fn name(&self) -> &str {
+            "recorder"
+        }
+        fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
+            Ok(true)
+        }
+        fn rank_carriers(&self, _: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
+            if let Ok(mut seen) = self.0.lock() {
+                *seen = c.to_vec();
+            }
+            Ok((0..c.len()).map(|i| i as f32).collect())
+        }
+        fn room_type(&self, _: &[&str], _: &[String]) -> Result<usize, CommonsenseError> {
+            Ok(0)
+        }
+    }
+
+    fn graph() -> Crsg {
+        let mut g = Crsg::new("test");
+        let mut a = crate::test_nodes::node(1, glam::Vec3::ZERO, glam::Vec3::ONE, vec![1.0], None);
+        a.captions[0].text = "dining table".into();
+        let mut b = crate::test_nodes::node(2, glam::Vec3::X, glam::Vec3::ONE, vec![1.0], None);
+        b.captions[0].text = "sofa".into();
+        g.objects = vec![a, b];
+        g
+    }
+
+    #[test]
+    fn answers_become_carrier_ids_and_bad_answers_none() {
+        let g = graph();
+        let backend = FakeCommonsense(Ok(1));
+        let mut p = CommonsensePicker::new(&backend, &g, "a mug", 3);
+        assert_eq!(p.pick(&[1, 2]), Some(2));
+        assert_eq!(p.last_failure, None);
+        let nonsense = FakeCommonsense(Ok(7));
+        let mut p = CommonsensePicker::new(&nonsense, &g, "a mug", 3);
+        assert_eq!(p.pick(&[1, 2]), None);
+        assert!(
+            p.last_failure
+                .as_deref()
+                .is_some_and(|f| f.contains("carrier 7 of 2"))
+        );
+        let failing = FakeCommonsense(Err("timed out".into()));
+        let mut p = CommonsensePicker::new(&failing, &g, "a mug", 3);
+        assert_eq!(p.pick(&[1, 2]), None);
+        assert!(
+            p.last_failure
+                .as_deref()
+                .is_some_and(|f| f.contains("timed out"))
+        );
+    }
+
+    #[test]
+    fn carriers_are_described_by_their_captions() {
+        let g = graph();
+        let backend = Recorder(std::sync::Mutex::new(Vec::new()));
+        let mut p = CommonsensePicker::new(&backend, &g, "a mug", 3);
+        assert_eq!(
+            p.pick(&[2, 1]),
+            Some(1),
+            "the higher score: the second offered"
+        );
+        let shown = backend.0.lock().map(|s| s.clone()).unwrap_or_default();
+        assert_eq!(
+            shown,
+            vec![vec!["sofa".to_owned()], vec!["dining table".to_owned()]]
+        );
+    }
+}
