@@ -55,6 +55,31 @@ impl FileError {
             reason: reason.into(),
         }
     }
+
+    /// The same error once more, for an error that is kept and reported each time it applies
+    /// (a frame's unusable pose line). Content errors come back as they are; an I/O error,
+    /// which cannot be copied, comes back as `Invalid` of the same file with its message.
+    pub fn again(&self) -> Self {
+        match self {
+            Self::Parse {
+                file,
+                json_path,
+                message,
+            } => Self::Parse {
+                file: file.clone(),
+                json_path: json_path.clone(),
+                message: message.clone(),
+            },
+            Self::Invalid {
+                file,
+                json_path,
+                reason,
+            } => Self::invalid(file, json_path.clone(), reason.clone()),
+            Self::Read { file, source } | Self::Write { file, source } => {
+                Self::invalid(file, ".", source.to_string())
+            }
+        }
+    }
 }
 
 /// Reads and parses a JSON file into `T`; errors name the file and the JSON path.

@@ -40,18 +40,6 @@ struct Entry {
     pose: Result<Pose, FileError>,
 }
 
-/// The same error again (a bad pose is reported each time its frame is asked for).
-fn again(e: &FileError) -> FileError {
-    match e {
-        FileError::Invalid {
-            file,
-            json_path,
-            reason,
-        } => FileError::invalid(file, json_path.clone(), reason.clone()),
-        other => FileError::invalid(Path::new("(dataset)"), "(pose)", other.to_string()),
-    }
-}
-
 /// The dataset layouts this crate reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Layout {
@@ -135,7 +123,7 @@ impl RgbdSource for RgbdDataset {
                 format!("only {} frames", self.entries.len()),
             )
         })?;
-        let world_from_camera = e.pose.as_ref().map_err(again).copied()?;
+        let world_from_camera = e.pose.as_ref().map_err(FileError::again).copied()?;
         let k = self.intrinsics;
         let rgb = read_rgb(&e.rgb, k)?;
         let depth_m = read_depth(&e.depth, k, self.depth_scale)?;

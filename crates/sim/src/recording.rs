@@ -263,18 +263,7 @@ impl Recording {
                     "no such frame",
                 ));
             }
-            Some(Err(FileError::Invalid {
-                file,
-                json_path,
-                reason,
-            })) => return Err(FileError::invalid(file, json_path.clone(), reason.clone())),
-            Some(Err(e)) => {
-                return Err(FileError::invalid(
-                    &self.dir.join("poses.txt"),
-                    format!("frame {i}"),
-                    e.to_string(),
-                ));
-            }
+            Some(Err(e)) => return Err(e.again()),
             Some(Ok(p)) => *p,
         };
         let k = self.intrinsics;
