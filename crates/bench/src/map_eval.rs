@@ -170,7 +170,8 @@ pub fn evaluate_map(
     }
 }
 
-fn median(sorted: &[f32]) -> f32 {
+/// The median of ascending values (the mean of the middle two for an even count; 0 for none).
+pub(crate) fn median(sorted: &[f32]) -> f32 {
     match sorted.len() {
         0 => 0.0,
         n if n % 2 == 1 => sorted[n / 2],

@@ -164,7 +164,7 @@ pub fn pooled(runs: &[&MappingRun]) -> PooledRuns {
         true_objects: sum(&|r| r.eval.true_objects),
         precision: ratio(matched, sum(&|r| r.eval.map_objects)),
         recall: ratio(matched, sum(&|r| r.eval.true_objects)),
-        centroid_error_median_m: errors.get(errors.len() / 2).copied().unwrap_or(0.0),
+        centroid_error_median_m: crate::map_eval::median(&errors),
         edge_precision: p,
         edge_recall: rc,
         edge_f1: if p + rc > 0.0 {

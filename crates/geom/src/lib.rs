@@ -12,7 +12,6 @@ pub mod camera;
 pub mod dbscan;
 pub mod grid;
 pub mod index;
-pub mod overlap;
 pub mod plan;
 pub mod polygon;
 pub mod pose;
