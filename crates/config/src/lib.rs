@@ -102,11 +102,32 @@ pub struct NavConfig {
     /// similarity to the target exceeds this. Default 0.5.
     pub candidate_similarity: f32,
     /// σ2: a carried object on the explored carrier is the target when its combined
-    /// verification score exceeds this. Default 0.65.
+    /// verification score exceeds this. Default 0.75 (between the SBERT similarity of a
+    /// category to the same category in another colour, 0.77–0.82 for MiniLM, and of
+    /// different categories, below 0.45; the colour check tells colours apart).
     pub success_score: f32,
     /// r: carriers seen within this distance of the robot on the way, holding no candidate,
     /// count as explored (CR_observed), metres. Default 1.5.
     pub observe_radius_m: f32,
+    /// To explore a carrier or check a candidate the robot goes to the nearest free cell
+    /// within this distance of its box, metres. Default 0.8 (inside the 1 m success radius).
+    pub reach_m: f32,
+    /// Headings of the look-around at each place the robot goes to. Default 8.
+    pub look_steps: usize,
+    /// The colour check of verification: how far (RGB in [0, 1]) a seen colour may be from
+    /// the goal's, after the best shading, for a score of 1/e. Default 0.2.
+    pub colour_tolerance: f32,
+    /// The colour check: the darkest a lit surface looks relative to its colour (shading
+    /// between this and 1 is allowed for). Default 0.45.
+    pub colour_shading_min: f32,
+    /// Target lookup: the best match is `O_target` only when its query score reaches this
+    /// (else the graph holds nothing like the goal, and the goal's own SBERT feature is the
+    /// reference). Default 0.5, as σ1 (with MiniLM, "a purple giraffe" reaches 0.47 against
+    /// "purple book" through the colour word alone).
+    pub target_min_score: f32,
+    /// Safety limit on actions per goal (every action explores a carrier, so a goal ends
+    /// anyway when the carriers run out). Default 60.
+    pub max_actions: usize,
 }
 
 impl Default for NavConfig {
@@ -116,8 +137,14 @@ impl Default for NavConfig {
             alpha: 0.1,
             omega2: 1.0,
             candidate_similarity: 0.5,
-            success_score: 0.65,
+            success_score: 0.75,
             observe_radius_m: 1.5,
+            reach_m: 0.8,
+            look_steps: 8,
+            colour_tolerance: 0.2,
+            colour_shading_min: 0.45,
+            target_min_score: 0.5,
+            max_actions: 60,
         }
     }
 }
@@ -559,8 +586,8 @@ pub struct CrsgConfig {
     pub wall_band_max_m: f32,
     /// Cell size of the room-segmentation grid, metres. Default 0.05.
     pub room_cell_m: f32,
-    /// Adaptation: an observed object is a graph carrier when their centres are this close in
-    /// x–y, metres … Default 0.6.
+    /// Adaptation: an observed object is a graph carrier when its centre is this close to the
+    /// carrier's box in x–y (0 inside), metres … Default 0.6.
     pub adapt_carrier_distance_m: f32,
     /// … a carried object seen again when within this distance of where it is listed,
     /// metres … Default 0.3.
@@ -750,6 +777,8 @@ impl Config {
             ("mapping.floor_tolerance_m", self.mapping.floor_tolerance_m),
             ("nav.omega1", self.nav.omega1),
             ("nav.observe_radius_m", self.nav.observe_radius_m),
+            ("nav.reach_m", self.nav.reach_m),
+            ("nav.colour_tolerance", self.nav.colour_tolerance),
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -846,6 +875,12 @@ impl Config {
                 "robot.image_width",
                 "the image needs at least one pixel",
             ));
+        }
+        if !(self.nav.colour_shading_min > 0.0 && self.nav.colour_shading_min <= 1.0) {
+            return Err(bad("nav.colour_shading_min", "must be in (0, 1]"));
+        }
+        if self.nav.max_actions == 0 {
+            return Err(bad("nav.max_actions", "must be at least 1"));
         }
         if !(self.nav.alpha >= 0.0 && self.nav.omega2 >= 0.0) {
             return Err(bad("nav.alpha", "alpha and omega2 must not be negative"));

@@ -1,10 +1,12 @@
 //! CRSG adaptation (paper Sec. III-D): while the robot moves, what it sees updates what the
 //! graph says carriers carry.
 //!
-//! 1. Observed objects are matched to the graph's carriers: the nearest carrier whose centre
-//!    is within `adapt_carrier_distance_m` (x–y) and whose appearance (CLIP when both have
-//!    it, else SBERT of the captions) is at least `adapt_min_similarity`.
-//! 2. For each matched carrier, the other observed objects it carries (`h` of Eq. 5, against
+//! 1. Observed objects are matched to the graph's carriers: the nearest carrier whose box is
+//!    within `adapt_carrier_distance_m` (x–y) of the observed centre and whose appearance
+//!    (CLIP when both have it, else SBERT of the captions) is at least
+//!    `adapt_min_similarity`. A carrier the segmenter missed in this view counts as seen
+//!    when an observed object rests on it.
+//! 2. For each seen carrier, the other observed objects it carries (`h` of Eq. 5, against
 //!    the graph's carrier box, which is more complete than one view of it) are paired with
 //!    the objects the graph lists on it (centre within `adapt_object_distance_m`, appearance
 //!    at least `adapt_min_similarity`): paired ones are kept (their box and time updated),
@@ -40,12 +42,18 @@ pub struct CameraView<'a> {
 pub struct AdaptReport {
     /// (index of the observed object, graph carrier id) for every matched carrier.
     pub matched_carriers: Vec<(usize, u32)>,
+    /// Every carrier seen: the matched ones, then those the segmenter missed in this view but
+    /// that an observed object rests on (`h` of Eq. 5).
+    pub seen_carriers: Vec<u32>,
     /// Listed objects seen again in place.
     pub kept: Vec<u32>,
     /// New nodes, as (object id, carrier id).
     pub added: Vec<(u32, u32)>,
     /// Removed nodes, as (object id, the carrier it was listed on).
     pub removed: Vec<(u32, u32)>,
+    /// Every observed object seen on a matched carrier, as (index of the observed object,
+    /// the graph node it was kept as or added as).
+    pub seen: Vec<(usize, u32)>,
 }
 
 /// Applies observations to a graph.
@@ -96,18 +104,24 @@ impl Adapter {
         let c = &self.cfg;
         let mut report = AdaptReport::default();
         for (i, o) in observed.iter().enumerate() {
+            let centre = o.bbox.center;
             let best = graph
                 .carriers()
                 .filter(|cr| appearance(o, cr) >= c.adapt_min_similarity)
                 .map(|cr| {
-                    (
-                        cr.id,
-                        cr.bbox.center.truncate().distance(o.bbox.center.truncate()),
-                    )
+                    // How far the observed centre is from the carrier's box (0 inside: a
+                    // partial view of big furniture has its centre off the carrier's), x–y.
+                    let at = glam::Vec3::new(centre.x, centre.y, cr.bbox.center.z);
+                    let centres = cr.bbox.center.truncate().distance(centre.truncate());
+                    (cr.id, cr.bbox.distance_to_point(at), centres)
                 })
-                .filter(|(_, d)| *d <= c.adapt_carrier_distance_m)
-                .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-            if let Some((id, _)) = best
+                .filter(|(_, d, _)| *d <= c.adapt_carrier_distance_m)
+                .min_by(|a, b| {
+                    a.1.total_cmp(&b.1)
+                        .then(a.2.total_cmp(&b.2))
+                        .then(a.0.cmp(&b.0))
+                });
+            if let Some((id, _, _)) = best
                 && !report.matched_carriers.iter().any(|m| m.1 == id)
             {
                 report.matched_carriers.push((i, id));
@@ -115,6 +129,26 @@ impl Adapter {
         }
         let support = Support::new(c);
         let as_carrier: Vec<usize> = report.matched_carriers.iter().map(|m| m.0).collect();
+        report.seen_carriers = report.matched_carriers.iter().map(|m| m.1).collect();
+        // Each other observed object goes to its best carrier by `h` (as the graph was built);
+        // a carrier the segmenter missed in this view is still seen when something observed
+        // rests on it (the carrier layer is furniture, which stays put).
+        let carriers: Vec<&ObjectNode> = graph.carriers().collect();
+        let others: Vec<usize> = (0..observed.len())
+            .filter(|i| !as_carrier.contains(i))
+            .collect();
+        let refs: Vec<&ObjectNode> = others.iter().map(|&i| &observed[i]).collect();
+        let on: Vec<(usize, u32, crate::SupportKind)> = support
+            .forward(&carriers, &refs, floor_z)
+            .into_iter()
+            .zip(&others)
+            .filter_map(|(m, &i)| m.map(|(ci, kind)| (i, carriers[ci].id, kind)))
+            .collect();
+        for &(_, id, _) in &on {
+            if !report.seen_carriers.contains(&id) {
+                report.seen_carriers.push(id);
+            }
+        }
         let mut next_id = graph
             .objects
             .iter()
@@ -122,15 +156,14 @@ impl Adapter {
             .max()
             .unwrap_or(0)
             .max(graph.next_object_id);
-        for &(_, carrier_id) in &report.matched_carriers.clone() {
+        for &carrier_id in &report.seen_carriers.clone() {
             let Some(carrier) = graph.object(carrier_id).cloned() else {
                 continue;
             };
-            let seen_on: Vec<(usize, crate::SupportKind)> = observed
+            let seen_on: Vec<(usize, crate::SupportKind)> = on
                 .iter()
-                .enumerate()
-                .filter(|(i, _)| !as_carrier.contains(i))
-                .filter_map(|(i, o)| support.h(&carrier, o, floor_z).map(|m| (i, m.kind)))
+                .filter(|(_, id, _)| *id == carrier_id)
+                .map(|&(i, _, kind)| (i, kind))
                 .collect();
             let listed: Vec<u32> = graph.carried_by(carrier_id).map(|o| o.id).collect();
             let mut paired_listed = Vec::new();
@@ -155,6 +188,7 @@ impl Adapter {
                             g.detections += o.detections;
                         }
                         report.kept.push(id);
+                        report.seen.push((i, id));
                     }
                     None => {
                         let mut node = o.clone();
@@ -165,6 +199,7 @@ impl Adapter {
                         node.support = Some(kind);
                         node.room = carrier.room;
                         report.added.push((node.id, carrier_id));
+                        report.seen.push((i, node.id));
                         graph.objects.push(node);
                     }
                 }
@@ -280,6 +315,7 @@ mod tests {
         );
         assert_eq!(r.matched_carriers, [(0, 2)]);
         assert_eq!(r.added, [(4, 2)]);
+        assert_eq!(r.seen, [(1, 4)], "observed object 1 became node 4");
         let on_b: Vec<u32> = g.carried_by(2).map(|o| o.id).collect();
         assert_eq!(on_b, [4]);
         assert_eq!(g.object(4).map(|o| o.layer), Some(Layer::Object));
@@ -291,6 +327,7 @@ mod tests {
             0.0,
         );
         assert_eq!((r.kept.as_slice(), r.added.len()), ([4].as_slice(), 0));
+        assert_eq!(r.seen, [(1, 4)]);
     }
 
     #[test]
@@ -321,5 +358,42 @@ mod tests {
         );
         let r = adapter.forward(&mut g, &[chair], &looking_at(0.0, &mut depth), 0.0);
         assert!(r.matched_carriers.is_empty());
+    }
+
+    #[test]
+    fn a_carrier_the_segmenter_missed_is_seen_through_what_rests_on_it() {
+        let adapter = Adapter::new(&CrsgConfig::default());
+        let mut g = graph();
+        let mut depth = Vec::new();
+        // Only the mug on table B was detected, not the table.
+        let r = adapter.forward(&mut g, &[seen_mug(6.1)], &looking_at(6.0, &mut depth), 0.0);
+        assert!(r.matched_carriers.is_empty());
+        assert_eq!(r.seen_carriers, [2]);
+        assert_eq!(r.added, [(4, 2)], "added once, on its one best carrier");
+        assert_eq!(g.carried_by(2).count(), 1);
+        assert!(
+            g.object(3).is_some(),
+            "table A was not in view: its mug stays"
+        );
+    }
+
+    #[test]
+    fn a_partial_view_of_big_furniture_still_matches_it() {
+        let adapter = Adapter::new(&CrsgConfig::default());
+        let mut g = graph();
+        // A long counter, 3 m: seen from one end, the view's centre is 1 m off its centre.
+        let mut counter = captioned(
+            test_node(5, Vec3::new(0.0, 4.0, 0.45), Vec3::new(3.0, 0.6, 0.9)),
+            TABLE.to_vec(),
+        );
+        counter.layer = Layer::Carrier;
+        g.objects.push(counter);
+        let end_of_it = captioned(
+            test_node(100, Vec3::new(-1.0, 4.0, 0.45), Vec3::new(1.0, 0.6, 0.9)),
+            TABLE.to_vec(),
+        );
+        let mut depth = Vec::new();
+        let r = adapter.forward(&mut g, &[end_of_it], &looking_at(0.0, &mut depth), 0.0);
+        assert_eq!(r.matched_carriers, [(0, 5)]);
     }
 }

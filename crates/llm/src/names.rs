@@ -1,4 +1,5 @@
-//! Object-type names as words: `CounterTop` → "counter top".
+//! Words for things: object-type names (`CounterTop` → "counter top") and the named colours
+//! captions use.
 
 /// The words of a CamelCase type name, lower case: `CounterTop` → "counter top",
 /// `TVStand` → "tv stand", `CD` → "cd", `HousePlant` → "house plant".
@@ -36,6 +37,36 @@ pub fn normalize_caption(caption: &str) -> String {
         }
     }
     out.trim_end().to_owned()
+}
+
+/// Named colours and their sRGB values in [0, 1].
+pub const COLOURS: [(&str, [f32; 3]); 11] = [
+    ("black", [0.05, 0.05, 0.05]),
+    ("white", [0.95, 0.95, 0.95]),
+    ("gray", [0.5, 0.5, 0.5]),
+    ("red", [0.8, 0.1, 0.1]),
+    ("orange", [0.95, 0.55, 0.1]),
+    ("yellow", [0.95, 0.9, 0.15]),
+    ("green", [0.15, 0.65, 0.2]),
+    ("blue", [0.15, 0.3, 0.85]),
+    ("purple", [0.5, 0.2, 0.65]),
+    ("pink", [0.95, 0.6, 0.75]),
+    ("brown", [0.45, 0.3, 0.15]),
+];
+
+/// The name of the colour nearest to `rgb` (Euclidean in RGB).
+pub fn colour_name(rgb: [f32; 3]) -> &'static str {
+    COLOURS
+        .iter()
+        .map(|(name, c)| {
+            let d: f32 = c.iter().zip(&rgb).map(|(a, b)| (a - b) * (a - b)).sum();
+            (*name, d)
+        })
+        .fold(
+            ("gray", f32::INFINITY),
+            |b, x| if x.1 < b.1 { x } else { b },
+        )
+        .0
 }
 
 #[cfg(test)]

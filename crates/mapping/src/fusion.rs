@@ -107,6 +107,8 @@ struct Track {
     /// Sum of the horizontal unit directions from the camera to the object, one per
     /// detection: where it was seen from.
     view_sum: Vec3,
+    /// Index of the detection that started it, in its frame.
+    first_detection: usize,
     /// Changed since it was last denoised.
     dirty: bool,
 }
@@ -141,6 +143,7 @@ impl Track {
         (depth, view): (f32, Vec3),
         t: f64,
         voxel_m: f32,
+        first_detection: usize,
     ) -> Self {
         let mut track = Self {
             voxels: VoxelSet::from_points(&points_in_world, voxel_m),
@@ -156,6 +159,7 @@ impl Track {
             last_seen_s: t,
             sources: BTreeMap::new(),
             view_sum: view,
+            first_detection,
             dirty: true,
         };
         track.add_labels(&d.detection, 1);
@@ -363,7 +367,7 @@ impl Fusion {
         let existing = self.tracks.len();
         let mut covered = vec![false; n];
         let voxel = self.cfg.voxel_m;
-        for d in detections {
+        for (di, d) in detections.iter().enumerate() {
             let mask = &d.detection.mask;
             if mask.len() as f32 > self.cfg.max_mask_fraction * n as f32 {
                 stats.too_large += 1;
@@ -409,6 +413,7 @@ impl Fusion {
                         (depth, view),
                         frame.time_s,
                         voxel,
+                        di,
                     ));
                     stats.created += 1;
                 }
@@ -535,9 +540,35 @@ impl Fusion {
 
     /// Final denoise and merge, then the map: objects with at least `min_detections`
     /// detections, points capped, captions most frequent first; floor and wall points.
-    pub fn finish(mut self, source: &str) -> InstanceMap {
+    pub fn finish(self, source: &str) -> InstanceMap {
+        self.finish_with_origins(source, true).0
+    }
+
+    /// The objects one frame shows on its own (what the robot sees at one moment, for
+    /// adapting the graph), each with the index of the detection it came from: every kept
+    /// detection is its own object (two are joined only when they overlap and look alike,
+    /// as in [`Fusion::finish`]), with no minimum number of detections.
+    pub fn observe(
+        cfg: &MappingConfig,
+        frame: &RgbdFrame,
+        detections: &[FeaturedDetection],
+    ) -> Result<Vec<(usize, MapObject)>, FusionError> {
+        let mut one = cfg.clone();
+        one.min_detections = 1;
+        one.association_threshold = f32::INFINITY;
+        let mut fusion = Fusion::new(&one);
+        fusion.forward(frame, detections)?;
+        // Each detection's points were denoised as it came in: only merging is left.
+        let (map, origins) = fusion.finish_with_origins("one frame", false);
+        Ok(origins.into_iter().zip(map.objects).collect())
+    }
+
+    /// [`Fusion::finish`], with the first detection (index in its frame) of each object;
+    /// `denoise_all` denoises every object again first.
+    fn finish_with_origins(mut self, source: &str, denoise_all: bool) -> (InstanceMap, Vec<usize>) {
+        let mut origins = Vec::new();
         for t in &mut self.tracks {
-            t.dirty = true;
+            t.dirty = denoise_all;
         }
         self.denoise_and_merge();
         let mut map = InstanceMap::new(source);
@@ -569,6 +600,7 @@ impl Fusion {
                 .iter()
                 .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
                 .map(|(s, _)| s.clone());
+            origins.push(t.first_detection);
             map.objects.push(MapObject {
                 id: map.objects.len() as u32,
                 points_in_world: points,
@@ -593,7 +625,7 @@ impl Fusion {
                 .collect();
         }
         map.structure.wall_points_in_world = self.vertical.1;
-        map
+        (map, origins)
     }
 }
 
@@ -764,6 +796,38 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    #[test]
+    fn one_frame_gives_one_object_per_kept_detection_with_its_index() {
+        let (frame, ids) = view(Vec3::new(0.0, 0.0, 0.5), &boxes());
+        let mut dets = detections(&ids, &[("red box", 0), ("blue box", 1)]);
+        // A detection in front of both with too few pixels is dropped; indices still point
+        // at the detections given.
+        dets.insert(
+            0,
+            FeaturedDetection {
+                detection: Detection {
+                    mask: vec![0, 1],
+                    captions: vec!["speck".to_owned()],
+                    confidence: 1.0,
+                    source_id: None,
+                },
+                text_feature: feature(2),
+                clip_feature: None,
+            },
+        );
+        let seen = Fusion::observe(&MappingConfig::default(), &frame, &dets).expect("fused");
+        let found: Vec<(usize, &str)> = seen
+            .iter()
+            .map(|(i, o)| (*i, o.captions[0].text.as_str()))
+            .collect();
+        assert_eq!(found, [(1, "red box"), (2, "blue box")]);
+        for (i, o) in &seen {
+            let truth = boxes()[i - 1];
+            assert!(o.bbox.center.distance(truth.center()) < 0.2, "{:?}", o.bbox);
+            assert_eq!(o.detections, 1);
+        }
     }
 
     fn map_of(

@@ -18,7 +18,7 @@ pub mod segment;
 pub use datasets::{Layout, RgbdDataset, RgbdSource};
 pub use detection::{Detection, RgbdFrame};
 pub use fusion::{FeaturedDetection, FrameStats, Fusion, FusionError};
-pub use pipeline::{MapReport, Mapper, SkippedFrame};
+pub use pipeline::{MapReport, Mapper, SkippedFrame, crop, crop_rgb};
 pub use segment::{FileSegmenter, SegmentError, Segmenter};
 
 pub use map::{

@@ -37,7 +37,12 @@ pub struct MapReport {
 /// clipped to the image (one pixel for an empty mask).
 pub fn crop(frame: &crate::RgbdFrame, mask: &[u32], padding: f32) -> RgbImage {
     let k = &frame.intrinsics;
-    let (w, h) = (k.width.max(1), k.height.max(1));
+    crop_rgb(k.width, k.height, &frame.rgb, mask, padding)
+}
+
+/// [`crop`] of a plain `width × height` colour image (row-major `rgb`).
+pub fn crop_rgb(width: u32, height: u32, rgb: &[[u8; 3]], mask: &[u32], padding: f32) -> RgbImage {
+    let (w, h) = (width.max(1), height.max(1));
     let (mut u0, mut v0, mut u1, mut v1) = (w, h, 0, 0);
     for &p in mask {
         let (u, v) = (p % w, p / w);
@@ -54,13 +59,7 @@ pub fn crop(frame: &crate::RgbdFrame, mask: &[u32], padding: f32) -> RgbImage {
     let mut pixels = Vec::with_capacity((cw * ch) as usize);
     for v in v0..=v1 {
         for u in u0..=u1 {
-            pixels.push(
-                frame
-                    .rgb
-                    .get((v * w + u) as usize)
-                    .copied()
-                    .unwrap_or([0, 0, 0]),
-            );
+            pixels.push(rgb.get((v * w + u) as usize).copied().unwrap_or([0, 0, 0]));
         }
     }
     RgbImage {

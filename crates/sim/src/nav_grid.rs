@@ -147,6 +147,12 @@ impl NavGrid {
         }
         best.map(|b| b.1)
     }
+
+    /// The x–y distance from a point to an object's footprint (0 inside): what "within the
+    /// success radius of the object" measures.
+    pub fn footprint_distance(target: &Obb, point_in_world: Vec2) -> f32 {
+        distance_to_polygon(&target.footprint(), point_in_world)
+    }
 }
 
 fn world_cell(g: &OccupancyGrid, p: Vec2) -> Cell {

@@ -13,7 +13,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use glam::{Vec2, Vec3};
 use oon_config::{RobotConfig, TasksConfig};
 use oon_geom::plan::GeodesicField;
-use oon_geom::{PinholeIntrinsics, Pose};
+use oon_geom::{Cell, PinholeIntrinsics, Pose};
 use oon_llm::names::type_phrase;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand::{Rng, SeedableRng};
@@ -91,6 +91,21 @@ pub struct TaskSequence {
     scanned: Scene,
     #[serde(skip)]
     scenes: Vec<Scene>,
+    #[serde(skip)]
+    pictures: BTreeMap<usize, GoalPicture>,
+}
+
+/// The picture of an image goal with what the segmenter + captioner made of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GoalPicture {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Colour, row-major.
+    pub rgb: Vec<[u8; 3]>,
+    /// The detections in it.
+    pub detections: Vec<oon_mapping::Detection>,
 }
 
 impl TaskSequence {
@@ -102,6 +117,37 @@ impl TaskSequence {
     /// The house when goal `i` is given: after its `changes_before`.
     pub fn scene_at(&self, i: usize) -> Option<&Scene> {
         self.scenes.get(i)
+    }
+
+    /// Gives image goals their pictures (goal index → picture), for goals given from outside
+    /// (`navigate --image-goal`) rather than rendered.
+    pub fn with_goal_pictures(mut self, pictures: Vec<(usize, GoalPicture)>) -> Self {
+        self.pictures.extend(pictures);
+        self
+    }
+
+    /// The picture of image goal `i` and its detections: the one given, else rendered in the
+    /// scanned house with the robot's camera and perceived by the perception model (its
+    /// noise drawn for frame index `u64::MAX / 2 + i`, apart from the robot's own frames).
+    pub fn goal_picture(
+        &self,
+        i: usize,
+        robot: &RobotConfig,
+        perception: &oon_config::PerceptionConfig,
+    ) -> Option<GoalPicture> {
+        let frame_index = u64::MAX / 2 + i as u64;
+        if let Some(p) = self.pictures.get(&i) {
+            return Some(p.clone());
+        }
+        let frame = self.goal_image(i, robot)?;
+        let detections =
+            crate::Perception::new(perception).forward(&self.scanned, &frame, frame_index);
+        Some(GoalPicture {
+            width: frame.rgbd.intrinsics.width,
+            height: frame.rgbd.intrinsics.height,
+            rgb: frame.rgbd.rgb,
+            detections,
+        })
     }
 
     /// The picture of image goal `i`, rendered in the scanned house with the robot's camera.
@@ -150,23 +196,7 @@ impl<'a> TaskGenerator<'a> {
         seed: u64,
     ) -> Result<TaskSequence, TaskError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7A5C_0F5E_u64.rotate_left(17));
-        let free: Vec<usize> = (0..nav.grid.len())
-            .filter(|&i| nav.grid.is_free(nav.grid.cell_of_index(i)))
-            .collect();
-        // A start from which most of the house is reachable (not a closet cut off by furniture).
-        let (start_cell, field) = (0..8)
-            .filter_map(|_| {
-                let c = nav.grid.cell_of_index(*free.choose(&mut rng)?);
-                let f = GeodesicField::new(&nav.grid, c);
-                let reached = free
-                    .iter()
-                    .filter(|&&i| f.reachable(nav.grid.cell_of_index(i)))
-                    .count();
-                Some((reached, c, f))
-            })
-            .max_by_key(|t| t.0)
-            .map(|(_, c, f)| (c, f))
-            .ok_or(TaskError::NoStart)?;
+        let (start_cell, field) = Self::start(nav, &mut rng)?;
         let reachable = |s: &Scene, o: &SceneObject| {
             nav.reach_cell(&o.bbox, self.cfg.success_radius_m, &field)
                 .is_some()
@@ -197,7 +227,63 @@ impl<'a> TaskGenerator<'a> {
                 found: goals.len(),
             });
         }
+        let start_yaw = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+        Ok(self.sequence(scene, nav, seed, goals, (start_cell, start_yaw), &field))
+    }
 
+    /// A sequence of the given goals (their kinds, texts and targets as given; distractors
+    /// and changes are filled in) from a seeded start, with the house changing between goals
+    /// as [`TaskGenerator::forward`] changes it.
+    pub fn with_goals(
+        &self,
+        scene: &Scene,
+        nav: &NavGrid,
+        seed: u64,
+        goals: Vec<Goal>,
+    ) -> Result<TaskSequence, TaskError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7A5C_0F5E_u64.rotate_left(17));
+        let (start_cell, field) = Self::start(nav, &mut rng)?;
+        let start_yaw = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+        Ok(self.sequence(scene, nav, seed, goals, (start_cell, start_yaw), &field))
+    }
+
+    /// A start from which most of the house is reachable (not a closet cut off by
+    /// furniture), with its geodesic field.
+    fn start(nav: &NavGrid, rng: &mut ChaCha8Rng) -> Result<(Cell, GeodesicField), TaskError> {
+        let free: Vec<usize> = (0..nav.grid.len())
+            .filter(|&i| nav.grid.is_free(nav.grid.cell_of_index(i)))
+            .collect();
+        (0..8)
+            .filter_map(|_| {
+                let c = nav.grid.cell_of_index(*free.choose(rng)?);
+                let f = GeodesicField::new(&nav.grid, c);
+                let reached = free
+                    .iter()
+                    .filter(|&&i| f.reachable(nav.grid.cell_of_index(i)))
+                    .count();
+                Some((reached, c, f))
+            })
+            .max_by_key(|t| t.0)
+            .map(|(_, c, f)| (c, f))
+            .ok_or(TaskError::NoStart)
+    }
+
+    /// The house changing along `goals`: targets moved after the scan, other objects and new
+    /// distractors before every goal.
+    fn sequence(
+        &self,
+        scene: &Scene,
+        nav: &NavGrid,
+        seed: u64,
+        mut goals: Vec<Goal>,
+        (start_cell, start_yaw): (Cell, f32),
+        field: &GeodesicField,
+    ) -> TaskSequence {
+        let reachable = |s: &Scene, o: &SceneObject| {
+            nav.reach_cell(&o.bbox, self.cfg.success_radius_m, field)
+                .is_some()
+                && s.object(o.parent.as_deref().unwrap_or("")).is_some()
+        };
         // The house changes: targets after the scan, other objects and new distractors
         // before every goal.
         let dynamics = Dynamics::new(self.priors);
@@ -256,14 +342,15 @@ impl<'a> TaskGenerator<'a> {
             goals[gi].changes_before = changes;
             scenes.push(house.clone());
         }
-        Ok(TaskSequence {
+        TaskSequence {
             seed,
             start_in_world: nav.grid.cell_center(start_cell),
-            start_yaw: rng.random_range(-std::f32::consts::PI..std::f32::consts::PI),
+            start_yaw,
             goals,
             scanned: scene.clone(),
             scenes,
-        })
+            pictures: BTreeMap::new(),
+        }
     }
 
     /// Candidate targets in the order to try them — reachable carried objects, one per
