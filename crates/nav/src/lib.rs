@@ -3,9 +3,11 @@
 //! The boundary with the robot: [`Robot`], which the simulator implements and a real robot
 //! implements over its own transport, so the same episode loop drives both; and the paper's
 //! fixed-policy MDP ([`policy`]: state, actions, π with the priority of Eq. 6, the
-//! transitions of Eq. 7–8), the target lookup ([`target`]) and what a step tells the
-//! transition ([`observe`]). The episode loop comes next.
+//! transitions of Eq. 7–8), the target lookup ([`target`]), what a step tells the
+//! transition ([`observe`]), verification ([`verify`]), and the event-driven episode loop
+//! with the baselines ([`episode`]).
 
+pub mod episode;
 pub mod observe;
 pub mod picker;
 pub mod planner;
@@ -14,10 +16,16 @@ mod robot;
 pub mod target;
 #[cfg(test)]
 mod test_nodes;
+pub mod verify;
 
+pub use episode::{
+    Command, EndReason, Event, Goal, GoalEnd, Method, Models, NavError, Navigator, RunError,
+    TraceRecord, Visit, run_goal,
+};
 pub use observe::StepJudge;
-pub use picker::CommonsensePicker;
+pub use picker::{CommonsensePicker, NearestPicker, RandomPicker};
 pub use planner::GridPlanner;
 pub use policy::{Action, Candidate, Decision, MdpState, Policy, Reason};
 pub use robot::{Observation, Robot, RobotPose, Traversal};
 pub use target::{GoalInput, LookupPath, Target, TargetLookup};
+pub use verify::{ColourCheck, GoalLook, ImageCheck, SeenView, Verification};

@@ -2,8 +2,9 @@
 //! seen close by with no candidate on them (`CR_observed`), what was seen on carriers (the
 //! source of `CT_new`), and whether the explored carrier holds the target (`F_{t+1}`).
 //!
-//! The graph has already been adapted to the step's observations
-//! ([`oon_crsg::Adapter`]); its report says which carriers were seen.
+//! The graph has already been adapted to each observation ([`oon_crsg::Adapter`]); its
+//! report says which carriers were seen. Observations are folded in one at a time
+//! ([`StepJudge::observe`]); at the end of the step [`StepJudge::verify`] decides `F_{t+1}`.
 
 use glam::Vec2;
 use oon_config::NavConfig;
@@ -12,6 +13,7 @@ use oon_embed::cosine;
 
 use crate::policy::{Candidate, MdpState, StepOutcome};
 use crate::target::Target;
+use crate::verify::Verification;
 
 /// Builds [`StepOutcome`]s.
 pub struct StepJudge {
@@ -24,33 +26,30 @@ impl StepJudge {
         Self { cfg: cfg.clone() }
     }
 
-    /// The verification score of a carried object against the target: the SBERT similarity
-    /// of its captions to the target's reference (the image comparison joins it when there
-    /// is one).
+    /// The text check of a carried object against the target: the SBERT similarity of its
+    /// captions to the target's reference.
     pub fn score(&self, graph: &Crsg, object: u32, target: &Target) -> f32 {
         graph.object(object).map_or(f32::NEG_INFINITY, |o| {
             cosine(&o.text_feature, &target.reference)
         })
     }
 
-    /// The outcome of a step that ended at `robot_in_world`, having explored `explored`
-    /// (the carrier of an Explore, or the candidate's carrier of a Goto), in `graph` as
-    /// adapted by `report`.
-    pub fn forward(
+    /// Folds one observation into `outcome`: the graph was just adapted to it (`report`),
+    /// the camera stood at `camera_in_world`. Carriers it saw within r that hold no
+    /// candidate join `CR_observed`; what it saw on carriers joins `seen` (once per object);
+    /// objects it removed from the graph join `gone`.
+    pub fn observe(
         &self,
         graph: &Crsg,
         report: &AdaptReport,
         state: &MdpState,
         target: &Target,
-        explored: u32,
-        robot_in_world: Vec2,
-    ) -> StepOutcome {
+        camera_in_world: Vec2,
+        outcome: &mut StepOutcome,
+    ) {
         let c = &self.cfg;
-        let mut outcome = StepOutcome {
-            robot_in_world,
-            ..StepOutcome::default()
-        };
-        for &(_, carrier) in &report.matched_carriers {
+        outcome.gone.extend(report.removed.iter().map(|r| r.0));
+        for &carrier in &report.seen_carriers {
             let Some(node) = graph.object(carrier) else {
                 continue;
             };
@@ -66,25 +65,47 @@ impl StepJudge {
             let holds_candidate = carried
                 .iter()
                 .any(|k| k.similarity > c.candidate_similarity);
-            let near = node.bbox.center.truncate().distance(robot_in_world) <= c.observe_radius_m;
+            let near = node.bbox.center.truncate().distance(camera_in_world) <= c.observe_radius_m;
             if near && !holds_candidate && state.unexplored.contains(&carrier) {
                 outcome.observed_without_candidates.insert(carrier);
             }
-            outcome.seen.extend(carried);
+            for k in carried {
+                match outcome.seen.iter_mut().find(|s| s.object == k.object) {
+                    Some(s) => *s = k,
+                    None => outcome.seen.push(k),
+                }
+            }
         }
-        outcome.found = graph
-            .carried_by(explored)
-            .map(|o| (o.id, self.score(graph, o.id, target)))
-            .filter(|(_, s)| *s > c.success_score)
+    }
+
+    /// `F_{t+1}`: of the objects `checked` this step (id and mean image-check score, if any)
+    /// that are carried by `explored`, the one of highest verification score above σ2, with
+    /// its score.
+    pub fn verify(
+        &self,
+        graph: &Crsg,
+        explored: u32,
+        checked: &[(u32, Option<f32>)],
+        target: &Target,
+        mode: Verification,
+    ) -> Option<(u32, f32)> {
+        checked
+            .iter()
+            .filter(|(id, _)| {
+                graph
+                    .object(*id)
+                    .is_some_and(|o| o.carrier == Some(explored))
+            })
+            .map(|&(id, image)| (id, mode.score(self.score(graph, id, target), image)))
+            .filter(|(_, s)| *s > self.cfg.success_score)
             .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-            .map(|(id, _)| id);
-        outcome
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::policy::StepOutcome;
     use crate::target::LookupPath;
     use oon_crsg::ObjectNode;
 
@@ -122,23 +143,51 @@ mod tests {
         let state = MdpState::initial(Vec2::ZERO, [1, 2, 3], Vec::new());
         let report = AdaptReport {
             matched_carriers: vec![(0, 1), (1, 2), (2, 3)],
+            seen_carriers: vec![1, 2, 3],
             ..AdaptReport::default()
         };
         let judge = StepJudge::new(&NavConfig::default());
-        let o = judge.forward(&g, &report, &state, &target, 2, Vec2::ZERO);
+        let mut o = StepOutcome::default();
+        judge.observe(&g, &report, &state, &target, Vec2::ZERO, &mut o);
         // 1 is near and holds only a book: observed. 2 holds a candidate (0.6 > σ1). 3 is far.
         assert_eq!(
             o.observed_without_candidates
-                .into_iter()
+                .iter()
+                .copied()
                 .collect::<Vec<_>>(),
             [1]
         );
         assert_eq!(o.seen.len(), 3);
-        assert_eq!(o.found, None, "0.6 on the explored carrier 2 is below σ2");
-        let o = judge.forward(&g, &report, &state, &target, 3, Vec2::new(7.5, 0.0));
-        assert_eq!(o.found, Some(6));
+        // Seen again: not listed twice.
+        judge.observe(&g, &report, &state, &target, Vec2::ZERO, &mut o);
+        assert_eq!(o.seen.len(), 3);
+        let checked = [(4, None), (5, None), (6, None)];
+        let text = Verification::TextOnly;
+        assert_eq!(
+            judge.verify(&g, 2, &checked, &target, text),
+            None,
+            "0.6 on the explored carrier 2 is below σ2"
+        );
+        assert_eq!(judge.verify(&g, 3, &checked, &target, text), Some((6, 1.0)));
+        assert_eq!(
+            judge.verify(&g, 3, &[(4, None), (5, None)], &target, text),
+            None,
+            "the mug was not seen this step"
+        );
+        // The colour check says the mug on 3 is the wrong colour: combined min(1, 0.1).
+        let combined = Verification::Combined;
+        assert_eq!(
+            judge.verify(&g, 3, &[(6, Some(0.1))], &target, combined),
+            None
+        );
+        assert_eq!(
+            judge.verify(&g, 3, &[(6, Some(0.9))], &target, combined),
+            Some((6, 0.9))
+        );
+        let mut far = StepOutcome::default();
+        judge.observe(&g, &report, &state, &target, Vec2::new(7.5, 0.0), &mut far);
         assert!(
-            o.observed_without_candidates.is_empty(),
+            far.observed_without_candidates.is_empty(),
             "1 and 2 are far from x = 7.5; 3 holds the mug"
         );
     }

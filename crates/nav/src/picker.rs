@@ -70,6 +70,39 @@ impl CarrierPicker for CommonsensePicker<'_> {
     }
 }
 
+/// Rule 3 by chance (the `only-carriers-random` baseline): a uniformly drawn carrier, from
+/// a seeded generator.
+pub struct RandomPicker {
+    rng: rand_chacha::ChaCha8Rng,
+}
+
+impl RandomPicker {
+    /// Draws from a generator seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        use rand::SeedableRng;
+        Self {
+            rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+}
+
+impl CarrierPicker for RandomPicker {
+    fn pick(&mut self, carriers: &[u32]) -> Option<u32> {
+        use rand::seq::IndexedRandom;
+        carriers.choose(&mut self.rng).copied()
+    }
+}
+
+/// No choice at all: the policy takes the nearest unexplored carrier (the GOAT-style
+/// `nearest-unexplored` baseline).
+pub struct NearestPicker;
+
+impl CarrierPicker for NearestPicker {
+    fn pick(&mut self, _: &[u32]) -> Option<u32> {
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -93,6 +126,24 @@ mod tests {
         fn room_type(&self, _: &[&str], _: &[String]) -> Result<usize, CommonsenseError> {
             Ok(0)
         }
+    }
+
+    #[test]
+    fn the_random_picker_is_seeded_and_picks_among_the_carriers() {
+        let carriers = [4, 8, 15, 16, 23, 42];
+        let draws = |seed| {
+            let mut p = RandomPicker::new(seed);
+            (0..20).map(|_| p.pick(&carriers)).collect::<Vec<_>>()
+        };
+        assert_eq!(draws(7), draws(7));
+        assert_ne!(draws(7), draws(8));
+        assert!(
+            draws(7)
+                .iter()
+                .all(|c| c.is_some_and(|c| carriers.contains(&c)))
+        );
+        assert_eq!(RandomPicker::new(1).pick(&[]), None);
+        assert_eq!(NearestPicker.pick(&carriers), None);
     }
 
     /// Carriers 1 and 2 described by their captions; records what it was shown.

@@ -80,7 +80,8 @@ pub enum Action {
 }
 
 /// Why the policy chose its action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Reason {
     /// `F_t = 1`.
     Found,
@@ -146,6 +147,9 @@ pub struct StepOutcome {
     pub seen: Vec<Candidate>,
     /// The carried object whose verification score exceeded σ2, if any (`F_{t+1} = 1`).
     pub found: Option<u32>,
+    /// Objects the adaptation removed from the graph on the way (seen not to be where the
+    /// graph had them): candidates among them leave `CT_t`.
+    pub gone: BTreeSet<u32>,
 }
 
 /// The policy π and the transitions.
@@ -243,7 +247,7 @@ impl Policy {
     /// for Goto). `CT_t*` drops the candidates carried by `CR_observed`; `CT_new` are the
     /// objects seen above σ1 on carriers still unexplored; a Goto removes the candidate and
     /// its carrier `cr1`. As `CT_t` holds candidates on unexplored carriers only, candidates
-    /// on the explored carrier leave with it.
+    /// on the explored carrier leave with it; so do candidates the graph no longer holds.
     pub fn transition(&self, s: &MdpState, action: &Action, outcome: &StepOutcome) -> MdpState {
         let explored = match action {
             Action::Stop => return s.clone(),
@@ -261,6 +265,7 @@ impl Policy {
             .copied()
             .filter(|c| unexplored.contains(&c.carrier))
             .filter(|c| !matches!(action, Action::Goto(ct) if ct.object == c.object))
+            .filter(|c| !outcome.gone.contains(&c.object))
             .collect();
         for c in &outcome.seen {
             if c.similarity > self.cfg.candidate_similarity
@@ -436,6 +441,7 @@ mod tests {
                 cand(31, 3, 0.9, 2.0),
             ],
             found: None,
+            gone: BTreeSet::new(),
         };
         let next = policy().transition(&s, &Action::Explore(3), &outcome);
         // Eq. 7a: CR = {1, 2, 3} \\ ({3} ∪ {2}).
@@ -482,5 +488,17 @@ mod tests {
         );
         // Stop changes nothing.
         assert_eq!(policy().transition(&s, &Action::Stop, &outcome), s);
+    }
+
+    #[test]
+    fn candidates_the_adaptation_removed_leave_ct() {
+        let s = state(vec![cand(11, 1, 0.7, 1.0), cand(21, 2, 0.9, 1.0)]);
+        let outcome = StepOutcome {
+            gone: BTreeSet::from([21]),
+            ..StepOutcome::default()
+        };
+        let next = policy().transition(&s, &Action::Explore(3), &outcome);
+        assert_eq!(next.candidates, vec![cand(11, 1, 0.7, 1.0)]);
+        assert!(next.unexplored.contains(&2), "its carrier was not explored");
     }
 }

@@ -24,7 +24,8 @@ pub enum GoalInput {
 }
 
 /// Which way the goal was matched.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum LookupPath {
     /// SBERT of the goal text, relations scored with the carrier and room.
     Text,
@@ -53,15 +54,23 @@ pub struct TargetLookup<'a> {
     graph: &'a Crsg,
     encoder: &'a dyn TextEncoder,
     cfg: QueryConfig,
+    min_score: f32,
 }
 
 impl<'a> TargetLookup<'a> {
-    /// A lookup over `graph` with `encoder` (SBERT).
-    pub fn new(graph: &'a Crsg, encoder: &'a dyn TextEncoder, cfg: &QueryConfig) -> Self {
+    /// A lookup over `graph` with `encoder` (SBERT); the best match is `O_target` only when
+    /// its score reaches `min_score`.
+    pub fn new(
+        graph: &'a Crsg,
+        encoder: &'a dyn TextEncoder,
+        cfg: &QueryConfig,
+        min_score: f32,
+    ) -> Self {
         Self {
             graph,
             encoder,
             cfg: cfg.clone(),
+            min_score,
         }
     }
 
@@ -76,7 +85,10 @@ impl<'a> TargetLookup<'a> {
                 (engine.text(&text)?, LookupPath::Captions, text)
             }
         };
-        let object_id = hits.first().map(|h| h.object_id);
+        let object_id = hits
+            .first()
+            .filter(|h| h.score >= self.min_score)
+            .map(|h| h.object_id);
         let reference = match object_id.and_then(|id| self.graph.object(id)) {
             Some(o) => o.text_feature.clone(),
             None if !fallback.is_empty() => self.encoder.encode(&fallback)?,
@@ -113,35 +125,8 @@ impl<'a> TargetLookup<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_nodes::FakeEncoder;
     use oon_crsg::ObjectNode;
-    use oon_embed::EmbedError;
-
-    /// A fake encoder for these unit tests: one axis per known word, summed and normalised.
-    struct FakeEncoder;
-    const WORDS: [&str; 5] = ["mug", "cup", "book", "table", "red"];
-    impl TextEncoder for FakeEncoder {
-        fn dim(&self) -> usize {
-            WORDS.len() + 1
-        }
-        fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, EmbedError> {
-            Ok(texts
-                .iter()
-                .map(|t| {
-                    let mut v = vec![0.0; WORDS.len() + 1];
-                    for w in t.split_whitespace() {
-                        let i = WORDS.iter().position(|k| *k == w).unwrap_or(WORDS.len());
-                        v[i] += if w == "cup" { 0.0 } else { 1.0 };
-                        if w == "cup" {
-                            v[0] += 0.8; // a cup is nearly a mug
-                            v[1] += 0.6;
-                        }
-                    }
-                    oon_embed::normalize(&mut v);
-                    v
-                })
-                .collect())
-        }
-    }
 
     fn node(id: u32, caption: &str, carrier: Option<u32>, clip: Option<Vec<f32>>) -> ObjectNode {
         let feature = FakeEncoder.encode(caption).expect("encodes");
@@ -171,7 +156,7 @@ mod tests {
     #[test]
     fn text_goals_pick_the_target_and_its_lookalikes() {
         let g = graph();
-        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default());
+        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
         let t = lookup
             .forward(&GoalInput::Text("red mug".into()))
             .expect("looks up");
@@ -191,7 +176,7 @@ mod tests {
     #[test]
     fn image_goals_go_by_clip_or_by_captions() {
         let g = graph();
-        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default());
+        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
         let t = lookup
             .forward(&GoalInput::ImageClip(vec![0.1, 1.0]))
             .expect("looks up");
@@ -208,12 +193,25 @@ mod tests {
     #[test]
     fn a_goal_that_matches_nothing_keeps_its_own_feature_and_has_no_candidates() {
         let g = Crsg::new("empty");
-        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default());
+        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
         let t = lookup
             .forward(&GoalInput::Text("red mug".into()))
             .expect("looks up");
         assert_eq!(t.object_id, None);
         assert_eq!(t.reference, FakeEncoder.encode("red mug").expect("encodes"));
+        assert!(lookup.candidates(&t, 0.5).is_empty());
+    }
+
+    #[test]
+    fn a_weak_best_match_is_not_the_target() {
+        // "giraffe" is none of the fake encoder's words: similar to nothing in the graph.
+        let g = graph();
+        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
+        let t = lookup
+            .forward(&GoalInput::Text("giraffe".into()))
+            .expect("looks up");
+        assert!(!t.hits.is_empty(), "the query still ranks everything");
+        assert_eq!(t.object_id, None);
         assert!(lookup.candidates(&t, 0.5).is_empty());
     }
 }

@@ -1,7 +1,8 @@
-//! Hand-built graph nodes for this crate's unit tests.
+//! Hand-built graph nodes and a fake text encoder for this crate's unit tests.
 
 use glam::Vec3;
 use oon_crsg::{Layer, ObjectNode};
+use oon_embed::{EmbedError, Embedding, TextEncoder};
 use oon_geom::Obb;
 use oon_mapping::CaptionCount;
 
@@ -36,5 +37,32 @@ pub fn node(
         mean_depth_m: 1.5,
         last_seen_s: 0.0,
         source_id: None,
+    }
+}
+
+/// A fake encoder for this crate's unit tests: one axis per known word, summed and normalised.
+pub struct FakeEncoder;
+pub const WORDS: [&str; 5] = ["mug", "cup", "book", "table", "red"];
+impl TextEncoder for FakeEncoder {
+    fn dim(&self) -> usize {
+        WORDS.len() + 1
+    }
+    fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, EmbedError> {
+        Ok(texts
+            .iter()
+            .map(|t| {
+                let mut v = vec![0.0; WORDS.len() + 1];
+                for w in t.split_whitespace() {
+                    let i = WORDS.iter().position(|k| *k == w).unwrap_or(WORDS.len());
+                    v[i] += if w == "cup" { 0.0 } else { 1.0 };
+                    if w == "cup" {
+                        v[0] += 0.8; // a cup is nearly a mug
+                        v[1] += 0.6;
+                    }
+                }
+                oon_embed::normalize(&mut v);
+                v
+            })
+            .collect())
     }
 }

@@ -1,0 +1,1041 @@
+//! The episode loop: a [`Navigator`] driven by explicit [`Event`]s.
+//!
+//! Whoever drives the robot (the simulator's runner, a real robot's node) sends a
+//! [`Event::Goal`], then [`Event::Step`] with the robot's pose; the navigator answers with a
+//! [`Command`] — visit a place (follow a path, then look around) or the goal is over. While
+//! the robot carries a visit out, every frame it takes comes back as an
+//! [`Event::Observation`]; then the next `Step`. [`run_goal`] is that loop over a [`Robot`].
+//!
+//! Each observation is fused on its own ([`oon_mapping::Fusion::observe`]) and adapts the
+//! graph ([`oon_crsg::Adapter`]) — on the way, not only at goals — and is folded into the
+//! step's outcome ([`StepJudge`]); at the next `Step` the outcome is verified (σ2), the MDP
+//! moves on (Eq. 7–8) and the policy decides (Eq. 6). The graph persists across goals.
+//! Every decision and outcome is a [`TraceRecord`].
+
+use std::collections::BTreeMap;
+
+use glam::Vec2;
+use oon_config::Config;
+use oon_crsg::{Adapter, CameraView, Crsg, ObjectNode};
+use oon_embed::{EmbedError, ImageEncoder, TextEncoder};
+use oon_geom::{Cell, OccupancyGrid};
+use oon_llm::Commonsense;
+use oon_mapping::{FeaturedDetection, Fusion, Mapper};
+use serde::Serialize;
+
+use crate::observe::StepJudge;
+use crate::picker::{CommonsensePicker, NearestPicker, RandomPicker};
+use crate::planner::GridPlanner;
+use crate::policy::StepOutcome;
+use crate::policy::{Action, Candidate, CarrierPicker, Decision, MdpState, Policy, Reason};
+use crate::robot::{Observation, Robot, RobotPose};
+use crate::target::{GoalInput, LookupPath, Target, TargetLookup};
+use crate::verify::{GoalLook, ImageCheck, SeenView, Verification};
+
+/// The methods the loop can run: the paper's and its baselines (same loop, same perception).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// The paper's method: candidates by P_R, commonsense exploration, adaptation,
+    /// verification by text and image.
+    Ours,
+    /// `ours` with verification by SBERT only.
+    OursText,
+    /// `ours` with verification by the image check only.
+    OursLlm,
+    /// No candidates: explore carriers in random order.
+    OnlyCarriersRandom,
+    /// No candidates: explore the carrier the commonsense backend picks.
+    OnlyCarriersLlm,
+    /// `ours` with the graph restored to the scan's at every goal.
+    NoUpdate,
+    /// GOAT-style: the target's last known place, then the nearest unexplored carrier.
+    NearestUnexplored,
+    /// The shortest path to the true location (needs the ground truth: the simulator's
+    /// runner does it; the navigator refuses it).
+    Oracle,
+}
+
+impl Method {
+    /// Every method, in table order.
+    pub const ALL: [Method; 8] = [
+        Method::Ours,
+        Method::OursText,
+        Method::OursLlm,
+        Method::OnlyCarriersRandom,
+        Method::OnlyCarriersLlm,
+        Method::NoUpdate,
+        Method::NearestUnexplored,
+        Method::Oracle,
+    ];
+
+    /// Its name on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Ours => "ours",
+            Method::OursText => "ours-text",
+            Method::OursLlm => "ours-llm",
+            Method::OnlyCarriersRandom => "only-carriers-random",
+            Method::OnlyCarriersLlm => "only-carriers-llm",
+            Method::NoUpdate => "no-update",
+            Method::NearestUnexplored => "nearest-unexplored",
+            Method::Oracle => "oracle",
+        }
+    }
+
+    /// The method called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    fn verification(self) -> Verification {
+        match self {
+            Method::OursText => Verification::TextOnly,
+            Method::OursLlm => Verification::ImageOnly,
+            _ => Verification::Combined,
+        }
+    }
+
+    fn uses_candidates(self) -> bool {
+        !matches!(self, Method::OnlyCarriersRandom | Method::OnlyCarriersLlm)
+    }
+}
+
+/// A goal as the navigator gets it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Goal {
+    /// What to look up.
+    pub input: GoalInput,
+    /// What it looks like, for the image check (its description is also what the
+    /// commonsense backend is asked about when the graph holds nothing like the goal).
+    pub look: GoalLook,
+}
+
+/// What the driver tells the navigator.
+#[derive(Debug, Clone)]
+pub enum Event {
+    /// A new goal: look it up, start the MDP.
+    Goal(Goal),
+    /// A frame the robot took (on the way or looking around).
+    Observation(Observation),
+    /// The robot is ready for the next command (the last one is done); it stands here.
+    Step(RobotPose),
+}
+
+/// Go somewhere and look.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Visit {
+    /// The planned path, world x–y, from where the robot stands.
+    pub path_in_world: Vec<Vec2>,
+    /// Headings of the look-around at the end (0: none).
+    pub look_steps: usize,
+    /// What the visit is for: the Explore or Goto it carries out, or `Stop` for the final
+    /// approach to a found object.
+    pub action: Action,
+}
+
+/// How a goal ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndReason {
+    /// An object passed verification.
+    Found,
+    /// Every carrier was explored.
+    NothingLeft,
+    /// The carriers left are out of reach.
+    NothingReachable,
+    /// `max_actions` ran out.
+    ActionLimit,
+    /// The robot is not on the navigable grid.
+    OffGrid,
+}
+
+/// The end of a goal.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GoalEnd {
+    /// The object found (graph id), if any.
+    pub found: Option<u32>,
+    /// Why it ended.
+    pub reason: EndReason,
+    /// Actions (visits) taken, the final approach to a found object not counted.
+    pub actions: usize,
+    /// Of which Explore actions.
+    pub explorations: usize,
+    /// How the goal was looked up.
+    pub lookup: LookupPath,
+}
+
+/// The navigator's answer to a `Step`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    /// Carry this out, sending every frame as an observation, then `Step`.
+    Visit(Visit),
+    /// The goal is over.
+    Finish(GoalEnd),
+}
+
+/// A candidate in a trace record.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TraceCandidate {
+    /// Object id.
+    pub object: u32,
+    /// Its caption.
+    pub caption: String,
+    /// Its carrier.
+    pub carrier: u32,
+    /// `ss`.
+    pub similarity: f32,
+    /// `d̃`, metres.
+    pub mean_depth_m: f32,
+    /// `d`, metres.
+    pub path_m: f32,
+    /// `P_R`.
+    pub priority: f32,
+}
+
+/// The action in a trace record.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TraceAction {
+    /// `stop`, `explore` or `goto`.
+    pub kind: &'static str,
+    /// The carrier explored, or the candidate's object.
+    pub id: Option<u32>,
+    /// Its caption.
+    pub caption: Option<String>,
+}
+
+/// One line of the decision trace.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum TraceRecord {
+    /// A goal was looked up.
+    Goal {
+        /// Index of the goal in the run.
+        goal: usize,
+        /// The goal in words.
+        description: String,
+        /// Which lookup ran (text, CLIP or captions).
+        lookup: LookupPath,
+        /// `O_target`, if the graph holds anything like it.
+        target: Option<u32>,
+        /// Its caption.
+        target_caption: Option<String>,
+        /// `|CR_0|`.
+        carriers: usize,
+        /// `CT_0`.
+        candidates: Vec<u32>,
+        /// The method.
+        method: Method,
+    },
+    /// The policy decided.
+    Decision {
+        /// Goal index.
+        goal: usize,
+        /// Action index within the goal.
+        step: usize,
+        /// `L_t`.
+        robot_in_world: [f32; 2],
+        /// `|CR_t|`.
+        unexplored: usize,
+        /// `CT_t`, ranked by `P_R` (reachable ones).
+        candidates: Vec<TraceCandidate>,
+        /// Candidates and carriers no path reaches.
+        unreachable: Vec<u32>,
+        /// `a_t`.
+        action: TraceAction,
+        /// Why.
+        reason: Reason,
+        /// The commonsense backend asked (rule 3), if any.
+        picker: Option<String>,
+        /// Why it gave no usable answer, if it did not.
+        picker_failure: Option<String>,
+    },
+    /// What a visit showed.
+    Outcome {
+        /// Goal index.
+        goal: usize,
+        /// Action index within the goal.
+        step: usize,
+        /// Frames taken.
+        observations: usize,
+        /// Objects added to the graph.
+        added: usize,
+        /// Objects removed from the graph.
+        removed: usize,
+        /// `CR_observed`.
+        observed_carriers: Vec<u32>,
+        /// Objects checked on the explored carrier, with their verification scores.
+        verified: Vec<(u32, f32)>,
+        /// `F_{t+1}`.
+        found: Option<u32>,
+    },
+    /// The goal ended.
+    End(GoalEnd),
+}
+
+/// What can stop the navigator.
+#[derive(Debug, thiserror::Error)]
+pub enum NavError {
+    /// The text encoder failed.
+    #[error(transparent)]
+    Embed(#[from] EmbedError),
+    /// The goal could not be looked up.
+    #[error(transparent)]
+    Lookup(#[from] oon_crsg::CrsgError),
+    /// A `Step` or `Observation` came with no goal.
+    #[error("no goal: send Event::Goal first")]
+    NoGoal,
+    /// The oracle needs the ground truth.
+    #[error("the oracle needs the true target: the simulator's runner runs it")]
+    Oracle,
+}
+
+/// The models and backends the navigator uses.
+#[derive(Clone, Copy)]
+pub struct Models<'a> {
+    /// SBERT (wrap it in a cache: captions repeat).
+    pub text: &'a dyn TextEncoder,
+    /// CLIP, when configured.
+    pub image: Option<&'a dyn ImageEncoder>,
+    /// Rule 3's backend.
+    pub commonsense: &'a dyn Commonsense,
+    /// The image check of verification.
+    pub image_check: &'a dyn ImageCheck,
+}
+
+struct GoalRun {
+    index: usize,
+    target: Target,
+    look: GoalLook,
+    /// What the commonsense backend is asked about.
+    ask: String,
+    state: MdpState,
+    pending: Option<Action>,
+    final_approach: bool,
+    outcome: StepOutcome,
+    /// Image-check scores per object seen this step (carried objects only).
+    checked: BTreeMap<u32, Vec<Option<f32>>>,
+    observations: usize,
+    added: usize,
+    removed: usize,
+    actions: usize,
+    explorations: usize,
+}
+
+/// The online navigator: graph, MDP and adaptation.
+pub struct Navigator<'a> {
+    cfg: Config,
+    method: Method,
+    models: Models<'a>,
+    grid: &'a OccupancyGrid,
+    graph: Crsg,
+    scanned: Crsg,
+    floor_z: f32,
+    seed: u64,
+    goals: usize,
+    run: Option<GoalRun>,
+    trace: Vec<TraceRecord>,
+    skipped_frames: usize,
+}
+
+/// The floor height of a graph: the median bottom of its carriers (furniture stands on the
+/// floor), or the lowest object bottom when it has no carriers (0 for an empty graph).
+pub fn floor_of(graph: &Crsg) -> f32 {
+    let mut bottoms: Vec<f32> = graph.carriers().map(|c| c.bbox.z_interval().0).collect();
+    if bottoms.is_empty() {
+        return graph
+            .objects
+            .iter()
+            .map(|o| o.bbox.z_interval().0)
+            .reduce(f32::min)
+            .unwrap_or(0.0);
+    }
+    bottoms.sort_by(f32::total_cmp);
+    bottoms[bottoms.len() / 2]
+}
+
+impl<'a> Navigator<'a> {
+    /// A navigator over `graph` (as scanned), planning on `grid` (free cells already
+    /// inflated by the robot's radius), running `method`; `seed` seeds every random choice.
+    pub fn new(
+        cfg: &Config,
+        method: Method,
+        models: Models<'a>,
+        grid: &'a OccupancyGrid,
+        graph: Crsg,
+        seed: u64,
+    ) -> Self {
+        Self {
+            cfg: cfg.clone(),
+            method,
+            models,
+            grid,
+            floor_z: floor_of(&graph),
+            scanned: graph.clone(),
+            graph,
+            seed,
+            goals: 0,
+            run: None,
+            trace: Vec::new(),
+            skipped_frames: 0,
+        }
+    }
+
+    /// The graph as it is now.
+    pub fn graph(&self) -> &Crsg {
+        &self.graph
+    }
+
+    /// Takes the trace records written since the last call.
+    pub fn take_trace(&mut self) -> Vec<TraceRecord> {
+        std::mem::take(&mut self.trace)
+    }
+
+    /// Frames that could not be fused (wrong size, masks outside the image) and were skipped.
+    pub fn skipped_frames(&self) -> usize {
+        self.skipped_frames
+    }
+
+    /// Handles one event; a `Step` always gets a command.
+    pub fn forward(&mut self, event: Event) -> Result<Option<Command>, NavError> {
+        match event {
+            Event::Goal(goal) => self.start(goal).map(|()| None),
+            Event::Observation(obs) => self.observe(obs).map(|()| None),
+            Event::Step(pose) => self.step(pose).map(Some),
+        }
+    }
+
+    fn start(&mut self, goal: Goal) -> Result<(), NavError> {
+        if self.method == Method::Oracle {
+            return Err(NavError::Oracle);
+        }
+        if self.method == Method::NoUpdate {
+            self.graph = self.scanned.clone();
+        }
+        let lookup = TargetLookup::new(
+            &self.graph,
+            self.models.text,
+            &self.cfg.query,
+            self.cfg.nav.target_min_score,
+        );
+        let target = lookup.forward(&goal.input)?;
+        let sigma1 = self.cfg.nav.candidate_similarity;
+        let candidates = match self.method {
+            m if !m.uses_candidates() => Vec::new(),
+            Method::NearestUnexplored => lookup
+                .candidates(&target, sigma1)
+                .into_iter()
+                .filter(|c| Some(c.object) == target.object_id)
+                .collect(),
+            _ => lookup.candidates(&target, sigma1),
+        };
+        let target_node = target.object_id.and_then(|id| self.graph.object(id));
+        let target_caption = target_node.map(|o| o.caption().to_owned());
+        let mut look = goal.look;
+        if look.colour_rgb.is_none()
+            && let Some(o) = target_node
+        {
+            let captions = o.top_captions(self.cfg.crsg.carrier_top_captions);
+            look = GoalLook {
+                picture: look.picture.take(),
+                ..GoalLook::from_words(&look.description, &captions)
+            };
+        }
+        let ask = target_caption
+            .clone()
+            .unwrap_or_else(|| look.description.clone());
+        let carriers: Vec<u32> = self.graph.carriers().map(|c| c.id).collect();
+        let state = MdpState::initial(Vec2::ZERO, carriers.iter().copied(), candidates);
+        let index = self.goals;
+        self.goals += 1;
+        self.trace.push(TraceRecord::Goal {
+            goal: index,
+            description: look.description.clone(),
+            lookup: target.path,
+            target: target.object_id,
+            target_caption,
+            carriers: state.unexplored.len(),
+            candidates: state.candidates.iter().map(|c| c.object).collect(),
+            method: self.method,
+        });
+        self.run = Some(GoalRun {
+            index,
+            target,
+            look,
+            ask,
+            state,
+            pending: None,
+            final_approach: false,
+            outcome: StepOutcome::default(),
+            checked: BTreeMap::new(),
+            observations: 0,
+            added: 0,
+            removed: 0,
+            actions: 0,
+            explorations: 0,
+        });
+        Ok(())
+    }
+
+    fn observe(&mut self, obs: Observation) -> Result<(), NavError> {
+        let mapper = match self.models.image {
+            Some(image) => {
+                Mapper::new(&self.cfg.mapping, self.models.text).with_image_encoder(image)
+            }
+            None => Mapper::new(&self.cfg.mapping, self.models.text),
+        };
+        let detections: Vec<FeaturedDetection> = mapper.featurize(&obs.frame, obs.detections)?;
+        let seen = match Fusion::observe(&self.cfg.mapping, &obs.frame, &detections) {
+            Ok(s) => s,
+            Err(e) => {
+                tracing::warn!(%e, "observation skipped");
+                self.skipped_frames += 1;
+                return Ok(());
+            }
+        };
+        let nodes: Vec<ObjectNode> = seen
+            .iter()
+            .map(|(_, m)| ObjectNode::from_map_object(m, self.cfg.crsg.graph_voxel_m))
+            .collect();
+        let view = CameraView {
+            intrinsics: obs.frame.intrinsics,
+            world_from_camera: obs.frame.world_from_camera,
+            depth_m: &obs.frame.depth_m,
+        };
+        let adapter = Adapter::new(&self.cfg.crsg);
+        let report = adapter.forward(&mut self.graph, &nodes, &view, self.floor_z);
+        let Some(run) = self.run.as_mut() else {
+            return Ok(());
+        };
+        run.observations += 1;
+        run.added += report.added.len();
+        run.removed += report.removed.len();
+        let camera = obs.frame.world_from_camera.translation.truncate();
+        let judge = StepJudge::new(&self.cfg.nav);
+        judge.observe(
+            &self.graph,
+            &report,
+            &run.state,
+            &run.target,
+            camera,
+            &mut run.outcome,
+        );
+        if !self.method.uses_candidates() {
+            run.outcome.seen.clear();
+        }
+        let wants_image = self.method.verification() != Verification::TextOnly;
+        for &(i, id) in &report.seen {
+            let score = if wants_image {
+                let mask = &detections[seen[i].0].detection.mask;
+                let view = SeenView {
+                    frame: &obs.frame,
+                    mask,
+                };
+                self.models.image_check.forward(&run.look, &view)
+            } else {
+                None
+            };
+            run.checked.entry(id).or_default().push(score);
+        }
+        Ok(())
+    }
+
+    fn end(&mut self, found: Option<u32>, reason: EndReason) -> Command {
+        let run = self.run.take();
+        let end = GoalEnd {
+            found,
+            reason,
+            actions: run.as_ref().map_or(0, |r| r.actions),
+            explorations: run.as_ref().map_or(0, |r| r.explorations),
+            lookup: run.as_ref().map_or(LookupPath::Text, |r| r.target.path),
+        };
+        self.trace.push(TraceRecord::End(end.clone()));
+        Command::Finish(end)
+    }
+
+    fn step(&mut self, pose: RobotPose) -> Result<Command, NavError> {
+        let Some(mut run) = self.run.take() else {
+            return Err(NavError::NoGoal);
+        };
+        run.state.robot_in_world = pose.position_in_world;
+        if run.final_approach {
+            let found = run.state.found;
+            self.run = Some(run);
+            return Ok(self.end(found, EndReason::Found));
+        }
+        if let Some(action) = run.pending.take() {
+            self.conclude(&mut run, action, pose.position_in_world);
+        }
+        let Some(from) = snap(self.grid, pose.position_in_world) else {
+            self.run = Some(run);
+            return Ok(self.end(None, EndReason::OffGrid));
+        };
+        let planner = GridPlanner::new(self.grid, &self.graph, from, self.cfg.nav.reach_m);
+        let Some(planner) = planner else {
+            self.run = Some(run);
+            return Ok(self.end(None, EndReason::OffGrid));
+        };
+        run.state.robot_in_world = from;
+        if let Some(found) = run.state.found {
+            // Found on the explored carrier: go up to it, unless already there.
+            let path = planner.path_to(found).unwrap_or_default();
+            let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
+            if length <= self.grid.cell_m {
+                self.run = Some(run);
+                return Ok(self.end(Some(found), EndReason::Found));
+            }
+            run.final_approach = true;
+            self.run = Some(run);
+            return Ok(Command::Visit(Visit {
+                path_in_world: path,
+                look_steps: 0,
+                action: Action::Stop,
+            }));
+        }
+        if run.actions >= self.cfg.nav.max_actions {
+            self.run = Some(run);
+            return Ok(self.end(None, EndReason::ActionLimit));
+        }
+        let policy = Policy::new(&self.cfg.nav);
+        let (decision, picker_name, picker_failure) = match self.method {
+            Method::OnlyCarriersRandom => {
+                let seed = self.seed
+                    ^ (run.index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                    ^ run.actions as u64;
+                let d = policy.forward(&run.state, &planner, &mut RandomPicker::new(seed));
+                (d, Some("random".to_owned()), None)
+            }
+            Method::NearestUnexplored => (
+                policy.forward(&run.state, &planner, &mut NearestPicker),
+                None,
+                None,
+            ),
+            _ => {
+                let mut picker = CommonsensePicker::new(
+                    self.models.commonsense,
+                    &self.graph,
+                    run.ask.clone(),
+                    self.cfg.crsg.carrier_top_captions,
+                );
+                let d = policy.forward(&run.state, &planner, &mut picker as &mut dyn CarrierPicker);
+                let asked = matches!(d.reason, Reason::Commonsense | Reason::NearestFallback);
+                (
+                    d,
+                    asked.then(|| self.models.commonsense.name().to_owned()),
+                    picker.last_failure.take(),
+                )
+            }
+        };
+        self.trace
+            .push(self.decision_record(&run, &decision, picker_name, picker_failure));
+        let target_of = match decision.action {
+            Action::Stop => {
+                let reason = match decision.reason {
+                    Reason::NothingReachable => EndReason::NothingReachable,
+                    Reason::Found => EndReason::Found,
+                    _ => EndReason::NothingLeft,
+                };
+                let found = run.state.found;
+                self.run = Some(run);
+                return Ok(self.end(found, reason));
+            }
+            Action::Explore(cr) => cr,
+            Action::Goto(ct) => ct.object,
+        };
+        let path = planner.path_to(target_of).unwrap_or_default();
+        run.actions += 1;
+        if matches!(decision.action, Action::Explore(_)) {
+            run.explorations += 1;
+        }
+        run.pending = Some(decision.action);
+        let visit = Visit {
+            path_in_world: path,
+            look_steps: self.cfg.nav.look_steps,
+            action: decision.action,
+        };
+        self.run = Some(run);
+        Ok(Command::Visit(visit))
+    }
+
+    /// Verification and the transition after a visit.
+    fn conclude(&mut self, run: &mut GoalRun, action: Action, robot_in_world: Vec2) {
+        let explored = match action {
+            Action::Explore(cr) => cr,
+            Action::Goto(ct) => ct.carrier,
+            Action::Stop => return,
+        };
+        let checked: Vec<(u32, Option<f32>)> = run
+            .checked
+            .iter()
+            .map(|(id, scores)| {
+                let s: Vec<f32> = scores.iter().flatten().copied().collect();
+                let mean = (!s.is_empty()).then(|| s.iter().sum::<f32>() / s.len() as f32);
+                (*id, mean)
+            })
+            .collect();
+        let judge = StepJudge::new(&self.cfg.nav);
+        let mode = self.method.verification();
+        let verified: Vec<(u32, f32)> = checked
+            .iter()
+            .filter(|(id, _)| {
+                self.graph
+                    .object(*id)
+                    .is_some_and(|o| o.carrier == Some(explored))
+            })
+            .map(|&(id, image)| {
+                (
+                    id,
+                    mode.score(judge.score(&self.graph, id, &run.target), image),
+                )
+            })
+            .collect();
+        let found = judge
+            .verify(&self.graph, explored, &checked, &run.target, mode)
+            .map(|f| f.0);
+        let mut outcome = std::mem::take(&mut run.outcome);
+        outcome.robot_in_world = robot_in_world;
+        outcome.found = found;
+        self.trace.push(TraceRecord::Outcome {
+            goal: run.index,
+            step: run.actions.saturating_sub(1),
+            observations: run.observations,
+            added: run.added,
+            removed: run.removed,
+            observed_carriers: outcome
+                .observed_without_candidates
+                .iter()
+                .copied()
+                .collect(),
+            verified,
+            found,
+        });
+        run.state = Policy::new(&self.cfg.nav).transition(&run.state, &action, &outcome);
+        run.checked.clear();
+        run.observations = 0;
+        run.added = 0;
+        run.removed = 0;
+    }
+
+    fn decision_record(
+        &self,
+        run: &GoalRun,
+        d: &Decision,
+        picker: Option<String>,
+        picker_failure: Option<String>,
+    ) -> TraceRecord {
+        let caption = |id: u32| self.graph.object(id).map(|o| o.caption().to_owned());
+        let action = match d.action {
+            Action::Stop => TraceAction {
+                kind: "stop",
+                id: None,
+                caption: None,
+            },
+            Action::Explore(cr) => TraceAction {
+                kind: "explore",
+                id: Some(cr),
+                caption: caption(cr),
+            },
+            Action::Goto(ct) => TraceAction {
+                kind: "goto",
+                id: Some(ct.object),
+                caption: caption(ct.object),
+            },
+        };
+        TraceRecord::Decision {
+            goal: run.index,
+            step: run.actions,
+            robot_in_world: run.state.robot_in_world.to_array(),
+            unexplored: run.state.unexplored.len(),
+            candidates: d
+                .ranked
+                .iter()
+                .map(|r| {
+                    let c: Candidate = r.candidate;
+                    TraceCandidate {
+                        object: c.object,
+                        caption: caption(c.object).unwrap_or_default(),
+                        carrier: c.carrier,
+                        similarity: c.similarity,
+                        mean_depth_m: c.mean_depth_m,
+                        path_m: r.path_m,
+                        priority: r.priority,
+                    }
+                })
+                .collect(),
+            unreachable: d.unreachable.clone(),
+            action,
+            reason: d.reason,
+            picker,
+            picker_failure,
+        }
+    }
+}
+
+/// The free cell nearest to `p` within a few cells (a robot may stand a little off the
+/// grid's free cells after a move), as its centre.
+fn snap(grid: &OccupancyGrid, p: Vec2) -> Option<Vec2> {
+    let c = grid.cell_at(p)?;
+    if grid.is_free(c) {
+        return Some(p);
+    }
+    (1..=6i32).find_map(|r| {
+        (-r..=r)
+            .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+            .filter(|(dx, dy)| dx.abs() == r || dy.abs() == r)
+            .map(|(dx, dy)| Cell::new(c.x + dx, c.y + dy))
+            .filter(|n| grid.in_bounds(*n) && grid.is_free(*n))
+            .min_by(|a, b| {
+                let (da, db) = (
+                    grid.cell_center(*a).distance(p),
+                    grid.cell_center(*b).distance(p),
+                );
+                da.total_cmp(&db).then((a.y, a.x).cmp(&(b.y, b.x)))
+            })
+            .map(|n| grid.cell_center(n))
+    })
+}
+
+/// Runs one goal on `robot`: the event loop. Returns how it ended and the distance the robot
+/// travelled.
+pub fn run_goal<R: Robot>(
+    navigator: &mut Navigator<'_>,
+    robot: &mut R,
+    goal: Goal,
+) -> Result<(GoalEnd, f32), RunError<R::Error>> {
+    navigator.forward(Event::Goal(goal))?;
+    let mut travelled = 0.0f32;
+    loop {
+        let command = navigator
+            .forward(Event::Step(robot.pose()))?
+            .ok_or(NavError::NoGoal)?;
+        match command {
+            Command::Finish(end) => return Ok((end, travelled)),
+            Command::Visit(v) => {
+                let t = robot
+                    .move_along(&v.path_in_world)
+                    .map_err(RunError::Robot)?;
+                travelled += t.distance_m;
+                for obs in t.observations {
+                    navigator.forward(Event::Observation(obs))?;
+                }
+                if v.look_steps > 0 {
+                    for obs in robot.look_around(v.look_steps).map_err(RunError::Robot)? {
+                        navigator.forward(Event::Observation(obs))?;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Why [`run_goal`] stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError<E: std::error::Error + 'static> {
+    /// The navigator failed.
+    #[error(transparent)]
+    Nav(#[from] NavError),
+    /// The robot failed.
+    #[error("robot: {0}")]
+    Robot(#[source] E),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_nodes::{FakeEncoder, node};
+    use crate::verify::ColourCheck;
+    use glam::Vec3;
+    use oon_geom::grid::CellState;
+    use oon_llm::CommonsenseError;
+
+    /// A fake commonsense backend for these unit tests: answers carrier index `self.0`
+    /// (which may be out of range) to every question.
+    struct FakeCommonsense(usize);
+    impl Commonsense for FakeCommonsense {
+        fn name(&self) -> &str {
+            "fake"
+        }
+        fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
+            Ok(true)
+        }
+        fn rank_carriers(&self, _: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
+            Ok(vec![0.0; c.len()])
+        }
+        fn choose_carrier(&self, _: &str, _: &[Vec<String>]) -> Result<usize, CommonsenseError> {
+            Ok(self.0)
+        }
+        fn room_type(&self, _: &[&str], _: &[String]) -> Result<usize, CommonsenseError> {
+            Ok(0)
+        }
+    }
+
+    fn world() -> (OccupancyGrid, Crsg) {
+        let grid =
+            OccupancyGrid::covering(Vec2::ZERO, Vec2::new(10.0, 4.0), 0.0, 0.1, CellState::Free);
+        let f = |t: &str| FakeEncoder.encode(t).expect("encodes");
+        let mut g = Crsg::new("test");
+        // Tables 1 (x = 2) and 2 (x = 8); a mug listed on table 1; an unreachable table 4.
+        g.objects = vec![
+            node(
+                1,
+                Vec3::new(2.0, 2.0, 0.4),
+                Vec3::new(1.0, 0.8, 0.8),
+                f("table"),
+                None,
+            ),
+            node(
+                2,
+                Vec3::new(8.0, 2.0, 0.4),
+                Vec3::new(1.0, 0.8, 0.8),
+                f("table"),
+                None,
+            ),
+            node(
+                3,
+                Vec3::new(2.0, 2.0, 0.85),
+                Vec3::splat(0.1),
+                f("red mug"),
+                Some(1),
+            ),
+            node(
+                4,
+                Vec3::new(30.0, 2.0, 0.4),
+                Vec3::new(1.0, 0.8, 0.8),
+                f("table"),
+                None,
+            ),
+        ];
+        (grid, g)
+    }
+
+    fn pose(x: f32) -> RobotPose {
+        RobotPose {
+            position_in_world: Vec2::new(x, 2.0),
+            yaw: 0.0,
+        }
+    }
+
+    fn goal(text: &str) -> Goal {
+        Goal {
+            input: GoalInput::Text(text.to_owned()),
+            look: GoalLook::from_words(text, &[]),
+        }
+    }
+
+    #[test]
+    fn a_goal_runs_goto_then_explore_to_the_end_and_every_step_is_traced() {
+        let (grid, graph) = world();
+        let cfg = Config::default();
+        let check = ColourCheck::new(&cfg.nav);
+        let commonsense = FakeCommonsense(99); // names no carrier: the nearest is taken
+        let models = Models {
+            text: &FakeEncoder,
+            image: None,
+            commonsense: &commonsense,
+            image_check: &check,
+        };
+        let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
+        assert!(matches!(
+            nav.forward(Event::Step(pose(0.5))),
+            Err(NavError::NoGoal)
+        ));
+        assert!(
+            nav.forward(Event::Goal(goal("red mug")))
+                .expect("starts")
+                .is_none()
+        );
+        // Rule 2: the listed mug.
+        let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(0.5))).expect("steps") else {
+            panic!("expected a visit");
+        };
+        assert!(matches!(v.action, Action::Goto(c) if c.object == 3));
+        let end = v.path_in_world.last().copied().expect("a path");
+        assert!(
+            end.distance(Vec2::new(2.0, 2.0)) <= cfg.nav.reach_m + 0.6,
+            "{end}"
+        );
+        // Nothing seen there: carrier 1 is explored, the picker names nothing, the nearest
+        // unexplored reachable carrier (2) is explored; the unreachable one is set aside.
+        let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(end.x))).expect("steps") else {
+            panic!("expected a visit");
+        };
+        assert_eq!(v.action, Action::Explore(2));
+        let end2 = v.path_in_world.last().copied().expect("a path");
+        let Some(Command::Finish(done)) = nav.forward(Event::Step(pose(end2.x))).expect("steps")
+        else {
+            panic!("expected the end");
+        };
+        assert_eq!(
+            (done.found, done.reason),
+            (None, EndReason::NothingReachable)
+        );
+        assert_eq!((done.actions, done.explorations), (2, 1));
+        let trace = nav.take_trace();
+        let kinds: Vec<&str> = trace
+            .iter()
+            .map(|t| match t {
+                TraceRecord::Goal { .. } => "goal",
+                TraceRecord::Decision { .. } => "decision",
+                TraceRecord::Outcome { .. } => "outcome",
+                TraceRecord::End(_) => "end",
+            })
+            .collect();
+        assert_eq!(
+            kinds,
+            [
+                "goal", "decision", "outcome", "decision", "outcome", "decision", "end"
+            ]
+        );
+        let TraceRecord::Decision {
+            reason,
+            picker_failure,
+            unreachable,
+            ..
+        } = &trace[3]
+        else {
+            panic!("a decision");
+        };
+        assert_eq!(*reason, Reason::NearestFallback);
+        assert!(
+            picker_failure.as_deref().is_some_and(|f| f.contains("99")),
+            "{picker_failure:?}"
+        );
+        assert_eq!(unreachable, &[4]);
+        let line = serde_json::to_string(&trace[1]).expect("serialises");
+        assert!(
+            line.contains("\"event\":\"decision\"") && line.contains("\"priority\""),
+            "{line}"
+        );
+    }
+
+    #[test]
+    fn the_oracle_and_baselines_are_told_apart() {
+        let (grid, graph) = world();
+        let cfg = Config::default();
+        let check = ColourCheck::new(&cfg.nav);
+        let commonsense = FakeCommonsense(0);
+        let models = Models {
+            text: &FakeEncoder,
+            image: None,
+            commonsense: &commonsense,
+            image_check: &check,
+        };
+        let mut oracle = Navigator::new(&cfg, Method::Oracle, models, &grid, graph.clone(), 0);
+        assert!(matches!(
+            oracle.forward(Event::Goal(goal("red mug"))),
+            Err(NavError::Oracle)
+        ));
+        // Without candidates, the first action explores a carrier even though the mug is
+        // listed.
+        let mut only = Navigator::new(&cfg, Method::OnlyCarriersLlm, models, &grid, graph, 0);
+        only.forward(Event::Goal(goal("red mug"))).expect("starts");
+        let Some(Command::Visit(v)) = only.forward(Event::Step(pose(0.5))).expect("steps") else {
+            panic!("expected a visit");
+        };
+        assert!(matches!(v.action, Action::Explore(_)));
+        for m in Method::ALL {
+            assert_eq!(Method::from_name(m.name()), Some(m));
+        }
+        assert_eq!(Method::from_name("best"), None);
+    }
+}

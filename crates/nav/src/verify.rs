@@ -1,0 +1,252 @@
+//! Verification (paper Sec. III-C, σ2): is an object seen on the explored carrier the target?
+//!
+//! Two checks, combined as the paper combines SBERT with GPT-4o's image comparison:
+//! - the text check: SBERT similarity of the object's captions to the target's reference;
+//! - an image check ([`ImageCheck`]) on the pixels the object was seen with. The offline one
+//!   is [`ColourCheck`]: the seen colour against the goal's (from the goal picture, or the
+//!   colour word of the goal or of the target's captions), allowing for shading. It sees what
+//!   a wrong caption gets wrong ("a white mug" for the black one) and tells same-category
+//!   distractors apart by colour; it abstains when the goal names no colour.
+//!
+//! [`Verification`] says which checks count: both must agree (`ours`: the lower of the two
+//! scores), text only (`ours-text`), or the image check only (`ours-llm`). When the image
+//! check abstains, the text check stands in.
+
+use oon_config::NavConfig;
+use oon_embed::RgbImage;
+use oon_llm::names::COLOURS;
+use oon_mapping::RgbdFrame;
+
+/// Which checks decide whether an object is the target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verification {
+    /// Both checks must pass: the lower of the two scores (the text check alone when the
+    /// image check abstains).
+    Combined,
+    /// SBERT only.
+    TextOnly,
+    /// The image check only (the text check when it abstains).
+    ImageOnly,
+}
+
+impl Verification {
+    /// The combined score from the text check `text` and the image check `image`.
+    pub fn score(self, text: f32, image: Option<f32>) -> f32 {
+        match (self, image) {
+            (Self::TextOnly, _) | (_, None) => text,
+            (Self::Combined, Some(i)) => text.min(i),
+            (Self::ImageOnly, Some(i)) => i,
+        }
+    }
+}
+
+/// What the goal looks like, for image checks.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GoalLook {
+    /// The goal in words: the goal text, or the goal picture's caption.
+    pub description: String,
+    /// Its colour, sRGB in [0, 1], when known.
+    pub colour_rgb: Option<[f32; 3]>,
+    /// The goal picture's crop of the target, for image goals.
+    pub picture: Option<RgbImage>,
+}
+
+impl GoalLook {
+    /// From words: the colour of the first colour word in `texts` (tried in order: the goal,
+    /// then the target's captions).
+    pub fn from_words(description: &str, texts: &[&str]) -> Self {
+        let colour_rgb = std::iter::once(description)
+            .chain(texts.iter().copied())
+            .find_map(colour_word);
+        Self {
+            description: description.to_owned(),
+            colour_rgb,
+            picture: None,
+        }
+    }
+
+    /// From a goal picture: the median colour of the target's `pixels` in it.
+    pub fn from_picture(description: &str, pixels: &[[u8; 3]], picture: RgbImage) -> Self {
+        Self {
+            description: description.to_owned(),
+            colour_rgb: median_rgb(pixels),
+            picture: Some(picture),
+        }
+    }
+}
+
+/// The colour named by a word of `text`, if any.
+fn colour_word(text: &str) -> Option<[f32; 3]> {
+    text.split(|c: char| !c.is_alphanumeric())
+        .map(str::to_lowercase)
+        .find_map(|w| {
+            let w = if w == "grey" { "gray".to_owned() } else { w };
+            COLOURS.iter().find(|(n, _)| *n == w).map(|(_, c)| *c)
+        })
+}
+
+/// Per-channel median of `pixels`, in [0, 1].
+pub fn median_rgb(pixels: &[[u8; 3]]) -> Option<[f32; 3]> {
+    if pixels.is_empty() {
+        return None;
+    }
+    let mut out = [0.0; 3];
+    for (ch, o) in out.iter_mut().enumerate() {
+        let mut v: Vec<u8> = pixels.iter().map(|p| p[ch]).collect();
+        v.sort_unstable();
+        *o = f32::from(v[v.len() / 2]) / 255.0;
+    }
+    Some(out)
+}
+
+/// An object as one frame showed it: the frame and the object's mask in it.
+#[derive(Debug, Clone, Copy)]
+pub struct SeenView<'a> {
+    /// The frame.
+    pub frame: &'a RgbdFrame,
+    /// The object's pixels (row-major indices).
+    pub mask: &'a [u32],
+}
+
+/// An image comparison of a seen object with the goal: a score in [0, 1], or `None` when it
+/// cannot say.
+pub trait ImageCheck {
+    /// A short name for traces.
+    fn name(&self) -> &str;
+
+    /// How much `seen` looks like the goal.
+    fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32>;
+}
+
+/// The offline image check: seen colour against the goal's colour.
+pub struct ColourCheck {
+    tolerance: f32,
+    shading_min: f32,
+}
+
+impl ColourCheck {
+    /// A check with the `colour_*` parameters of `cfg`.
+    pub fn new(cfg: &NavConfig) -> Self {
+        Self {
+            tolerance: cfg.colour_tolerance,
+            shading_min: cfg.colour_shading_min,
+        }
+    }
+
+    /// `exp(−d²/τ²)` with `d` the distance from `seen` to the goal colour under the best
+    /// shading `s ∈ [shading_min, 1]`.
+    pub fn score(&self, goal_rgb: [f32; 3], seen_rgb: [f32; 3]) -> f32 {
+        let dot = |a: [f32; 3], b: [f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let gg = dot(goal_rgb, goal_rgb);
+        let s = if gg > 0.0 {
+            (dot(goal_rgb, seen_rgb) / gg).clamp(self.shading_min, 1.0)
+        } else {
+            1.0
+        };
+        let d2: f32 = (0..3)
+            .map(|i| (s * goal_rgb[i] - seen_rgb[i]).powi(2))
+            .sum();
+        (-d2 / (self.tolerance * self.tolerance)).exp()
+    }
+}
+
+impl ImageCheck for ColourCheck {
+    fn name(&self) -> &str {
+        "colour"
+    }
+
+    fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32> {
+        let goal_rgb = goal.colour_rgb?;
+        let pixels: Vec<[u8; 3]> = seen
+            .mask
+            .iter()
+            .filter_map(|&p| seen.frame.rgb.get(p as usize).copied())
+            .collect();
+        Some(self.score(goal_rgb, median_rgb(&pixels)?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rgb(name: &str) -> [f32; 3] {
+        COLOURS
+            .iter()
+            .find(|c| c.0 == name)
+            .map(|c| c.1)
+            .expect("colour")
+    }
+
+    fn shaded(c: [f32; 3], s: f32) -> [f32; 3] {
+        c.map(|x| x * s)
+    }
+
+    #[test]
+    fn colour_check_allows_for_shading_and_tells_colours_apart() {
+        let check = ColourCheck::new(&NavConfig::default());
+        for s in [0.5, 0.75, 1.0] {
+            assert!(check.score(rgb("red"), shaded(rgb("red"), s)) > 0.99);
+        }
+        for (goal, seen) in [("black", "red"), ("red", "orange"), ("blue", "green")] {
+            let v = check.score(rgb(goal), shaded(rgb(seen), 0.7));
+            assert!(v < 0.2, "{goal} vs {seen}: {v}");
+        }
+        assert!(check.score(rgb("black"), shaded(rgb("black"), 0.6)) > 0.9);
+    }
+
+    #[test]
+    fn goal_colour_comes_from_the_goal_words_then_the_captions() {
+        assert_eq!(
+            GoalLook::from_words("the Black mug", &[]).colour_rgb,
+            Some(rgb("black"))
+        );
+        let look = GoalLook::from_words("the mug on the table", &["grey ceramic mug"]);
+        assert_eq!(look.colour_rgb, Some(rgb("gray")));
+        assert_eq!(GoalLook::from_words("a mug", &["mug"]).colour_rgb, None);
+    }
+
+    #[test]
+    fn verification_modes_combine_as_documented() {
+        assert_eq!(Verification::Combined.score(0.8, Some(0.2)), 0.2);
+        assert_eq!(Verification::Combined.score(0.7, Some(0.9)), 0.7);
+        assert_eq!(Verification::Combined.score(0.8, None), 0.8);
+        assert_eq!(Verification::TextOnly.score(0.8, Some(0.2)), 0.8);
+        assert_eq!(Verification::ImageOnly.score(0.8, Some(0.2)), 0.2);
+        assert_eq!(Verification::ImageOnly.score(0.8, None), 0.8);
+    }
+
+    #[test]
+    fn the_check_reads_the_masked_pixels_and_abstains_without_a_goal_colour() {
+        let frame = RgbdFrame {
+            intrinsics: oon_geom::PinholeIntrinsics::from_hfov(4, 1, 90.0),
+            world_from_camera: oon_geom::Pose::IDENTITY,
+            rgb: vec![[200, 20, 20], [200, 20, 20], [10, 10, 10], [10, 10, 10]],
+            depth_m: vec![1.0; 4],
+            time_s: 0.0,
+        };
+        let check = ColourCheck::new(&NavConfig::default());
+        let red = GoalLook::from_words("the red mug", &[]);
+        let red_px = SeenView {
+            frame: &frame,
+            mask: &[0, 1],
+        };
+        let dark_px = SeenView {
+            frame: &frame,
+            mask: &[2, 3],
+        };
+        assert!(check.forward(&red, &red_px).is_some_and(|v| v > 0.9));
+        assert!(check.forward(&red, &dark_px).is_some_and(|v| v < 0.1));
+        assert_eq!(check.forward(&GoalLook::default(), &red_px), None);
+        assert_eq!(
+            check.forward(
+                &red,
+                &SeenView {
+                    frame: &frame,
+                    mask: &[]
+                }
+            ),
+            None
+        );
+    }
+}
