@@ -1,5 +1,5 @@
 //! Evaluation for openobject-nav: how a built instance map or graph compares with a scene's
-//! ground truth.
+//! ground truth, and navigation runs in the simulator scored against it.
 //!
 //! This crate reads the method's outputs and the simulator's ground truth; it changes
 //! neither.
@@ -7,7 +7,14 @@
 mod graph_eval;
 mod map_eval;
 mod mapping_run;
+mod nav_eval;
+mod nav_run;
 
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
+pub use nav_eval::{
+    Estimate, MethodSummary, NavHouse, RunRecord, estimate, make_sequences, run_all, scan_house,
+    summarize,
+};
+pub use nav_run::{GoalResult, NavRunError, SequenceRun, goal_input, run_sequence};

@@ -7,6 +7,7 @@ mod embed_cmd;
 mod graph_cmd;
 mod map_cmd;
 mod models;
+mod nav_cmd;
 mod pictures;
 mod scene_cmd;
 mod sim_cmd;
@@ -59,6 +60,11 @@ enum Command {
     ///
     /// Example: openobject-nav query --graph crsg.json "a watch on the dining table"
     Query(graph_cmd::QueryArgs),
+    /// Navigate to goals in the simulator with the paper's method or a baseline, the house
+    /// changing between goals; or run the navigation evaluation (`navigate bench`).
+    ///
+    /// Example: openobject-nav navigate --scene house.json --graph crsg.json --goal "the black mug" --goal "the book on the desk" --trace trace.jsonl --top-down paths.png
+    Navigate(nav_cmd::NavigateArgs),
     /// Encode texts with SBERT and print their pairwise cosine similarities.
     ///
     /// Example: openobject-nav embed "black cup" "a dark mug" "white cup"
@@ -120,6 +126,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(cmd) => sim_cmd::run(cmd, &ctx),
         Command::Map(args) => map_cmd::run(args, &ctx),
         Command::Query(args) => graph_cmd::query(args, &ctx),
+        Command::Navigate(args) => nav_cmd::run(args, &ctx),
         Command::Config(ConfigCommand::Show) => {
             print!("{}", ctx.config.to_toml_string());
             Ok(())

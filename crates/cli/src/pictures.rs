@@ -56,6 +56,33 @@ pub fn save_top_down(
     px_per_m: f32,
     out: &Path,
 ) -> anyhow::Result<()> {
+    write_png(&top_down(scene, nav, px_per_m)?.0, out)
+}
+
+/// World x–y → pixel of a top-down picture.
+#[derive(Debug, Clone, Copy)]
+pub struct TopDown {
+    lo: Vec2,
+    size: Vec2,
+    px_per_m: f32,
+}
+
+impl TopDown {
+    /// The pixel a world point falls in, if inside the picture.
+    pub fn pixel(&self, point_in_world: Vec2) -> Option<(u32, u32)> {
+        let q = (point_in_world - self.lo) * self.px_per_m;
+        let (u, v) = (q.x.floor() as i64, (self.size.y - q.y).floor() as i64);
+        (u >= 0 && v >= 0 && u < self.size.x.ceil() as i64 && v < self.size.y.ceil() as i64)
+            .then_some((u as u32, v as u32))
+    }
+}
+
+/// The picture of [`save_top_down`] and its projection.
+pub fn top_down(
+    scene: &Scene,
+    nav: &NavGrid,
+    px_per_m: f32,
+) -> anyhow::Result<(RgbImage, TopDown)> {
     let (lo, hi) = scene.floor_bounds().context("the scene has no rooms")?;
     let margin = 0.3;
     let (lo, hi) = (lo - Vec2::splat(margin), hi + Vec2::splat(margin));
@@ -134,6 +161,74 @@ pub fn save_top_down(
                     img.put_pixel(u, v + 1, Rgb([30, 30, 30]));
                 }
             }
+        }
+    }
+    Ok((img, TopDown { lo, size, px_per_m }))
+}
+
+/// A disc of radius `r` pixels.
+fn disc(img: &mut RgbImage, at: (u32, u32), r: i64, c: [u8; 3]) {
+    for dv in -r..=r {
+        for du in -r..=r {
+            if du * du + dv * dv <= r * r {
+                let (u, v) = (i64::from(at.0) + du, i64::from(at.1) + dv);
+                if u >= 0 && v >= 0 && u < i64::from(img.width()) && v < i64::from(img.height()) {
+                    img.put_pixel(u as u32, v as u32, Rgb(c));
+                }
+            }
+        }
+    }
+}
+
+/// Colours of the goals' paths, in order (then repeated).
+pub const PATH_COLOURS: [[u8; 3]; 5] = [
+    [230, 25, 75],
+    [0, 130, 200],
+    [245, 130, 48],
+    [145, 30, 180],
+    [60, 180, 75],
+];
+
+/// The house from above with the robot's path of each goal in its own colour
+/// ([`PATH_COLOURS`]: goal 1 red, 2 blue, 3 orange, 4 purple, 5 green), a black dot where
+/// each goal started, a ring in the goal's colour around its true target (where it was
+/// when the goal was given), and a white-centred dot where the robot stopped.
+pub fn save_paths(
+    scene: &Scene,
+    nav: &NavGrid,
+    seq: &oon_sim::TaskSequence,
+    run: &oon_bench::SequenceRun,
+    out: &Path,
+) -> anyhow::Result<()> {
+    let px_per_m = 40.0;
+    let (mut img, proj) = top_down(scene, nav, px_per_m)?;
+    for (i, path) in run.paths.iter().enumerate() {
+        let c = PATH_COLOURS[i % PATH_COLOURS.len()];
+        for w in path.windows(2) {
+            let steps = (w[0].distance(w[1]) * px_per_m * 2.0).ceil().max(1.0) as usize;
+            for k in 0..=steps {
+                let p = w[0].lerp(w[1], k as f32 / steps as f32);
+                if let Some(px) = proj.pixel(p) {
+                    disc(&mut img, px, 1, c);
+                }
+            }
+        }
+        if let Some(px) = path.first().and_then(|p| proj.pixel(*p)) {
+            disc(&mut img, px, 4, [0, 0, 0]);
+        }
+        let target = seq
+            .goals
+            .get(i)
+            .zip(seq.scene_at(i))
+            .and_then(|(g, s)| s.object(&g.target_id));
+        if let Some(px) = target.and_then(|o| proj.pixel(o.bbox.center.truncate())) {
+            disc(&mut img, px, 8, c);
+            disc(&mut img, px, 5, [255, 255, 255]);
+            disc(&mut img, px, 3, c);
+        }
+        if let Some(px) = path.last().and_then(|p| proj.pixel(*p)) {
+            disc(&mut img, px, 5, c);
+            disc(&mut img, px, 2, [255, 255, 255]);
         }
     }
     write_png(&img, out)

@@ -59,8 +59,9 @@ pub enum SimCommand {
     /// Make task sequences: 4–5 goals (text, relational, image) with the targets moved after
     /// the scan and more objects moved before every goal ([tasks] in the config).
     ///
-    /// Prints the goals; with --out writes tasks.json and each image goal's picture
-    /// (goal-S-G.png).
+    /// Prints the goals; with --out writes tasks.json, each image goal's picture
+    /// (goal-S-G.png) and its detections (goal-S-G/000000.png + .json, for
+    /// `navigate --image-goal`).
     ///
     /// Example: openobject-nav sim tasks --scene house.json --seed 1 --sequences 3 --out tasks/
     Tasks {
@@ -143,6 +144,19 @@ fn tasks(
                 if let Some(frame) = seq.goal_image(i, &cfg.robot) {
                     let file = dir.join(format!("goal-{}-{}.png", seq.seed, i));
                     crate::pictures::save_rgb(&frame, &file)?;
+                }
+                // What the perception model makes of it, for `navigate --image-goal`.
+                if let Some(p) = seq.goal_picture(i, &cfg.robot, &cfg.perception) {
+                    let detections = dir.join(format!("goal-{}-{}", seq.seed, i));
+                    std::fs::create_dir_all(&detections).map_err(|e| {
+                        anyhow::anyhow!("{}: cannot create: {e}", detections.display())
+                    })?;
+                    oon_mapping::FileSegmenter::new(&detections).write(
+                        0,
+                        p.width,
+                        p.height,
+                        &p.detections,
+                    )?;
                 }
             }
         }

@@ -475,3 +475,150 @@ fn map_from_a_recording_skips_broken_frames_then_evaluates_and_builds_a_graph() 
     assert!(stderr(&o).contains("--detections"), "{}", stderr(&o));
     assert!(!none.exists());
 }
+
+#[test]
+fn navigate_runs_text_and_image_goals_with_trace_and_picture() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("house.json");
+    let o = run(bin()
+        .args(["sim", "generate", "--seed", "4", "--rooms", "5", "--out"])
+        .arg(&scene));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let graph = dir.path().join("crsg.json");
+    let o = run(bin()
+        .args(["graph", "build", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&graph));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let tasks = dir.path().join("tasks");
+    let o = run(bin()
+        .args([
+            "sim",
+            "tasks",
+            "--seed",
+            "3",
+            "--sequences",
+            "3",
+            "--json",
+            "--scene",
+        ])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&tasks));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    let goals: Vec<(u64, usize, serde_json::Value)> = doc["sequences"]
+        .as_array()
+        .expect("sequences")
+        .iter()
+        .flat_map(|s| {
+            let seed = s["seed"].as_u64().expect("seed");
+            s["goals"]
+                .as_array()
+                .expect("goals")
+                .iter()
+                .cloned()
+                .enumerate()
+                .map(move |(i, g)| (seed, i, g))
+        })
+        .collect();
+    let text = goals
+        .iter()
+        .find_map(|(_, _, g)| g["text"].as_str().map(str::to_owned))
+        .expect("a text goal");
+    let (seed, i, _) = goals
+        .iter()
+        .find(|(_, _, g)| g["kind"] == "image")
+        .expect("an image goal");
+    let picture = tasks.join(format!("goal-{seed}-{i}.png"));
+    assert!(tasks.join(format!("goal-{seed}-{i}/000000.json")).exists());
+    let trace = dir.path().join("trace.jsonl");
+    let top = dir.path().join("paths.png");
+    let o = run(bin()
+        .args(["navigate", "--json", "--seed", "1", "--scene"])
+        .arg(&scene)
+        .arg("--graph")
+        .arg(&graph)
+        .args(["--goal", &text, "--image-goal"])
+        .arg(&picture)
+        .arg("--trace")
+        .arg(&trace)
+        .arg("--top-down")
+        .arg(&top));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    let results = v["goals"].as_array().expect("goals");
+    assert_eq!(results.len(), 2);
+    for g in results {
+        for key in [
+            "goal",
+            "success",
+            "path_length",
+            "shortest_path",
+            "spl",
+            "explorations",
+            "stopped_at",
+            "target_true_id",
+            "target_found_id",
+        ] {
+            assert!(g.get(key).is_some(), "{key} missing in {g}");
+        }
+        let spl = g["spl"].as_f64().expect("spl");
+        assert!((0.0..=1.0).contains(&spl), "{g}");
+    }
+    assert!(v["sr"].as_f64().is_some() && v["spl"].as_f64().is_some());
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
+        .expect("trace written")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("each line is JSON"))
+        .collect();
+    assert!(
+        lines
+            .iter()
+            .any(|l| l["event"] == "decision" && l["reason"].is_string())
+    );
+    let lookups: Vec<&str> = lines
+        .iter()
+        .filter(|l| l["event"] == "goal")
+        .filter_map(|l| l["lookup"].as_str())
+        .collect();
+    assert_eq!(
+        lookups,
+        ["text", "captions"],
+        "the image goal went by its captions"
+    );
+    assert_eq!(lines.iter().filter(|l| l["event"] == "end").count(), 2);
+    let img = image::open(&top).expect("a picture").to_rgb8();
+    assert!(img.width() > 100 && img.height() > 100);
+    // The same run again: the same result, bit for bit.
+    let again = run(bin()
+        .args(["navigate", "--json", "--seed", "1", "--scene"])
+        .arg(&scene)
+        .arg("--graph")
+        .arg(&graph)
+        .args(["--goal", &text, "--image-goal"])
+        .arg(&picture));
+    assert_eq!(stdout(&again), stdout(&o));
+    // A goal the house has nothing like, and an unknown method: clear errors.
+    let o = run(bin()
+        .args(["navigate", "--scene"])
+        .arg(&scene)
+        .arg("--graph")
+        .arg(&graph)
+        .args(["--goal", "a purple giraffe"]));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("purple giraffe"), "{}", stderr(&o));
+    let o = run(bin()
+        .args(["navigate", "--method", "best", "--scene"])
+        .arg(&scene)
+        .arg("--graph")
+        .arg(&graph)
+        .args(["--goal", &text]));
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("only-carriers-random"),
+        "{}",
+        stderr(&o)
+    );
+}

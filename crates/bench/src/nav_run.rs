@@ -1,0 +1,254 @@
+//! Navigation experiments in the simulator: a task sequence run by one method, goal by goal,
+//! with the house changing between goals, scored against the truth (success within the
+//! success radius of the true instance, SPL against the geodesic shortest path).
+
+use glam::Vec2;
+use oon_config::Config;
+use oon_crsg::Crsg;
+use oon_embed::TextEncoder;
+use oon_llm::Commonsense;
+use oon_nav::episode::TraceRecord;
+use oon_nav::{
+    ColourCheck, EndReason, Goal, GoalInput, GoalLook, LookupPath, Method, Models, NavError,
+    Navigator, Observation, Robot, RobotPose, RunError, Traversal, run_goal,
+};
+use oon_sim::{GoalKind, NavGrid, SimRobot, SimRobotError, TaskSequence};
+use serde::Serialize;
+
+/// Why a run could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum NavRunError {
+    /// The robot could not be placed.
+    #[error(transparent)]
+    Robot(#[from] SimRobotError),
+    /// The navigator failed.
+    #[error(transparent)]
+    Nav(#[from] NavError),
+    /// The simulated robot failed (writing a recording it was asked to keep).
+    #[error(transparent)]
+    File(#[from] oon_config::files::FileError),
+}
+
+impl From<RunError<oon_config::files::FileError>> for NavRunError {
+    fn from(e: RunError<oon_config::files::FileError>) -> Self {
+        match e {
+            RunError::Nav(e) => Self::Nav(e),
+            RunError::Robot(e) => Self::File(e),
+        }
+    }
+}
+
+/// One goal's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GoalResult {
+    /// The goal as given (text, or the image goal's caption; the target's label when the
+    /// picture showed nothing recognisable).
+    pub goal: String,
+    /// Text, relational or image.
+    pub kind: GoalKind,
+    /// Stopped, having found an object, within the success radius of the true target.
+    pub success: bool,
+    /// Distance travelled, metres.
+    pub path_length: f32,
+    /// Geodesic shortest path from the goal's start to within the success radius, metres.
+    pub shortest_path: f32,
+    /// `S · l / max(p, l)`.
+    pub spl: f32,
+    /// Explore actions taken.
+    pub explorations: usize,
+    /// All actions taken.
+    pub actions: usize,
+    /// Where the robot stopped, world x–y.
+    pub stopped_at: [f32; 2],
+    /// The scene object to find.
+    pub target_true_id: String,
+    /// The graph node the robot declared found, if any.
+    pub target_found_id: Option<u32>,
+    /// How the goal ended (`None` for the oracle, or an image goal nothing was recognised in).
+    pub ended: Option<EndReason>,
+    /// How the goal was looked up.
+    pub lookup: Option<LookupPath>,
+}
+
+/// A sequence run by one method.
+#[derive(Debug, Clone)]
+pub struct SequenceRun {
+    /// The method.
+    pub method: Method,
+    /// Per goal, in order.
+    pub goals: Vec<GoalResult>,
+    /// The robot's path per goal, world x–y.
+    pub paths: Vec<Vec<Vec2>>,
+    /// The decision trace.
+    pub trace: Vec<TraceRecord>,
+    /// The graph at the end.
+    pub graph: Crsg,
+}
+
+/// A robot that remembers where it went.
+struct Tracked<'r, R> {
+    inner: &'r mut R,
+    path: Vec<Vec2>,
+}
+
+impl<R: Robot> Robot for Tracked<'_, R> {
+    type Error = R::Error;
+    fn pose(&self) -> RobotPose {
+        self.inner.pose()
+    }
+    fn move_along(&mut self, path_in_world: &[Vec2]) -> Result<Traversal, Self::Error> {
+        let t = self.inner.move_along(path_in_world)?;
+        if t.reached {
+            self.path.extend_from_slice(path_in_world);
+        } else {
+            self.path.push(self.inner.pose().position_in_world);
+        }
+        Ok(t)
+    }
+    fn observe(&mut self) -> Result<Observation, Self::Error> {
+        self.inner.observe()
+    }
+    fn look_around(&mut self, steps: usize) -> Result<Vec<Observation>, Self::Error> {
+        self.inner.look_around(steps)
+    }
+}
+
+/// Goal `i` of `seq` as the robot is given it: the text, or what the segmenter + captioner
+/// made of the goal picture (its captions, the target's pixels for the colour check) — the
+/// object in the middle of the picture (it was aimed at), else the largest. `None` when the
+/// picture shows nothing recognisable.
+pub fn goal_input(seq: &TaskSequence, i: usize, cfg: &Config) -> Option<Goal> {
+    let g = seq.goals.get(i)?;
+    if let Some(text) = &g.text {
+        return Some(Goal {
+            input: GoalInput::Text(text.clone()),
+            look: GoalLook::from_words(text, &[]),
+        });
+    }
+    let p = seq.goal_picture(i, &cfg.robot, &cfg.perception)?;
+    let centre = (p.height / 2) * p.width + p.width / 2;
+    let d = p
+        .detections
+        .iter()
+        .find(|d| d.mask.binary_search(&centre).is_ok())
+        .or_else(|| p.detections.iter().max_by_key(|d| d.mask.len()))?;
+    let description = d.captions.first()?.clone();
+    let pixels: Vec<[u8; 3]> = d
+        .mask
+        .iter()
+        .filter_map(|&px| p.rgb.get(px as usize).copied())
+        .collect();
+    let picture =
+        oon_mapping::crop_rgb(p.width, p.height, &p.rgb, &d.mask, cfg.mapping.crop_padding);
+    Some(Goal {
+        input: GoalInput::ImageCaptions(d.captions.clone()),
+        look: GoalLook::from_picture(&description, &pixels, picture),
+    })
+}
+
+/// Runs `seq` with `method` from the graph `graph` built from the scan, on the scanned
+/// house's navigable grid `nav`. The house changes before each goal as the sequence says;
+/// the robot starts each goal where it stopped the last one. The sequence's seed seeds the
+/// method's random choices.
+pub fn run_sequence(
+    seq: &TaskSequence,
+    graph: &Crsg,
+    nav: &NavGrid,
+    cfg: &Config,
+    method: Method,
+    text: &dyn TextEncoder,
+    commonsense: &dyn Commonsense,
+) -> Result<SequenceRun, NavRunError> {
+    let check = ColourCheck::new(&cfg.nav);
+    let models = Models {
+        text,
+        image: None,
+        commonsense,
+        image_check: &check,
+    };
+    let mut navigator = Navigator::new(cfg, method, models, &nav.grid, graph.clone(), seq.seed);
+    let mut pose = RobotPose {
+        position_in_world: seq.start_in_world,
+        yaw: seq.start_yaw,
+    };
+    let radius = cfg.tasks.success_radius_m;
+    let mut goals = Vec::with_capacity(seq.goals.len());
+    let mut paths = Vec::with_capacity(seq.goals.len());
+    for (i, g) in seq.goals.iter().enumerate() {
+        let Some(scene) = seq.scene_at(i) else {
+            break;
+        };
+        let truth = scene.object(&g.target_id).map(|o| o.bbox);
+        let shortest = truth.and_then(|bbox| {
+            let field = nav.field_from(pose.position_in_world)?;
+            let cell = nav.reach_cell(&bbox, radius, &field)?;
+            Some((cell, field.distance_m(cell) as f32))
+        });
+        let mut sim = SimRobot::new(scene, nav, &cfg.robot, &cfg.perception, pose)?;
+        let mut robot = Tracked {
+            inner: &mut sim,
+            path: vec![pose.position_in_world],
+        };
+        let given = goal_input(seq, i, cfg);
+        let description = given
+            .as_ref()
+            .map_or_else(|| g.label.clone(), |g| g.look.description.clone());
+        let (found, ended, lookup, actions, explorations, travelled) = if method == Method::Oracle {
+            let path = shortest
+                .and_then(|(cell, _)| nav.path(pose.position_in_world, nav.grid.cell_center(cell)))
+                .map(|p| p.points_in_world(&nav.grid))
+                .unwrap_or_default();
+            let t = robot.move_along(&path)?;
+            (None, None, None, 1, 0, t.distance_m)
+        } else {
+            match given {
+                Some(goal) => {
+                    let (end, travelled) = run_goal(&mut navigator, &mut robot, goal)?;
+                    (
+                        end.found,
+                        Some(end.reason),
+                        Some(end.lookup),
+                        end.actions,
+                        end.explorations,
+                        travelled,
+                    )
+                }
+                None => (None, None, None, 0, 0, 0.0),
+            }
+        };
+        pose = robot.pose();
+        paths.push(std::mem::take(&mut robot.path));
+        let at = pose.position_in_world;
+        let near = truth.is_some_and(|b| NavGrid::footprint_distance(&b, at) <= radius);
+        let declared = method == Method::Oracle || found.is_some();
+        let success = near && declared;
+        let l = shortest.map_or(f32::INFINITY, |s| s.1);
+        let spl = match (success && l.is_finite(), travelled.max(l)) {
+            (false, _) => 0.0,
+            (true, longest) if longest <= 0.0 => 1.0, // already there, and stayed
+            (true, longest) => l / longest,
+        };
+        goals.push(GoalResult {
+            goal: description,
+            kind: g.kind,
+            success,
+            path_length: travelled,
+            shortest_path: l,
+            spl,
+            explorations,
+            actions,
+            stopped_at: at.to_array(),
+            target_true_id: g.target_id.clone(),
+            target_found_id: found,
+            ended,
+            lookup,
+        });
+    }
+    Ok(SequenceRun {
+        method,
+        goals,
+        paths,
+        trace: navigator.take_trace(),
+        graph: navigator.graph().clone(),
+    })
+}

@@ -1,0 +1,298 @@
+//! Navigation in a scanned, mapped, generated house: the methods on one task sequence
+//! (scored, deterministic), and the robustness cases: a goal that matches nothing, an
+//! unreachable carrier, a target removed from the house, a commonsense answer naming no
+//! carrier. Needs `scripts/fetch-assets.sh`.
+
+mod common;
+
+use std::sync::OnceLock;
+
+use glam::Vec3;
+use oon_bench::{NavHouse, run_sequence, scan_house};
+use oon_config::Config;
+use oon_llm::{Commonsense, CommonsenseError};
+use oon_nav::episode::TraceRecord;
+use oon_nav::{
+    ColourCheck, EndReason, Goal, GoalInput, GoalLook, Method, Models, Navigator, Reason,
+    RobotPose, run_goal,
+};
+use oon_sim::{Dynamics, HouseGenerator, SimRobot, TaskGenerator, TaskSequence};
+
+/// House 1, scanned with the default perception, and its first task sequence.
+fn house() -> &'static (NavHouse, TaskSequence) {
+    static H: OnceLock<(NavHouse, TaskSequence)> = OnceLock::new();
+    H.get_or_init(|| {
+        let cfg = Config::default();
+        let m = common::models();
+        let scene = HouseGenerator::new(&cfg.house, &m.priors)
+            .forward(1, None)
+            .expect("generates");
+        let house = scan_house(scene, &cfg, m.encoder.as_ref(), &m.prior).expect("maps");
+        let seq = TaskGenerator::new(&cfg.tasks, &cfg.robot, &m.priors)
+            .forward(&house.scene, &house.nav, 1)
+            .expect("tasks");
+        (house, seq)
+    })
+}
+
+#[test]
+fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
+    let cfg = Config::default();
+    let m = common::models();
+    let (house, seq) = house();
+    let run = |method| {
+        run_sequence(
+            seq,
+            &house.graph,
+            &house.nav,
+            &cfg,
+            method,
+            m.encoder.as_ref(),
+            &m.prior,
+        )
+        .expect("runs")
+    };
+    let oracle = run(Method::Oracle);
+    for g in &oracle.goals {
+        assert!(g.success, "the oracle reaches every goal: {g:?}");
+        assert!((g.path_length - g.shortest_path).abs() < 0.1, "{g:?}");
+        assert!(g.spl > 0.98, "{g:?}");
+    }
+    let ours = run(Method::Ours);
+    assert_eq!(ours.goals.len(), seq.goals.len());
+    for (g, truth) in ours.goals.iter().zip(&seq.goals) {
+        assert!((0.0..=1.0).contains(&g.spl), "{g:?}");
+        assert_eq!(g.target_true_id, truth.target_id);
+        if g.success {
+            assert!(g.target_found_id.is_some() && g.spl > 0.0, "{g:?}");
+        } else {
+            assert_eq!(g.spl, 0.0);
+        }
+        println!(
+            "{:<40} success {:<5} path {:6.2} shortest {:6.2} SPL {:.3} explorations {}",
+            g.goal, g.success, g.path_length, g.shortest_path, g.spl, g.explorations
+        );
+    }
+    assert!(
+        ours.goals.iter().any(|g| g.success),
+        "ours finds at least one of the goals"
+    );
+    let kinds: Vec<&str> = ours
+        .trace
+        .iter()
+        .filter_map(|t| match t {
+            TraceRecord::Decision { action, .. } => Some(action.kind),
+            _ => None,
+        })
+        .collect();
+    assert!(kinds.contains(&"goto"), "{kinds:?}");
+    // Same seed, same everything.
+    let again = run(Method::Ours);
+    assert_eq!(again.goals, ours.goals);
+    assert_eq!(again.trace, ours.trace);
+}
+
+/// A commonsense backend for this test that names a carrier that does not exist.
+struct FakeOutOfRange<'a>(&'a dyn Commonsense);
+impl Commonsense for FakeOutOfRange<'_> {
+    fn name(&self) -> &str {
+        "out-of-range"
+    }
+    fn is_carrier(&self, captions: &[&str]) -> Result<bool, CommonsenseError> {
+        self.0.is_carrier(captions)
+    }
+    fn rank_carriers(&self, t: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
+        self.0.rank_carriers(t, c)
+    }
+    fn choose_carrier(&self, _: &str, c: &[Vec<String>]) -> Result<usize, CommonsenseError> {
+        Ok(c.len() + 10)
+    }
+    fn room_type(&self, o: &[&str], r: &[String]) -> Result<usize, CommonsenseError> {
+        self.0.room_type(o, r)
+    }
+}
+
+fn text_goal(text: &str) -> Goal {
+    Goal {
+        input: GoalInput::Text(text.to_owned()),
+        look: GoalLook::from_words(text, &[]),
+    }
+}
+
+fn decisions(trace: &[TraceRecord]) -> Vec<(&'static str, Reason, Option<String>, Vec<u32>)> {
+    trace
+        .iter()
+        .filter_map(|t| match t {
+            TraceRecord::Decision {
+                action,
+                reason,
+                picker_failure,
+                unreachable,
+                ..
+            } => Some((
+                action.kind,
+                *reason,
+                picker_failure.clone(),
+                unreachable.clone(),
+            )),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
+    let mut cfg = Config::default();
+    cfg.nav.max_actions = 3;
+    let m = common::models();
+    let (house, seq) = house();
+    let check = ColourCheck::new(&cfg.nav);
+    let start = RobotPose {
+        position_in_world: seq.start_in_world,
+        yaw: seq.start_yaw,
+    };
+    let robot = |scene| {
+        SimRobot::new(scene, &house.nav, &cfg.robot, &cfg.perception, start).expect("placed")
+    };
+    let models = |commonsense: &'static dyn Commonsense| Models {
+        text: m.encoder.as_ref(),
+        image: None,
+        commonsense,
+        image_check: &check,
+    };
+    let prior: &'static dyn Commonsense = &m.prior;
+
+    // A goal the house has nothing like: no target, no candidates, it explores and gives up.
+    let mut nav = Navigator::new(
+        &cfg,
+        Method::Ours,
+        models(prior),
+        &house.nav.grid,
+        house.graph.clone(),
+        1,
+    );
+    let mut r = robot(&house.scene);
+    let (end, _) = run_goal(&mut nav, &mut r, text_goal("a purple giraffe")).expect("runs");
+    assert_eq!(end.found, None);
+    assert_eq!(end.reason, EndReason::ActionLimit);
+    let trace = nav.take_trace();
+    assert!(
+        matches!(&trace[0], TraceRecord::Goal { target: None, candidates, .. } if candidates.is_empty()),
+        "{:?}",
+        trace[0]
+    );
+    assert!(decisions(&trace).iter().all(|d| d.0 == "explore"));
+
+    // A carrier no path reaches (outside the house): set aside, never chosen.
+    let mut graph = house.graph.clone();
+    let mut far = graph.carriers().next().expect("a carrier").clone();
+    far.id = graph.objects.iter().map(|o| o.id).max().unwrap_or(0) + 1;
+    far.bbox.center = Vec3::new(500.0, 500.0, far.bbox.center.z);
+    graph.objects.push(far.clone());
+    let goal = seq.goals[0]
+        .text
+        .clone()
+        .unwrap_or_else(|| "a mug".to_owned());
+    let mut nav = Navigator::new(
+        &cfg,
+        Method::OnlyCarriersLlm,
+        models(prior),
+        &house.nav.grid,
+        graph,
+        1,
+    );
+    let mut r = robot(&house.scene);
+    run_goal(&mut nav, &mut r, text_goal(&goal)).expect("runs");
+    let d = decisions(&nav.take_trace());
+    assert!(d.iter().all(|d| d.3.contains(&far.id)), "{d:?}");
+
+    // A commonsense answer naming no carrier: the nearest carrier, with the reason kept.
+    let bad: &'static dyn Commonsense = Box::leak(Box::new(FakeOutOfRange(prior)));
+    let mut nav = Navigator::new(
+        &cfg,
+        Method::OnlyCarriersLlm,
+        models(bad),
+        &house.nav.grid,
+        house.graph.clone(),
+        1,
+    );
+    let mut r = robot(&house.scene);
+    run_goal(&mut nav, &mut r, text_goal(&goal)).expect("runs");
+    let d = decisions(&nav.take_trace());
+    assert!(!d.is_empty());
+    for (kind, reason, failure, _) in &d {
+        assert_eq!((*kind, *reason), ("explore", Reason::NearestFallback));
+        assert!(
+            failure
+                .as_deref()
+                .is_some_and(|f| f.contains("out-of-range")),
+            "{failure:?}"
+        );
+    }
+
+    // A target removed from the house: the robot checks where the graph has it, sees it is
+    // gone, and the graph forgets it; the goal fails rather than "finding" it.
+    let text = seq
+        .goals
+        .iter()
+        .find_map(|g| {
+            g.text
+                .as_ref()
+                .filter(|_| g.kind == oon_sim::GoalKind::Text)
+        })
+        .expect("a text goal")
+        .clone();
+    let target_id = &seq
+        .goals
+        .iter()
+        .find(|g| g.text.as_ref() == Some(&text))
+        .expect("goal")
+        .target_id;
+    let mut scene = house.scene.clone();
+    let was = scene.object(target_id).expect("in the scan").bbox.center;
+    Dynamics::new(&m.priors)
+        .remove_item(&mut scene, target_id)
+        .expect("removed");
+    let mut nav = Navigator::new(
+        &cfg,
+        Method::Ours,
+        models(prior),
+        &house.nav.grid,
+        house.graph.clone(),
+        1,
+    );
+    // Starting next to where it was, so that its listed place is the first thing checked.
+    let near = house
+        .nav
+        .nearest_free(was.truncate(), 1.5)
+        .expect("a free cell near it");
+    let near = RobotPose {
+        position_in_world: house.nav.grid.cell_center(near),
+        yaw: 0.0,
+    };
+    let mut r =
+        SimRobot::new(&scene, &house.nav, &cfg.robot, &cfg.perception, near).expect("placed");
+    let (end, _) = run_goal(&mut nav, &mut r, text_goal(&text)).expect("runs");
+    let trace = nav.take_trace();
+    let TraceRecord::Goal {
+        target: Some(listed),
+        ..
+    } = &trace[0]
+    else {
+        panic!("the scan's graph lists the target: {:?}", trace[0]);
+    };
+    let first = trace.iter().find_map(|t| match t {
+        TraceRecord::Decision { action, .. } => Some(action.clone()),
+        _ => None,
+    });
+    assert_eq!(first.map(|a| (a.kind, a.id)), Some(("goto", Some(*listed))));
+    assert!(
+        nav.graph().object(*listed).is_none(),
+        "seen gone, removed from the graph"
+    );
+    let found_source = end
+        .found
+        .and_then(|f| nav.graph().object(f))
+        .and_then(|o| o.source_id.clone());
+    assert_ne!(found_source.as_deref(), Some(target_id.as_str()));
+}

@@ -1,0 +1,497 @@
+//! `openobject-nav navigate …`: goals run by the navigator in the simulator, and the
+//! navigation evaluation over generated houses.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use clap::{Args, Subcommand};
+use oon_bench::{GoalResult, MethodSummary, NavHouse, RunRecord, SequenceRun};
+use oon_crsg::{Crsg, CrsgBuilder, QueryEngine};
+use oon_nav::Method;
+use oon_sim::{Goal, GoalKind, GtMapBuilder, NavGrid, Scene, TaskGenerator};
+
+use crate::table::Table;
+use crate::{AppContext, models};
+
+/// `navigate --scene … --graph … --goal …`, or `navigate bench …`.
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct NavigateArgs {
+    #[command(subcommand)]
+    command: Option<NavigateCommand>,
+    /// The house (scene JSON, as scanned).
+    #[arg(long, required = true)]
+    scene: Option<PathBuf>,
+    /// The graph built from its scan (`graph build`).
+    #[arg(long, required = true)]
+    graph: Option<PathBuf>,
+    /// A text goal ("the black mug", "the mug on the dining table"); repeat for a sequence.
+    #[arg(long = "goal", value_name = "TEXT")]
+    goals: Vec<String>,
+    /// An image goal: a picture from `sim tasks --out`, with its detections in the folder of
+    /// the same name (NNNNNN.png + NNNNNN.json, see docs/mapping.md). Runs after the text
+    /// goals.
+    #[arg(long = "image-goal", value_name = "PNG")]
+    image_goals: Vec<PathBuf>,
+    /// The method: ours, ours-text, ours-llm, only-carriers-random, only-carriers-llm,
+    /// no-update, nearest-unexplored, oracle.
+    #[arg(long, default_value = "ours")]
+    method: String,
+    /// Seeds the robot's start, the objects moved between goals and every random choice.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Write every decision to this JSONL file (atomically).
+    #[arg(long, value_name = "FILE")]
+    trace: Option<PathBuf>,
+    /// Draw the robot's path per goal over the house (PNG).
+    #[arg(long = "top-down", value_name = "PNG")]
+    top_down: Option<PathBuf>,
+    /// Print `{"goals": [...], "sr", "spl"}`.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Subcommand)]
+enum NavigateCommand {
+    /// The navigation evaluation: generated houses, each scanned and mapped with the
+    /// default perception and turned into a graph; seeded sequences of goals with objects
+    /// moved between goals; every method on the same sequences. Prints SR and SPL (with
+    /// 95% bootstrap intervals) and SPL by goal index.
+    ///
+    /// Example: openobject-nav navigate bench --houses 10 --sequences 5 --out runs.jsonl
+    Bench {
+        /// Generated houses (seeds 1..=N).
+        #[arg(long, default_value_t = 10)]
+        houses: u64,
+        /// Sequences per house.
+        #[arg(long, default_value_t = 5)]
+        sequences: usize,
+        /// Methods to run (default: all).
+        #[arg(long, value_delimiter = ',')]
+        methods: Vec<String>,
+        /// First sequence seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Where moved objects go: `uniform` (any carrier, as the paper moves them) or
+        /// `prior` (carriers by ProcTHOR's receptacle frequencies); default tasks.move_policy.
+        #[arg(long, value_name = "POLICY")]
+        move_policy: Option<String>,
+        /// Write every goal's result as JSONL (atomically, at the end).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Print the summaries as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs `navigate`.
+pub fn run(args: NavigateArgs, ctx: &AppContext) -> anyhow::Result<()> {
+    if let Some(NavigateCommand::Bench {
+        houses,
+        sequences,
+        methods,
+        seed,
+        move_policy,
+        out,
+        json,
+    }) = args.command
+    {
+        let mut cfg = ctx.config.clone();
+        if let Some(p) = move_policy {
+            if p != "uniform" && p != "prior" {
+                bail!("--move-policy {p:?}: use uniform or prior");
+            }
+            cfg.tasks.move_policy = p;
+        }
+        let ctx = AppContext {
+            config: cfg,
+            home: ctx.home.clone(),
+            quiet: ctx.quiet,
+        };
+        return bench(
+            &ctx,
+            houses,
+            sequences,
+            &methods,
+            seed,
+            out.as_deref(),
+            json,
+        );
+    }
+    let (Some(scene), Some(graph)) = (&args.scene, &args.graph) else {
+        bail!("navigate needs --scene and --graph (or the bench subcommand)");
+    };
+    let method = parse_method(&args.method)?;
+    if args.goals.is_empty() && args.image_goals.is_empty() {
+        bail!("give at least one --goal TEXT or --image-goal PNG");
+    }
+    navigate(ctx, scene, graph, &args, method)
+}
+
+fn parse_method(name: &str) -> anyhow::Result<Method> {
+    Method::from_name(name).with_context(|| {
+        let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        format!("unknown method {name:?}: use one of {}", names.join(", "))
+    })
+}
+
+/// The scene object a text goal means: the best hit of the same query on the ground-truth
+/// graph of the house as scanned (what the user saw when they last looked), if it scores at
+/// least nav.target_min_score.
+fn true_target(
+    truth: &Crsg,
+    ctx: &AppContext,
+    text: &str,
+    encoder: &dyn oon_embed::TextEncoder,
+) -> anyhow::Result<String> {
+    let engine = QueryEngine::new(truth, encoder, &ctx.config.query);
+    let hits = engine.text(text)?;
+    hits.iter()
+        .filter(|h| h.score >= ctx.config.nav.target_min_score)
+        .filter_map(|h| truth.object(h.object_id))
+        .find(|o| o.carrier.is_some())
+        .and_then(|o| o.source_id.clone())
+        .with_context(|| {
+            format!(
+                "goal {text:?}: the house holds no carried object like it (best match {:?}); \
+                 name something in `scene show`",
+                hits.first().map(|h| &h.caption)
+            )
+        })
+}
+
+/// The detections of an image goal: `goal.png` → `goal/000000.{png,json}`.
+fn image_goal(file: &Path, scene: &Scene) -> anyhow::Result<Goal> {
+    let img = image::open(file)
+        .with_context(|| format!("{}: cannot read the goal picture", file.display()))?
+        .to_rgb8();
+    let dir = file.with_extension("");
+    let segmenter = oon_mapping::FileSegmenter::new(&dir);
+    let detections = segmenter
+        .read(0, img.width(), img.height())
+        .with_context(|| {
+            format!(
+                "{}: an image goal needs its detections in {} (written by `sim tasks --out`)",
+                file.display(),
+                dir.display()
+            )
+        })?;
+    let centre = (img.height() / 2) * img.width() + img.width() / 2;
+    let d = detections
+        .iter()
+        .find(|d| d.mask.binary_search(&centre).is_ok())
+        .or_else(|| detections.iter().max_by_key(|d| d.mask.len()))
+        .with_context(|| format!("{}: no object detected in the goal picture", file.display()))?;
+    let target_id = d
+        .source_id
+        .clone()
+        .filter(|id| scene.object(id).is_some())
+        .with_context(|| {
+            format!(
+                "{}: its detection names no object of {} (source_id), so success cannot be scored",
+                file.display(),
+                scene.name
+            )
+        })?;
+    Ok(Goal {
+        kind: GoalKind::Image,
+        text: None,
+        image_view: None,
+        label: d.captions.first().cloned().unwrap_or_default(),
+        target_id,
+        distractor_ids: Vec::new(),
+        changes_before: Vec::new(),
+    })
+}
+
+fn navigate(
+    ctx: &AppContext,
+    scene_file: &Path,
+    graph_file: &Path,
+    args: &NavigateArgs,
+    method: Method,
+) -> anyhow::Result<()> {
+    let cfg = &ctx.config;
+    let scene = Scene::load(scene_file)?;
+    let graph = Crsg::load(graph_file)?;
+    let encoder = models::text_encoder(ctx)?;
+    let commonsense = models::commonsense(ctx, encoder.clone())?;
+    let priors = crate::sim_cmd::load_priors(ctx)?;
+    let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
+    let truth_map = GtMapBuilder::new(&cfg.gt_map).forward(&scene, encoder.as_ref())?;
+    let (truth, _) =
+        CrsgBuilder::new(&cfg.crsg).forward(&truth_map, encoder.as_ref(), &commonsense)?;
+    let mut goals = Vec::new();
+    for text in &args.goals {
+        goals.push(Goal {
+            kind: GoalKind::Text,
+            text: Some(text.clone()),
+            image_view: None,
+            label: text.clone(),
+            target_id: true_target(&truth, ctx, text, encoder.as_ref())?,
+            distractor_ids: Vec::new(),
+            changes_before: Vec::new(),
+        });
+    }
+    let mut pictures = Vec::new();
+    for file in &args.image_goals {
+        goals.push(image_goal(file, &scene)?);
+        pictures.push(file.clone());
+    }
+    let seq = TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors)
+        .with_goals(&scene, &nav, args.seed, goals)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", scene_file.display()))?;
+    let given = load_pictures(&pictures, &seq)?;
+    let seq = seq.with_goal_pictures(given);
+    let run = oon_bench::run_sequence(
+        &seq,
+        &graph,
+        &nav,
+        cfg,
+        method,
+        encoder.as_ref(),
+        &commonsense,
+    )?;
+    if let Some(file) = &args.trace {
+        write_jsonl(file, run.trace.iter())?;
+    }
+    if let Some(file) = &args.top_down {
+        crate::pictures::save_paths(&scene, &nav, &seq, &run, file)?;
+    }
+    print_run(&run, args.json, ctx.quiet)
+}
+
+fn load_pictures(
+    files: &[PathBuf],
+    seq: &oon_sim::TaskSequence,
+) -> anyhow::Result<Vec<(usize, oon_sim::GoalPicture)>> {
+    let first = seq.goals.len() - files.len();
+    files
+        .iter()
+        .enumerate()
+        .map(|(k, file)| {
+            let img = image::open(file)
+                .with_context(|| format!("{}: cannot read", file.display()))?
+                .to_rgb8();
+            let dir = file.with_extension("");
+            let detections =
+                oon_mapping::FileSegmenter::new(&dir).read(0, img.width(), img.height())?;
+            Ok((
+                first + k,
+                oon_sim::GoalPicture {
+                    width: img.width(),
+                    height: img.height(),
+                    rgb: img.pixels().map(|p| p.0).collect(),
+                    detections,
+                },
+            ))
+        })
+        .collect()
+}
+
+/// Writes `records` as JSON lines, atomically.
+fn write_jsonl<T: serde::Serialize>(
+    file: &Path,
+    records: impl Iterator<Item = T>,
+) -> anyhow::Result<()> {
+    let mut bytes = Vec::new();
+    for r in records {
+        serde_json::to_writer(&mut bytes, &r)?;
+        bytes.write_all(b"\n")?;
+    }
+    oon_config::files::write_atomic(file, &bytes)
+        .with_context(|| format!("cannot write {}", file.display()))
+}
+
+fn print_run(run: &SequenceRun, json: bool, quiet: bool) -> anyhow::Result<()> {
+    let n = run.goals.len().max(1) as f32;
+    let sr = run.goals.iter().filter(|g| g.success).count() as f32 / n;
+    let spl = run.goals.iter().map(|g| g.spl).sum::<f32>() / n;
+    if json {
+        let doc =
+            serde_json::json!({ "goals": run.goals, "sr": sr, "spl": spl, "method": run.method });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(());
+    }
+    let mut t = Table::new(&[
+        "goal",
+        "kind",
+        "success",
+        "path (m)",
+        "shortest (m)",
+        "SPL",
+        "explorations",
+        "ended",
+    ]);
+    for i in 3..7 {
+        t = t.right(i);
+    }
+    for g in &run.goals {
+        t.row(goal_row(g));
+    }
+    print!("{}", t.render());
+    if !quiet {
+        println!("{}: SR {sr:.3}, SPL {spl:.3}", run.method.name());
+    }
+    Ok(())
+}
+
+fn goal_row(g: &GoalResult) -> Vec<String> {
+    vec![
+        g.goal.clone(),
+        format!("{:?}", g.kind).to_lowercase(),
+        if g.success { "yes" } else { "no" }.to_owned(),
+        format!("{:.2}", g.path_length),
+        format!("{:.2}", g.shortest_path),
+        format!("{:.3}", g.spl),
+        g.explorations.to_string(),
+        g.ended.map_or_else(
+            || "-".to_owned(),
+            |e| {
+                serde_json::to_value(e)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_owned))
+                    .unwrap_or_default()
+            },
+        ),
+    ]
+}
+
+fn bench(
+    ctx: &AppContext,
+    houses: u64,
+    sequences: usize,
+    methods: &[String],
+    seed: u64,
+    out: Option<&Path>,
+    json: bool,
+) -> anyhow::Result<()> {
+    let cfg = &ctx.config;
+    let methods: Vec<Method> = if methods.is_empty() {
+        Method::ALL.to_vec()
+    } else {
+        methods
+            .iter()
+            .map(|m| parse_method(m))
+            .collect::<anyhow::Result<_>>()?
+    };
+    let priors = crate::sim_cmd::load_priors(ctx)?;
+    let encoder = models::text_encoder(ctx)?;
+    let commonsense = models::commonsense(ctx, encoder.clone())?;
+    let hidden = ctx.quiet || json;
+    let bar = progress(houses, "houses scanned", hidden);
+    let mut built: Vec<NavHouse> = Vec::new();
+    for h in 1..=houses {
+        let scene = oon_sim::HouseGenerator::new(&cfg.house, &priors).forward(h, None)?;
+        bar.set_message(scene.name.clone());
+        built.push(oon_bench::scan_house(
+            scene,
+            cfg,
+            encoder.as_ref(),
+            &commonsense,
+        )?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let seqs = oon_bench::make_sequences(&built, sequences, seed, cfg, &priors);
+    let bar = progress((seqs.len() * methods.len()) as u64, "sequence runs", hidden);
+    let runs = oon_bench::run_all(
+        &built,
+        &seqs,
+        &methods,
+        cfg,
+        encoder.as_ref(),
+        &commonsense,
+        &|r: &RunRecord| {
+            bar.set_message(format!(
+                "{} seq {} {}",
+                r.house,
+                r.sequence,
+                r.method.name()
+            ));
+            bar.inc(1);
+        },
+    )?;
+    bar.finish_and_clear();
+    let records: Vec<RunRecord> = runs.into_iter().map(|(r, _)| r).collect();
+    if let Some(file) = out {
+        write_jsonl(file, records.iter())?;
+    }
+    let summaries: Vec<MethodSummary> = methods
+        .iter()
+        .map(|m| {
+            let mine: Vec<&RunRecord> = records.iter().filter(|r| r.method == *m).collect();
+            oon_bench::summarize(*m, &mine)
+        })
+        .collect();
+    if json {
+        println!("{}", serde_json::to_string_pretty(&summaries)?);
+        return Ok(());
+    }
+    println!(
+        "{} houses, {} sequences, {} goals per method",
+        built.len(),
+        seqs.len(),
+        summaries.first().map_or(0, |s| s.goals)
+    );
+    print!("{}", summary_table(&summaries));
+    Ok(())
+}
+
+fn progress(len: u64, what: &str, hidden: bool) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    if hidden {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:30}} {{pos}}/{{len}} {what} {{msg}} {{elapsed}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// The evaluation table: SR and SPL with 95% intervals, SPL of goal 1 and of goals 2–5.
+pub fn summary_table(summaries: &[MethodSummary]) -> String {
+    let ci = |e: &oon_bench::Estimate| format!("{:.3} [{:.3}, {:.3}]", e.mean, e.lo, e.hi);
+    let mut t = Table::new(&[
+        "method",
+        "goals",
+        "SR [95% CI]",
+        "SPL [95% CI]",
+        "SPL goal 1",
+        "SPL goals 2-5 [95% CI]",
+        "SPL by goal",
+        "Tasks_SR(1..5)",
+        "path (m)",
+        "explorations",
+    ])
+    .right(1)
+    .right(4)
+    .right(8)
+    .right(9);
+    for s in summaries {
+        let list = |v: &[f32]| {
+            v.iter()
+                .map(|x| format!("{x:.2}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        t.row(vec![
+            s.method.name().to_owned(),
+            s.goals.to_string(),
+            ci(&s.sr),
+            ci(&s.spl),
+            format!("{:.3}", s.spl_by_goal.first().copied().unwrap_or(0.0)),
+            ci(&s.spl_later),
+            list(&s.spl_by_goal),
+            list(&s.tasks_sr),
+            format!("{:.1}", s.path_length_mean),
+            format!("{:.1}", s.explorations_mean),
+        ]);
+    }
+    t.render()
+}
