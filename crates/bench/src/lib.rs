@@ -4,12 +4,14 @@
 //! This crate reads the method's outputs and the simulator's ground truth; it changes
 //! neither.
 
+mod commonsense_eval;
 mod graph_eval;
 mod map_eval;
 mod mapping_run;
 mod nav_eval;
 mod nav_run;
 
+pub use commonsense_eval::{CarrierQuestion, CommonsenseScore, load_questions, score_backend};
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};

@@ -3,6 +3,7 @@
 //! Every subcommand lives in its own module; this file parses arguments, sets up logging and
 //! turns errors into a message and a non-zero exit code.
 
+mod commonsense_cmd;
 mod embed_cmd;
 mod graph_cmd;
 mod map_cmd;
@@ -65,6 +66,10 @@ enum Command {
     ///
     /// Example: openobject-nav navigate --scene house.json --graph crsg.json --goal "the black mug" --goal "the book on the desk" --trace trace.jsonl --top-down paths.png
     Navigate(nav_cmd::NavigateArgs),
+    /// Ask the commonsense backend which carrier holds an object, or measure a backend on
+    /// AI2-THOR's hand-made scenes.
+    #[command(subcommand)]
+    Commonsense(commonsense_cmd::CommonsenseCommand),
     /// Encode texts with SBERT and print their pairwise cosine similarities.
     ///
     /// Example: openobject-nav embed "black cup" "a dark mug" "white cup"
@@ -127,6 +132,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Map(args) => map_cmd::run(args, &ctx),
         Command::Query(args) => graph_cmd::query(args, &ctx),
         Command::Navigate(args) => nav_cmd::run(args, &ctx),
+        Command::Commonsense(cmd) => commonsense_cmd::run(cmd, &ctx),
         Command::Config(ConfigCommand::Show) => {
             print!("{}", ctx.config.to_toml_string());
             Ok(())

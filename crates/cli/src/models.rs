@@ -33,3 +33,59 @@ pub fn commonsense(
         &ctx.config.commonsense,
     )?)
 }
+
+/// The commonsense backend options shared by the commands that ask it.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct LlmArgs {
+    /// Which backend answers the commonsense questions: prior (offline, ProcTHOR's
+    /// statistics) or openai (an OpenAI-compatible server at llm.base_url or
+    /// $OPENAI_BASE_URL, key from $OPENAI_API_KEY); default llm.backend.
+    #[arg(long, value_name = "BACKEND")]
+    pub llm: Option<String>,
+    /// The model to ask (default llm.model).
+    #[arg(long = "llm-model", value_name = "NAME")]
+    pub llm_model: Option<String>,
+    /// The response cache: off, read or write (default llm.cache).
+    #[arg(long = "llm-cache", value_name = "MODE")]
+    pub llm_cache: Option<String>,
+}
+
+/// The backend `args` (over the config) asks for, falling back on the prior.
+pub fn commonsense_backend(
+    ctx: &AppContext,
+    args: &LlmArgs,
+    encoder: Arc<dyn TextEncoder>,
+) -> anyhow::Result<Arc<dyn oon_llm::Commonsense>> {
+    let mut cfg = ctx.config.llm.clone();
+    if let Some(b) = &args.llm {
+        cfg.backend = b.clone();
+    }
+    if let Some(m) = &args.llm_model {
+        cfg.model = m.clone();
+    }
+    if let Some(c) = &args.llm_cache {
+        cfg.cache = c.clone();
+    }
+    let prior: Arc<dyn oon_llm::Commonsense> = Arc::new(commonsense(ctx, encoder)?);
+    match cfg.backend.as_str() {
+        "prior" => Ok(prior),
+        "openai" => {
+            let mode = oon_llm::CacheMode::parse(&cfg.cache).map_err(anyhow::Error::msg)?;
+            let dir = if cfg.cache_dir.is_empty() {
+                ctx.home.root().join("llm-cache")
+            } else {
+                std::path::PathBuf::from(&cfg.cache_dir)
+            };
+            let cache = mode.map(|m| oon_llm::ResponseCache::new(&dir, m));
+            let base_url =
+                std::env::var("OPENAI_BASE_URL").unwrap_or_else(|_| cfg.base_url.clone());
+            let key = std::env::var(&cfg.api_key_env)
+                .ok()
+                .filter(|k| !k.is_empty());
+            Ok(Arc::new(oon_llm::OpenAiBackend::new(
+                &cfg, &base_url, key, prior, cache,
+            )))
+        }
+        other => anyhow::bail!("--llm {other:?}: use prior or openai"),
+    }
+}

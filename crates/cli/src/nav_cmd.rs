@@ -50,6 +50,8 @@ pub struct NavigateArgs {
     /// Print `{"goals": [...], "sr", "spl"}`.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    llm: models::LlmArgs,
 }
 
 #[derive(Subcommand)]
@@ -217,12 +219,12 @@ fn navigate(
     let scene = Scene::load(scene_file)?;
     let graph = Crsg::load(graph_file)?;
     let encoder = models::text_encoder(ctx)?;
-    let commonsense = models::commonsense(ctx, encoder.clone())?;
+    let commonsense = models::commonsense_backend(ctx, &args.llm, encoder.clone())?;
     let priors = crate::sim_cmd::load_priors(ctx)?;
     let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
     let truth_map = GtMapBuilder::new(&cfg.gt_map).forward(&scene, encoder.as_ref())?;
-    let (truth, _) =
-        CrsgBuilder::new(&cfg.crsg).forward(&truth_map, encoder.as_ref(), &commonsense)?;
+    let prior = models::commonsense(ctx, encoder.clone())?;
+    let (truth, _) = CrsgBuilder::new(&cfg.crsg).forward(&truth_map, encoder.as_ref(), &prior)?;
     let mut goals = Vec::new();
     for text in &args.goals {
         goals.push(Goal {
@@ -252,7 +254,7 @@ fn navigate(
         cfg,
         method,
         encoder.as_ref(),
-        &commonsense,
+        commonsense.as_ref(),
     )?;
     if let Some(file) = &args.trace {
         write_jsonl(file, run.trace.iter())?;

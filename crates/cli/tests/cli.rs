@@ -622,3 +622,72 @@ fn navigate_runs_text_and_image_goals_with_trace_and_picture() {
         stderr(&o)
     );
 }
+
+#[test]
+fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
+    let rank = |extra: &[&str]| {
+        let o = run(bin()
+            .args(["commonsense", "rank", "--object", "a dirty plate", "--json"])
+            .args([
+                "--carrier",
+                "sink",
+                "--carrier",
+                "bed",
+                "--carrier",
+                "dining table",
+            ])
+            .args(extra)
+            .env("OPENAI_BASE_URL", "http://127.0.0.1:9/v1")
+            .env_remove("OPENAI_API_KEY"));
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str::<serde_json::Value>(&stdout(&o)).expect("json")
+    };
+    let v = rank(&[]);
+    assert_eq!(v["backend"], "prior");
+    let ranking = v["ranking"].as_array().expect("ranking");
+    assert_eq!(ranking.len(), 3);
+    assert_eq!(ranking[0]["carrier"], "dining table");
+    assert!(ranking[0]["score"].as_f64() >= ranking[1]["score"].as_f64());
+    assert!(v["latency_ms"].as_f64().is_some());
+    // Nothing listens on port 9: every retry fails, the prior answers.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let quick = dir.path().join("quick.toml");
+    std::fs::write(
+        &quick,
+        "[llm]\nmax_retries = 1\nbackoff_s = 0.01\ntimeout_s = 1.0\n",
+    )
+    .expect("writes");
+    let v = rank(&[
+        "--llm",
+        "openai",
+        "--llm-cache",
+        "off",
+        "--config",
+        quick.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(v["backend"], "openai:gpt-4o");
+    assert_eq!(
+        v["ranking"][0]["carrier"], "dining table",
+        "the prior's answer"
+    );
+
+    let o = run(bin().args(["commonsense", "eval", "--limit", "200", "--json"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    let s = &v[0];
+    assert_eq!(s["questions"], 200);
+    assert!(s["top1"].as_f64() > s["chance_top1"].as_f64(), "{s}");
+    assert!(s["top3"].as_f64() >= s["top1"].as_f64());
+    let o = run(bin().args([
+        "commonsense",
+        "rank",
+        "--object",
+        "mug",
+        "--carrier",
+        "sink",
+        "--llm",
+        "gpt",
+    ]));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("prior or openai"), "{}", stderr(&o));
+}

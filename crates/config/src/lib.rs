@@ -83,6 +83,56 @@ pub struct Config {
     pub map_eval: MapEvalConfig,
     /// The navigation MDP (paper Sec. III-C).
     pub nav: NavConfig,
+    /// The LLM backends of the commonsense questions.
+    pub llm: LlmConfig,
+}
+
+/// The LLM backends of the commonsense questions: which one answers, and how the
+/// OpenAI-compatible HTTP client talks to its server.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LlmConfig {
+    /// `prior` (ProcTHOR's statistics, offline) or `openai` (any OpenAI-compatible chat
+    /// server). Default `prior`.
+    pub backend: String,
+    /// The server's base URL, up to `/v1`; `$OPENAI_BASE_URL` overrides it. Default
+    /// `https://api.openai.com/v1` (https needs the `tls` cargo feature).
+    pub base_url: String,
+    /// The model asked. Default `gpt-4o` (the paper's).
+    pub model: String,
+    /// The environment variable holding the API key (sent as a bearer token when set).
+    /// Default `OPENAI_API_KEY`.
+    pub api_key_env: String,
+    /// Timeout of one request, seconds. Default 30.
+    pub timeout_s: f32,
+    /// Retries after a connection error, a timeout, a 429 or a 5xx. Default 3.
+    pub max_retries: u32,
+    /// Wait before the first retry, seconds; doubled for each further one. Default 0.5.
+    pub backoff_s: f32,
+    /// The longest `Retry-After` honoured, seconds. Default 30.
+    pub max_retry_after_s: f32,
+    /// The response cache: `off`, `read` (use cached answers, store nothing) or `write`
+    /// (use and store). Default `write`.
+    pub cache: String,
+    /// Where cached responses live; empty: `llm-cache` in the asset home. Default empty.
+    pub cache_dir: String,
+}
+
+impl Default for LlmConfig {
+    fn default() -> Self {
+        Self {
+            backend: "prior".to_owned(),
+            base_url: "https://api.openai.com/v1".to_owned(),
+            model: "gpt-4o".to_owned(),
+            api_key_env: "OPENAI_API_KEY".to_owned(),
+            timeout_s: 30.0,
+            max_retries: 3,
+            backoff_s: 0.5,
+            max_retry_after_s: 30.0,
+            cache: "write".to_owned(),
+            cache_dir: String::new(),
+        }
+    }
 }
 
 /// The navigation MDP (paper Sec. III-C): the candidate priority of Eq. 6 and the thresholds
@@ -778,6 +828,7 @@ impl Config {
             ("nav.omega1", self.nav.omega1),
             ("nav.observe_radius_m", self.nav.observe_radius_m),
             ("nav.reach_m", self.nav.reach_m),
+            ("llm.timeout_s", self.llm.timeout_s),
             ("nav.colour_tolerance", self.nav.colour_tolerance),
         ];
         for (field, v) in positive {
@@ -878,6 +929,18 @@ impl Config {
         }
         if !(self.nav.colour_shading_min > 0.0 && self.nav.colour_shading_min <= 1.0) {
             return Err(bad("nav.colour_shading_min", "must be in (0, 1]"));
+        }
+        if !["prior", "openai"].contains(&self.llm.backend.as_str()) {
+            return Err(bad("llm.backend", "must be prior or openai"));
+        }
+        if !["off", "read", "write"].contains(&self.llm.cache.as_str()) {
+            return Err(bad("llm.cache", "must be off, read or write"));
+        }
+        if !(self.llm.backoff_s >= 0.0 && self.llm.max_retry_after_s >= 0.0) {
+            return Err(bad(
+                "llm.backoff_s",
+                "backoff_s and max_retry_after_s must not be negative",
+            ));
         }
         if self.nav.max_actions == 0 {
             return Err(bad("nav.max_actions", "must be at least 1"));

@@ -5,14 +5,19 @@
 //! objects. [`ProcthorPrior`] answers offline from real data: ProcTHOR's `receptacles.json`
 //! (which object types were found on which receptacles, how often) and
 //! `placement-annotations.json` (which object types appear in which room types), with SBERT
-//! similarity as back-off for names the data does not know.
+//! similarity as back-off for names the data does not know. [`OpenAiBackend`] asks any
+//! OpenAI-compatible chat server, falling back on the prior, with a response cache on disk.
 //!
 //! This crate takes captions and returns choices; it knows nothing of the graph's internals.
 
+pub mod cache;
 pub mod names;
+pub mod openai;
 mod prior;
 pub mod procthor_data;
 
+pub use cache::{CacheMode, ResponseCache};
+pub use openai::{HttpError, LlmStats, OpenAiBackend};
 pub use prior::ProcthorPrior;
 
 /// Errors from a commonsense backend.
@@ -45,6 +50,18 @@ pub trait Commonsense: Send + Sync {
         target: &str,
         carriers: &[Vec<String>],
     ) -> Result<Vec<f32>, CommonsenseError>;
+
+    /// [`Commonsense::rank_carriers`] for carriers in a room of type `room`, when known
+    /// (backends that cannot use the room rank without it).
+    fn rank_carriers_in_room(
+        &self,
+        target: &str,
+        carriers: &[Vec<String>],
+        room: Option<&str>,
+    ) -> Result<Vec<f32>, CommonsenseError> {
+        let _ = room;
+        self.rank_carriers(target, carriers)
+    }
 
     /// The carrier most likely to hold `target`: the index of the best of
     /// [`Commonsense::rank_carriers`] (ties go to the lower index).
