@@ -10,13 +10,14 @@ use std::sync::OnceLock;
 use glam::Vec3;
 use oon_bench::{NavHouse, run_sequence, scan_house};
 use oon_config::Config;
+use oon_crsg::Crsg;
 use oon_llm::{Commonsense, CommonsenseError};
 use oon_nav::episode::TraceRecord;
 use oon_nav::{
-    ColourCheck, EndReason, Goal, GoalInput, GoalLook, Method, Models, Navigator, Reason,
+    ColourCheck, EndReason, Goal, GoalEnd, GoalInput, GoalLook, Method, Models, Navigator, Reason,
     RobotPose, run_goal,
 };
-use oon_sim::{Dynamics, HouseGenerator, SimRobot, TaskGenerator, TaskSequence};
+use oon_sim::{Dynamics, HouseGenerator, Scene, SimRobot, TaskGenerator, TaskSequence};
 
 /// House 1, scanned with the default perception, and its first task sequence.
 fn house() -> &'static (NavHouse, TaskSequence) {
@@ -140,42 +141,57 @@ fn decisions(trace: &[TraceRecord]) -> Vec<(&'static str, Reason, Option<String>
         .collect()
 }
 
+/// One goal with `method` from `start` in `scene`, on the house's grid: how it ended, the
+/// trace, and the graph afterwards.
+fn run_one(
+    cfg: &Config,
+    method: Method,
+    commonsense: &dyn Commonsense,
+    graph: Crsg,
+    scene: &Scene,
+    start: RobotPose,
+    goal: &str,
+) -> (GoalEnd, Vec<TraceRecord>, Crsg) {
+    let m = common::models();
+    let (house, _) = house();
+    let check = ColourCheck::new(&cfg.nav);
+    let models = Models {
+        text: m.encoder.as_ref(),
+        image: None,
+        commonsense,
+        image_check: &check,
+    };
+    let mut nav = Navigator::new(cfg, method, models, &house.nav.grid, graph, 1);
+    let mut robot =
+        SimRobot::new(scene, &house.nav, &cfg.robot, &cfg.perception, start).expect("placed");
+    let (end, _) = run_goal(&mut nav, &mut robot, text_goal(goal)).expect("runs");
+    (end, nav.take_trace(), nav.graph().clone())
+}
+
 #[test]
 fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
     let mut cfg = Config::default();
     cfg.nav.max_actions = 3;
     let m = common::models();
     let (house, seq) = house();
-    let check = ColourCheck::new(&cfg.nav);
     let start = RobotPose {
         position_in_world: seq.start_in_world,
         yaw: seq.start_yaw,
     };
-    let robot = |scene| {
-        SimRobot::new(scene, &house.nav, &cfg.robot, &cfg.perception, start).expect("placed")
-    };
-    let models = |commonsense: &'static dyn Commonsense| Models {
-        text: m.encoder.as_ref(),
-        image: None,
-        commonsense,
-        image_check: &check,
-    };
-    let prior: &'static dyn Commonsense = &m.prior;
+    let prior: &dyn Commonsense = &m.prior;
 
     // A goal the house has nothing like: no target, no candidates, it explores and gives up.
-    let mut nav = Navigator::new(
+    let (end, trace, _) = run_one(
         &cfg,
         Method::Ours,
-        models(prior),
-        &house.nav.grid,
+        prior,
         house.graph.clone(),
-        1,
+        &house.scene,
+        start,
+        "a purple giraffe",
     );
-    let mut r = robot(&house.scene);
-    let (end, _) = run_goal(&mut nav, &mut r, text_goal("a purple giraffe")).expect("runs");
     assert_eq!(end.found, None);
     assert_eq!(end.reason, EndReason::ActionLimit);
-    let trace = nav.take_trace();
     assert!(
         matches!(&trace[0], TraceRecord::Goal { target: None, candidates, .. } if candidates.is_empty()),
         "{:?}",
@@ -193,32 +209,30 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
         .text
         .clone()
         .unwrap_or_else(|| "a mug".to_owned());
-    let mut nav = Navigator::new(
+    let (_, trace, _) = run_one(
         &cfg,
         Method::OnlyCarriersLlm,
-        models(prior),
-        &house.nav.grid,
+        prior,
         graph,
-        1,
+        &house.scene,
+        start,
+        &goal,
     );
-    let mut r = robot(&house.scene);
-    run_goal(&mut nav, &mut r, text_goal(&goal)).expect("runs");
-    let d = decisions(&nav.take_trace());
+    let d = decisions(&trace);
     assert!(d.iter().all(|d| d.3.contains(&far.id)), "{d:?}");
 
     // A commonsense answer naming no carrier: the nearest carrier, with the reason kept.
-    let bad: &'static dyn Commonsense = Box::leak(Box::new(FakeOutOfRange(prior)));
-    let mut nav = Navigator::new(
+    let bad = FakeOutOfRange(prior);
+    let (_, trace, _) = run_one(
         &cfg,
         Method::OnlyCarriersLlm,
-        models(bad),
-        &house.nav.grid,
+        &bad,
         house.graph.clone(),
-        1,
+        &house.scene,
+        start,
+        &goal,
     );
-    let mut r = robot(&house.scene);
-    run_goal(&mut nav, &mut r, text_goal(&goal)).expect("runs");
-    let d = decisions(&nav.take_trace());
+    let d = decisions(&trace);
     assert!(!d.is_empty());
     for (kind, reason, failure, _) in &d {
         assert_eq!((*kind, *reason), ("explore", Reason::NearestFallback));
@@ -253,14 +267,6 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
     Dynamics::new(&m.priors)
         .remove_item(&mut scene, target_id)
         .expect("removed");
-    let mut nav = Navigator::new(
-        &cfg,
-        Method::Ours,
-        models(prior),
-        &house.nav.grid,
-        house.graph.clone(),
-        1,
-    );
     // Starting next to where it was, so that its listed place is the first thing checked.
     let near = house
         .nav
@@ -270,10 +276,15 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
         position_in_world: house.nav.grid.cell_center(near),
         yaw: 0.0,
     };
-    let mut r =
-        SimRobot::new(&scene, &house.nav, &cfg.robot, &cfg.perception, near).expect("placed");
-    let (end, _) = run_goal(&mut nav, &mut r, text_goal(&text)).expect("runs");
-    let trace = nav.take_trace();
+    let (end, trace, graph) = run_one(
+        &cfg,
+        Method::Ours,
+        prior,
+        house.graph.clone(),
+        &scene,
+        near,
+        &text,
+    );
     let TraceRecord::Goal {
         target: Some(listed),
         ..
@@ -287,12 +298,12 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
     });
     assert_eq!(first.map(|a| (a.kind, a.id)), Some(("goto", Some(*listed))));
     assert!(
-        nav.graph().object(*listed).is_none(),
+        graph.object(*listed).is_none(),
         "seen gone, removed from the graph"
     );
     let found_source = end
         .found
-        .and_then(|f| nav.graph().object(f))
+        .and_then(|f| graph.object(f))
         .and_then(|o| o.source_id.clone());
     assert_ne!(found_source.as_deref(), Some(target_id.as_str()));
 }

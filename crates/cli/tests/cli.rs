@@ -36,6 +36,24 @@ fn import_house(dir: &std::path::Path) -> PathBuf {
     scene
 }
 
+/// Generates a house of `rooms` rooms from `seed` into `dir` and returns the scene file.
+fn generate(dir: &std::path::Path, seed: u64, rooms: u32) -> PathBuf {
+    let scene = dir.join("house.json");
+    let o = run(bin()
+        .args([
+            "sim",
+            "generate",
+            "--seed",
+            &seed.to_string(),
+            "--rooms",
+            &rooms.to_string(),
+        ])
+        .arg("--out")
+        .arg(&scene));
+    assert!(o.status.success(), "{}", stderr(&o));
+    scene
+}
+
 #[test]
 fn import_then_show_lists_rooms_and_carriers() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -347,11 +365,7 @@ fn sim_generate_is_deterministic_and_view_writes_a_picture() {
 #[test]
 fn sim_tasks_writes_sequences_and_goal_pictures() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let scene = dir.path().join("house.json");
-    let o = run(bin()
-        .args(["sim", "generate", "--seed", "4", "--rooms", "6", "--out"])
-        .arg(&scene));
-    assert!(o.status.success(), "{}", stderr(&o));
+    let scene = generate(dir.path(), 4, 6);
     let out = dir.path().join("tasks");
     let o = run(bin()
         .args(["sim", "tasks", "--scene"])
@@ -479,11 +493,7 @@ fn map_from_a_recording_skips_broken_frames_then_evaluates_and_builds_a_graph() 
 #[test]
 fn navigate_runs_text_and_image_goals_with_trace_and_picture() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let scene = dir.path().join("house.json");
-    let o = run(bin()
-        .args(["sim", "generate", "--seed", "4", "--rooms", "5", "--out"])
-        .arg(&scene));
-    assert!(o.status.success(), "{}", stderr(&o));
+    let scene = generate(dir.path(), 4, 5);
     let graph = dir.path().join("crsg.json");
     let o = run(bin()
         .args(["graph", "build", "--scene"])

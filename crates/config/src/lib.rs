@@ -644,8 +644,9 @@ pub struct CrsgConfig {
     pub adapt_object_distance_m: f32,
     /// … and both need at least this appearance similarity (CLIP, else SBERT). Default 0.5.
     pub adapt_min_similarity: f32,
-    /// A listed object the camera should have seen (its centre in view, the depth there not
-    /// more than this short of it) but did not is removed, metres. Default 0.1.
+    /// A listed object whose place the camera saw through (its centre in view, the depth
+    /// there at least this far beyond its centre: what is behind it, not the object itself)
+    /// without detecting it there is removed, metres. Default 0.03.
     pub adapt_visible_margin_m: f32,
     /// Wall cells are grown by this many cells before flood fill, closing gaps between
     /// sparse wall points. Default 1.
@@ -720,7 +721,7 @@ impl Default for CrsgConfig {
             adapt_carrier_distance_m: 0.6,
             adapt_object_distance_m: 0.3,
             adapt_min_similarity: 0.5,
-            adapt_visible_margin_m: 0.1,
+            adapt_visible_margin_m: 0.03,
             wall_dilate_cells: 1,
             door_query: "door".to_owned(),
             door_sim_threshold: 0.6,

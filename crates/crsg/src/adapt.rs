@@ -11,9 +11,11 @@
 //!    the objects the graph lists on it (centre within `adapt_object_distance_m`, appearance
 //!    at least `adapt_min_similarity`): paired ones are kept (their box and time updated),
 //!    unpaired observed ones are added as new nodes on that carrier.
-//! 3. A listed object that is not paired although the camera sees its place clearly (its
-//!    centre projects into the image, and the depth there does not stop more than
-//!    `adapt_visible_margin_m` short of it) is removed: it is no longer there.
+//! 3. A listed object that is not paired although the camera sees through its place (its
+//!    centre projects into the image, and the depth there reaches at least
+//!    `adapt_visible_margin_m` beyond the centre: the ray passed where the object would be)
+//!    is removed: it is no longer there. A segmenter that merely missed the object does not
+//!    remove it: the depth then stops at the object's front.
 //!
 //! Pure: the caller turns frames into observed objects (for instance with the mapping
 //! crate's fusion over one frame).
@@ -74,7 +76,7 @@ impl Adapter {
         Self { cfg: cfg.clone() }
     }
 
-    /// Whether the camera saw the place of `o` clearly.
+    /// Whether the camera saw through the place of `o`.
     fn in_clear_view(&self, o: &ObjectNode, view: &CameraView<'_>) -> bool {
         let k = &view.intrinsics;
         let point_in_camera = view
@@ -89,7 +91,9 @@ impl Adapter {
             return false;
         }
         let d = view.depth_m[(v as u32 * k.width + u as u32) as usize];
-        d.is_finite() && d > 0.0 && d + self.cfg.adapt_visible_margin_m >= point_in_camera.z
+        // The object, were it there, would stop the ray at its front, short of its centre;
+        // a reading beyond the centre means the camera sees what is behind its place.
+        d.is_finite() && d > 0.0 && d >= point_in_camera.z + self.cfg.adapt_visible_margin_m
     }
 
     /// Updates `graph` with `observed` (objects seen in one view, world frame) seen through
@@ -358,6 +362,21 @@ mod tests {
         );
         let r = adapter.forward(&mut g, &[chair], &looking_at(0.0, &mut depth), 0.0);
         assert!(r.matched_carriers.is_empty());
+    }
+
+    #[test]
+    fn a_missed_detection_of_an_object_that_is_there_removes_nothing() {
+        let mut g = graph();
+        let adapter = Adapter::new(&CrsgConfig::default());
+        // Table A seen, the mug not detected, but the depth at the mug's centre stops at its
+        // front (2 m to its centre from the camera, its front 5 cm nearer).
+        let mut depth = Vec::new();
+        let mut view = looking_at(0.0, &mut depth);
+        let at_mug = vec![2.05; view.depth_m.len()];
+        view.depth_m = &at_mug;
+        let r = adapter.forward(&mut g, &[seen_table(0.0)], &view, 0.0);
+        assert!(r.removed.is_empty(), "{r:?}");
+        assert!(g.object(3).is_some());
     }
 
     #[test]

@@ -34,6 +34,13 @@ pub enum CommonsenseError {
     InvalidQuestion(String),
 }
 
+impl CommonsenseError {
+    /// A carrier choice with nothing to choose from.
+    pub fn no_carriers() -> Self {
+        Self::InvalidQuestion("no carriers to choose from".to_owned())
+    }
+}
+
 /// The commonsense questions the method asks (paper Sec. III-B and III-C).
 pub trait Commonsense: Send + Sync {
     /// A short name for logs and traces, e.g. `prior`.
@@ -71,9 +78,7 @@ pub trait Commonsense: Send + Sync {
         carriers: &[Vec<String>],
     ) -> Result<usize, CommonsenseError> {
         if carriers.is_empty() {
-            return Err(CommonsenseError::InvalidQuestion(
-                "no carriers to choose from".to_owned(),
-            ));
+            return Err(CommonsenseError::no_carriers());
         }
         let scores = self.rank_carriers(target, carriers)?;
         Ok(scores

@@ -485,9 +485,7 @@ impl Commonsense for OpenAiBackend {
         carriers: &[Vec<String>],
     ) -> Result<usize, CommonsenseError> {
         if carriers.is_empty() {
-            return Err(CommonsenseError::InvalidQuestion(
-                "no carriers to choose from".to_owned(),
-            ));
+            return Err(CommonsenseError::no_carriers());
         }
         let q = format!(
             "A robot looks for {target:?} in a home. Which of these places most likely holds it?\n{}\n\

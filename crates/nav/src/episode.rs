@@ -842,32 +842,10 @@ pub enum RunError<E: std::error::Error + 'static> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_nodes::{FakeEncoder, node};
+    use crate::test_nodes::{FakeCommonsense, FakeEncoder, node};
     use crate::verify::ColourCheck;
     use glam::Vec3;
     use oon_geom::grid::CellState;
-    use oon_llm::CommonsenseError;
-
-    /// A fake commonsense backend for these unit tests: answers carrier index `self.0`
-    /// (which may be out of range) to every question.
-    struct FakeCommonsense(usize);
-    impl Commonsense for FakeCommonsense {
-        fn name(&self) -> &str {
-            "fake"
-        }
-        fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
-            Ok(true)
-        }
-        fn rank_carriers(&self, _: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
-            Ok(vec![0.0; c.len()])
-        }
-        fn choose_carrier(&self, _: &str, _: &[Vec<String>]) -> Result<usize, CommonsenseError> {
-            Ok(self.0)
-        }
-        fn room_type(&self, _: &[&str], _: &[String]) -> Result<usize, CommonsenseError> {
-            Ok(0)
-        }
-    }
 
     fn world() -> (OccupancyGrid, Crsg) {
         let grid =
@@ -927,7 +905,7 @@ mod tests {
         let (grid, graph) = world();
         let cfg = Config::default();
         let check = ColourCheck::new(&cfg.nav);
-        let commonsense = FakeCommonsense(99); // names no carrier: the nearest is taken
+        let commonsense = FakeCommonsense(Ok(99)); // names no carrier: the nearest is taken
         let models = Models {
             text: &FakeEncoder,
             image: None,
@@ -1013,7 +991,7 @@ mod tests {
         let (grid, graph) = world();
         let cfg = Config::default();
         let check = ColourCheck::new(&cfg.nav);
-        let commonsense = FakeCommonsense(0);
+        let commonsense = FakeCommonsense(Ok(0));
         let models = Models {
             text: &FakeEncoder,
             image: None,

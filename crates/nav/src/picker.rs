@@ -106,27 +106,8 @@ impl CarrierPicker for NearestPicker {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_nodes::FakeCommonsense;
     use oon_llm::CommonsenseError;
-
-    /// A fake backend for these unit tests: answers `self.0` for every question, or fails.
-    struct FakeCommonsense(Result<usize, String>);
-    impl Commonsense for FakeCommonsense {
-        fn name(&self) -> &str {
-            "fake"
-        }
-        fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
-            Ok(true)
-        }
-        fn rank_carriers(&self, _: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
-            Ok(vec![0.0; c.len()])
-        }
-        fn choose_carrier(&self, _: &str, _: &[Vec<String>]) -> Result<usize, CommonsenseError> {
-            self.0.clone().map_err(CommonsenseError::InvalidQuestion)
-        }
-        fn room_type(&self, _: &[&str], _: &[String]) -> Result<usize, CommonsenseError> {
-            Ok(0)
-        }
-    }
 
     #[test]
     fn the_random_picker_is_seeded_and_picks_among_the_carriers() {

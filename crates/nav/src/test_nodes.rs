@@ -4,6 +4,7 @@ use glam::Vec3;
 use oon_crsg::{Layer, ObjectNode};
 use oon_embed::{EmbedError, Embedding, TextEncoder};
 use oon_geom::Obb;
+use oon_llm::{Commonsense, CommonsenseError};
 use oon_mapping::CaptionCount;
 
 /// A node: a carrier when `carrier` is `None`, else an object on it; an upright box at
@@ -64,5 +65,25 @@ impl TextEncoder for FakeEncoder {
                 v
             })
             .collect())
+    }
+}
+
+/// A fake commonsense backend for this crate's unit tests: answers `self.0` for every question, or fails.
+pub struct FakeCommonsense(pub Result<usize, String>);
+impl Commonsense for FakeCommonsense {
+    fn name(&self) -> &str {
+        "fake"
+    }
+    fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
+        Ok(true)
+    }
+    fn rank_carriers(&self, _: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
+        Ok(vec![0.0; c.len()])
+    }
+    fn choose_carrier(&self, _: &str, _: &[Vec<String>]) -> Result<usize, CommonsenseError> {
+        self.0.clone().map_err(CommonsenseError::InvalidQuestion)
+    }
+    fn room_type(&self, _: &[&str], _: &[String]) -> Result<usize, CommonsenseError> {
+        Ok(0)
     }
 }
