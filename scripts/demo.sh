@@ -3,7 +3,8 @@
 # release binary, imports the real ProcTHOR house, builds its Carrier-Relationship Scene
 # Graph, shows it, scores it against the house's ground truth and answers a few queries; then
 # scans the house with the simulated robot, fuses the scan into an instance map, scores the
-# map and builds the graph from it.
+# map and builds the graph from it; then navigates to three goals in the house with that
+# graph, the objects moving between goals, and draws the paths.
 # Pass another ProcTHOR house file as the first argument to use that one instead.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,5 +37,11 @@ echo "== the same house from RGB-D: a simulated scan, fused into an instance map
 "$bin" map eval --map "$out/map.json" --scene "$out/scene.json" --frames "$out/scan"
 "$bin" graph build --map "$out/map.json" --out "$out/crsg-from-scan.json"
 echo
+echo "== navigation with the scan's graph: three goals, objects moved between them"
+"$bin" navigate --scene "$out/scene.json" --graph "$out/crsg-from-scan.json" --seed 1 \
+  --goal "the kettle on the kitchen counter" --goal "a book in the bedroom" --goal "the remote control" \
+  --trace "$out/trace.jsonl" --top-down "$out/paths.png"
+echo
 echo "files in $out/: scene.json (the house), crsg.json (its graph), tree.txt, eval.txt,"
-echo "scan/ (RGB-D frames + detections), map.json (the instance map), crsg-from-scan.json"
+echo "scan/ (RGB-D frames + detections), map.json (the instance map), crsg-from-scan.json,"
+echo "trace.jsonl (every navigation decision), paths.png (the robot's paths from above)"
