@@ -19,4 +19,4 @@ pub use nav_eval::{
     Estimate, MethodSummary, NavHouse, RunRecord, estimate, make_sequences, run_all, scan_house,
     summarize,
 };
-pub use nav_run::{GoalResult, NavRunError, SequenceRun, goal_input, run_sequence};
+pub use nav_run::{Backends, GoalResult, NavRunError, SequenceRun, goal_input, run_sequence};

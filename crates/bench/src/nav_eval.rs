@@ -71,15 +71,12 @@ pub fn run_all(
         .map(|&(s, method)| {
             let (h, seq) = &sequences[s];
             let house = &houses[*h];
-            let run = run_sequence(
-                seq,
-                &house.graph,
-                &house.nav,
-                cfg,
-                method,
+            let backends = crate::Backends {
                 text,
+                image: None,
                 commonsense,
-            )?;
+            };
+            let run = run_sequence(seq, &house.graph, &house.nav, cfg, method, backends)?;
             let record = RunRecord {
                 house: house.scene.name.clone(),
                 sequence: seq.seed,

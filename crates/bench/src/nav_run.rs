@@ -5,7 +5,7 @@
 use glam::Vec2;
 use oon_config::Config;
 use oon_crsg::Crsg;
-use oon_embed::TextEncoder;
+use oon_embed::{ImageEncoder, TextEncoder};
 use oon_llm::Commonsense;
 use oon_nav::episode::TraceRecord;
 use oon_nav::{
@@ -113,11 +113,28 @@ impl<R: Robot> Robot for Tracked<'_, R> {
     }
 }
 
-/// Goal `i` of `seq` as the robot is given it: the text, or what the segmenter + captioner
-/// made of the goal picture (its captions, the target's pixels for the colour check) — the
-/// object in the middle of the picture (it was aimed at), else the largest. `None` when the
-/// picture shows nothing recognisable.
-pub fn goal_input(seq: &TaskSequence, i: usize, cfg: &Config) -> Option<Goal> {
+/// The models and backends a run uses.
+#[derive(Clone, Copy)]
+pub struct Backends<'a> {
+    /// SBERT.
+    pub text: &'a dyn TextEncoder,
+    /// CLIP, when configured: image goals are then looked up by CLIP.
+    pub image: Option<&'a dyn ImageEncoder>,
+    /// Rule 3's commonsense backend.
+    pub commonsense: &'a dyn Commonsense,
+}
+
+/// Goal `i` of `seq` as the robot is given it: the text, or the goal picture — its CLIP
+/// feature when `image` is given, else what the segmenter + captioner made of it (its
+/// captions) — with the target's pixels for the colour check: the object in the middle of
+/// the picture (it was aimed at), else the largest. `None` when the picture shows nothing
+/// recognisable.
+pub fn goal_input(
+    seq: &TaskSequence,
+    i: usize,
+    cfg: &Config,
+    image: Option<&dyn ImageEncoder>,
+) -> Option<Goal> {
     let g = seq.goals.get(i)?;
     if let Some(text) = &g.text {
         return Some(Goal {
@@ -140,8 +157,19 @@ pub fn goal_input(seq: &TaskSequence, i: usize, cfg: &Config) -> Option<Goal> {
         .collect();
     let picture =
         oon_mapping::crop_rgb(p.width, p.height, &p.rgb, &d.mask, cfg.mapping.crop_padding);
+    let clip = image.and_then(|enc| match enc.encode_images(&[picture.view()]) {
+        Ok(mut f) => f.pop(),
+        Err(e) => {
+            tracing::warn!(%e, "CLIP failed on the goal picture: its captions are used");
+            None
+        }
+    });
+    let input = match clip {
+        Some(f) => GoalInput::ImageClip(f),
+        None => GoalInput::ImageCaptions(d.captions.clone()),
+    };
     Some(Goal {
-        input: GoalInput::ImageCaptions(d.captions.clone()),
+        input,
         look: GoalLook::from_picture(&description, &pixels, picture),
     })
 }
@@ -156,14 +184,13 @@ pub fn run_sequence(
     nav: &NavGrid,
     cfg: &Config,
     method: Method,
-    text: &dyn TextEncoder,
-    commonsense: &dyn Commonsense,
+    backends: Backends<'_>,
 ) -> Result<SequenceRun, NavRunError> {
     let check = ColourCheck::new(&cfg.nav);
     let models = Models {
-        text,
-        image: None,
-        commonsense,
+        text: backends.text,
+        image: backends.image,
+        commonsense: backends.commonsense,
         image_check: &check,
     };
     let mut navigator = Navigator::new(cfg, method, models, &nav.grid, graph.clone(), seq.seed);
@@ -189,7 +216,7 @@ pub fn run_sequence(
             inner: &mut sim,
             path: vec![pose.position_in_world],
         };
-        let given = goal_input(seq, i, cfg);
+        let given = goal_input(seq, i, cfg, backends.image);
         let description = given
             .as_ref()
             .map_or_else(|| g.label.clone(), |g| g.look.description.clone());

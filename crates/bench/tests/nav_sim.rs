@@ -48,8 +48,11 @@ fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
             &house.nav,
             &cfg,
             method,
-            m.encoder.as_ref(),
-            &m.prior,
+            oon_bench::Backends {
+                text: m.encoder.as_ref(),
+                image: None,
+                commonsense: &m.prior,
+            },
         )
         .expect("runs")
     };
@@ -306,4 +309,59 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
         .and_then(|f| graph.object(f))
         .and_then(|o| o.source_id.clone());
     assert_ne!(found_source.as_deref(), Some(target_id.as_str()));
+}
+
+/// A fake image encoder for this test: the mean colour of the crop as a feature.
+struct FakeClip;
+impl oon_embed::ImageEncoder for FakeClip {
+    fn dim(&self) -> usize {
+        3
+    }
+    fn encode_images(
+        &self,
+        images: &[oon_embed::RgbImageRef<'_>],
+    ) -> Result<Vec<oon_embed::Embedding>, oon_embed::EmbedError> {
+        Ok(images
+            .iter()
+            .map(|im| {
+                let n = im.pixels.len().max(1) as f32;
+                let mut f = [0.0f32; 3];
+                for p in im.pixels {
+                    for c in 0..3 {
+                        f[c] += f32::from(p[c]) / n;
+                    }
+                }
+                f.to_vec()
+            })
+            .collect())
+    }
+}
+
+#[test]
+fn image_goals_go_by_clip_when_an_image_encoder_is_given_else_by_captions() {
+    let cfg = Config::default();
+    let (house, _) = house();
+    let m = common::models();
+    // The first sequence of this house with an image goal.
+    let (seq, i) = (1..20)
+        .find_map(|seed| {
+            let s = TaskGenerator::new(&cfg.tasks, &cfg.robot, &m.priors)
+                .forward(&house.scene, &house.nav, seed)
+                .ok()?;
+            let i = s
+                .goals
+                .iter()
+                .position(|g| g.kind == oon_sim::GoalKind::Image)?;
+            Some((s, i))
+        })
+        .expect("an image goal");
+    let by_captions = oon_bench::goal_input(&seq, i, &cfg, None).expect("recognised");
+    assert!(matches!(by_captions.input, GoalInput::ImageCaptions(ref c) if !c.is_empty()));
+    let by_clip = oon_bench::goal_input(&seq, i, &cfg, Some(&FakeClip)).expect("recognised");
+    assert!(matches!(by_clip.input, GoalInput::ImageClip(ref f) if f.len() == 3));
+    assert_eq!(
+        by_clip.look, by_captions.look,
+        "the same picture either way"
+    );
+    assert!(by_clip.look.picture.is_some() && by_clip.look.colour_rgb.is_some());
 }

@@ -52,6 +52,11 @@ pub struct NavigateArgs {
     json: bool,
     #[command(flatten)]
     llm: models::LlmArgs,
+    /// Look image goals up by CLIP, with this OpenAI-CLIP folder (config.json,
+    /// model.safetensors, tokenizer.json; see docs/clip.md); the graph needs CLIP features
+    /// (`map --clip`). Without it, image goals go by their captions.
+    #[arg(long, value_name = "DIR")]
+    clip: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -247,15 +252,16 @@ fn navigate(
         .map_err(|e| anyhow::anyhow!("{}: {e}", scene_file.display()))?;
     let given = load_pictures(&pictures, &seq)?;
     let seq = seq.with_goal_pictures(given);
-    let run = oon_bench::run_sequence(
-        &seq,
-        &graph,
-        &nav,
-        cfg,
-        method,
-        encoder.as_ref(),
-        commonsense.as_ref(),
-    )?;
+    let clip = match &args.clip {
+        Some(dir) => Some(oon_embed::ClipEncoder::load(dir)?),
+        None => None,
+    };
+    let backends = oon_bench::Backends {
+        text: encoder.as_ref(),
+        image: clip.as_ref().map(|c| c as &dyn oon_embed::ImageEncoder),
+        commonsense: commonsense.as_ref(),
+    };
+    let run = oon_bench::run_sequence(&seq, &graph, &nav, cfg, method, backends)?;
     if let Some(file) = &args.trace {
         write_jsonl(file, run.trace.iter())?;
     }
