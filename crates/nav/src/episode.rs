@@ -328,6 +328,10 @@ pub struct Navigator<'a> {
     method: Method,
     models: Models<'a>,
     grid: &'a OccupancyGrid,
+    mapper: Mapper<'a>,
+    adapter: Adapter,
+    judge: StepJudge,
+    policy: Policy,
     graph: Crsg,
     scanned: Crsg,
     floor_z: f32,
@@ -365,11 +369,19 @@ impl<'a> Navigator<'a> {
         graph: Crsg,
         seed: u64,
     ) -> Self {
+        let mut mapper = Mapper::new(&cfg.mapping, models.text);
+        if let Some(image) = models.image {
+            mapper = mapper.with_image_encoder(image);
+        }
         Self {
             cfg: cfg.clone(),
             method,
             models,
             grid,
+            mapper,
+            adapter: Adapter::new(&cfg.crsg),
+            judge: StepJudge::new(&cfg.nav),
+            policy: Policy::new(&cfg.nav),
             floor_z: floor_of(&graph),
             scanned: graph.clone(),
             graph,
@@ -478,13 +490,8 @@ impl<'a> Navigator<'a> {
     }
 
     fn observe(&mut self, obs: Observation) -> Result<(), NavError> {
-        let mapper = match self.models.image {
-            Some(image) => {
-                Mapper::new(&self.cfg.mapping, self.models.text).with_image_encoder(image)
-            }
-            None => Mapper::new(&self.cfg.mapping, self.models.text),
-        };
-        let detections: Vec<FeaturedDetection> = mapper.featurize(&obs.frame, obs.detections)?;
+        let detections: Vec<FeaturedDetection> =
+            self.mapper.featurize(&obs.frame, obs.detections)?;
         let seen = match Fusion::observe(&self.cfg.mapping, &obs.frame, &detections) {
             Ok(s) => s,
             Err(e) => {
@@ -502,8 +509,9 @@ impl<'a> Navigator<'a> {
             world_from_camera: obs.frame.world_from_camera,
             depth_m: &obs.frame.depth_m,
         };
-        let adapter = Adapter::new(&self.cfg.crsg);
-        let report = adapter.forward(&mut self.graph, &nodes, &view, self.floor_z);
+        let report = self
+            .adapter
+            .forward(&mut self.graph, &nodes, &view, self.floor_z);
         let Some(run) = self.run.as_mut() else {
             return Ok(());
         };
@@ -511,8 +519,7 @@ impl<'a> Navigator<'a> {
         run.added += report.added.len();
         run.removed += report.removed.len();
         let camera = obs.frame.world_from_camera.translation.truncate();
-        let judge = StepJudge::new(&self.cfg.nav);
-        judge.observe(
+        self.judge.observe(
             &self.graph,
             &report,
             &run.state,
@@ -540,14 +547,14 @@ impl<'a> Navigator<'a> {
         Ok(())
     }
 
-    fn end(&mut self, found: Option<u32>, reason: EndReason) -> Command {
-        let run = self.run.take();
+    /// Ends the goal `run` (the navigator has no goal afterwards).
+    fn end(&mut self, run: GoalRun, found: Option<u32>, reason: EndReason) -> Command {
         let end = GoalEnd {
             found,
             reason,
-            actions: run.as_ref().map_or(0, |r| r.actions),
-            explorations: run.as_ref().map_or(0, |r| r.explorations),
-            lookup: run.as_ref().map_or(LookupPath::Text, |r| r.target.path),
+            actions: run.actions,
+            explorations: run.explorations,
+            lookup: run.target.path,
         };
         self.trace.push(TraceRecord::End(end.clone()));
         Command::Finish(end)
@@ -560,20 +567,17 @@ impl<'a> Navigator<'a> {
         run.state.robot_in_world = pose.position_in_world;
         if run.final_approach {
             let found = run.state.found;
-            self.run = Some(run);
-            return Ok(self.end(found, EndReason::Found));
+            return Ok(self.end(run, found, EndReason::Found));
         }
         if let Some(action) = run.pending.take() {
             self.conclude(&mut run, action, pose.position_in_world);
         }
         let Some(from) = snap(self.grid, pose.position_in_world) else {
-            self.run = Some(run);
-            return Ok(self.end(None, EndReason::OffGrid));
+            return Ok(self.end(run, None, EndReason::OffGrid));
         };
         let planner = GridPlanner::new(self.grid, &self.graph, from, self.cfg.nav.reach_m);
         let Some(planner) = planner else {
-            self.run = Some(run);
-            return Ok(self.end(None, EndReason::OffGrid));
+            return Ok(self.end(run, None, EndReason::OffGrid));
         };
         run.state.robot_in_world = from;
         if let Some(found) = run.state.found {
@@ -581,8 +585,7 @@ impl<'a> Navigator<'a> {
             let path = planner.path_to(found).unwrap_or_default();
             let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
             if length <= self.grid.cell_m {
-                self.run = Some(run);
-                return Ok(self.end(Some(found), EndReason::Found));
+                return Ok(self.end(run, Some(found), EndReason::Found));
             }
             run.final_approach = true;
             self.run = Some(run);
@@ -593,10 +596,9 @@ impl<'a> Navigator<'a> {
             }));
         }
         if run.actions >= self.cfg.nav.max_actions {
-            self.run = Some(run);
-            return Ok(self.end(None, EndReason::ActionLimit));
+            return Ok(self.end(run, None, EndReason::ActionLimit));
         }
-        let policy = Policy::new(&self.cfg.nav);
+        let policy = &self.policy;
         let (decision, picker_name, picker_failure) = match self.method {
             Method::OnlyCarriersRandom => {
                 let seed = self.seed
@@ -636,8 +638,7 @@ impl<'a> Navigator<'a> {
                     _ => EndReason::NothingLeft,
                 };
                 let found = run.state.found;
-                self.run = Some(run);
-                return Ok(self.end(found, reason));
+                return Ok(self.end(run, found, reason));
             }
             Action::Explore(cr) => cr,
             Action::Goto(ct) => ct.object,
@@ -659,10 +660,8 @@ impl<'a> Navigator<'a> {
 
     /// Verification and the transition after a visit.
     fn conclude(&mut self, run: &mut GoalRun, action: Action, robot_in_world: Vec2) {
-        let explored = match action {
-            Action::Explore(cr) => cr,
-            Action::Goto(ct) => ct.carrier,
-            Action::Stop => return,
+        let Some(explored) = action.explored_carrier() else {
+            return;
         };
         let checked: Vec<(u32, Option<f32>)> = run
             .checked
@@ -673,25 +672,11 @@ impl<'a> Navigator<'a> {
                 (*id, mean)
             })
             .collect();
-        let judge = StepJudge::new(&self.cfg.nav);
         let mode = self.method.verification();
-        let verified: Vec<(u32, f32)> = checked
-            .iter()
-            .filter(|(id, _)| {
-                self.graph
-                    .object(*id)
-                    .is_some_and(|o| o.carrier == Some(explored))
-            })
-            .map(|&(id, image)| {
-                (
-                    id,
-                    mode.score(judge.score(&self.graph, id, &run.target), image),
-                )
-            })
-            .collect();
-        let found = judge
-            .verify(&self.graph, explored, &checked, &run.target, mode)
-            .map(|f| f.0);
+        let verified =
+            self.judge
+                .verification_scores(&self.graph, explored, &checked, &run.target, mode);
+        let found = self.judge.best(&verified).map(|f| f.0);
         let mut outcome = std::mem::take(&mut run.outcome);
         outcome.robot_in_world = robot_in_world;
         outcome.found = found;
@@ -709,7 +694,7 @@ impl<'a> Navigator<'a> {
             verified,
             found,
         });
-        run.state = Policy::new(&self.cfg.nav).transition(&run.state, &action, &outcome);
+        run.state = self.policy.transition(&run.state, &action, &outcome);
         run.checked.clear();
         run.observations = 0;
         run.added = 0;

@@ -78,17 +78,16 @@ impl StepJudge {
         }
     }
 
-    /// `F_{t+1}`: of the objects `checked` this step (id and mean image-check score, if any)
-    /// that are carried by `explored`, the one of highest verification score above σ2, with
-    /// its score.
-    pub fn verify(
+    /// The verification scores of the objects `checked` this step (id and mean image-check
+    /// score, if any) that are carried by `explored`.
+    pub fn verification_scores(
         &self,
         graph: &Crsg,
         explored: u32,
         checked: &[(u32, Option<f32>)],
         target: &Target,
         mode: Verification,
-    ) -> Option<(u32, f32)> {
+    ) -> Vec<(u32, f32)> {
         checked
             .iter()
             .filter(|(id, _)| {
@@ -97,8 +96,28 @@ impl StepJudge {
                     .is_some_and(|o| o.carrier == Some(explored))
             })
             .map(|&(id, image)| (id, mode.score(self.score(graph, id, target), image)))
+            .collect()
+    }
+
+    /// `F_{t+1}` from verification scores: the object of highest score above σ2, with it.
+    pub fn best(&self, scores: &[(u32, f32)]) -> Option<(u32, f32)> {
+        scores
+            .iter()
+            .copied()
             .filter(|(_, s)| *s > self.cfg.success_score)
             .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+    }
+
+    /// `F_{t+1}`: [`StepJudge::best`] of [`StepJudge::verification_scores`].
+    pub fn verify(
+        &self,
+        graph: &Crsg,
+        explored: u32,
+        checked: &[(u32, Option<f32>)],
+        target: &Target,
+        mode: Verification,
+    ) -> Option<(u32, f32)> {
+        self.best(&self.verification_scores(graph, explored, checked, target, mode))
     }
 }
 

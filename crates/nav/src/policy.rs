@@ -79,6 +79,17 @@ pub enum Action {
     Goto(Candidate),
 }
 
+impl Action {
+    /// The carrier the action explores: an Explore's, or the Goto candidate's carrier `cr1`.
+    pub fn explored_carrier(&self) -> Option<u32> {
+        match self {
+            Action::Stop => None,
+            Action::Explore(cr) => Some(*cr),
+            Action::Goto(ct) => Some(ct.carrier),
+        }
+    }
+}
+
 /// Why the policy chose its action.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -249,10 +260,8 @@ impl Policy {
     /// its carrier `cr1`. As `CT_t` holds candidates on unexplored carriers only, candidates
     /// on the explored carrier leave with it; so do candidates the graph no longer holds.
     pub fn transition(&self, s: &MdpState, action: &Action, outcome: &StepOutcome) -> MdpState {
-        let explored = match action {
-            Action::Stop => return s.clone(),
-            Action::Explore(cr) => *cr,
-            Action::Goto(ct) => ct.carrier,
+        let Some(explored) = action.explored_carrier() else {
+            return s.clone();
         };
         let mut unexplored = s.unexplored.clone();
         unexplored.remove(&explored);
