@@ -143,12 +143,7 @@ pub fn goal_input(
         });
     }
     let p = seq.goal_picture(i, &cfg.robot, &cfg.perception)?;
-    let centre = (p.height / 2) * p.width + p.width / 2;
-    let d = p
-        .detections
-        .iter()
-        .find(|d| d.mask.binary_search(&centre).is_ok())
-        .or_else(|| p.detections.iter().max_by_key(|d| d.mask.len()))?;
+    let d = p.target_detection()?;
     let description = d.captions.first()?.clone();
     let pixels: Vec<[u8; 3]> = d
         .mask

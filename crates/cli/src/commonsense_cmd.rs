@@ -112,10 +112,11 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                     llm_cache: None,
                 };
                 let backend = models::commonsense_backend(ctx, &args, encoder.clone())?;
-                let bar = indicatif::ProgressBar::new(questions.len() as u64);
-                if ctx.quiet || json {
-                    bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-                }
+                let bar = crate::progress::bar(
+                    questions.len() as u64,
+                    "{wide_bar} {pos}/{len}",
+                    ctx.quiet || json,
+                );
                 let s = oon_bench::score_backend(backend.as_ref(), &questions, &|k| {
                     bar.set_position(k as u64);
                 })?;

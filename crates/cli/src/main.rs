@@ -10,6 +10,7 @@ mod map_cmd;
 mod models;
 mod nav_cmd;
 mod pictures;
+mod progress;
 mod scene_cmd;
 mod sim_cmd;
 mod table;

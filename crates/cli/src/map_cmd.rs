@@ -123,13 +123,10 @@ pub fn run(args: MapArgs, ctx: &AppContext) -> anyhow::Result<()> {
         .unwrap_or(ctx.config.mapping.frame_stride)
         .max(1);
     let todo = source.len().div_ceil(stride);
-    let bar = indicatif::ProgressBar::new(todo as u64);
-    if ctx.quiet {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} frames {per_sec} {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = crate::progress::bar(
+        todo as u64,
+        "{bar:30} {pos}/{len} frames {per_sec} {eta}",
+        ctx.quiet,
     );
     let clip = match &args.clip {
         Some(dir) => Some(oon_embed::ClipEncoder::load(dir)?),
@@ -234,13 +231,10 @@ fn bench(ctx: &AppContext, seeds: &[u64], procthor: bool, json: bool) -> anyhow:
     }
     let encoder = models::text_encoder(ctx)?;
     let commonsense = models::commonsense(ctx, encoder.clone())?;
-    let bar = indicatif::ProgressBar::new(2 * scenes.len() as u64);
-    if ctx.quiet || json {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} scans {msg} {elapsed}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = crate::progress::bar(
+        2 * scenes.len() as u64,
+        "{bar:30} {pos}/{len} scans {msg} {elapsed}",
+        ctx.quiet || json,
     );
     let mut runs = Vec::new();
     for scene in &scenes {

@@ -169,8 +169,9 @@ fn true_target(
         })
 }
 
-/// The detections of an image goal: `goal.png` → `goal/000000.{png,json}`.
-fn image_goal(file: &Path, scene: &Scene) -> anyhow::Result<Goal> {
+/// An image goal read from `goal.png` and its detections in `goal/000000.{png,json}`: the
+/// goal (its target is the scene object of the picture's target detection) and the picture.
+fn image_goal(file: &Path, scene: &Scene) -> anyhow::Result<(Goal, oon_sim::GoalPicture)> {
     let img = image::open(file)
         .with_context(|| format!("{}: cannot read the goal picture", file.display()))?
         .to_rgb8();
@@ -185,11 +186,14 @@ fn image_goal(file: &Path, scene: &Scene) -> anyhow::Result<Goal> {
                 dir.display()
             )
         })?;
-    let centre = (img.height() / 2) * img.width() + img.width() / 2;
-    let d = detections
-        .iter()
-        .find(|d| d.mask.binary_search(&centre).is_ok())
-        .or_else(|| detections.iter().max_by_key(|d| d.mask.len()))
+    let picture = oon_sim::GoalPicture {
+        width: img.width(),
+        height: img.height(),
+        rgb: img.pixels().map(|p| p.0).collect(),
+        detections,
+    };
+    let d = picture
+        .target_detection()
         .with_context(|| format!("{}: no object detected in the goal picture", file.display()))?;
     let target_id = d
         .source_id
@@ -202,7 +206,7 @@ fn image_goal(file: &Path, scene: &Scene) -> anyhow::Result<Goal> {
                 scene.name
             )
         })?;
-    Ok(Goal {
+    let goal = Goal {
         kind: GoalKind::Image,
         text: None,
         image_view: None,
@@ -210,7 +214,8 @@ fn image_goal(file: &Path, scene: &Scene) -> anyhow::Result<Goal> {
         target_id,
         distractor_ids: Vec::new(),
         changes_before: Vec::new(),
-    })
+    };
+    Ok((goal, picture))
 }
 
 fn navigate(
@@ -244,14 +249,14 @@ fn navigate(
     }
     let mut pictures = Vec::new();
     for file in &args.image_goals {
-        goals.push(image_goal(file, &scene)?);
-        pictures.push(file.clone());
+        let (goal, picture) = image_goal(file, &scene)?;
+        pictures.push((goals.len(), picture));
+        goals.push(goal);
     }
     let seq = TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors)
         .with_goals(&scene, &nav, args.seed, goals)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", scene_file.display()))?;
-    let given = load_pictures(&pictures, &seq)?;
-    let seq = seq.with_goal_pictures(given);
+        .map_err(|e| anyhow::anyhow!("{}: {e}", scene_file.display()))?
+        .with_goal_pictures(pictures);
     let clip = match &args.clip {
         Some(dir) => Some(oon_embed::ClipEncoder::load(dir)?),
         None => None,
@@ -269,34 +274,6 @@ fn navigate(
         crate::pictures::save_paths(&scene, &nav, &seq, &run, file)?;
     }
     print_run(&run, args.json, ctx.quiet)
-}
-
-fn load_pictures(
-    files: &[PathBuf],
-    seq: &oon_sim::TaskSequence,
-) -> anyhow::Result<Vec<(usize, oon_sim::GoalPicture)>> {
-    let first = seq.goals.len() - files.len();
-    files
-        .iter()
-        .enumerate()
-        .map(|(k, file)| {
-            let img = image::open(file)
-                .with_context(|| format!("{}: cannot read", file.display()))?
-                .to_rgb8();
-            let dir = file.with_extension("");
-            let detections =
-                oon_mapping::FileSegmenter::new(&dir).read(0, img.width(), img.height())?;
-            Ok((
-                first + k,
-                oon_sim::GoalPicture {
-                    width: img.width(),
-                    height: img.height(),
-                    rgb: img.pixels().map(|p| p.0).collect(),
-                    detections,
-                },
-            ))
-        })
-        .collect()
 }
 
 /// Writes `records` as JSON lines, atomically.
@@ -449,17 +426,8 @@ fn bench(
 }
 
 fn progress(len: u64, what: &str, hidden: bool) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(len);
-    if hidden {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(&format!(
-            "{{bar:30}} {{pos}}/{{len}} {what} {{msg}} {{elapsed}}"
-        ))
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar
+    let template = format!("{{bar:30}} {{pos}}/{{len}} {what} {{msg}} {{elapsed}}");
+    crate::progress::bar(len, &template, hidden)
 }
 
 /// The evaluation table: SR and SPL with 95% intervals, SPL of goal 1 and of goals 2–5.

@@ -242,14 +242,8 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
             );
             robot.record_into(oon_sim::RecordingWriter::create(&out, &k)?);
             let rooms = oon_sim::recording::coverage_tour(&scene, &nav, start).len();
-            let bar = indicatif::ProgressBar::new(rooms as u64);
-            if ctx.quiet {
-                bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-            }
-            bar.set_style(
-                indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} rooms {msg}")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
+            let bar =
+                crate::progress::bar(rooms as u64, "{bar:30} {pos}/{len} rooms {msg}", ctx.quiet);
             let scan = oon_sim::scan(
                 &mut robot,
                 &scene,

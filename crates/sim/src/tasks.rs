@@ -108,6 +108,18 @@ pub struct GoalPicture {
     pub detections: Vec<oon_mapping::Detection>,
 }
 
+impl GoalPicture {
+    /// The goal's object in the picture: the detection covering its centre (the picture was
+    /// aimed at the target), else the largest; `None` when nothing was detected.
+    pub fn target_detection(&self) -> Option<&oon_mapping::Detection> {
+        let centre = (self.height / 2) * self.width + self.width / 2;
+        self.detections
+            .iter()
+            .find(|d| d.mask.binary_search(&centre).is_ok())
+            .or_else(|| self.detections.iter().max_by_key(|d| d.mask.len()))
+    }
+}
+
 impl TaskSequence {
     /// The house as it was scanned (what descriptions and goal images show).
     pub fn scanned(&self) -> &Scene {
