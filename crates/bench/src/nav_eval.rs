@@ -75,6 +75,7 @@ pub fn run_all(
                 text,
                 image: None,
                 commonsense,
+                image_check: None,
             };
             let run = run_sequence(seq, &house.graph, &house.nav, cfg, method, backends)?;
             let record = RunRecord {

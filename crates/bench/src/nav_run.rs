@@ -9,8 +9,8 @@ use oon_embed::{ImageEncoder, TextEncoder};
 use oon_llm::Commonsense;
 use oon_nav::episode::TraceRecord;
 use oon_nav::{
-    ColourCheck, EndReason, Goal, GoalInput, GoalLook, LookupPath, Method, Models, NavError,
-    Navigator, Observation, Robot, RobotPose, RunError, Traversal, run_goal,
+    ColourCheck, EndReason, Goal, GoalInput, GoalLook, ImageCheck, LookupPath, Method, Models,
+    NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal, run_goal,
 };
 use oon_sim::{GoalKind, NavGrid, SimRobot, SimRobotError, TaskSequence};
 use serde::Serialize;
@@ -122,6 +122,8 @@ pub struct Backends<'a> {
     pub image: Option<&'a dyn ImageEncoder>,
     /// Rule 3's commonsense backend.
     pub commonsense: &'a dyn Commonsense,
+    /// The image check of verification; `None`: the offline [`ColourCheck`].
+    pub image_check: Option<&'a dyn ImageCheck>,
 }
 
 /// Goal `i` of `seq` as the robot is given it: the text, or the goal picture — its CLIP
@@ -181,12 +183,12 @@ pub fn run_sequence(
     method: Method,
     backends: Backends<'_>,
 ) -> Result<SequenceRun, NavRunError> {
-    let check = ColourCheck::new(&cfg.nav);
+    let colour = ColourCheck::new(&cfg.nav);
     let models = Models {
         text: backends.text,
         image: backends.image,
         commonsense: backends.commonsense,
-        image_check: &check,
+        image_check: backends.image_check.unwrap_or(&colour),
     };
     let mut navigator = Navigator::new(cfg, method, models, &nav.grid, graph.clone(), seq.seed);
     let mut pose = RobotPose {

@@ -52,6 +52,7 @@ fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
                 text: m.encoder.as_ref(),
                 image: None,
                 commonsense: &m.prior,
+                image_check: None,
             },
         )
         .expect("runs")
@@ -364,4 +365,76 @@ fn image_goals_go_by_clip_when_an_image_encoder_is_given_else_by_captions() {
         "the same picture either way"
     );
     assert!(by_clip.look.picture.is_some() && by_clip.look.colour_rgb.is_some());
+}
+
+/// Counts its calls and answers as the colour check does, but asks to see each object once
+/// per visit, on its best view (as a check that costs a request does).
+struct CountingBestViewCheck {
+    inner: ColourCheck,
+    calls: std::sync::atomic::AtomicUsize,
+}
+
+impl oon_nav::ImageCheck for CountingBestViewCheck {
+    fn name(&self) -> &str {
+        "counting-best-view"
+    }
+
+    fn forward(&self, goal: &GoalLook, seen: &oon_nav::SeenView<'_>) -> Option<f32> {
+        self.calls
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.inner.forward(goal, seen)
+    }
+
+    fn best_view_only(&self) -> bool {
+        true
+    }
+}
+
+#[test]
+fn a_best_view_image_check_looks_once_per_object_and_visit() {
+    let cfg = Config::default();
+    let m = common::models();
+    let (house, seq) = house();
+    let check = CountingBestViewCheck {
+        inner: ColourCheck::new(&cfg.nav),
+        calls: std::sync::atomic::AtomicUsize::new(0),
+    };
+    let run = run_sequence(
+        seq,
+        &house.graph,
+        &house.nav,
+        &cfg,
+        Method::Ours,
+        oon_bench::Backends {
+            text: m.encoder.as_ref(),
+            image: None,
+            commonsense: &m.prior,
+            image_check: Some(&check),
+        },
+    )
+    .expect("runs");
+    // Every object verified on an explored carrier was looked at exactly once that visit.
+    let verified: usize = run
+        .trace
+        .iter()
+        .map(|t| match t {
+            TraceRecord::Outcome { verified, .. } => verified.len(),
+            _ => 0,
+        })
+        .sum();
+    let calls = check.calls.load(std::sync::atomic::Ordering::Relaxed);
+    assert!(verified > 0, "something was verified");
+    assert_eq!(calls, verified);
+    let observations: usize = run
+        .trace
+        .iter()
+        .map(|t| match t {
+            TraceRecord::Outcome { observations, .. } => *observations,
+            _ => 0,
+        })
+        .sum();
+    assert!(
+        calls < observations,
+        "{calls} calls for {observations} frames"
+    );
 }

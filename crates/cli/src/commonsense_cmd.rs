@@ -38,7 +38,7 @@ pub enum CommonsenseCommand {
     ///
     /// Example: openobject-nav commonsense eval --backend prior,openai --limit 300
     Eval {
-        /// Backends to measure, comma-separated (prior, openai).
+        /// Backends to measure, comma-separated (prior, local, openai).
         #[arg(long, value_delimiter = ',', default_value = "prior")]
         backend: Vec<String>,
         /// Only the first N questions (all by default).
@@ -64,7 +64,7 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
             json,
         } => {
             let encoder = models::text_encoder(ctx)?;
-            let backend = models::commonsense_backend(ctx, &llm, encoder)?;
+            let backend = models::commonsense_backend(ctx, &llm, encoder)?.commonsense;
             let options: Vec<Vec<String>> = carriers.iter().map(|c| vec![c.clone()]).collect();
             let t0 = Instant::now();
             let scores = backend.rank_carriers_in_room(&object, &options, room.as_deref())?;
@@ -111,7 +111,7 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                     llm_model: llm_model.clone(),
                     llm_cache: None,
                 };
-                let backend = models::commonsense_backend(ctx, &args, encoder.clone())?;
+                let backend = models::commonsense_backend(ctx, &args, encoder.clone())?.commonsense;
                 let bar = crate::progress::bar(
                     questions.len() as u64,
                     "{wide_bar} {pos}/{len}",

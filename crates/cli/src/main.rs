@@ -66,7 +66,7 @@ enum Command {
     /// changing between goals; or run the navigation evaluation (`navigate bench`).
     ///
     /// Example: openobject-nav navigate --scene house.json --graph crsg.json --goal "the black mug" --goal "the book on the desk" --trace trace.jsonl --top-down paths.png
-    Navigate(nav_cmd::NavigateArgs),
+    Navigate(Box<nav_cmd::NavigateArgs>),
     /// Ask the commonsense backend which carrier holds an object, or measure a backend on
     /// AI2-THOR's hand-made scenes.
     #[command(subcommand)]
@@ -132,7 +132,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(cmd) => sim_cmd::run(cmd, &ctx),
         Command::Map(args) => map_cmd::run(args, &ctx),
         Command::Query(args) => graph_cmd::query(args, &ctx),
-        Command::Navigate(args) => nav_cmd::run(args, &ctx),
+        Command::Navigate(args) => nav_cmd::run(*args, &ctx),
         Command::Commonsense(cmd) => commonsense_cmd::run(cmd, &ctx),
         Command::Config(ConfigCommand::Show) => {
             print!("{}", ctx.config.to_toml_string());

@@ -38,11 +38,13 @@ pub fn commonsense(
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct LlmArgs {
     /// Which backend answers the commonsense questions: prior (offline, ProcTHOR's
-    /// statistics) or openai (an OpenAI-compatible server at llm.base_url or
-    /// $OPENAI_BASE_URL, key from $OPENAI_API_KEY); default llm.backend.
+    /// statistics), local (a GGUF model on the CPU, llm.local_model) or openai (an
+    /// OpenAI-compatible server at llm.base_url or $OPENAI_BASE_URL, key from
+    /// $OPENAI_API_KEY); default llm.backend.
     #[arg(long, value_name = "BACKEND")]
     pub llm: Option<String>,
-    /// The model to ask (default llm.model).
+    /// The model to ask: for openai its name (default llm.model), for local a GGUF file
+    /// (default llm.local_model).
     #[arg(long = "llm-model", value_name = "NAME")]
     pub llm_model: Option<String>,
     /// The response cache: off, read or write (default llm.cache).
@@ -50,12 +52,21 @@ pub struct LlmArgs {
     pub llm_cache: Option<String>,
 }
 
+/// The LLM backend chosen: what answers the commonsense questions, and the vision chat
+/// model of the image check when there is one (the OpenAI-compatible backend).
+pub struct LlmBackend {
+    /// The commonsense questions.
+    pub commonsense: Arc<dyn oon_llm::Commonsense>,
+    /// The image comparisons of verification.
+    pub images: Option<Arc<oon_llm::OpenAiBackend>>,
+}
+
 /// The backend `args` (over the config) asks for, falling back on the prior.
 pub fn commonsense_backend(
     ctx: &AppContext,
     args: &LlmArgs,
     encoder: Arc<dyn TextEncoder>,
-) -> anyhow::Result<Arc<dyn oon_llm::Commonsense>> {
+) -> anyhow::Result<LlmBackend> {
     let mut cfg = ctx.config.llm.clone();
     if let Some(b) = &args.llm {
         cfg.backend = b.clone();
@@ -66,26 +77,44 @@ pub fn commonsense_backend(
     if let Some(c) = &args.llm_cache {
         cfg.cache = c.clone();
     }
+    let mode = oon_llm::CacheMode::parse(&cfg.cache).map_err(anyhow::Error::msg)?;
+    let dir = if cfg.cache_dir.is_empty() {
+        ctx.home.root().join("llm-cache")
+    } else {
+        std::path::PathBuf::from(&cfg.cache_dir)
+    };
+    let cache = mode.map(|m| oon_llm::ResponseCache::new(&dir, m));
+    if cfg.backend == "local" {
+        if let Some(m) = &args.llm_model {
+            cfg.local_model = m.clone();
+        }
+        let file = oon_llm::LocalLlm::model_path(&cfg, ctx.home.root());
+        let file = ctx.home.require(file)?;
+        return Ok(LlmBackend {
+            commonsense: Arc::new(oon_llm::LocalLlm::new(&file, cache)?),
+            images: None,
+        });
+    }
     let prior: Arc<dyn oon_llm::Commonsense> = Arc::new(commonsense(ctx, encoder)?);
     match cfg.backend.as_str() {
-        "prior" => Ok(prior),
+        "prior" => Ok(LlmBackend {
+            commonsense: prior,
+            images: None,
+        }),
         "openai" => {
-            let mode = oon_llm::CacheMode::parse(&cfg.cache).map_err(anyhow::Error::msg)?;
-            let dir = if cfg.cache_dir.is_empty() {
-                ctx.home.root().join("llm-cache")
-            } else {
-                std::path::PathBuf::from(&cfg.cache_dir)
-            };
-            let cache = mode.map(|m| oon_llm::ResponseCache::new(&dir, m));
             let base_url =
                 std::env::var("OPENAI_BASE_URL").unwrap_or_else(|_| cfg.base_url.clone());
             let key = std::env::var(&cfg.api_key_env)
                 .ok()
                 .filter(|k| !k.is_empty());
-            Ok(Arc::new(oon_llm::OpenAiBackend::new(
+            let backend = Arc::new(oon_llm::OpenAiBackend::new(
                 &cfg, &base_url, key, prior, cache,
-            )))
+            ));
+            Ok(LlmBackend {
+                commonsense: backend.clone(),
+                images: Some(backend),
+            })
         }
-        other => anyhow::bail!("--llm {other:?}: use prior or openai"),
+        other => anyhow::bail!("--llm {other:?}: use prior, local or openai"),
     }
 }

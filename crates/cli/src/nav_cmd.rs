@@ -67,65 +67,55 @@ enum NavigateCommand {
     /// 95% bootstrap intervals) and SPL by goal index.
     ///
     /// Example: openobject-nav navigate bench --houses 10 --sequences 5 --out runs.jsonl
-    Bench {
-        /// Generated houses (seeds 1..=N).
-        #[arg(long, default_value_t = 10)]
-        houses: u64,
-        /// Sequences per house.
-        #[arg(long, default_value_t = 5)]
-        sequences: usize,
-        /// Methods to run (default: all).
-        #[arg(long, value_delimiter = ',')]
-        methods: Vec<String>,
-        /// First sequence seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Where moved objects go: `uniform` (any carrier, as the paper moves them) or
-        /// `prior` (carriers by ProcTHOR's receptacle frequencies); default tasks.move_policy.
-        #[arg(long, value_name = "POLICY")]
-        move_policy: Option<String>,
-        /// Write every goal's result as JSONL (atomically, at the end).
-        #[arg(long, value_name = "FILE")]
-        out: Option<PathBuf>,
-        /// Print the summaries as JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    Bench(BenchArgs),
+}
+
+/// `navigate bench` options.
+#[derive(Args)]
+struct BenchArgs {
+    /// Generated houses (seeds 1..=N).
+    #[arg(long, default_value_t = 10)]
+    houses: u64,
+    /// Sequences per house.
+    #[arg(long, default_value_t = 5)]
+    sequences: usize,
+    /// Methods to run (default: all).
+    #[arg(long, value_delimiter = ',')]
+    methods: Vec<String>,
+    /// First sequence seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Where moved objects go: `uniform` (any carrier, as the paper moves them) or
+    /// `prior` (carriers by ProcTHOR's receptacle frequencies); default tasks.move_policy.
+    #[arg(long, value_name = "POLICY")]
+    move_policy: Option<String>,
+    /// Write every goal's result as JSONL (atomically, at the end).
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Write each sequence run's decision trace to DIR/HOUSE-seqN-METHOD.jsonl.
+    #[arg(long, value_name = "DIR")]
+    traces: Option<PathBuf>,
+    /// Print the summaries as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Runs `navigate`.
 pub fn run(args: NavigateArgs, ctx: &AppContext) -> anyhow::Result<()> {
-    if let Some(NavigateCommand::Bench {
-        houses,
-        sequences,
-        methods,
-        seed,
-        move_policy,
-        out,
-        json,
-    }) = args.command
-    {
+    if let Some(NavigateCommand::Bench(bench_args)) = args.command {
         let mut cfg = ctx.config.clone();
-        if let Some(p) = move_policy {
+        if let Some(p) = &bench_args.move_policy {
             if p != "uniform" && p != "prior" {
                 bail!("--move-policy {p:?}: use uniform or prior");
             }
-            cfg.tasks.move_policy = p;
+            cfg.tasks.move_policy.clone_from(p);
         }
         let ctx = AppContext {
             config: cfg,
             home: ctx.home.clone(),
             quiet: ctx.quiet,
         };
-        return bench(
-            &ctx,
-            houses,
-            sequences,
-            &methods,
-            seed,
-            out.as_deref(),
-            json,
-        );
+        return bench(&ctx, &bench_args);
     }
     let (Some(scene), Some(graph)) = (&args.scene, &args.graph) else {
         bail!("navigate needs --scene and --graph (or the bench subcommand)");
@@ -229,7 +219,7 @@ fn navigate(
     let scene = Scene::load(scene_file)?;
     let graph = Crsg::load(graph_file)?;
     let encoder = models::text_encoder(ctx)?;
-    let commonsense = models::commonsense_backend(ctx, &args.llm, encoder.clone())?;
+    let llm = models::commonsense_backend(ctx, &args.llm, encoder.clone())?;
     let priors = crate::sim_cmd::load_priors(ctx)?;
     let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
     let truth_map = GtMapBuilder::new(&cfg.gt_map).forward(&scene, encoder.as_ref())?;
@@ -261,10 +251,17 @@ fn navigate(
         Some(dir) => Some(oon_embed::ClipEncoder::load(dir)?),
         None => None,
     };
+    // With a vision chat model configured, it does the image check (the paper's GPT-4o
+    // comparison); otherwise the offline colour check.
+    let llm_check = llm
+        .images
+        .as_deref()
+        .map(|b| oon_nav::LlmImageCheck::new(b, cfg.mapping.crop_padding));
     let backends = oon_bench::Backends {
         text: encoder.as_ref(),
         image: clip.as_ref().map(|c| c as &dyn oon_embed::ImageEncoder),
-        commonsense: commonsense.as_ref(),
+        commonsense: llm.commonsense.as_ref(),
+        image_check: llm_check.as_ref().map(|c| c as &dyn oon_nav::ImageCheck),
     };
     let run = oon_bench::run_sequence(&seq, &graph, &nav, cfg, method, backends)?;
     if let Some(file) = &args.trace {
@@ -344,15 +341,17 @@ fn goal_row(g: &GoalResult) -> Vec<String> {
     ]
 }
 
-fn bench(
-    ctx: &AppContext,
-    houses: u64,
-    sequences: usize,
-    methods: &[String],
-    seed: u64,
-    out: Option<&Path>,
-    json: bool,
-) -> anyhow::Result<()> {
+fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
+    let BenchArgs {
+        houses,
+        sequences,
+        ref methods,
+        seed,
+        ref out,
+        ref traces,
+        json,
+        ..
+    } = *args;
     let cfg = &ctx.config;
     let methods: Vec<Method> = if methods.is_empty() {
         Method::ALL.to_vec()
@@ -400,6 +399,14 @@ fn bench(
         },
     )?;
     bar.finish_and_clear();
+    if let Some(dir) = traces {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("creating the trace folder {}", dir.display()))?;
+        for (r, run) in &runs {
+            let name = format!("{}-seq{}-{}.jsonl", r.house, r.sequence, r.method.name());
+            write_jsonl(&dir.join(name), run.trace.iter())?;
+        }
+    }
     let records: Vec<RunRecord> = runs.into_iter().map(|(r, _)| r).collect();
     if let Some(file) = out {
         write_jsonl(file, records.iter())?;

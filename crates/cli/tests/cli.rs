@@ -490,18 +490,13 @@ fn map_from_a_recording_skips_broken_frames_then_evaluates_and_builds_a_graph() 
     assert!(!none.exists());
 }
 
-#[test]
-fn navigate_runs_text_and_image_goals_with_trace_and_picture() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let scene = generate(dir.path(), 4, 5);
-    let graph = dir.path().join("crsg.json");
-    let o = run(bin()
-        .args(["graph", "build", "--scene"])
-        .arg(&scene)
-        .arg("--out")
-        .arg(&graph));
-    assert!(o.status.success(), "{}", stderr(&o));
-    let tasks = dir.path().join("tasks");
+/// `sim tasks` for `scene` into `dir/tasks`: the folder, and every goal as (sequence seed,
+/// index, goal).
+fn task_goals(
+    dir: &std::path::Path,
+    scene: &std::path::Path,
+) -> (PathBuf, Vec<(u64, usize, serde_json::Value)>) {
+    let tasks = dir.join("tasks");
     let o = run(bin()
         .args([
             "sim",
@@ -513,7 +508,7 @@ fn navigate_runs_text_and_image_goals_with_trace_and_picture() {
             "--json",
             "--scene",
         ])
-        .arg(&scene)
+        .arg(scene)
         .arg("--out")
         .arg(&tasks));
     assert!(o.status.success(), "{}", stderr(&o));
@@ -533,6 +528,21 @@ fn navigate_runs_text_and_image_goals_with_trace_and_picture() {
                 .map(move |(i, g)| (seed, i, g))
         })
         .collect();
+    (tasks, goals)
+}
+
+#[test]
+fn navigate_runs_text_and_image_goals_with_trace_and_picture() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = generate(dir.path(), 4, 5);
+    let graph = dir.path().join("crsg.json");
+    let o = run(bin()
+        .args(["graph", "build", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&graph));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (tasks, goals) = task_goals(dir.path(), &scene);
     let text = goals
         .iter()
         .find_map(|(_, _, g)| g["text"].as_str().map(str::to_owned))
@@ -699,5 +709,126 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
         "gpt",
     ]));
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("prior or openai"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("prior, local or openai"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// A test-only OpenAI-compatible endpoint on 127.0.0.1: answers every chat completion with
+/// one JSON object that fits each question the backend asks (a ranking, a carrier, a room,
+/// an image match), and records the request bodies.
+fn answering_server() -> (String, std::sync::Arc<std::sync::Mutex<Vec<String>>>) {
+    use std::io::{BufRead, BufReader, Read, Write};
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("binds");
+    let url = format!("http://{}/v1", listener.local_addr().expect("address"));
+    let bodies = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let seen = bodies.clone();
+    std::thread::spawn(move || {
+        for stream in listener.incoming() {
+            let Ok(mut stream) = stream else { return };
+            let mut reader = BufReader::new(stream.try_clone().expect("clones"));
+            let mut length = 0;
+            loop {
+                let mut line = String::new();
+                if reader.read_line(&mut line).unwrap_or(0) == 0 || line == "\r\n" {
+                    break;
+                }
+                if let Some(v) = line.to_ascii_lowercase().strip_prefix("content-length:") {
+                    length = v.trim().parse().unwrap_or(0);
+                }
+            }
+            let mut body = vec![0; length];
+            if reader.read_exact(&mut body).is_err() {
+                continue;
+            }
+            seen.lock()
+                .expect("lock")
+                .push(String::from_utf8_lossy(&body).into_owned());
+            let answer = r#"{"ranking": [0], "carrier": 0, "room": 0, "match": 0.9}"#;
+            let reply = serde_json::json!({
+                "choices": [{"message": {"role": "assistant", "content": answer}}]
+            })
+            .to_string();
+            let _ = write!(
+                stream,
+                "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{reply}",
+                reply.len()
+            );
+        }
+    });
+    (url, bodies)
+}
+
+#[test]
+fn navigate_works_with_each_commonsense_backend() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = generate(dir.path(), 4, 5);
+    let graph = dir.path().join("crsg.json");
+    let o = run(bin()
+        .args(["graph", "build", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&graph));
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A goal of the task generator, sought by exploring the carriers the backend chooses
+    // (only-carriers-llm: no candidates to go to first), verified with the image check.
+    let (_, goals) = task_goals(dir.path(), &scene);
+    let goal = goals
+        .iter()
+        .find_map(|(_, _, g)| g["text"].as_str().map(str::to_owned))
+        .expect("a text goal");
+    let (url, bodies) = answering_server();
+    for backend in ["prior", "local", "openai"] {
+        let trace = dir.path().join(format!("trace-{backend}.jsonl"));
+        let o = run(bin()
+            .args([
+                "navigate",
+                "--json",
+                "--seed",
+                "2",
+                "--method",
+                "only-carriers-llm",
+                "--llm",
+                backend,
+                "--scene",
+            ])
+            .arg(&scene)
+            .arg("--graph")
+            .arg(&graph)
+            .args(["--goal", &goal, "--llm-cache", "off", "--trace"])
+            .arg(&trace)
+            .env("OPENAI_BASE_URL", &url)
+            .env_remove("OPENAI_API_KEY"));
+        assert!(o.status.success(), "{backend}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+        assert_eq!(
+            v["goals"].as_array().map(Vec::len),
+            Some(1),
+            "{backend}: {v}"
+        );
+        let pickers: Vec<String> = std::fs::read_to_string(&trace)
+            .expect("trace")
+            .lines()
+            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            .filter_map(|l| l["picker"].as_str().map(str::to_owned))
+            .collect();
+        let want = match backend {
+            "prior" => "prior",
+            "local" => "local:SmolLM2",
+            _ => "openai:",
+        };
+        assert!(
+            !pickers.is_empty() && pickers.iter().all(|p| p.starts_with(want)),
+            "{backend}: {pickers:?}"
+        );
+    }
+    // The HTTP backend was asked, and the image check sent pictures.
+    let bodies = bodies.lock().expect("lock");
+    assert!(!bodies.is_empty(), "the server was asked");
+    assert!(
+        bodies.iter().any(|b| b.contains("data:image/png;base64,")),
+        "an image comparison was sent"
+    );
 }

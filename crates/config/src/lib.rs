@@ -92,9 +92,12 @@ pub struct Config {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LlmConfig {
-    /// `prior` (ProcTHOR's statistics, offline) or `openai` (any OpenAI-compatible chat
-    /// server). Default `prior`.
+    /// `prior` (ProcTHOR's statistics, offline), `local` (a GGUF model on the CPU,
+    /// `local_model`) or `openai` (any OpenAI-compatible chat server). Default `prior`.
     pub backend: String,
+    /// The local backend's GGUF file, relative to the asset home unless absolute. Default
+    /// `models/smollm2/SmolLM2-135M-Instruct.Q4_1.gguf` (fetched by scripts/fetch-assets.sh).
+    pub local_model: String,
     /// The server's base URL, up to `/v1`; `$OPENAI_BASE_URL` overrides it. Default
     /// `https://api.openai.com/v1` (https needs the `tls` cargo feature).
     pub base_url: String,
@@ -122,6 +125,7 @@ impl Default for LlmConfig {
     fn default() -> Self {
         Self {
             backend: "prior".to_owned(),
+            local_model: "models/smollm2/SmolLM2-135M-Instruct.Q4_1.gguf".to_owned(),
             base_url: "https://api.openai.com/v1".to_owned(),
             model: "gpt-4o".to_owned(),
             api_key_env: "OPENAI_API_KEY".to_owned(),
@@ -644,6 +648,9 @@ pub struct CrsgConfig {
     pub adapt_object_distance_m: f32,
     /// … and both need at least this appearance similarity (CLIP, else SBERT). Default 0.5.
     pub adapt_min_similarity: f32,
+    /// … and sizes that agree: the larger box diagonal at most this many times the smaller
+    /// (one view sees part of an object, so only roughly). Default 2.5.
+    pub adapt_max_size_ratio: f32,
     /// A listed object whose place the camera saw through (its centre in view, the depth
     /// there at least this far beyond its centre: what is behind it, not the object itself)
     /// without detecting it there is removed, metres. Default 0.03.
@@ -721,6 +728,7 @@ impl Default for CrsgConfig {
             adapt_carrier_distance_m: 0.6,
             adapt_object_distance_m: 0.3,
             adapt_min_similarity: 0.5,
+            adapt_max_size_ratio: 2.5,
             adapt_visible_margin_m: 0.03,
             wall_dilate_cells: 1,
             door_query: "door".to_owned(),

@@ -2,14 +2,15 @@
 //! graph says carriers carry.
 //!
 //! 1. Observed objects are matched to the graph's carriers: the nearest carrier whose box is
-//!    within `adapt_carrier_distance_m` (x–y) of the observed centre and whose appearance
-//!    (CLIP when both have it, else SBERT of the captions) is at least
-//!    `adapt_min_similarity`. A carrier the segmenter missed in this view counts as seen
-//!    when an observed object rests on it.
+//!    within `adapt_carrier_distance_m` (x–y) of the observed centre, whose size is within
+//!    `adapt_max_size_ratio` of the observed one (box diagonals: a view sees part of big
+//!    furniture, never a much bigger thing) and whose appearance (CLIP when both have it,
+//!    else SBERT of the captions) is at least `adapt_min_similarity`. A carrier the
+//!    segmenter missed in this view counts as seen when an observed object rests on it.
 //! 2. For each seen carrier, the other observed objects it carries (`h` of Eq. 5, against
 //!    the graph's carrier box, which is more complete than one view of it) are paired with
-//!    the objects the graph lists on it (centre within `adapt_object_distance_m`, appearance
-//!    at least `adapt_min_similarity`): paired ones are kept (their box and time updated),
+//!    the objects the graph lists on it (centre within `adapt_object_distance_m`, size
+//!    within `adapt_max_size_ratio`, appearance at least `adapt_min_similarity`): paired ones are kept (their box and time updated),
 //!    unpaired observed ones are added as new nodes on that carrier.
 //! 3. A listed object that is not paired although the camera sees through its place (its
 //!    centre projects into the image, and the depth there reaches at least
@@ -63,6 +64,13 @@ pub struct Adapter {
     cfg: CrsgConfig,
 }
 
+/// How many times bigger the larger box is than the smaller, by their diagonals (1 for
+/// equal sizes): one view of an object sees a part of it, so sizes only roughly agree.
+fn size_ratio(a: &ObjectNode, b: &ObjectNode) -> f32 {
+    let (da, db) = (a.bbox.size().length(), b.bbox.size().length());
+    da.max(db) / da.min(db).max(1e-3)
+}
+
 fn appearance(a: &ObjectNode, b: &ObjectNode) -> f32 {
     match (&a.clip_feature, &b.clip_feature) {
         (Some(x), Some(y)) => cosine(x, y),
@@ -111,7 +119,10 @@ impl Adapter {
             let centre = o.bbox.center;
             let best = graph
                 .carriers()
-                .filter(|cr| appearance(o, cr) >= c.adapt_min_similarity)
+                .filter(|cr| {
+                    size_ratio(o, cr) <= c.adapt_max_size_ratio
+                        && appearance(o, cr) >= c.adapt_min_similarity
+                })
                 .map(|cr| {
                     // How far the observed centre is from the carrier's box (0 inside: a
                     // partial view of big furniture has its centre off the carrier's), x–y.
@@ -177,7 +188,10 @@ impl Adapter {
                     .iter()
                     .filter(|id| !paired_listed.contains(*id))
                     .filter_map(|&id| graph.object(id).map(|g| (id, g)))
-                    .filter(|(_, g)| appearance(o, g) >= c.adapt_min_similarity)
+                    .filter(|(_, g)| {
+                        size_ratio(o, g) <= c.adapt_max_size_ratio
+                            && appearance(o, g) >= c.adapt_min_similarity
+                    })
                     .map(|(id, g)| (id, g.bbox.center.distance(o.bbox.center)))
                     .filter(|(_, d)| *d <= c.adapt_object_distance_m)
                     .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
@@ -202,6 +216,14 @@ impl Adapter {
                         node.carrier = Some(carrier_id);
                         node.support = Some(kind);
                         node.room = carrier.room;
+                        tracing::trace!(
+                            id = node.id,
+                            carrier = carrier_id,
+                            caption = node.caption(),
+                            center = ?node.bbox.center,
+                            size = ?node.bbox.size(),
+                            "adapt: added"
+                        );
                         report.added.push((node.id, carrier_id));
                         report.seen.push((i, node.id));
                         graph.objects.push(node);
@@ -216,7 +238,15 @@ impl Adapter {
                     .object(id)
                     .is_some_and(|g| self.in_clear_view(g, view));
                 if gone && let Ok(k) = graph.objects.binary_search_by_key(&id, |n| n.id) {
-                    graph.objects.remove(k);
+                    let g = graph.objects.remove(k);
+                    tracing::trace!(
+                        id,
+                        carrier = carrier_id,
+                        caption = g.caption(),
+                        center = ?g.bbox.center,
+                        size = ?g.bbox.size(),
+                        "adapt: removed"
+                    );
                     report.removed.push((id, carrier_id));
                 }
             }
@@ -414,5 +444,53 @@ mod tests {
         let mut depth = Vec::new();
         let r = adapter.forward(&mut g, &[end_of_it], &looking_at(0.0, &mut depth), 0.0);
         assert_eq!(r.matched_carriers, [(0, 5)]);
+    }
+
+    #[test]
+    fn sizes_must_agree_for_a_match() {
+        let adapter = Adapter::new(&CrsgConfig::default());
+        let mut depth = Vec::new();
+        // Something table-like but three times table A's size where A stands (a big
+        // sectional, say): not table A.
+        let mut g = graph();
+        let huge = captioned(
+            test_node(100, Vec3::new(0.0, 0.0, 0.5), Vec3::new(3.0, 2.4, 1.0)),
+            TABLE.to_vec(),
+        );
+        let r = adapter.forward(&mut g, &[huge], &looking_at(0.0, &mut depth), 0.0);
+        assert!(r.matched_carriers.is_empty(), "{r:?}");
+        // Table A seen with a mug-like thing where the mug is listed but far bigger (a
+        // vase): the listed mug is not it; the vase is added and the mug, whose place the
+        // camera sees through, is removed.
+        let mut g = graph();
+        let vase = captioned(
+            test_node(101, Vec3::new(0.1, 0.0, 0.95), Vec3::new(0.3, 0.3, 0.4)),
+            MUG.to_vec(),
+        );
+        let r = adapter.forward(
+            &mut g,
+            &[seen_table(0.0), vase],
+            &looking_at(0.0, &mut depth),
+            0.0,
+        );
+        assert_eq!(r.matched_carriers, [(0, 1)]);
+        assert!(r.kept.is_empty(), "{r:?}");
+        assert_eq!(
+            (r.added.as_slice(), r.removed.as_slice()),
+            ([(4, 1)].as_slice(), [(3, 1)].as_slice())
+        );
+        // The same mug seen again, a little smaller (half of it in view): kept.
+        let mut g = graph();
+        let half_mug = captioned(
+            test_node(101, Vec3::new(0.08, 0.0, 0.8), Vec3::new(0.05, 0.1, 0.1)),
+            MUG.to_vec(),
+        );
+        let r = adapter.forward(
+            &mut g,
+            &[seen_table(0.0), half_mug],
+            &looking_at(0.0, &mut depth),
+            0.0,
+        );
+        assert_eq!((r.kept.as_slice(), r.added.len()), ([3].as_slice(), 0));
     }
 }

@@ -7,16 +7,20 @@
 //! `placement-annotations.json` (which object types appear in which room types), with SBERT
 //! similarity as back-off for names the data does not know. [`OpenAiBackend`] asks any
 //! OpenAI-compatible chat server, falling back on the prior, with a response cache on disk.
+//! [`LocalLlm`] runs a small GGUF model on the CPU through candle and answers by scoring
+//! each option's likelihood.
 //!
 //! This crate takes captions and returns choices; it knows nothing of the graph's internals.
 
 pub mod cache;
+pub mod local;
 pub mod names;
 pub mod openai;
 mod prior;
 pub mod procthor_data;
 
 pub use cache::{CacheMode, ResponseCache};
+pub use local::{LocalLlm, LocalModelError};
 pub use openai::{HttpError, LlmStats, OpenAiBackend};
 pub use prior::ProcthorPrior;
 
@@ -32,6 +36,9 @@ pub enum CommonsenseError {
     /// The question cannot be asked (e.g. no candidates).
     #[error("invalid question: {0}")]
     InvalidQuestion(String),
+    /// The local model failed while answering.
+    #[error("local model: {0}")]
+    Model(String),
 }
 
 impl CommonsenseError {

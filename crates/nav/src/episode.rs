@@ -20,7 +20,7 @@ use oon_crsg::{Adapter, CameraView, Crsg, ObjectNode};
 use oon_embed::{EmbedError, ImageEncoder, TextEncoder};
 use oon_geom::{Cell, OccupancyGrid};
 use oon_llm::Commonsense;
-use oon_mapping::{FeaturedDetection, Fusion, Mapper};
+use oon_mapping::{FeaturedDetection, Fusion, Mapper, RgbdFrame};
 use serde::Serialize;
 
 use crate::observe::StepJudge;
@@ -258,10 +258,10 @@ pub enum TraceRecord {
         step: usize,
         /// Frames taken.
         observations: usize,
-        /// Objects added to the graph.
-        added: usize,
-        /// Objects removed from the graph.
-        removed: usize,
+        /// Objects added to the graph, as (object, carrier).
+        added: Vec<(u32, u32)>,
+        /// Objects removed from the graph, as (object, the carrier it was listed on).
+        removed: Vec<(u32, u32)>,
         /// `CR_observed`.
         observed_carriers: Vec<u32>,
         /// Objects checked on the explored carrier, with their verification scores.
@@ -315,9 +315,12 @@ struct GoalRun {
     outcome: StepOutcome,
     /// Image-check scores per object seen this step (carried objects only).
     checked: BTreeMap<u32, Vec<Option<f32>>>,
+    /// For a best-view-only image check: each object's best view this step (the frame and
+    /// the object's pixels in it), checked when the visit ends.
+    best_views: BTreeMap<u32, (RgbdFrame, Vec<u32>)>,
     observations: usize,
-    added: usize,
-    removed: usize,
+    added: Vec<(u32, u32)>,
+    removed: Vec<(u32, u32)>,
     actions: usize,
     explorations: usize,
 }
@@ -480,9 +483,10 @@ impl<'a> Navigator<'a> {
             final_approach: false,
             outcome: StepOutcome::default(),
             checked: BTreeMap::new(),
+            best_views: BTreeMap::new(),
             observations: 0,
-            added: 0,
-            removed: 0,
+            added: Vec::new(),
+            removed: Vec::new(),
             actions: 0,
             explorations: 0,
         });
@@ -516,8 +520,8 @@ impl<'a> Navigator<'a> {
             return Ok(());
         };
         run.observations += 1;
-        run.added += report.added.len();
-        run.removed += report.removed.len();
+        run.added.extend_from_slice(&report.added);
+        run.removed.extend_from_slice(&report.removed);
         let camera = obs.frame.world_from_camera.translation.truncate();
         self.judge.observe(
             &self.graph,
@@ -531,7 +535,20 @@ impl<'a> Navigator<'a> {
             run.outcome.seen.clear();
         }
         let wants_image = self.method.verification() != Verification::TextOnly;
+        let best_view_only = self.models.image_check.best_view_only();
         for &(i, id) in &report.seen {
+            if wants_image && best_view_only {
+                let mask = &detections[seen[i].0].detection.mask;
+                let better = run
+                    .best_views
+                    .get(&id)
+                    .is_none_or(|(_, best)| mask.len() > best.len());
+                if better {
+                    run.best_views.insert(id, (obs.frame.clone(), mask.clone()));
+                }
+                run.checked.entry(id).or_default();
+                continue;
+            }
             let score = if wants_image {
                 let mask = &detections[seen[i].0].detection.mask;
                 let view = SeenView {
@@ -663,6 +680,21 @@ impl<'a> Navigator<'a> {
         let Some(explored) = action.explored_carrier() else {
             return;
         };
+        // A best-view-only check looks once at each object on the explored carrier.
+        for (id, (frame, mask)) in std::mem::take(&mut run.best_views) {
+            if self
+                .graph
+                .object(id)
+                .is_some_and(|o| o.carrier == Some(explored))
+            {
+                let view = SeenView {
+                    frame: &frame,
+                    mask: &mask,
+                };
+                let score = self.models.image_check.forward(&run.look, &view);
+                run.checked.entry(id).or_default().push(score);
+            }
+        }
         let checked: Vec<(u32, Option<f32>)> = run
             .checked
             .iter()
@@ -684,8 +716,8 @@ impl<'a> Navigator<'a> {
             goal: run.index,
             step: run.actions.saturating_sub(1),
             observations: run.observations,
-            added: run.added,
-            removed: run.removed,
+            added: std::mem::take(&mut run.added),
+            removed: std::mem::take(&mut run.removed),
             observed_carriers: outcome
                 .observed_without_candidates
                 .iter()
@@ -697,8 +729,6 @@ impl<'a> Navigator<'a> {
         run.state = self.policy.transition(&run.state, &action, &outcome);
         run.checked.clear();
         run.observations = 0;
-        run.added = 0;
-        run.removed = 0;
     }
 
     fn decision_record(

@@ -8,7 +8,7 @@
 use glam::Vec2;
 use oon_crsg::Crsg;
 use oon_geom::plan::{GeodesicField, astar};
-use oon_geom::{Cell, OccupancyGrid};
+use oon_geom::{Cell, OccupancyGrid, polygon};
 
 use crate::policy::PathLengths;
 
@@ -42,9 +42,16 @@ impl<'a> GridPlanner<'a> {
     }
 
     /// The reachable free cell within `reach_m` of `object`'s footprint that is nearest
-    /// along the grid, with its distance in metres.
+    /// along the grid, with its distance in metres. Cells in the object's room come first:
+    /// a cell behind the wall of the next room is near, but sees nothing of the object; a
+    /// cell elsewhere is taken only when the room has none (or the graph has no rooms).
     pub fn approach(&self, object: u32) -> Option<(Cell, f32)> {
         let o = self.graph.object(object)?;
+        let room = o
+            .room
+            .and_then(|r| self.graph.room(r))
+            .map(|r| r.polygon_in_world.as_slice())
+            .filter(|p| p.len() >= 3);
         let b = o.bbox.aabb();
         let g = self.grid;
         let lo = g.cell_at(b.min.truncate() - Vec2::splat(self.reach_m));
@@ -55,21 +62,26 @@ impl<'a> GridPlanner<'a> {
             clamp(hi, Cell::new(g.width as i32 - 1, g.height as i32 - 1)),
         );
         let z = o.bbox.center.z;
-        let mut best: Option<(Cell, f64)> = None;
+        // (in the object's room, elsewhere)
+        let mut best: [Option<(Cell, f64)>; 2] = [None, None];
         for y in lo.y.max(0)..=hi.y.min(g.height as i32 - 1) {
             for x in lo.x.max(0)..=hi.x.min(g.width as i32 - 1) {
                 let c = Cell::new(x, y);
                 let d = self.field.distance_m(c);
-                if !d.is_finite() || best.is_some_and(|b| b.1 <= d) {
+                if !d.is_finite() || best.iter().all(|b| b.is_some_and(|b| b.1 <= d)) {
                     continue;
                 }
                 let at = g.cell_center(c);
-                if o.bbox.distance_to_point(at.extend(z)) <= self.reach_m {
-                    best = Some((c, d));
+                if o.bbox.distance_to_point(at.extend(z)) > self.reach_m {
+                    continue;
+                }
+                let slot = usize::from(!room.is_none_or(|p| polygon::contains(p, at)));
+                if best[slot].is_none_or(|b| d < b.1) {
+                    best[slot] = Some((c, d));
                 }
             }
         }
-        best.map(|(c, d)| (c, d as f32))
+        best[0].or(best[1]).map(|(c, d)| (c, d as f32))
     }
 
     /// The planned path to `object`'s approach cell, world x–y points.
@@ -158,5 +170,55 @@ mod tests {
             GridPlanner::new(&g, &graph, Vec2::new(5.0, 3.0), 1.0).is_none(),
             "in the wall"
         );
+    }
+
+    #[test]
+    fn the_approach_is_in_the_objects_room_not_behind_its_wall() {
+        // Rooms A (x < 5) and B (x > 5), a wall at x = 5 with a door at y 0.5–1.5; an object
+        // against the wall in A, at (4.7, 5). From B the nearest cell within reach is just
+        // behind the wall; the approach goes through the door to A's side.
+        let mut g = OccupancyGrid::new(Vec2::ZERO, 0.05, 200, 120, CellState::Free);
+        g.mark_segment(
+            Vec2::new(5.0, 1.5),
+            Vec2::new(5.0, 6.0),
+            0.05,
+            CellState::Occupied,
+        );
+        let mut graph = Crsg::new("test");
+        let mut o = node(1, 4.7, 5.0);
+        o.room = Some(0);
+        graph.objects = vec![o];
+        let square = |x0: f32, x1: f32| {
+            vec![
+                Vec2::new(x0, 0.0),
+                Vec2::new(x1, 0.0),
+                Vec2::new(x1, 6.0),
+                Vec2::new(x0, 6.0),
+            ]
+        };
+        graph.rooms = vec![
+            oon_crsg::RoomNode {
+                id: 0,
+                room_type: "A".into(),
+                polygon_in_world: square(0.0, 5.0),
+                area_m2: 30.0,
+            },
+            oon_crsg::RoomNode {
+                id: 1,
+                room_type: "B".into(),
+                polygon_in_world: square(5.0, 10.0),
+                area_m2: 30.0,
+            },
+        ];
+        let from = Vec2::new(7.0, 5.0);
+        let p = GridPlanner::new(&g, &graph, from, 1.0).expect("free start");
+        let (cell, d) = p.approach(1).expect("reachable");
+        assert!(g.cell_center(cell).x < 5.0, "on A's side: {cell:?}");
+        assert!(d > 6.0, "through the door: {d}");
+        // Without rooms, the nearest cell is behind the wall.
+        graph.rooms.clear();
+        let p = GridPlanner::new(&g, &graph, from, 1.0).expect("free start");
+        let (cell, _) = p.approach(1).expect("reachable");
+        assert!(g.cell_center(cell).x > 5.0, "{cell:?}");
     }
 }

@@ -6,7 +6,9 @@
 //!   is [`ColourCheck`]: the seen colour against the goal's (from the goal picture, or the
 //!   colour word of the goal or of the target's captions), allowing for shading. It sees what
 //!   a wrong caption gets wrong ("a white mug" for the black one) and tells same-category
-//!   distractors apart by colour; it abstains when the goal names no colour.
+//!   distractors apart by colour; it abstains when the goal names no colour. The paper's
+//!   is [`LlmImageCheck`]: a vision chat model compares the object's best view with the
+//!   goal picture (or words), once per object and visit.
 //!
 //! [`Verification`] says which checks count: both must agree (`ours`: the lower of the two
 //! scores), text only (`ours-text`), or the image check only (`ours-llm`). When the image
@@ -15,6 +17,7 @@
 use oon_config::NavConfig;
 use oon_embed::RgbImage;
 use oon_llm::names::COLOURS;
+use oon_llm::{Commonsense, OpenAiBackend};
 use oon_mapping::RgbdFrame;
 
 /// Which checks decide whether an object is the target.
@@ -116,6 +119,12 @@ pub trait ImageCheck {
 
     /// How much `seen` looks like the goal.
     fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32>;
+
+    /// Whether to check each object once per visit, on its best view (the frame that
+    /// showed most of it), rather than on every frame: for checks that cost a request.
+    fn best_view_only(&self) -> bool {
+        false
+    }
 }
 
 /// The offline image check: seen colour against the goal's colour.
@@ -163,6 +172,45 @@ impl ImageCheck for ColourCheck {
             .filter_map(|&p| seen.frame.rgb.get(p as usize).copied())
             .collect();
         Some(self.score(goal_rgb, median_rgb(&pixels)?))
+    }
+}
+
+/// The paper's image check: a vision chat model (GPT-4o there; any OpenAI-compatible
+/// server) compares the crop of the object's best view with the goal picture, or with the
+/// goal's words when the goal is text. One request per object and visit; no answer (the
+/// server failed, or answered nonsense twice) leaves the text check alone.
+pub struct LlmImageCheck<'a> {
+    backend: &'a OpenAiBackend,
+    padding: f32,
+    name: String,
+}
+
+impl<'a> LlmImageCheck<'a> {
+    /// A check asking `backend`, cropping with `crop_padding` (the mapping config's).
+    pub fn new(backend: &'a OpenAiBackend, crop_padding: f32) -> Self {
+        Self {
+            backend,
+            padding: crop_padding,
+            name: format!("llm-image:{}", backend.name()),
+        }
+    }
+}
+
+impl ImageCheck for LlmImageCheck<'_> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32> {
+        let k = &seen.frame.intrinsics;
+        let crop =
+            oon_mapping::crop_rgb(k.width, k.height, &seen.frame.rgb, seen.mask, self.padding);
+        self.backend
+            .compare_images(&goal.description, goal.picture.as_ref(), &crop)
+    }
+
+    fn best_view_only(&self) -> bool {
+        true
     }
 }
 
