@@ -490,6 +490,19 @@ fn map_from_a_recording_skips_broken_frames_then_evaluates_and_builds_a_graph() 
     assert!(!none.exists());
 }
 
+/// House 4 (5 rooms) generated into `dir` and its graph built: (scene file, graph file).
+fn generated_with_graph(dir: &std::path::Path) -> (PathBuf, PathBuf) {
+    let scene = generate(dir, 4, 5);
+    let graph = dir.join("crsg.json");
+    let o = run(bin()
+        .args(["graph", "build", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&graph));
+    assert!(o.status.success(), "{}", stderr(&o));
+    (scene, graph)
+}
+
 /// `sim tasks` for `scene` into `dir/tasks`: the folder, and every goal as (sequence seed,
 /// index, goal).
 fn task_goals(
@@ -534,14 +547,7 @@ fn task_goals(
 #[test]
 fn navigate_runs_text_and_image_goals_with_trace_and_picture() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let scene = generate(dir.path(), 4, 5);
-    let graph = dir.path().join("crsg.json");
-    let o = run(bin()
-        .args(["graph", "build", "--scene"])
-        .arg(&scene)
-        .arg("--out")
-        .arg(&graph));
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (scene, graph) = generated_with_graph(dir.path());
     let (tasks, goals) = task_goals(dir.path(), &scene);
     let text = goals
         .iter()
@@ -764,14 +770,7 @@ fn answering_server() -> (String, std::sync::Arc<std::sync::Mutex<Vec<String>>>)
 #[test]
 fn navigate_works_with_each_commonsense_backend() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let scene = generate(dir.path(), 4, 5);
-    let graph = dir.path().join("crsg.json");
-    let o = run(bin()
-        .args(["graph", "build", "--scene"])
-        .arg(&scene)
-        .arg("--out")
-        .arg(&graph));
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (scene, graph) = generated_with_graph(dir.path());
     // A goal of the task generator, sought by exploring the carriers the backend chooses
     // (only-carriers-llm: no candidates to go to first), verified with the image check.
     let (_, goals) = task_goals(dir.path(), &scene);

@@ -48,6 +48,17 @@ impl CommonsenseError {
     }
 }
 
+/// The index of the highest score (ties go to the lower index; 0 when empty).
+pub(crate) fn best_index(scores: &[f32]) -> usize {
+    scores
+        .iter()
+        .enumerate()
+        .fold((0, f32::NEG_INFINITY), |best, (i, s)| {
+            if *s > best.1 { (i, *s) } else { best }
+        })
+        .0
+}
+
 /// The commonsense questions the method asks (paper Sec. III-B and III-C).
 pub trait Commonsense: Send + Sync {
     /// A short name for logs and traces, e.g. `prior`.
@@ -88,13 +99,7 @@ pub trait Commonsense: Send + Sync {
             return Err(CommonsenseError::no_carriers());
         }
         let scores = self.rank_carriers(target, carriers)?;
-        Ok(scores
-            .iter()
-            .enumerate()
-            .fold((0, f32::NEG_INFINITY), |best, (i, s)| {
-                if *s > best.1 { (i, *s) } else { best }
-            })
-            .0)
+        Ok(best_index(&scores))
     }
 
     /// Which of `room_types` a room holding objects with these captions is: an index into

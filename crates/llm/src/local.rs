@@ -546,11 +546,6 @@ impl Commonsense for LocalLlm {
         let q = format!("Which type of room has {things}?");
         let options: Vec<String> = kinds.iter().map(|k| format!(" {k}.")).collect();
         let s = self.score_options(&self.prompt(&q, "It is the"), &options)?;
-        Ok(s.iter()
-            .enumerate()
-            .fold((0, f32::NEG_INFINITY), |best, (i, v)| {
-                if *v > best.1 { (i, *v) } else { best }
-            })
-            .0)
+        Ok(crate::best_index(&s))
     }
 }

@@ -117,9 +117,8 @@ mod tests {
         )
     }
 
-    #[test]
-    fn lengths_follow_the_grid_around_walls_and_boxed_in_objects_are_unreachable() {
-        // 10 m × 6 m; a wall at x = 5 with a door at y 0.5–1.5.
+    /// 10 m × 6 m at 5 cm; a wall at x = 5 with a door at y 0.5–1.5.
+    fn walled_grid() -> OccupancyGrid {
         let mut g = OccupancyGrid::new(Vec2::ZERO, 0.05, 200, 120, CellState::Free);
         g.mark_segment(
             Vec2::new(5.0, 1.5),
@@ -127,6 +126,12 @@ mod tests {
             0.05,
             CellState::Occupied,
         );
+        g
+    }
+
+    #[test]
+    fn lengths_follow_the_grid_around_walls_and_boxed_in_objects_are_unreachable() {
+        let mut g = walled_grid();
         // A closet around (8.75, 4.75), its walls more than the reach from the object.
         for (a, b) in [
             ((7.5, 3.5), (10.0, 3.5)),
@@ -177,13 +182,7 @@ mod tests {
         // Rooms A (x < 5) and B (x > 5), a wall at x = 5 with a door at y 0.5–1.5; an object
         // against the wall in A, at (4.7, 5). From B the nearest cell within reach is just
         // behind the wall; the approach goes through the door to A's side.
-        let mut g = OccupancyGrid::new(Vec2::ZERO, 0.05, 200, 120, CellState::Free);
-        g.mark_segment(
-            Vec2::new(5.0, 1.5),
-            Vec2::new(5.0, 6.0),
-            0.05,
-            CellState::Occupied,
-        );
+        let g = walled_grid();
         let mut graph = Crsg::new("test");
         let mut o = node(1, 4.7, 5.0);
         o.room = Some(0);
