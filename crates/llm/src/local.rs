@@ -1,8 +1,8 @@
 //! The local backend: a small instruct model from a GGUF file, run on the CPU through
 //! candle, that answers by scoring options instead of generating text.
 //!
-//! Each question becomes a chat prompt ending in the start of the answer ("It is most
-//! likely found on or in the"); each option ("kitchen counter.") is scored by its mean
+//! Each question becomes a chat prompt ending in the start of the answer ("A mug is most
+//! likely found on or in the"); each option (" kitchen counter.") is scored by its mean
 //! per-token log-likelihood after that prompt, and the scores are `exp` of it (a geometric
 //! mean token probability, in (0, 1]). Small models choose far more reliably this way than
 //! by free generation, and nothing needs parsing. The chat template's fixed start runs once,
