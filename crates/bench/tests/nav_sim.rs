@@ -106,8 +106,13 @@ impl Commonsense for FakeOutOfRange<'_> {
     fn is_carrier(&self, captions: &[&str]) -> Result<bool, CommonsenseError> {
         self.0.is_carrier(captions)
     }
-    fn rank_carriers(&self, t: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
-        self.0.rank_carriers(t, c)
+    fn rank_carriers_in_room(
+        &self,
+        t: &str,
+        c: &[Vec<String>],
+        room: Option<&str>,
+    ) -> Result<Vec<f32>, CommonsenseError> {
+        self.0.rank_carriers_in_room(t, c, room)
     }
     fn choose_carrier(&self, _: &str, c: &[Vec<String>]) -> Result<usize, CommonsenseError> {
         Ok(c.len() + 10)

@@ -74,7 +74,9 @@ pub trait Commonsense: Send + Sync {
         &self,
         target: &str,
         carriers: &[Vec<String>],
-    ) -> Result<Vec<f32>, CommonsenseError>;
+    ) -> Result<Vec<f32>, CommonsenseError> {
+        self.rank_carriers_in_room(target, carriers, None)
+    }
 
     /// [`Commonsense::rank_carriers`] for carriers in a room of type `room`, when known
     /// (backends that cannot use the room rank without it).
@@ -83,10 +85,7 @@ pub trait Commonsense: Send + Sync {
         target: &str,
         carriers: &[Vec<String>],
         room: Option<&str>,
-    ) -> Result<Vec<f32>, CommonsenseError> {
-        let _ = room;
-        self.rank_carriers(target, carriers)
-    }
+    ) -> Result<Vec<f32>, CommonsenseError>;
 
     /// The carrier most likely to hold `target`: the index of the best of
     /// [`Commonsense::rank_carriers`] (ties go to the lower index).

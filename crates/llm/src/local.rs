@@ -94,6 +94,15 @@ fn format_error(path: &Path, field: &str, reason: impl ToString) -> LocalModelEr
     }
 }
 
+/// A text metadata value of the GGUF, empty when missing or not text.
+fn meta_text<'c>(content: &'c gguf_file::Content, key: &str) -> &'c str {
+    content
+        .metadata
+        .get(key)
+        .and_then(|v| v.to_string().ok())
+        .map_or("", String::as_str)
+}
+
 /// The byte-level BPE tokenizer stored in a GGUF's metadata.
 fn gguf_tokenizer(path: &Path, content: &gguf_file::Content) -> Result<Tokenizer, LocalModelError> {
     let meta = |key: &str| {
@@ -153,13 +162,7 @@ fn gguf_tokenizer(path: &Path, content: &gguf_file::Content) -> Result<Tokenizer
         .map_err(|e| format_error(path, "tokenizer.ggml.merges", e))?;
     let mut tokenizer = Tokenizer::new(bpe);
     let byte_level = tokenizers::pre_tokenizers::byte_level::ByteLevel::new(false, false, true);
-    let pre = content
-        .metadata
-        .get("tokenizer.ggml.pre")
-        .and_then(|v| v.to_string().ok())
-        .cloned()
-        .unwrap_or_default();
-    if pre == "smollm" {
+    if meta_text(content, "tokenizer.ggml.pre") == "smollm" {
         // SmolLM splits digits one by one before the GPT-2 rules.
         let digits = tokenizers::pre_tokenizers::digits::Digits::new(true);
         tokenizer.with_pre_tokenizer(Some(tokenizers::pre_tokenizers::sequence::Sequence::new(
@@ -191,12 +194,7 @@ impl LocalLlm {
         let mut file = std::fs::File::open(path).map_err(io)?;
         let content =
             gguf_file::Content::read(&mut file).map_err(|e| format_error(path, "header", e))?;
-        let arch = content
-            .metadata
-            .get("general.architecture")
-            .and_then(|v| v.to_string().ok())
-            .cloned()
-            .unwrap_or_default();
+        let arch = meta_text(&content, "general.architecture");
         if arch != "llama" {
             return Err(format_error(
                 path,
@@ -500,14 +498,6 @@ impl Commonsense for LocalLlm {
         );
         let s = self.score_options(&self.prompt(&q, ""), &["Yes".to_owned(), "No".to_owned()])?;
         Ok(s[0] > s[1])
-    }
-
-    fn rank_carriers(
-        &self,
-        target: &str,
-        carriers: &[Vec<String>],
-    ) -> Result<Vec<f32>, CommonsenseError> {
-        self.rank_carriers_in_room(target, carriers, None)
     }
 
     fn rank_carriers_in_room(

@@ -420,14 +420,6 @@ impl Commonsense for OpenAiBackend {
         }
     }
 
-    fn rank_carriers(
-        &self,
-        target: &str,
-        carriers: &[Vec<String>],
-    ) -> Result<Vec<f32>, CommonsenseError> {
-        self.rank_carriers_in_room(target, carriers, None)
-    }
-
     fn rank_carriers_in_room(
         &self,
         target: &str,

@@ -210,10 +210,12 @@ impl Commonsense for ProcthorPrior {
         Ok(yes > no)
     }
 
-    fn rank_carriers(
+    /// The room is not used: receptacle statistics are per object type, not per room.
+    fn rank_carriers_in_room(
         &self,
         target: &str,
         carriers: &[Vec<String>],
+        _room: Option<&str>,
     ) -> Result<Vec<f32>, CommonsenseError> {
         // The target's type, or a similarity-weighted mix of the three most similar types.
         let targets: Vec<(String, f32)> = match self.resolve(target)? {

@@ -142,7 +142,12 @@ impl Commonsense for FakeFallback {
     fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
         Ok(false)
     }
-    fn rank_carriers(&self, _: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
+    fn rank_carriers_in_room(
+        &self,
+        _: &str,
+        c: &[Vec<String>],
+        _: Option<&str>,
+    ) -> Result<Vec<f32>, CommonsenseError> {
         Ok((0..c.len()).map(|i| i as f32).collect())
     }
     fn room_type(&self, _: &[&str], r: &[String]) -> Result<usize, CommonsenseError> {

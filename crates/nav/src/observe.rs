@@ -4,7 +4,8 @@
 //!
 //! The graph has already been adapted to each observation ([`oon_crsg::Adapter`]); its
 //! report says which carriers were seen. Observations are folded in one at a time
-//! ([`StepJudge::observe`]); at the end of the step [`StepJudge::verify`] decides `F_{t+1}`.
+//! ([`StepJudge::observe`]); at the end of the step [`StepJudge::best`] of
+//! [`StepJudge::verification_scores`] decides `F_{t+1}`.
 
 use glam::Vec2;
 use oon_config::NavConfig;
@@ -107,18 +108,6 @@ impl StepJudge {
             .filter(|(_, s)| *s > self.cfg.success_score)
             .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
     }
-
-    /// `F_{t+1}`: [`StepJudge::best`] of [`StepJudge::verification_scores`].
-    pub fn verify(
-        &self,
-        graph: &Crsg,
-        explored: u32,
-        checked: &[(u32, Option<f32>)],
-        target: &Target,
-        mode: Verification,
-    ) -> Option<(u32, f32)> {
-        self.best(&self.verification_scores(graph, explored, checked, target, mode))
-    }
 }
 
 #[cfg(test)]
@@ -166,6 +155,10 @@ mod tests {
             ..AdaptReport::default()
         };
         let judge = StepJudge::new(&NavConfig::default());
+        // `F_{t+1}` as the navigator takes it: the best of the verification scores.
+        let verify = |explored, checked: &[(u32, Option<f32>)], mode| {
+            judge.best(&judge.verification_scores(&g, explored, checked, &target, mode))
+        };
         let mut o = StepOutcome::default();
         judge.observe(&g, &report, &state, &target, Vec2::ZERO, &mut o);
         // 1 is near and holds only a book: observed. 2 holds a candidate (0.6 > σ1). 3 is far.
@@ -183,26 +176,20 @@ mod tests {
         let checked = [(4, None), (5, None), (6, None)];
         let text = Verification::TextOnly;
         assert_eq!(
-            judge.verify(&g, 2, &checked, &target, text),
+            verify(2, &checked, text),
             None,
             "0.6 on the explored carrier 2 is below σ2"
         );
-        assert_eq!(judge.verify(&g, 3, &checked, &target, text), Some((6, 1.0)));
+        assert_eq!(verify(3, &checked, text), Some((6, 1.0)));
         assert_eq!(
-            judge.verify(&g, 3, &[(4, None), (5, None)], &target, text),
+            verify(3, &[(4, None), (5, None)], text),
             None,
             "the mug was not seen this step"
         );
         // The colour check says the mug on 3 is the wrong colour: combined min(1, 0.1).
         let combined = Verification::Combined;
-        assert_eq!(
-            judge.verify(&g, 3, &[(6, Some(0.1))], &target, combined),
-            None
-        );
-        assert_eq!(
-            judge.verify(&g, 3, &[(6, Some(0.9))], &target, combined),
-            Some((6, 0.9))
-        );
+        assert_eq!(verify(3, &[(6, Some(0.1))], combined), None);
+        assert_eq!(verify(3, &[(6, Some(0.9))], combined), Some((6, 0.9)));
         let mut far = StepOutcome::default();
         judge.observe(&g, &report, &state, &target, Vec2::new(7.5, 0.0), &mut far);
         assert!(

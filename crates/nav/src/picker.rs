@@ -136,7 +136,12 @@ mod tests {
         fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
             Ok(true)
         }
-        fn rank_carriers(&self, _: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
+        fn rank_carriers_in_room(
+            &self,
+            _: &str,
+            c: &[Vec<String>],
+            _: Option<&str>,
+        ) -> Result<Vec<f32>, CommonsenseError> {
             if let Ok(mut seen) = self.0.lock() {
                 *seen = c.to_vec();
             }

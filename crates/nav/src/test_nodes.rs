@@ -77,7 +77,12 @@ impl Commonsense for FakeCommonsense {
     fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
         Ok(true)
     }
-    fn rank_carriers(&self, _: &str, c: &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> {
+    fn rank_carriers_in_room(
+        &self,
+        _: &str,
+        c: &[Vec<String>],
+        _: Option<&str>,
+    ) -> Result<Vec<f32>, CommonsenseError> {
         Ok(vec![0.0; c.len()])
     }
     fn choose_carrier(&self, _: &str, _: &[Vec<String>]) -> Result<usize, CommonsenseError> {
