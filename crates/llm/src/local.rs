@@ -7,31 +7,31 @@
 //! mean token probability, in (0, 1]). Small models choose far more reliably this way than
 //! by free generation, and nothing needs parsing. The chat template's fixed start runs once,
 //! at load; each prompt once from there (the last few prompts' states are kept: navigation
-//! asks about the same target at every step, with other carriers); the options continue
-//! from the prompt's attention cache, and options sharing leading tokens share the forward
-//! passes of that prefix (a token trie), so a question with n options of k tokens costs at
-//! most one prompt pass and n·(k − 1) one-token passes. Scores are kept in memory and, with
-//! a [`ResponseCache`], on disk.
+//! asks about the same target at every step, with other carriers); then all the options
+//! run **batched**, in one forward pass over their token trie after the prompt's attention
+//! keys and values ([`crate::llama`]): leading tokens options share are computed once, and
+//! the weights are read once per question rather than once per option token. Scores are
+//! kept in memory and, with a [`ResponseCache`], on disk.
 //!
-//! Supported: llama-architecture GGUFs with a byte-level BPE (`gpt2`) tokenizer, whose
-//! vocabulary and merges are read from the GGUF itself (SmolLM / SmolLM2, Llama 3). Chat
-//! models whose vocabulary has `<|im_start|>` get the ChatML template; others a plain
-//! "Question: … Answer: …" prompt.
+//! Supported: llama- and qwen2-architecture GGUFs with a byte-level BPE (`gpt2`)
+//! tokenizer, whose vocabulary and merges are read from the GGUF itself (SmolLM / SmolLM2,
+//! Llama 3, Qwen2 / Qwen2.5). Chat models whose vocabulary has `<|im_start|>` get the
+//! ChatML template; others a plain "Question: … Answer: …" prompt.
 //!
 //! Deterministic: no sampling; the same file, question and options give the same scores.
 
-use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::collections::{HashMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, PoisonError};
 
+use candle_core::IndexOp;
 use candle_core::quantized::gguf_file;
-use candle_core::{DType, Device, Tensor};
-use candle_transformers::models::quantized_llama::ModelWeights;
 use oon_config::LlmConfig;
 use tokenizers::models::bpe::{BPE, Vocab};
 use tokenizers::{AddedToken, Tokenizer};
 
 use crate::cache::ResponseCache;
+use crate::llama::{Llama, Prefix};
 use crate::names::type_phrase;
 use crate::{Commonsense, CommonsenseError};
 
@@ -62,17 +62,21 @@ pub enum LocalModelError {
 /// as navigation does at every step, skips its prompt pass). About 2 MB each for SmolLM2.
 const PROMPT_STATES: usize = 32;
 
-/// The model after a prompt: its attention cache, the prompt's length, and the
-/// log-probabilities of the next token.
+/// The output projection runs over at most this many trie nodes at once: bounds the memory
+/// of the logits (rows × vocabulary, 12 MB for SmolLM2).
+const LOGIT_ROWS: usize = 64;
+
+/// The model after a prompt: its attention keys and values, and the log-probabilities of
+/// the next token.
 #[derive(Clone)]
 struct PromptState {
-    model: ModelWeights,
-    len: usize,
+    prefix: Prefix,
     logp: Vec<f32>,
 }
 
 /// The local GGUF backend.
 pub struct LocalLlm {
+    model: Llama,
     tokenizer: Tokenizer,
     chatml: bool,
     name: String,
@@ -86,7 +90,7 @@ pub struct LocalLlm {
     memo: Mutex<HashMap<String, Vec<f32>>>,
 }
 
-fn format_error(path: &Path, field: &str, reason: impl ToString) -> LocalModelError {
+pub(crate) fn format_error(path: &Path, field: &str, reason: impl ToString) -> LocalModelError {
     LocalModelError::Format {
         path: path.to_owned(),
         field: field.to_owned(),
@@ -161,15 +165,38 @@ fn gguf_tokenizer(path: &Path, content: &gguf_file::Content) -> Result<Tokenizer
         .build()
         .map_err(|e| format_error(path, "tokenizer.ggml.merges", e))?;
     let mut tokenizer = Tokenizer::new(bpe);
-    let byte_level = tokenizers::pre_tokenizers::byte_level::ByteLevel::new(false, false, true);
-    if meta_text(content, "tokenizer.ggml.pre") == "smollm" {
+    use tokenizers::pre_tokenizers::{byte_level::ByteLevel, sequence::Sequence, split};
+    // How the text is split before BPE, by the GGUF's `tokenizer.ggml.pre` (as llama.cpp).
+    let pre = meta_text(content, "tokenizer.ggml.pre");
+    let digits = match pre {
+        "qwen2" => Some(r"\p{N}"),
+        "llama-bpe" | "llama3" => Some(r"\p{N}{1,3}"),
+        _ => None,
+    };
+    if let Some(digits) = digits {
+        // Qwen2 and Llama 3 split with their own expression, then map bytes.
+        let pattern = format!(
+            r"(?i:'s|'t|'re|'ve|'m|'ll|'d)|[^\r\n\p{{L}}\p{{N}}]?\p{{L}}+|{digits}| ?[^\s\p{{L}}\p{{N}}]+[\r\n]*|\s*[\r\n]+|\s+(?!\S)|\s+"
+        );
+        let splitter = split::Split::new(
+            split::SplitPattern::Regex(pattern),
+            tokenizers::SplitDelimiterBehavior::Isolated,
+            false,
+        )
+        .map_err(|e| format_error(path, "tokenizer.ggml.pre", e))?;
+        tokenizer.with_pre_tokenizer(Some(Sequence::new(vec![
+            splitter.into(),
+            ByteLevel::new(false, false, false).into(),
+        ])));
+    } else if pre == "smollm" {
         // SmolLM splits digits one by one before the GPT-2 rules.
         let digits = tokenizers::pre_tokenizers::digits::Digits::new(true);
-        tokenizer.with_pre_tokenizer(Some(tokenizers::pre_tokenizers::sequence::Sequence::new(
-            vec![digits.into(), byte_level.into()],
-        )));
+        tokenizer.with_pre_tokenizer(Some(Sequence::new(vec![
+            digits.into(),
+            ByteLevel::new(false, false, true).into(),
+        ])));
     } else {
-        tokenizer.with_pre_tokenizer(Some(byte_level));
+        tokenizer.with_pre_tokenizer(Some(ByteLevel::new(false, false, true)));
     }
     tokenizer.with_decoder(Some(tokenizers::decoders::byte_level::ByteLevel::default()));
     let control: Vec<AddedToken> = tokens
@@ -194,18 +221,9 @@ impl LocalLlm {
         let mut file = std::fs::File::open(path).map_err(io)?;
         let content =
             gguf_file::Content::read(&mut file).map_err(|e| format_error(path, "header", e))?;
-        let arch = meta_text(&content, "general.architecture");
-        if arch != "llama" {
-            return Err(format_error(
-                path,
-                "general.architecture",
-                format!("{arch:?}: only llama-architecture models are supported"),
-            ));
-        }
+        let model = Llama::from_gguf(path, &content, &mut file)?;
         let tokenizer = gguf_tokenizer(path, &content)?;
         let chatml = tokenizer.token_to_id("<|im_start|>").is_some();
-        let mut model = ModelWeights::from_gguf(content, &mut file, &Device::Cpu)
-            .map_err(|e| format_error(path, "tensors", e))?;
         let header = if chatml {
             "<|im_start|>system\nYou are a helpful AI assistant.<|im_end|>\n<|im_start|>user\n"
         } else {
@@ -216,16 +234,13 @@ impl LocalLlm {
             .map_err(|e| format_error(path, "tokenizer.ggml.tokens", e))?
             .get_ids()
             .to_vec();
-        let logp = log_probs(&mut model, &ids, 0).map_err(|e| format_error(path, "tensors", e))?;
-        let after_header = PromptState {
-            model,
-            len: ids.len(),
-            logp,
-        };
+        let after_header = after(&model, &model.empty_prefix(), &ids)
+            .map_err(|e| format_error(path, "tensors", e))?;
         let stem = path
             .file_stem()
             .map_or_else(|| "gguf".to_owned(), |s| s.to_string_lossy().into_owned());
         Ok(Self {
+            model,
             tokenizer,
             chatml,
             name: format!("local:{stem}"),
@@ -259,7 +274,8 @@ impl LocalLlm {
         }
     }
 
-    fn encode(&self, text: &str) -> Result<Vec<u32>, CommonsenseError> {
+    /// The token ids of `text` under the model's tokenizer (no special tokens added).
+    pub fn encode(&self, text: &str) -> Result<Vec<u32>, CommonsenseError> {
         self.tokenizer
             .encode(text, false)
             .map(|e| e.get_ids().to_vec())
@@ -322,30 +338,21 @@ impl LocalLlm {
         if let Some(state) = kept {
             return Ok(state);
         }
-        let (mut state, rest) = match prompt.strip_prefix(self.header.as_str()) {
-            Some(rest) => (self.after_header.clone(), rest),
-            None => (
-                PromptState {
-                    model: self.after_header.model.clone(),
-                    len: 0,
-                    logp: Vec::new(),
-                },
-                prompt,
-            ),
+        let (from, rest) = match prompt.strip_prefix(self.header.as_str()) {
+            Some(rest) => (Some(&self.after_header), rest),
+            None => (None, prompt),
         };
-        if state.len == 0 {
-            state.model.clear_kv_cache();
-        }
         let ids = self.encode(rest)?;
-        if !ids.is_empty() {
-            state.logp = log_probs(&mut state.model, &ids, state.len)?;
-            state.len += ids.len();
-        }
-        if state.logp.is_empty() {
-            return Err(CommonsenseError::InvalidQuestion(
-                "an empty prompt".to_owned(),
-            ));
-        }
+        let state = match (from, ids.is_empty()) {
+            (Some(header), true) => header.clone(),
+            (None, true) => {
+                return Err(CommonsenseError::InvalidQuestion(
+                    "an empty prompt".to_owned(),
+                ));
+            }
+            (Some(header), false) => after(&self.model, &header.prefix, &ids)?,
+            (None, false) => after(&self.model, &self.model.empty_prefix(), &ids)?,
+        };
         let mut kept = self.prompts.lock().unwrap_or_else(PoisonError::into_inner);
         kept.push_back((prompt.to_owned(), state.clone()));
         if kept.len() > PROMPT_STATES {
@@ -365,17 +372,45 @@ impl LocalLlm {
             ));
         }
         let state = self.prompt_state(prompt)?;
-        let mut sums = vec![0.0f64; options.len()];
-        let members: Vec<usize> = (0..options.len()).collect();
-        walk(
-            &state.model,
-            &state.logp,
-            state.len,
-            0,
-            &members,
-            &option_ids,
-            &mut sums,
-        )?;
+        // An option's first token is scored by the prompt's last position; its others by
+        // the nodes of a token trie over the options' leading tokens, all run in one pass
+        // after the prompt (each node sees the prompt and its own ancestors).
+        let mut sums: Vec<f64> = option_ids
+            .iter()
+            .map(|ids| f64::from(token_log_prob(&state.logp, ids[0])))
+            .collect();
+        let mut tokens: Vec<u32> = Vec::new();
+        let mut parents: Vec<Option<usize>> = Vec::new();
+        let mut node_of: HashMap<(Option<usize>, u32), usize> = HashMap::new();
+        // (node, the token it predicts, the option scored): one per option token after the first.
+        let mut wanted: Vec<(usize, u32, usize)> = Vec::new();
+        for (i, ids) in option_ids.iter().enumerate() {
+            let mut parent = None;
+            for pair in ids.windows(2) {
+                let node = *node_of.entry((parent, pair[0])).or_insert_with(|| {
+                    tokens.push(pair[0]);
+                    parents.push(parent);
+                    tokens.len() - 1
+                });
+                wanted.push((node, pair[1], i));
+                parent = Some(node);
+            }
+        }
+        if !tokens.is_empty() {
+            let hidden = self.model.forward_tree(&state.prefix, &tokens, &parents)?;
+            for rows in (0..tokens.len()).collect::<Vec<_>>().chunks(LOGIT_ROWS) {
+                let first = rows[0];
+                let logp = self
+                    .model
+                    .log_probs(&hidden.narrow(0, first, rows.len()).map_err(model_error)?)?;
+                let logp: Vec<Vec<f32>> = logp.to_vec2().map_err(model_error)?;
+                for &(node, next, i) in &wanted {
+                    if let Some(row) = node.checked_sub(first).and_then(|r| logp.get(r)) {
+                        sums[i] += f64::from(token_log_prob(row, next));
+                    }
+                }
+            }
+        }
         Ok(sums
             .iter()
             .zip(&option_ids)
@@ -388,72 +423,24 @@ fn model_error(e: candle_core::Error) -> CommonsenseError {
     CommonsenseError::Model(e.to_string())
 }
 
-/// Feeds `ids` at position `pos`; the log-probabilities of the next token.
-fn log_probs(
-    model: &mut ModelWeights,
-    ids: &[u32],
-    pos: usize,
-) -> Result<Vec<f32>, CommonsenseError> {
-    let x = Tensor::new(ids, &Device::Cpu)
-        .and_then(|t| t.unsqueeze(0))
-        .map_err(model_error)?;
-    let logits: Vec<f32> = model
-        .forward(&x, pos)
-        .and_then(|l| l.squeeze(0))
-        .and_then(|l| l.to_dtype(DType::F32))
-        .and_then(|l| l.to_vec1())
-        .map_err(model_error)?;
-    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    let lse = max + logits.iter().map(|l| (l - max).exp()).sum::<f32>().ln();
-    Ok(logits.iter().map(|l| l - lse).collect())
+/// The log-probability of `token` under `logp` (−∞ for a token outside the vocabulary).
+fn token_log_prob(logp: &[f32], token: u32) -> f32 {
+    logp.get(token as usize)
+        .copied()
+        .unwrap_or(f32::NEG_INFINITY)
 }
 
-/// Adds, for the options in `members` (which agree on their first `depth` tokens), the
-/// log-probability of token `depth` under `logp`, then continues each group sharing that
-/// token from one copy of the model.
-fn walk(
-    model: &ModelWeights,
-    logp: &[f32],
-    pos: usize,
-    depth: usize,
-    members: &[usize],
-    options: &[Vec<u32>],
-    sums: &mut [f64],
-) -> Result<(), CommonsenseError> {
-    let mut groups: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
-    for &i in members {
-        if let Some(&t) = options[i].get(depth) {
-            groups.entry(t).or_default().push(i);
-        }
-    }
-    for (token, group) in groups {
-        let lp = logp
-            .get(token as usize)
-            .copied()
-            .unwrap_or(f32::NEG_INFINITY);
-        for &i in &group {
-            sums[i] += f64::from(lp);
-        }
-        let going_on: Vec<usize> = group
-            .into_iter()
-            .filter(|&i| options[i].len() > depth + 1)
-            .collect();
-        if going_on.is_empty() {
-            continue;
-        }
-        let mut next = model.clone();
-        let next_logp = log_probs(&mut next, &[token], pos)?;
-        walk(
-            &next,
-            &next_logp,
-            pos + 1,
-            depth + 1,
-            &going_on,
-            options,
-            sums,
-        )?;
-    }
-    Ok(())
+/// The model after `ids` run from `from`: the extended prefix and the next token's
+/// log-probabilities.
+fn after(model: &Llama, from: &Prefix, ids: &[u32]) -> Result<PromptState, CommonsenseError> {
+    let (hidden, prefix) = model.forward(from, ids)?;
+    let last = hidden.i(ids.len() - 1..ids.len()).map_err(model_error)?;
+    let logp = model.log_probs(&last).and_then(|l| {
+        l.flatten_all()
+            .and_then(|l| l.to_vec1())
+            .map_err(model_error)
+    })?;
+    Ok(PromptState { prefix, logp })
 }
 
 /// `target` with an article ("pillow" → "a pillow"; "the black cup" stays).

@@ -1,6 +1,9 @@
-//! The local backend with the real SmolLM2-135M-Instruct GGUF: loading, scoring,
-//! determinism, the cache, and clear errors for files it cannot run.
+//! The local backend with the real SmolLM2-135M-Instruct GGUF: loading, scoring (batched,
+//! and equal to candle's own decoder), determinism, the cache, and clear errors for files
+//! it cannot run.
 //! Needs the model in the asset home: `scripts/fetch-assets.sh`.
+
+mod common;
 
 use std::path::PathBuf;
 
@@ -63,24 +66,72 @@ fn loads_scores_and_chooses_sensible_carriers_deterministically() {
 }
 
 #[test]
-fn options_sharing_a_prefix_score_as_if_alone() {
-    // The token trie shares the forward passes of common prefixes; each option's score must
-    // not depend on which other options were asked with it.
+fn batched_scores_agree_with_candles_decoder_one_token_at_a_time() {
+    // The options run as the rows of one batch after the prompt's keys and values; each
+    // score must be what candle's own quantized llama gives feeding the option token by
+    // token, whatever the other options are.
+    use candle_core::quantized::gguf_file;
+    use candle_core::{Device, Tensor};
+    use candle_transformers::models::quantized_llama::ModelWeights;
     let llm = LocalLlm::new(&model_file(), None).expect("loads");
-    let prompt = llm.prompt("Where do people sleep?", "On the");
-    let both = llm
-        .score_options(&prompt, &[" bed.".to_owned(), " bedside table.".to_owned()])
-        .expect("scores");
-    let alone = llm
-        .score_options(&prompt, &[" bedside table.".to_owned()])
-        .expect("scores");
+    let prompt = "Question: Where do people sleep?\nAnswer: On the";
+    let options: Vec<String> = [" bed.", " bedside table.", " sofa", " kitchen counter."]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect();
+    let batched = llm.score_options(prompt, &options).expect("scores");
+    let alone = llm.score_options(prompt, &options[1..2]).expect("scores");
     assert!(
-        (both[1] - alone[0]).abs() < 1e-5,
-        "{} vs {}",
-        both[1],
+        (batched[1] - alone[0]).abs() <= 1e-5 * alone[0],
+        "in company {} vs alone {}",
+        batched[1],
         alone[0]
     );
-    assert!(both.iter().all(|s| *s > 0.0 && *s <= 1.0), "{both:?}");
+    let prompt_ids = llm.encode(prompt).expect("ids");
+    let mut file = std::fs::File::open(model_file()).expect("open");
+    let content = gguf_file::Content::read(&mut file).expect("read");
+    let mut model = ModelWeights::from_gguf(content, &mut file, &Device::Cpu).expect("candle");
+    let reference: Vec<f32> = options
+        .iter()
+        .map(|o| {
+            model.clear_kv_cache();
+            let step = |ids: &[u32], pos: usize| {
+                let x = Tensor::new(ids, &Device::Cpu)
+                    .and_then(|t| t.unsqueeze(0))
+                    .expect("ids");
+                model
+                    .forward(&x, pos)
+                    .and_then(|l| l.squeeze(0))
+                    .and_then(|l| l.to_vec1())
+                    .expect("logits")
+            };
+            common::reference_score(step, &prompt_ids, &llm.encode(o).expect("ids"))
+        })
+        .collect();
+    // Every matmul quantizes its input rows to 8 bits, so float rounding that differs with
+    // the shapes of a pass (one token at a time, or rows of a batch) can move a value across
+    // a quantization step: the likelihoods agree closely, not bit for bit (the small
+    // synthetic models of `llama_forward.rs`, far from such steps, agree to 1e-4). Same
+    // order, and each mean token log-likelihood within 0.2 nats.
+    for (i, o) in options.iter().enumerate() {
+        let nats = (batched[i] / reference[i]).ln().abs();
+        assert!(
+            nats < 0.2,
+            "{o:?}: batched {} vs candle {}",
+            batched[i],
+            reference[i]
+        );
+    }
+    let order = |s: &[f32]| {
+        let mut i: Vec<usize> = (0..s.len()).collect();
+        i.sort_by(|a, b| s[*b].total_cmp(&s[*a]));
+        i
+    };
+    assert_eq!(
+        order(&batched),
+        order(&reference),
+        "{batched:?} vs {reference:?}"
+    );
 }
 
 #[test]
