@@ -10,6 +10,7 @@ mod map_eval;
 mod mapping_run;
 mod nav_eval;
 mod nav_run;
+mod query_eval;
 
 pub use commonsense_eval::{CarrierQuestion, CommonsenseScore, load_questions, score_backend};
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
@@ -20,3 +21,6 @@ pub use nav_eval::{
     summarize,
 };
 pub use nav_run::{Backends, GoalResult, NavRunError, SequenceRun, goal_input, run_sequence};
+pub use query_eval::{
+    FeatureGrid, QueryAnswer, QueryMethod, QueryRecord, answer_query, judge, run_queries,
+};

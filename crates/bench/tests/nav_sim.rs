@@ -1,7 +1,8 @@
 //! Navigation in a scanned, mapped, generated house: the methods on one task sequence
 //! (scored, deterministic), and the robustness cases: a goal that matches nothing, an
 //! unreachable carrier, a target removed from the house, a commonsense answer naming no
-//! carrier. Needs `scripts/fetch-assets.sh`.
+//! carrier; and the offline object queries (Table I) asked of the same house's map. Needs
+//! `scripts/fetch-assets.sh`.
 
 mod common;
 
@@ -442,4 +443,98 @@ fn a_best_view_image_check_looks_once_per_object_and_visit() {
         calls < observations,
         "{calls} calls for {observations} frames"
     );
+}
+
+#[test]
+fn object_queries_of_each_kind_are_answered_by_each_method_and_judged() {
+    use oon_bench::{QueryAnswer, QueryMethod, judge, run_queries};
+    use oon_sim::{QueryKind, object_queries};
+    let (house, _) = house();
+    let cfg = Config::default();
+    let m = common::models();
+    let mapped: std::collections::BTreeSet<String> = house
+        .graph
+        .objects
+        .iter()
+        .filter_map(|o| o.source_id.clone())
+        .collect();
+    let queries = object_queries(&house.scene, &mapped, 4, 7);
+    assert_eq!(
+        queries,
+        object_queries(&house.scene, &mapped, 4, 7),
+        "seeded"
+    );
+    for kind in QueryKind::ALL {
+        let n = queries.iter().filter(|q| q.kind == kind).count();
+        assert!((1..=4).contains(&n), "{kind:?}: {n} queries");
+    }
+    for q in &queries {
+        assert!(!q.accepted.is_empty(), "{q:?}");
+        for id in &q.accepted {
+            let o = house.scene.object(id).expect("a scene object");
+            assert!(o.pickupable && mapped.contains(id), "{q:?}");
+        }
+        if matches!(q.kind, QueryKind::Instance | QueryKind::Relational) {
+            assert_eq!(q.accepted.len(), 1, "{q:?}");
+        }
+    }
+    let records = run_queries(
+        &house.scene,
+        &house.graph,
+        &queries,
+        m.encoder.as_ref(),
+        &cfg.query,
+        0.05,
+        0.1,
+    )
+    .expect("answers");
+    assert_eq!(records.len(), queries.len() * QueryMethod::ALL.len());
+    let again = run_queries(
+        &house.scene,
+        &house.graph,
+        &queries,
+        m.encoder.as_ref(),
+        &cfg.query,
+        0.05,
+        0.1,
+    )
+    .expect("answers");
+    assert_eq!(records, again, "deterministic");
+    for r in &records {
+        let q = queries.iter().find(|q| q.text == r.query).expect("asked");
+        assert_eq!(r.success, judge(&r.answer, q, &house.scene, 0.1));
+        match (r.method, &r.answer) {
+            (QueryMethod::Vlmap, QueryAnswer::Place(_))
+            | (QueryMethod::Ours | QueryMethod::ConceptGraph, QueryAnswer::Object { .. }) => {}
+            other => panic!("{other:?}"),
+        }
+    }
+    // Ours answers semantic queries from the map it was built from.
+    let ours_semantic: Vec<bool> = records
+        .iter()
+        .filter(|r| r.method == QueryMethod::Ours && r.kind == QueryKind::Semantic)
+        .map(|r| r.success)
+        .collect();
+    assert!(
+        ours_semantic.iter().filter(|s| **s).count() * 2 >= ours_semantic.len(),
+        "{records:#?}"
+    );
+    // The judge: a place is right inside a right object's footprint, not far from it.
+    let q = &queries[0];
+    let o = house.scene.object(&q.accepted[0]).expect("object");
+    let inside = QueryAnswer::Place(o.bbox.center.truncate().to_array());
+    let far = QueryAnswer::Place([o.bbox.center.x + 50.0, o.bbox.center.y]);
+    assert!(judge(&inside, q, &house.scene, 0.1));
+    assert!(!judge(&far, q, &house.scene, 0.1));
+    let right = QueryAnswer::Object {
+        map_id: 0,
+        source_id: Some(q.accepted[0].clone()),
+    };
+    let wrong = QueryAnswer::Object {
+        map_id: 0,
+        source_id: Some("not-in-the-scene".to_owned()),
+    };
+    assert!(judge(&right, q, &house.scene, 0.1));
+    assert!(!judge(&wrong, q, &house.scene, 0.1));
+    assert!(!judge(&QueryAnswer::Nothing, q, &house.scene, 0.1));
 }

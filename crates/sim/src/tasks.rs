@@ -582,7 +582,7 @@ fn same_kind<'s>(scene: &'s Scene, o: &'s SceneObject) -> impl Iterator<Item = &
 
 /// The shortest of "the black mug", "the ceramic mug", "the black ceramic mug" that no other
 /// object of the scene fits (attributes and category; `None` without a unique one).
-fn text_goal(scene: &Scene, o: &SceneObject) -> Option<String> {
+pub(crate) fn text_goal(scene: &Scene, o: &SceneObject) -> Option<String> {
     let noun = type_phrase(&o.object_type);
     let colour = |x: &SceneObject| x.color_rgb.map(colour_name);
     let material = |x: &SceneObject| x.materials.iter().find_map(|m| material_adjective(m));
@@ -604,7 +604,11 @@ fn text_goal(scene: &Scene, o: &SceneObject) -> Option<String> {
 
 /// "the mug on the dining table" or "the mug in the kitchen", whichever is unique (the
 /// carrier first when `on_carrier_first`).
-fn relational_goal(scene: &Scene, o: &SceneObject, on_carrier_first: bool) -> Option<String> {
+pub(crate) fn relational_goal(
+    scene: &Scene,
+    o: &SceneObject,
+    on_carrier_first: bool,
+) -> Option<String> {
     let noun = type_phrase(&o.object_type);
     let carrier_type = |x: &SceneObject| {
         x.parent
