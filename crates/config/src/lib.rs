@@ -939,8 +939,8 @@ impl Config {
         if !(self.nav.colour_shading_min > 0.0 && self.nav.colour_shading_min <= 1.0) {
             return Err(bad("nav.colour_shading_min", "must be in (0, 1]"));
         }
-        if !["prior", "openai"].contains(&self.llm.backend.as_str()) {
-            return Err(bad("llm.backend", "must be prior or openai"));
+        if !["prior", "local", "openai"].contains(&self.llm.backend.as_str()) {
+            return Err(bad("llm.backend", "must be prior, local or openai"));
         }
         if !["off", "read", "write"].contains(&self.llm.cache.as_str()) {
             return Err(bad("llm.cache", "must be off, read or write"));
@@ -1027,6 +1027,17 @@ mod tests {
         let err = Config::from_toml_str("[robot]\nradius = 0.2\n", "x.toml").unwrap_err();
         let msg = err.to_string();
         assert!(msg.contains("x.toml") && msg.contains("radius"), "{msg}");
+    }
+
+    #[test]
+    fn each_llm_backend_is_accepted_and_others_are_named() {
+        for backend in ["prior", "local", "openai"] {
+            let text = format!("[llm]\nbackend = \"{backend}\"\n");
+            let cfg = Config::from_toml_str(&text, "x.toml").expect("accepted");
+            assert_eq!(cfg.llm.backend, backend);
+        }
+        let err = Config::from_toml_str("[llm]\nbackend = \"gpt\"\n", "x.toml").unwrap_err();
+        assert!(err.to_string().contains("llm.backend"), "{err}");
     }
 
     #[test]
