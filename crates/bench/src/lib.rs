@@ -10,6 +10,8 @@ mod map_eval;
 mod mapping_run;
 mod nav_eval;
 mod nav_run;
+pub mod paper;
+pub mod paper_report;
 mod query_eval;
 
 pub use commonsense_eval::{CarrierQuestion, CommonsenseScore, load_questions, score_backend};
@@ -17,8 +19,8 @@ pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_room
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
 pub use nav_eval::{
-    Estimate, MethodSummary, NavHouse, RunRecord, estimate, make_sequences, run_all, scan_house,
-    summarize,
+    Estimate, MethodSummary, NavHouse, RunRecord, estimate, make_sequences, run_all, run_jobs,
+    scan_house, summarize,
 };
 pub use nav_run::{Backends, GoalResult, NavRunError, SequenceRun, goal_input, run_sequence};
 pub use query_eval::{

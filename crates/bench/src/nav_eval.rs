@@ -13,7 +13,7 @@ use oon_sim::{NavGrid, Scene, TaskGenerator, TaskSequence};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::{GoalResult, MappingRunError, NavRunError, SequenceRun, map_scene, run_sequence};
 
@@ -41,7 +41,7 @@ pub fn scan_house(
 }
 
 /// One sequence run: which house, which sequence, which method.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
     /// The house's name.
     pub house: String,
@@ -68,26 +68,58 @@ pub fn run_all(
         .flat_map(|s| methods.iter().map(move |m| (s, *m)))
         .collect();
     jobs.par_iter()
-        .map(|&(s, method)| {
-            let (h, seq) = &sequences[s];
-            let house = &houses[*h];
-            let backends = crate::Backends {
-                text,
-                image: None,
-                commonsense,
-                image_check: None,
-            };
-            let run = run_sequence(seq, &house.graph, &house.nav, cfg, method, backends)?;
-            let record = RunRecord {
-                house: house.scene.name.clone(),
-                sequence: seq.seed,
-                method,
-                goals: run.goals.clone(),
-            };
+        .map(|&job| {
+            let (record, run) = run_job(houses, sequences, job, cfg, text, commonsense)?;
             progress(&record);
             Ok((record, run))
         })
         .collect()
+}
+
+/// Runs `jobs` (index into `sequences`, method) in parallel, handing each finished run to
+/// `done` (which keeps what it needs of it: runs are not kept). Records come in job order.
+pub fn run_jobs(
+    houses: &[NavHouse],
+    sequences: &[(usize, TaskSequence)],
+    jobs: &[(usize, Method)],
+    cfg: &Config,
+    text: &dyn TextEncoder,
+    commonsense: &dyn Commonsense,
+    done: &(dyn Fn(&RunRecord, &SequenceRun) + Sync),
+) -> Result<Vec<RunRecord>, NavRunError> {
+    jobs.par_iter()
+        .map(|&job| {
+            let (record, run) = run_job(houses, sequences, job, cfg, text, commonsense)?;
+            done(&record, &run);
+            Ok(record)
+        })
+        .collect()
+}
+
+fn run_job(
+    houses: &[NavHouse],
+    sequences: &[(usize, TaskSequence)],
+    (s, method): (usize, Method),
+    cfg: &Config,
+    text: &dyn TextEncoder,
+    commonsense: &dyn Commonsense,
+) -> Result<(RunRecord, SequenceRun), NavRunError> {
+    let (h, seq) = &sequences[s];
+    let house = &houses[*h];
+    let backends = crate::Backends {
+        text,
+        image: None,
+        commonsense,
+        image_check: None,
+    };
+    let run = run_sequence(seq, &house.graph, &house.nav, cfg, method, backends)?;
+    let record = RunRecord {
+        house: house.scene.name.clone(),
+        sequence: seq.seed,
+        method,
+        goals: run.goals.clone(),
+    };
+    Ok((record, run))
 }
 
 /// `count` sequences per house, seeded `seed`, `seed + 1`, … (houses too small for a

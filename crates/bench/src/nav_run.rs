@@ -13,7 +13,7 @@ use oon_nav::{
     NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal, run_goal,
 };
 use oon_sim::{GoalKind, NavGrid, SimRobot, SimRobotError, TaskSequence};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Why a run could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -39,7 +39,7 @@ impl From<RunError<oon_config::files::FileError>> for NavRunError {
 }
 
 /// One goal's result.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GoalResult {
     /// The goal as given (text, or the image goal's caption; the target's label when the
     /// picture showed nothing recognisable).

@@ -23,10 +23,10 @@ use oon_config::QueryConfig;
 use oon_crsg::{Crsg, CrsgError, QueryEngine};
 use oon_embed::{TextEncoder, cosine};
 use oon_sim::{NavGrid, ObjectQuery, QueryKind, Scene};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// How a query is answered.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum QueryMethod {
     /// The CRSG query.
@@ -56,7 +56,7 @@ impl QueryMethod {
 }
 
 /// A method's answer.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum QueryAnswer {
     /// A map object (its id, and the scene object it was made of, if known).
@@ -73,7 +73,7 @@ pub enum QueryAnswer {
 }
 
 /// One query answered by one method.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QueryRecord {
     /// The scene's name.
     pub scene: String,

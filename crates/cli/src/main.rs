@@ -9,6 +9,7 @@ mod graph_cmd;
 mod map_cmd;
 mod models;
 mod nav_cmd;
+mod paper_cmd;
 mod pictures;
 mod progress;
 mod scene_cmd;
@@ -71,6 +72,9 @@ enum Command {
     /// AI2-THOR's hand-made scenes.
     #[command(subcommand)]
     Commonsense(commonsense_cmd::CommonsenseCommand),
+    /// Reproduce the paper's experiments: `bench paper`.
+    #[command(subcommand)]
+    Bench(paper_cmd::BenchCommand),
     /// Encode texts with SBERT and print their pairwise cosine similarities.
     ///
     /// Example: openobject-nav embed "black cup" "a dark mug" "white cup"
@@ -134,6 +138,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Query(args) => graph_cmd::query(args, &ctx),
         Command::Navigate(args) => nav_cmd::run(*args, &ctx),
         Command::Commonsense(cmd) => commonsense_cmd::run(cmd, &ctx),
+        Command::Bench(cmd) => paper_cmd::run(cmd, &ctx),
         Command::Config(ConfigCommand::Show) => {
             print!("{}", ctx.config.to_toml_string());
             Ok(())

@@ -1,4 +1,4 @@
-//! Pictures for people: rendered frames as PNG.
+//! Pictures for people: rendered frames, top-down maps with paths, and plots, as PNG.
 
 use std::path::Path;
 
@@ -231,6 +231,82 @@ pub fn save_paths(
             disc(&mut img, px, 2, [255, 255, 255]);
         }
     }
+    write_png(&img, out)
+}
+
+/// DejaVu Sans, cut to printable ASCII (and dashes): plots need a font and the machine may
+/// have none. Its licence is `assets/fonts/DejaVuSans-LICENSE.txt`.
+const PLOT_FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans-ASCII.ttf");
+
+/// A line plot of `series` (name, value at x = 1, 2, …) against `x_label` / `y_label`, y from
+/// 0 to 1, one colour per series (the first red, then blue, orange, purple, green), with a
+/// legend; written as PNG.
+pub fn save_line_plot(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(String, Vec<f32>)],
+    out: &Path,
+) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    static FONT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let registered = *FONT.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, PLOT_FONT).is_ok()
+    });
+    anyhow::ensure!(registered, "the embedded plot font does not load");
+    let (w, h) = (800u32, 500u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    let longest = series.iter().map(|s| s.1.len()).max().unwrap_or(1).max(1);
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let fail = |e: &dyn std::fmt::Display| anyhow::anyhow!("drawing {title}: {e}");
+        root.fill(&WHITE).map_err(|e| fail(&e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 26))
+            .margin(20)
+            .x_label_area_size(45)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0.75f32..longest as f32 + 0.25, 0f32..1f32)
+            .map_err(|e| fail(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .x_labels(longest)
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .draw()
+            .map_err(|e| fail(&e))?;
+        for (i, (name, values)) in series.iter().enumerate() {
+            let [r, g, b] = PATH_COLOURS[i % PATH_COLOURS.len()];
+            let colour = RGBColor(r, g, b);
+            let points: Vec<(f32, f32)> = values
+                .iter()
+                .enumerate()
+                .map(|(k, v)| (k as f32 + 1.0, *v))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(3)))
+                .map_err(|e| fail(&e))?
+                .label(name.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+                });
+            chart
+                .draw_series(points.iter().map(|p| Circle::new(*p, 5, colour.filled())))
+                .map_err(|e| fail(&e))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 16))
+            .draw()
+            .map_err(|e| fail(&e))?;
+        root.present().map_err(|e| fail(&e))?;
+    }
+    let img = RgbImage::from_raw(w, h, buf).context("plot buffer size")?;
     write_png(&img, out)
 }
 

@@ -831,3 +831,71 @@ fn navigate_works_with_each_commonsense_backend() {
         "an image comparison was sent"
     );
 }
+
+#[test]
+fn bench_paper_quick_writes_the_report_resumes_and_refuses_other_settings() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("paper");
+    let paper = |extra: &[&str]| {
+        run(bin()
+            .args(["bench", "paper", "--quick", "--json", "--out"])
+            .arg(&out)
+            .args(extra))
+    };
+    let o = paper(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let headline: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON headline");
+    for key in ["table1", "table2", "table3", "spl_by_goal"] {
+        assert!(headline.get(key).is_some(), "{key}: {headline}");
+    }
+    let ours = &headline["table3"]["ours"];
+    assert!(
+        ours["spl"]
+            .as_f64()
+            .is_some_and(|s| (0.0..=1.0).contains(&s)),
+        "{headline}"
+    );
+    let oracle = headline["spl_by_goal"]["oracle"][0].as_f64();
+    assert!(oracle.is_some_and(|s| s > 0.999), "{headline}");
+    assert!(
+        headline["table1"]["vlmap"]["sr"].as_f64().is_some(),
+        "{headline}"
+    );
+    for f in [
+        "report.md",
+        "report.html",
+        "fig5-spl-by-goal.png",
+        "results.jsonl",
+        "config.toml",
+        "run.json",
+        "paths-ours.png",
+        "paths-oracle.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).expect("report");
+    for title in ["Table I", "Table II", "Table III", "Fig. 5"] {
+        assert!(md.contains(title), "{title} missing:\n{md}");
+    }
+    let first = std::fs::read_to_string(out.join("results.jsonl")).expect("results");
+    assert!(first.lines().count() > 8, "{first}");
+    // A run stopped while writing its last line: the line is dropped and its job run again,
+    // and the results come out the same.
+    let cut = &first[..first.len() - first.lines().last().map_or(0, |l| l.len() / 2 + 1)];
+    std::fs::write(out.join("results.jsonl"), cut).expect("cut");
+    let o = paper(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let again = std::fs::read_to_string(out.join("results.jsonl")).expect("results");
+    assert_eq!(first, again, "resumed results equal a run in one go");
+    // Other settings in the same folder are refused, naming the folder.
+    let o = paper(&["--seed", "2"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("other settings"), "{}", stderr(&o));
+    // A broken line in the middle is an error naming the file and line.
+    let mut lines: Vec<&str> = first.lines().collect();
+    lines[1] = "{not json";
+    std::fs::write(out.join("results.jsonl"), lines.join("\n") + "\n").expect("break");
+    let o = paper(&[]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("results.jsonl:2"), "{}", stderr(&o));
+}

@@ -85,6 +85,53 @@ pub struct Config {
     pub nav: NavConfig,
     /// The LLM backends of the commonsense questions.
     pub llm: LlmConfig,
+    /// The paper's experiments as one run (`bench paper`).
+    pub paper: PaperConfig,
+}
+
+/// The paper's experiments (Sec. IV) as one run: which scenes, how many task sequences and
+/// object queries, and the quick run's smaller counts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PaperConfig {
+    /// Seeds of the generated houses among the scenes. Default [1, 2].
+    pub generated_houses: Vec<u64>,
+    /// Whether the ProcTHOR house (the shared data's `procthor_train_1.json`) is a scene too.
+    /// Default true.
+    pub procthor_house: bool,
+    /// Task sequences per scene (the paper ran 13–16). Default 100.
+    pub sequences_per_scene: usize,
+    /// Object queries of each kind per scene (Table I; the paper asked 50 in all).
+    /// Default 6.
+    pub queries_per_kind: usize,
+    /// `--quick`: task sequences per scene. Default 1.
+    pub quick_sequences_per_scene: usize,
+    /// `--quick`: object queries of each kind per scene. Default 2.
+    pub quick_queries_per_kind: usize,
+    /// `--quick`: rooms of its one scene, the first generated house made this small.
+    /// Default 3.
+    pub quick_house_rooms: usize,
+    /// The VLMaps-style baseline's top-down grid cell, metres. Default 0.05.
+    pub feature_grid_cell_m: f32,
+    /// A place answer (the grid baseline's) is right within this distance of the right
+    /// object's footprint, metres. Default 0.1.
+    pub place_tolerance_m: f32,
+}
+
+impl Default for PaperConfig {
+    fn default() -> Self {
+        Self {
+            generated_houses: vec![1, 2],
+            procthor_house: true,
+            sequences_per_scene: 100,
+            queries_per_kind: 6,
+            quick_sequences_per_scene: 1,
+            quick_queries_per_kind: 2,
+            quick_house_rooms: 3,
+            feature_grid_cell_m: 0.05,
+            place_tolerance_m: 0.1,
+        }
+    }
 }
 
 /// The LLM backends of the commonsense questions: which one answers, and how the
@@ -949,6 +996,18 @@ impl Config {
             return Err(bad(
                 "llm.backoff_s",
                 "backoff_s and max_retry_after_s must not be negative",
+            ));
+        }
+        if self.paper.sequences_per_scene == 0 || self.paper.quick_sequences_per_scene == 0 {
+            return Err(bad(
+                "paper.sequences_per_scene",
+                "sequences_per_scene and quick_sequences_per_scene must be at least 1",
+            ));
+        }
+        if !(self.paper.feature_grid_cell_m > 0.0 && self.paper.place_tolerance_m >= 0.0) {
+            return Err(bad(
+                "paper.feature_grid_cell_m",
+                "the cell must be positive and place_tolerance_m not negative",
             ));
         }
         if self.nav.max_actions == 0 {

@@ -33,7 +33,9 @@ use crate::target::{GoalInput, LookupPath, Target, TargetLookup};
 use crate::verify::{GoalLook, ImageCheck, SeenView, Verification};
 
 /// The methods the loop can run: the paper's and its baselines (same loop, same perception).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// The paper's method: candidates by P_R, commonsense exploration, adaptation,
@@ -135,7 +137,7 @@ pub struct Visit {
 }
 
 /// How a goal ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EndReason {
     /// An object passed verification.

@@ -24,7 +24,7 @@ pub enum GoalInput {
 }
 
 /// Which way the goal was matched.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LookupPath {
     /// SBERT of the goal text, relations scored with the carrier and room.

@@ -18,7 +18,7 @@ use crate::Scene;
 use crate::tasks::{relational_goal, text_goal};
 
 /// What a query asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum QueryKind {
     /// A category: "a mug". Any instance of it answers.

@@ -26,7 +26,7 @@ use crate::render::{Frame, look_at_pose};
 use crate::{Change, Dynamics, HousePriors, MovePolicy, NavGrid, Renderer, Scene, SceneObject};
 
 /// How a goal is given to the robot.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GoalKind {
     /// Attributes and category: "the black mug".

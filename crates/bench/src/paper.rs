@@ -1,0 +1,369 @@
+//! The paper's experiments (Sec. IV) as one set of results: the raw records a run produces
+//! (object queries and task-sequence runs), which of them are still to do when a run
+//! resumes, and the tables and figure they make.
+//!
+//! - **Table I** — object queries on the offline map: success per scene and method.
+//! - **Table II** — long sequences: SR by goal index and Tasks_SR(i) per scene for ours-text,
+//!   ours-llm and ours.
+//! - **Fig. 5** — SPL by goal index for ours, no-update and the oracle (point-to-point).
+//! - **Table III** — single-object navigation: SPL of only-carriers-random,
+//!   only-carriers-llm and ours, with nearest-unexplored (GOAT-style) and the oracle.
+//!
+//! Every rate comes with a 95% bootstrap interval. The tables depend only on the records,
+//! not on the order they were produced in.
+
+use std::collections::BTreeSet;
+
+use oon_nav::Method;
+use serde::{Deserialize, Serialize};
+
+use crate::{Estimate, MethodSummary, QueryMethod, QueryRecord, RunRecord, estimate, summarize};
+
+/// The navigation methods a full run runs, in table order.
+pub const PAPER_METHODS: [Method; 8] = Method::ALL;
+
+/// Table II's methods.
+pub const TABLE2_METHODS: [Method; 3] = [Method::OursText, Method::OursLlm, Method::Ours];
+
+/// Table III's methods.
+pub const TABLE3_METHODS: [Method; 5] = [
+    Method::OnlyCarriersRandom,
+    Method::OnlyCarriersLlm,
+    Method::Ours,
+    Method::NearestUnexplored,
+    Method::Oracle,
+];
+
+/// Fig. 5's methods.
+pub const FIG5_METHODS: [Method; 3] = [Method::Ours, Method::NoUpdate, Method::Oracle];
+
+/// One raw result, as a line of the run's JSONL file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "experiment", rename_all = "snake_case")]
+pub enum PaperRecord {
+    /// An object query answered by one method (Table I).
+    Query(QueryRecord),
+    /// A task sequence run by one method (Tables II, III, Fig. 5).
+    Sequence(RunRecord),
+}
+
+impl PaperRecord {
+    /// What identifies the job that made it: a resumed run skips the jobs it has.
+    pub fn key(&self) -> String {
+        match self {
+            PaperRecord::Query(q) => query_key(&q.scene, &q.query, q.method),
+            PaperRecord::Sequence(r) => sequence_key(&r.house, r.sequence, r.method),
+        }
+    }
+}
+
+/// The key of a query job.
+pub fn query_key(scene: &str, query: &str, method: QueryMethod) -> String {
+    format!("query\u{1f}{scene}\u{1f}{query}\u{1f}{}", method.name())
+}
+
+/// The key of a sequence job.
+pub fn sequence_key(scene: &str, sequence: u64, method: Method) -> String {
+    format!(
+        "sequence\u{1f}{scene}\u{1f}{sequence}\u{1f}{}",
+        method.name()
+    )
+}
+
+/// One method's row of Table I.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct QueryRow {
+    /// The method.
+    pub method: QueryMethod,
+    /// Per scene: (right answers, queries).
+    pub per_scene: Vec<(usize, usize)>,
+    /// The success rate over all queries.
+    pub sr: Estimate,
+    /// Per query kind (semantic, instance, relational, requirement): success rate.
+    pub by_kind: Vec<f32>,
+}
+
+/// One scene's Table II.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SequenceTable {
+    /// The scene.
+    pub scene: String,
+    /// Sequences run per method.
+    pub sequences: usize,
+    /// Per method (Table II's).
+    pub rows: Vec<MethodSummary>,
+}
+
+/// Everything the report shows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PaperResults {
+    /// The scenes, in order.
+    pub scenes: Vec<String>,
+    /// Table I.
+    pub table1: Vec<QueryRow>,
+    /// Table II, per scene.
+    pub table2: Vec<SequenceTable>,
+    /// Every navigation method over all scenes (Table III and Fig. 5 read from it).
+    pub pooled: Vec<MethodSummary>,
+}
+
+impl PaperResults {
+    /// The pooled summary of `method`, if it ran.
+    pub fn pooled(&self, method: Method) -> Option<&MethodSummary> {
+        self.pooled.iter().find(|s| s.method == method)
+    }
+
+    /// The headline numbers as JSON: `{"table2": {scene: {method: {"sr": [..], "tasks_sr":
+    /// [..]}}}, "table3": {method: {"spl", "ci95"}}, "spl_by_goal": {method: [..]},
+    /// "table1": {method: {"sr"}}}`.
+    pub fn headline(&self) -> serde_json::Value {
+        let table2: serde_json::Map<String, serde_json::Value> = self
+            .table2
+            .iter()
+            .map(|t| {
+                let rows: serde_json::Map<String, serde_json::Value> = t
+                    .rows
+                    .iter()
+                    .map(|s| {
+                        (
+                            s.method.name().to_owned(),
+                            serde_json::json!({"sr": s.sr_by_goal, "tasks_sr": s.tasks_sr}),
+                        )
+                    })
+                    .collect();
+                (t.scene.clone(), rows.into())
+            })
+            .collect();
+        let table3: serde_json::Map<String, serde_json::Value> = TABLE3_METHODS
+            .iter()
+            .filter_map(|m| self.pooled(*m))
+            .map(|s| {
+                (
+                    s.method.name().to_owned(),
+                    serde_json::json!({"spl": s.spl.mean, "ci95": [s.spl.lo, s.spl.hi]}),
+                )
+            })
+            .collect();
+        let spl_by_goal: serde_json::Map<String, serde_json::Value> = FIG5_METHODS
+            .iter()
+            .filter_map(|m| self.pooled(*m))
+            .map(|s| (s.method.name().to_owned(), serde_json::json!(s.spl_by_goal)))
+            .collect();
+        let table1: serde_json::Map<String, serde_json::Value> = self
+            .table1
+            .iter()
+            .map(|r| {
+                (
+                    r.method.name().to_owned(),
+                    serde_json::json!({"sr": r.sr.mean, "ci95": [r.sr.lo, r.sr.hi]}),
+                )
+            })
+            .collect();
+        serde_json::json!({
+            "table1": table1,
+            "table2": table2,
+            "table3": table3,
+            "spl_by_goal": spl_by_goal,
+        })
+    }
+}
+
+/// The tables from `records` (in any order; duplicates of a job count once), over `scenes`.
+pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
+    let mut seen = BTreeSet::new();
+    let mut queries: Vec<&QueryRecord> = Vec::new();
+    let mut runs: Vec<&RunRecord> = Vec::new();
+    let mut sorted: Vec<&PaperRecord> = records.iter().collect();
+    sorted.sort_by_key(|r| r.key());
+    for r in sorted {
+        if !seen.insert(r.key()) {
+            continue;
+        }
+        match r {
+            PaperRecord::Query(q) => queries.push(q),
+            PaperRecord::Sequence(s) => runs.push(s),
+        }
+    }
+    // Sequences in scene order, then by seed: the order summaries and bootstraps see.
+    let scene_index = |name: &str| scenes.iter().position(|s| s == name).unwrap_or(usize::MAX);
+    runs.sort_by_key(|r| (scene_index(&r.house), r.sequence, r.method));
+    queries.sort_by(|a, b| {
+        (scene_index(&a.scene), &a.kind, &a.query, a.method).cmp(&(
+            scene_index(&b.scene),
+            &b.kind,
+            &b.query,
+            b.method,
+        ))
+    });
+    let table1 = QueryMethod::ALL
+        .iter()
+        .filter(|m| queries.iter().any(|q| q.method == **m))
+        .map(|&method| {
+            let mine: Vec<&&QueryRecord> = queries.iter().filter(|q| q.method == method).collect();
+            let per_scene = scenes
+                .iter()
+                .map(|s| {
+                    let here: Vec<_> = mine.iter().filter(|q| &q.scene == s).collect();
+                    (here.iter().filter(|q| q.success).count(), here.len())
+                })
+                .collect();
+            let ok: Vec<f32> = mine
+                .iter()
+                .map(|q| f32::from(u8::from(q.success)))
+                .collect();
+            let by_kind = oon_sim::QueryKind::ALL
+                .iter()
+                .map(|k| {
+                    let of: Vec<_> = mine.iter().filter(|q| q.kind == *k).collect();
+                    of.iter().filter(|q| q.success).count() as f32 / of.len().max(1) as f32
+                })
+                .collect();
+            QueryRow {
+                method,
+                per_scene,
+                sr: estimate(&ok, 7 + method as u64),
+                by_kind,
+            }
+        })
+        .collect();
+    let summary = |method: Method, scene: Option<&str>| {
+        let mine: Vec<&RunRecord> = runs
+            .iter()
+            .filter(|r| r.method == method && scene.is_none_or(|s| r.house == s))
+            .copied()
+            .collect();
+        (!mine.is_empty()).then(|| summarize(method, &mine))
+    };
+    let table2 = scenes
+        .iter()
+        .map(|scene| {
+            let rows: Vec<MethodSummary> = TABLE2_METHODS
+                .iter()
+                .filter_map(|m| summary(*m, Some(scene)))
+                .collect();
+            let sequences = runs
+                .iter()
+                .filter(|r| &r.house == scene && r.method == Method::Ours)
+                .count();
+            SequenceTable {
+                scene: scene.clone(),
+                sequences,
+                rows,
+            }
+        })
+        .collect();
+    let pooled = PAPER_METHODS
+        .iter()
+        .filter_map(|m| summary(*m, None))
+        .collect();
+    PaperResults {
+        scenes: scenes.to_vec(),
+        table1,
+        table2,
+        pooled,
+    }
+}
+
+/// Which of `keys` (the jobs a run plans) `done` (the keys of the records it has) lacks.
+pub fn pending<'k>(keys: &'k [String], done: &BTreeSet<String>) -> Vec<&'k String> {
+    keys.iter().filter(|k| !done.contains(*k)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{GoalResult, QueryAnswer};
+    use oon_sim::{GoalKind, QueryKind};
+
+    fn goal(success: bool, spl: f32) -> GoalResult {
+        GoalResult {
+            goal: "the mug".to_owned(),
+            kind: GoalKind::Text,
+            success,
+            path_length: 1.0,
+            shortest_path: 1.0,
+            spl,
+            explorations: 0,
+            actions: 1,
+            stopped_at: [0.0, 0.0],
+            target_true_id: "mug".to_owned(),
+            target_found_id: None,
+            ended: None,
+            lookup: None,
+        }
+    }
+
+    fn run(scene: &str, seq: u64, method: Method, goals: &[(bool, f32)]) -> PaperRecord {
+        PaperRecord::Sequence(RunRecord {
+            house: scene.to_owned(),
+            sequence: seq,
+            method,
+            goals: goals.iter().map(|&(s, p)| goal(s, p)).collect(),
+        })
+    }
+
+    fn query(scene: &str, text: &str, method: QueryMethod, success: bool) -> PaperRecord {
+        PaperRecord::Query(QueryRecord {
+            scene: scene.to_owned(),
+            query: text.to_owned(),
+            kind: QueryKind::Relational,
+            method,
+            answer: QueryAnswer::Nothing,
+            success,
+        })
+    }
+
+    #[test]
+    fn tables_do_not_depend_on_record_order_and_count_a_job_once() {
+        let scenes = vec!["a".to_owned(), "b".to_owned()];
+        let mut records = vec![
+            run("a", 1, Method::Ours, &[(true, 0.5), (true, 1.0)]),
+            run("a", 2, Method::Ours, &[(false, 0.0), (true, 0.8)]),
+            run("b", 1, Method::Ours, &[(true, 0.2), (false, 0.0)]),
+            run("a", 1, Method::Oracle, &[(true, 1.0), (true, 1.0)]),
+            query("a", "the mug on the table", QueryMethod::Ours, true),
+            query("b", "the mug on the table", QueryMethod::Ours, false),
+            query("a", "the mug on the table", QueryMethod::Vlmap, false),
+        ];
+        let forward = aggregate(&records, &scenes);
+        records.reverse();
+        records.push(records[0].clone()); // a job recorded twice
+        let backward = aggregate(&records, &scenes);
+        assert_eq!(forward, backward);
+        let ours = forward.pooled(Method::Ours).expect("ours ran");
+        assert_eq!(ours.goals, 6);
+        assert_eq!(ours.tasks_sr, vec![2.0 / 3.0, 1.0 / 3.0]);
+        let t2a = &forward.table2[0];
+        assert_eq!((t2a.scene.as_str(), t2a.sequences), ("a", 2));
+        assert_eq!(forward.table1[0].method, QueryMethod::Ours);
+        assert_eq!(forward.table1[0].per_scene, vec![(1, 1), (0, 1)]);
+        assert_eq!(forward.table1[1].per_scene, vec![(0, 1), (0, 0)]);
+        let h = forward.headline();
+        assert_eq!(
+            h["table2"]["a"]["ours"]["sr"],
+            serde_json::json!([0.5, 1.0])
+        );
+        assert!(h["table3"]["oracle"]["spl"].as_f64() == Some(1.0), "{h}");
+        assert!(h["table1"]["vlmap"]["sr"].as_f64() == Some(0.0), "{h}");
+    }
+
+    #[test]
+    fn records_round_trip_and_keys_name_the_job() {
+        let r = run("a", 3, Method::NoUpdate, &[(true, 0.5)]);
+        let line = serde_json::to_string(&r).expect("serialises");
+        assert!(line.contains("\"experiment\":\"sequence\""), "{line}");
+        let back: PaperRecord = serde_json::from_str(&line).expect("parses");
+        assert_eq!(back, r);
+        assert_eq!(back.key(), sequence_key("a", 3, Method::NoUpdate));
+        let q = query("a", "a mug", QueryMethod::ConceptGraph, true);
+        let back: PaperRecord =
+            serde_json::from_str(&serde_json::to_string(&q).expect("serialises")).expect("parses");
+        assert_eq!(
+            back.key(),
+            query_key("a", "a mug", QueryMethod::ConceptGraph)
+        );
+        let keys = vec![back.key(), r.key()];
+        let done: BTreeSet<String> = [r.key()].into();
+        assert_eq!(pending(&keys, &done), vec![&keys[0]]);
+    }
+}

@@ -1,0 +1,329 @@
+//! The report of the paper's experiments: the tables of [`PaperResults`], with the paper's own
+//! numbers beside ours where it has them, as Markdown and as a standalone HTML page. Both
+//! render the same tables; pictures are referenced by file name.
+
+use std::fmt::Write as _;
+
+use oon_nav::Method;
+
+use crate::QueryMethod;
+use crate::paper::{FIG5_METHODS, PaperResults, TABLE3_METHODS};
+
+/// The paper's Table I success rates (Gibson, 50 queries).
+pub const PAPER_TABLE1: [(QueryMethod, f32); 3] = [
+    (QueryMethod::Ours, 0.86),
+    (QueryMethod::ConceptGraph, 0.62),
+    (QueryMethod::Vlmap, 0.44),
+];
+
+/// The paper's Table III SPL (single-object navigation).
+pub const PAPER_TABLE3: [(Method, f32); 3] = [
+    (Method::OnlyCarriersRandom, 0.205),
+    (Method::OnlyCarriersLlm, 0.309),
+    (Method::Ours, 0.342),
+];
+
+/// What the report says about the run besides its results.
+#[derive(Debug, Clone, Default)]
+pub struct ReportMeta {
+    /// The command that made it.
+    pub command: String,
+    /// Whether it was the quick run.
+    pub quick: bool,
+    /// The commonsense backend's name.
+    pub backend: String,
+    /// Wall-clock time of the run, seconds (of this invocation, when resumed).
+    pub elapsed_s: f64,
+    /// The Fig. 5 plot's file name, if drawn.
+    pub fig5: Option<String>,
+    /// Per method: the file name of a top-down picture of one sequence.
+    pub pictures: Vec<(String, String)>,
+}
+
+/// A table: title, header, rows, and a note under it.
+struct Table {
+    title: String,
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+    note: String,
+}
+
+fn ci(e: &crate::Estimate, digits: usize) -> String {
+    format!("{:.d$} [{:.d$}, {:.d$}]", e.mean, e.lo, e.hi, d = digits)
+}
+
+fn percent(v: f32) -> String {
+    format!("{:.1}", 100.0 * v)
+}
+
+fn tables(r: &PaperResults) -> Vec<Table> {
+    let mut out = Vec::new();
+    let mut header = vec!["method".to_owned()];
+    header.extend(r.scenes.iter().cloned());
+    header.extend(
+        [
+            "SR [95% CI]",
+            "semantic",
+            "instance",
+            "relational",
+            "requirement",
+            "paper SR",
+        ]
+        .map(str::to_owned),
+    );
+    out.push(Table {
+        title: "Table I — object query on the offline map".to_owned(),
+        header,
+        rows: r
+            .table1
+            .iter()
+            .map(|row| {
+                let mut cells = vec![row.method.name().to_owned()];
+                cells.extend(row.per_scene.iter().map(|(ok, n)| format!("{ok}/{n}")));
+                cells.push(ci(&row.sr, 3));
+                cells.extend(row.by_kind.iter().map(|v| format!("{v:.2}")));
+                cells.push(
+                    PAPER_TABLE1
+                        .iter()
+                        .find(|(m, _)| *m == row.method)
+                        .map_or("–".to_owned(), |(_, v)| format!("{v:.2}")),
+                );
+                cells
+            })
+            .collect(),
+        note: "Right answers per scene; success rate over all queries with its 95% bootstrap \
+               interval; success by query kind. The paper's are Gibson scenes, 50 queries."
+            .to_owned(),
+    });
+    for t in &r.table2 {
+        let mut header = vec!["goal i".to_owned()];
+        header.extend(
+            t.rows
+                .iter()
+                .map(|s| format!("{} SR / Tasks_SR(i) %", s.method.name())),
+        );
+        let longest = t.rows.iter().map(|s| s.sr_by_goal.len()).max().unwrap_or(0);
+        out.push(Table {
+            title: format!(
+                "Table II — long sequences, {} ({} sequences)",
+                t.scene, t.sequences
+            ),
+            header,
+            rows: (0..longest)
+                .map(|i| {
+                    let mut cells = vec![(i + 1).to_string()];
+                    cells.extend(t.rows.iter().map(|s| {
+                        match (s.sr_by_goal.get(i), s.tasks_sr.get(i)) {
+                            (Some(sr), Some(tsr)) => {
+                                format!("{} / {}", percent(*sr), percent(*tsr))
+                            }
+                            _ => "–".to_owned(),
+                        }
+                    }));
+                    cells
+                })
+                .collect(),
+            note: "SR of the i-th goal of the sequences, and Tasks_SR(i): the share of sequences \
+                   whose first i goals all succeeded."
+                .to_owned(),
+        });
+    }
+    out.push(Table {
+        title: "Table III — single-object navigation (SPL)".to_owned(),
+        header: [
+            "method",
+            "goals",
+            "SPL [95% CI]",
+            "SR [95% CI]",
+            "paper SPL",
+        ]
+        .map(str::to_owned)
+        .to_vec(),
+        rows: TABLE3_METHODS
+            .iter()
+            .filter_map(|m| r.pooled(*m))
+            .map(|s| {
+                vec![
+                    s.method.name().to_owned(),
+                    s.goals.to_string(),
+                    ci(&s.spl, 3),
+                    ci(&s.sr, 3),
+                    PAPER_TABLE3
+                        .iter()
+                        .find(|(m, _)| *m == s.method)
+                        .map_or("–".to_owned(), |(_, v)| format!("{v:.3}")),
+                ]
+            })
+            .collect(),
+        note: "Every goal of every sequence in every scene; nearest-unexplored is GOAT's rule, \
+               the oracle walks the shortest path."
+            .to_owned(),
+    });
+    let longest = FIG5_METHODS
+        .iter()
+        .filter_map(|m| r.pooled(*m))
+        .map(|s| s.spl_by_goal.len())
+        .max()
+        .unwrap_or(0);
+    let mut header = vec!["method".to_owned()];
+    header.extend((1..=longest).map(|i| format!("goal {i}")));
+    out.push(Table {
+        title: "Fig. 5 — SPL by goal index".to_owned(),
+        header,
+        rows: FIG5_METHODS
+            .iter()
+            .filter_map(|m| r.pooled(*m))
+            .map(|s| {
+                let mut cells = vec![s.method.name().to_owned()];
+                cells.extend((0..longest).map(|i| {
+                    s.spl_by_goal
+                        .get(i)
+                        .map_or("–".to_owned(), |v| format!("{v:.3}"))
+                }));
+                cells
+            })
+            .collect(),
+        note: "Mean SPL of the i-th goal over all sequences; no-update restores the scan's \
+               graph at every goal."
+            .to_owned(),
+    });
+    out
+}
+
+fn preamble(meta: &ReportMeta) -> Vec<String> {
+    vec![
+        format!(
+            "{} run, commonsense backend `{}`, {:.0} s.",
+            if meta.quick { "Quick" } else { "Full" },
+            meta.backend,
+            meta.elapsed_s
+        ),
+        format!(
+            "Command: `{}`. The exact config is `config.toml` beside this report; the raw results are `results.jsonl`.",
+            meta.command
+        ),
+    ]
+}
+
+/// The report as Markdown.
+pub fn markdown(r: &PaperResults, meta: &ReportMeta) -> String {
+    let mut s = String::from("# openobject-nav — the paper's experiments\n\n");
+    for p in preamble(meta) {
+        let _ = writeln!(s, "{p}\n");
+    }
+    for t in tables(r) {
+        let _ = writeln!(s, "## {}\n", t.title);
+        let _ = writeln!(s, "| {} |", t.header.join(" | "));
+        let _ = writeln!(s, "|{}", "---|".repeat(t.header.len()));
+        for row in &t.rows {
+            let _ = writeln!(s, "| {} |", row.join(" | "));
+        }
+        let _ = writeln!(s, "\n{}\n", t.note);
+        if t.title.starts_with("Fig. 5")
+            && let Some(f) = &meta.fig5
+        {
+            let _ = writeln!(s, "![SPL by goal index]({f})\n");
+        }
+    }
+    if !meta.pictures.is_empty() {
+        s += "## One sequence per method, from above\n\n";
+        for (method, file) in &meta.pictures {
+            let _ = writeln!(s, "**{method}**\n\n![{method}]({file})\n");
+        }
+    }
+    s
+}
+
+/// `text` with `&`, `<`, `>` and `"` escaped for HTML.
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The report as a standalone HTML page.
+pub fn html(r: &PaperResults, meta: &ReportMeta) -> String {
+    let mut s = String::from(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>openobject-nav — the paper's experiments</title>\n<style>\
+         body{font-family:sans-serif;max-width:70em;margin:2em auto;padding:0 1em}\
+         table{border-collapse:collapse;margin:.5em 0}\
+         td,th{border:1px solid #bbb;padding:.2em .6em;text-align:right}\
+         td:first-child,th:first-child{text-align:left}\
+         .note{color:#555}img{max-width:100%}</style></head><body>\n\
+         <h1>openobject-nav — the paper's experiments</h1>\n",
+    );
+    for p in preamble(meta) {
+        let _ = writeln!(s, "<p>{}</p>", escape(&p).replace('`', ""));
+    }
+    for t in tables(r) {
+        let _ = writeln!(s, "<h2>{}</h2>\n<table><tr>", escape(&t.title));
+        for h in &t.header {
+            let _ = write!(s, "<th>{}</th>", escape(h));
+        }
+        s += "</tr>\n";
+        for row in &t.rows {
+            s += "<tr>";
+            for c in row {
+                let _ = write!(s, "<td>{}</td>", escape(c));
+            }
+            s += "</tr>\n";
+        }
+        let _ = writeln!(s, "</table>\n<p class=\"note\">{}</p>", escape(&t.note));
+        if t.title.starts_with("Fig. 5")
+            && let Some(f) = &meta.fig5
+        {
+            let _ = writeln!(s, "<img src=\"{}\" alt=\"SPL by goal index\">", escape(f));
+        }
+    }
+    if !meta.pictures.is_empty() {
+        s += "<h2>One sequence per method, from above</h2>\n";
+        for (method, file) in &meta.pictures {
+            let _ = writeln!(
+                s,
+                "<h3>{}</h3><img src=\"{}\" alt=\"{}\">",
+                escape(method),
+                escape(file),
+                escape(method)
+            );
+        }
+    }
+    s += "</body></html>\n";
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::paper::aggregate;
+
+    #[test]
+    fn both_reports_show_every_table_and_the_html_is_escaped() {
+        let results = aggregate(&[], &["scene <1>".to_owned()]);
+        let meta = ReportMeta {
+            command: "openobject-nav bench paper --quick".to_owned(),
+            quick: true,
+            backend: "prior".to_owned(),
+            elapsed_s: 12.0,
+            fig5: Some("fig5.png".to_owned()),
+            pictures: vec![("ours".to_owned(), "paths-ours.png".to_owned())],
+        };
+        let md = markdown(&results, &meta);
+        let page = html(&results, &meta);
+        for text in [&md, &page] {
+            for title in [
+                "Table I",
+                "Table II",
+                "Table III",
+                "Fig. 5",
+                "paths-ours.png",
+            ] {
+                assert!(text.contains(title), "{title}");
+            }
+        }
+        assert!(md.contains("scene <1>") && md.contains("fig5.png"));
+        assert!(page.contains("scene &lt;1&gt;") && !page.contains("scene <1>"));
+        assert!(page.starts_with("<!DOCTYPE html>") && page.ends_with("</html>\n"));
+    }
+}
