@@ -94,6 +94,25 @@ pub(crate) fn rasterize(
     camera_in_world: Vec3A,
     near_m: f32,
 ) -> DepthBuffer {
+    rasterize_culled(
+        faces,
+        intrinsics,
+        camera_from_world,
+        camera_in_world,
+        near_m,
+        true,
+    )
+}
+
+/// [`rasterize`], with frustum culling on or off (off: the reference it is tested against).
+fn rasterize_culled(
+    faces: &[Face],
+    intrinsics: &PinholeIntrinsics,
+    camera_from_world: Mat3A,
+    camera_in_world: Vec3A,
+    near_m: f32,
+    cull: bool,
+) -> DepthBuffer {
     let (w, h) = (intrinsics.width as usize, intrinsics.height as usize);
     let mut buf = DepthBuffer {
         inv_depth: vec![0.0; w * h],
@@ -115,6 +134,20 @@ pub(crate) fn rasterize(
             .map(|p| camera_from_world * (p - camera_in_world));
         if corners_in_camera.iter().all(|p| p.z <= near_m) {
             continue;
+        }
+        // Frustum culling: a face in front of the camera whose corners all project beyond
+        // one image border (with a pixel to spare) covers no pixel centre.
+        if cull && corners_in_camera.iter().all(|p| p.z > near_m) {
+            let beyond = |f: &dyn Fn(&Vec3A) -> bool| corners_in_camera.iter().all(f);
+            let (u_lo, u_hi) = (-1.0 - k.cx, w as f32 - k.cx);
+            let (v_lo, v_hi) = (-1.0 - k.cy, h as f32 - k.cy);
+            if beyond(&|p| k.fx * p.x < u_lo * p.z)
+                || beyond(&|p| k.fx * p.x > u_hi * p.z)
+                || beyond(&|p| k.fy * p.y < v_lo * p.z)
+                || beyond(&|p| k.fy * p.y > v_hi * p.z)
+            {
+                continue;
+            }
         }
         clip_near(&corners_in_camera, near_m, &mut clipped);
         if clipped.len() < 3 {
@@ -235,6 +268,45 @@ mod tests {
             |v, a, b| rows.push((v, a, b)),
         );
         assert_eq!(rows, vec![(2, 2, 4), (3, 2, 4)]);
+    }
+
+    #[test]
+    fn frustum_culling_changes_no_pixel() {
+        // A ring of boxes around cameras looking every way: culled and unculled buffers
+        // agree bit for bit.
+        let mut faces = Vec::new();
+        for i in 0..24 {
+            let a = i as f32 * 0.26;
+            let centre = Vec3A::new(4.0 * a.cos(), 4.0 * a.sin(), 0.3 * (i % 5) as f32);
+            let half = Vec3A::new(0.2 + 0.05 * (i % 3) as f32, 0.3, 0.4);
+            faces.extend(box_faces(centre, half, Mat3A::from_rotation_z(a)));
+        }
+        let k = PinholeIntrinsics::from_hfov(64, 48, 79.0);
+        let mut saw_something = false;
+        for step in 0..16 {
+            let yaw = step as f32 * 0.4;
+            // Camera looking along +x rotated by yaw (camera z forward, y down).
+            let world_from_camera = Mat3A::from_rotation_z(yaw)
+                * Mat3A::from_cols(
+                    Vec3A::new(0.0, -1.0, 0.0),
+                    Vec3A::new(0.0, 0.0, -1.0),
+                    Vec3A::X,
+                );
+            let camera_in_world = Vec3A::new(0.1 * step as f32, -0.2, 0.5);
+            let rot = world_from_camera.transpose();
+            let on = rasterize_culled(&faces, &k, rot, camera_in_world, 0.05, true);
+            let off = rasterize_culled(&faces, &k, rot, camera_in_world, 0.05, false);
+            assert_eq!(on.face, off.face, "step {step}");
+            assert!(
+                on.inv_depth
+                    .iter()
+                    .zip(&off.inv_depth)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "step {step}"
+            );
+            saw_something |= on.face.iter().any(|f| *f != NO_FACE);
+        }
+        assert!(saw_something, "the cameras see something");
     }
 
     #[test]
