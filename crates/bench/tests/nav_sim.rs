@@ -478,28 +478,21 @@ fn object_queries_of_each_kind_are_answered_by_each_method_and_judged() {
             assert_eq!(q.accepted.len(), 1, "{q:?}");
         }
     }
-    let records = run_queries(
-        &house.scene,
-        &house.graph,
-        &queries,
-        m.encoder.as_ref(),
-        &cfg.query,
-        0.05,
-        0.1,
-    )
-    .expect("answers");
+    let answer_all = || {
+        run_queries(
+            &house.scene,
+            &house.graph,
+            &queries,
+            m.encoder.as_ref(),
+            &cfg.query,
+            0.05,
+            0.1,
+        )
+        .expect("answers")
+    };
+    let records = answer_all();
     assert_eq!(records.len(), queries.len() * QueryMethod::ALL.len());
-    let again = run_queries(
-        &house.scene,
-        &house.graph,
-        &queries,
-        m.encoder.as_ref(),
-        &cfg.query,
-        0.05,
-        0.1,
-    )
-    .expect("answers");
-    assert_eq!(records, again, "deterministic");
+    assert_eq!(records, answer_all(), "deterministic");
     for r in &records {
         let q = queries.iter().find(|q| q.text == r.query).expect("asked");
         assert_eq!(r.success, judge(&r.answer, q, &house.scene, 0.1));

@@ -1004,6 +1004,9 @@ impl Config {
                 "sequences_per_scene and quick_sequences_per_scene must be at least 1",
             ));
         }
+        if self.paper.quick_house_rooms == 0 {
+            return Err(bad("paper.quick_house_rooms", "must be at least 1"));
+        }
         if !(self.paper.feature_grid_cell_m > 0.0 && self.paper.place_tolerance_m >= 0.0) {
             return Err(bad(
                 "paper.feature_grid_cell_m",
