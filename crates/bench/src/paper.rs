@@ -92,6 +92,51 @@ pub struct SequenceTable {
     pub sequences: usize,
     /// Per method (Table II's).
     pub rows: Vec<MethodSummary>,
+    /// Per method, by goal index: SR and Tasks_SR(i) with their 95% intervals.
+    pub rates: Vec<GoalRates>,
+}
+
+/// A method's rates by goal index, each with its 95% bootstrap interval.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GoalRates {
+    /// The method.
+    pub method: Method,
+    /// SR of the i-th goal.
+    pub sr: Vec<Estimate>,
+    /// Tasks_SR(i): the first i goals all found.
+    pub tasks_sr: Vec<Estimate>,
+    /// SPL of the i-th goal.
+    pub spl: Vec<Estimate>,
+}
+
+impl GoalRates {
+    /// The rates of `method` over `runs` (its sequence runs), by goal index.
+    pub fn new(method: Method, runs: &[&RunRecord]) -> Self {
+        let longest = runs.iter().map(|r| r.goals.len()).max().unwrap_or(0);
+        let seed = 1000 + 10 * method as u64;
+        let at = |i: usize, f: &dyn Fn(&crate::GoalResult) -> f32, seed: u64| {
+            let v: Vec<f32> = runs.iter().filter_map(|r| r.goals.get(i)).map(f).collect();
+            estimate(&v, seed + i as u64)
+        };
+        let ok = |g: &crate::GoalResult| f32::from(u8::from(g.success));
+        Self {
+            method,
+            sr: (0..longest).map(|i| at(i, &ok, seed)).collect(),
+            tasks_sr: (1..=longest)
+                .map(|i| {
+                    let v: Vec<f32> = runs
+                        .iter()
+                        .filter(|r| r.goals.len() >= i)
+                        .map(|r| f32::from(u8::from(r.goals[..i].iter().all(|g| g.success))))
+                        .collect();
+                    estimate(&v, seed + 100 + i as u64)
+                })
+                .collect(),
+            spl: (0..longest)
+                .map(|i| at(i, &|g| g.spl, seed + 200))
+                .collect(),
+        }
+    }
 }
 
 /// Everything the report shows.
@@ -105,6 +150,8 @@ pub struct PaperResults {
     pub table2: Vec<SequenceTable>,
     /// Every navigation method over all scenes (Table III and Fig. 5 read from it).
     pub pooled: Vec<MethodSummary>,
+    /// Fig. 5's methods over all scenes, by goal index with intervals.
+    pub fig5: Vec<GoalRates>,
 }
 
 impl PaperResults {
@@ -226,13 +273,19 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
             }
         })
         .collect();
-    let summary = |method: Method, scene: Option<&str>| {
-        let mine: Vec<&RunRecord> = runs
-            .iter()
+    let of = |method: Method, scene: Option<&str>| -> Vec<&RunRecord> {
+        runs.iter()
             .filter(|r| r.method == method && scene.is_none_or(|s| r.house == s))
             .copied()
-            .collect();
+            .collect()
+    };
+    let summary = |method: Method, scene: Option<&str>| {
+        let mine = of(method, scene);
         (!mine.is_empty()).then(|| summarize(method, &mine))
+    };
+    let rates = |method: Method, scene: Option<&str>| {
+        let mine = of(method, scene);
+        (!mine.is_empty()).then(|| GoalRates::new(method, &mine))
     };
     let table2 = scenes
         .iter()
@@ -249,6 +302,10 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
                 scene: scene.clone(),
                 sequences,
                 rows,
+                rates: TABLE2_METHODS
+                    .iter()
+                    .filter_map(|m| rates(*m, Some(scene)))
+                    .collect(),
             }
         })
         .collect();
@@ -261,6 +318,10 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
         table1,
         table2,
         pooled,
+        fig5: FIG5_METHODS
+            .iter()
+            .filter_map(|m| rates(*m, None))
+            .collect(),
     }
 }
 
@@ -335,6 +396,17 @@ mod tests {
         assert_eq!(ours.tasks_sr, vec![2.0 / 3.0, 1.0 / 3.0]);
         let t2a = &forward.table2[0];
         assert_eq!((t2a.scene.as_str(), t2a.sequences), ("a", 2));
+        let rates = &t2a.rates[0];
+        assert_eq!(rates.method, Method::Ours);
+        assert_eq!(rates.sr[1].mean, 1.0);
+        assert_eq!(rates.tasks_sr[1].mean, 0.5);
+        assert!(rates.tasks_sr[1].lo <= 0.5 && rates.tasks_sr[1].hi >= 0.5);
+        let fig5 = &forward.fig5;
+        assert_eq!(
+            fig5.iter().map(|r| r.method).collect::<Vec<_>>(),
+            [Method::Ours, Method::Oracle]
+        );
+        assert_eq!(fig5[1].spl[0].mean, 1.0);
         assert_eq!(forward.table1[0].method, QueryMethod::Ours);
         assert_eq!(forward.table1[0].per_scene, vec![(1, 1), (0, 1)]);
         assert_eq!(forward.table1[1].per_scene, vec![(0, 1), (0, 0)]);

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use oon_nav::Method;
 
 use crate::QueryMethod;
-use crate::paper::{FIG5_METHODS, PaperResults, TABLE3_METHODS};
+use crate::paper::{PaperResults, TABLE3_METHODS};
 
 /// The paper's Table I success rates (Gibson, 50 queries).
 pub const PAPER_TABLE1: [(QueryMethod, f32); 3] = [
@@ -53,7 +53,7 @@ fn ci(e: &crate::Estimate, digits: usize) -> String {
 }
 
 fn percent(v: f32) -> String {
-    format!("{:.1}", 100.0 * v)
+    format!("{:.0}", 100.0 * v)
 }
 
 fn tables(r: &PaperResults) -> Vec<Table> {
@@ -95,14 +95,16 @@ fn tables(r: &PaperResults) -> Vec<Table> {
                interval; success by query kind. The paper's are Gibson scenes, 50 queries."
             .to_owned(),
     });
+    let pct =
+        |e: &crate::Estimate| format!("{} [{}, {}]", percent(e.mean), percent(e.lo), percent(e.hi));
     for t in &r.table2 {
         let mut header = vec!["goal i".to_owned()];
         header.extend(
-            t.rows
+            t.rates
                 .iter()
                 .map(|s| format!("{} SR / Tasks_SR(i) %", s.method.name())),
         );
-        let longest = t.rows.iter().map(|s| s.sr_by_goal.len()).max().unwrap_or(0);
+        let longest = t.rates.iter().map(|s| s.sr.len()).max().unwrap_or(0);
         out.push(Table {
             title: format!(
                 "Table II — long sequences, {} ({} sequences)",
@@ -112,19 +114,19 @@ fn tables(r: &PaperResults) -> Vec<Table> {
             rows: (0..longest)
                 .map(|i| {
                     let mut cells = vec![(i + 1).to_string()];
-                    cells.extend(t.rows.iter().map(|s| {
-                        match (s.sr_by_goal.get(i), s.tasks_sr.get(i)) {
-                            (Some(sr), Some(tsr)) => {
-                                format!("{} / {}", percent(*sr), percent(*tsr))
-                            }
-                            _ => "–".to_owned(),
-                        }
-                    }));
+                    cells.extend(
+                        t.rates
+                            .iter()
+                            .map(|s| match (s.sr.get(i), s.tasks_sr.get(i)) {
+                                (Some(sr), Some(tsr)) => format!("{} / {}", pct(sr), pct(tsr)),
+                                _ => "–".to_owned(),
+                            }),
+                    );
                     cells
                 })
                 .collect(),
             note: "SR of the i-th goal of the sequences, and Tasks_SR(i): the share of sequences \
-                   whose first i goals all succeeded."
+                   whose first i goals all succeeded; 95% bootstrap intervals in brackets."
                 .to_owned(),
         });
     }
@@ -159,32 +161,25 @@ fn tables(r: &PaperResults) -> Vec<Table> {
                the oracle walks the shortest path."
             .to_owned(),
     });
-    let longest = FIG5_METHODS
-        .iter()
-        .filter_map(|m| r.pooled(*m))
-        .map(|s| s.spl_by_goal.len())
-        .max()
-        .unwrap_or(0);
+    let longest = r.fig5.iter().map(|s| s.spl.len()).max().unwrap_or(0);
     let mut header = vec!["method".to_owned()];
     header.extend((1..=longest).map(|i| format!("goal {i}")));
     out.push(Table {
         title: "Fig. 5 — SPL by goal index".to_owned(),
         header,
-        rows: FIG5_METHODS
+        rows: r
+            .fig5
             .iter()
-            .filter_map(|m| r.pooled(*m))
             .map(|s| {
                 let mut cells = vec![s.method.name().to_owned()];
-                cells.extend((0..longest).map(|i| {
-                    s.spl_by_goal
-                        .get(i)
-                        .map_or("–".to_owned(), |v| format!("{v:.3}"))
-                }));
+                cells.extend(
+                    (0..longest).map(|i| s.spl.get(i).map_or("–".to_owned(), |e| ci(e, 2))),
+                );
                 cells
             })
             .collect(),
-        note: "Mean SPL of the i-th goal over all sequences; no-update restores the scan's \
-               graph at every goal."
+        note: "Mean SPL of the i-th goal over all sequences with its 95% bootstrap interval; \
+               no-update restores the scan's graph at every goal."
             .to_owned(),
     });
     out

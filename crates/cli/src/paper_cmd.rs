@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use oon_bench::paper::{FIG5_METHODS, PAPER_METHODS, PaperRecord, aggregate, query_key};
+use oon_bench::paper::{PAPER_METHODS, PaperRecord, aggregate, query_key};
 use oon_bench::paper_report::{ReportMeta, html, markdown};
 use oon_bench::{NavHouse, RunRecord, SequenceRun};
 use oon_nav::Method;
@@ -353,14 +353,17 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
     }
 
     let results = aggregate(&records, &names);
-    let series: Vec<(String, Vec<f32>)> = FIG5_METHODS
+    let series: Vec<crate::pictures::Series> = results
+        .fig5
         .iter()
-        .filter_map(|m| results.pooled(*m))
-        .map(|s| (s.method.name().to_owned(), s.spl_by_goal.clone()))
+        .map(|s| {
+            let points = s.spl.iter().map(|e| (e.mean, e.lo, e.hi)).collect();
+            (s.method.name().to_owned(), points)
+        })
         .collect();
     let fig5 = "fig5-spl-by-goal.png".to_owned();
     crate::pictures::save_line_plot(
-        "SPL by goal index",
+        "SPL by goal index (95% bootstrap intervals)",
         "goal index in the sequence",
         "SPL",
         &series,

@@ -238,14 +238,16 @@ pub fn save_paths(
 /// have none. Its licence is `assets/fonts/DejaVuSans-LICENSE.txt`.
 const PLOT_FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans-ASCII.ttf");
 
-/// A line plot of `series` (name, value at x = 1, 2, …) against `x_label` / `y_label`, y from
-/// 0 to 1, one colour per series (the first red, then blue, orange, purple, green), with a
-/// legend; written as PNG.
+/// A plotted series: its name, and at x = 1, 2, … a value with its interval `(mean, lo, hi)`.
+pub type Series = (String, Vec<(f32, f32, f32)>);
+
+/// A line plot of `series` (each value's interval drawn as an error bar) against `x_label` / `y_label`, y from 0 to 1, one colour per
+/// series (the first red, then blue, orange, purple, green), with a legend; written as PNG.
 pub fn save_line_plot(
     title: &str,
     x_label: &str,
     y_label: &str,
-    series: &[(String, Vec<f32>)],
+    series: &[Series],
     out: &Path,
 ) -> anyhow::Result<()> {
     use plotters::prelude::*;
@@ -281,11 +283,27 @@ pub fn save_line_plot(
         for (i, (name, values)) in series.iter().enumerate() {
             let [r, g, b] = PATH_COLOURS[i % PATH_COLOURS.len()];
             let colour = RGBColor(r, g, b);
+            // Series side by side by a hair, so their error bars do not hide each other.
+            let shift = (i as f32 - (series.len() as f32 - 1.0) / 2.0) * 0.04;
             let points: Vec<(f32, f32)> = values
                 .iter()
                 .enumerate()
-                .map(|(k, v)| (k as f32 + 1.0, *v))
+                .map(|(k, v)| (k as f32 + 1.0 + shift, v.0))
                 .collect();
+            for (k, &(_, lo, hi)) in values.iter().enumerate() {
+                let x = k as f32 + 1.0 + shift;
+                let bar = [
+                    vec![(x, lo), (x, hi)],
+                    vec![(x - 0.03, lo), (x + 0.03, lo)],
+                    vec![(x - 0.03, hi), (x + 0.03, hi)],
+                ];
+                chart
+                    .draw_series(
+                        bar.into_iter()
+                            .map(|p| PathElement::new(p, colour.stroke_width(2))),
+                    )
+                    .map_err(|e| fail(&e))?;
+            }
             chart
                 .draw_series(LineSeries::new(points.clone(), colour.stroke_width(3)))
                 .map_err(|e| fail(&e))?
