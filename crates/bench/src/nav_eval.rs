@@ -67,29 +67,35 @@ pub fn run_all(
     let jobs: Vec<(usize, Method)> = (0..sequences.len())
         .flat_map(|s| methods.iter().map(move |m| (s, *m)))
         .collect();
+    let backends = crate::Backends {
+        text,
+        image: None,
+        commonsense,
+        image_check: None,
+    };
     jobs.par_iter()
         .map(|&job| {
-            let (record, run) = run_job(houses, sequences, job, cfg, text, commonsense)?;
+            let (record, run) = run_job(houses, sequences, job, cfg, backends)?;
             progress(&record);
             Ok((record, run))
         })
         .collect()
 }
 
-/// Runs `jobs` (index into `sequences`, method) in parallel, handing each finished run to
-/// `done` (which keeps what it needs of it: runs are not kept). Records come in job order.
+/// Runs `jobs` (index into `sequences`, method) in parallel with `backends`, handing each
+/// finished run to `done` (which keeps what it needs of it: runs are not kept). Records come
+/// in job order.
 pub fn run_jobs(
     houses: &[NavHouse],
     sequences: &[(usize, TaskSequence)],
     jobs: &[(usize, Method)],
     cfg: &Config,
-    text: &dyn TextEncoder,
-    commonsense: &dyn Commonsense,
+    backends: crate::Backends<'_>,
     done: &(dyn Fn(&RunRecord, &SequenceRun) + Sync),
 ) -> Result<Vec<RunRecord>, NavRunError> {
     jobs.par_iter()
         .map(|&job| {
-            let (record, run) = run_job(houses, sequences, job, cfg, text, commonsense)?;
+            let (record, run) = run_job(houses, sequences, job, cfg, backends)?;
             done(&record, &run);
             Ok(record)
         })
@@ -101,17 +107,10 @@ fn run_job(
     sequences: &[(usize, TaskSequence)],
     (s, method): (usize, Method),
     cfg: &Config,
-    text: &dyn TextEncoder,
-    commonsense: &dyn Commonsense,
+    backends: crate::Backends<'_>,
 ) -> Result<(RunRecord, SequenceRun), NavRunError> {
     let (h, seq) = &sequences[s];
     let house = &houses[*h];
-    let backends = crate::Backends {
-        text,
-        image: None,
-        commonsense,
-        image_check: None,
-    };
     let run = run_sequence(seq, &house.graph, &house.nav, cfg, method, backends)?;
     let record = RunRecord {
         house: house.scene.name.clone(),

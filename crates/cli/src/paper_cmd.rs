@@ -256,6 +256,18 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         "{bar:30} {pos}/{len} sequence runs {msg} {elapsed}",
         hidden,
     );
+    // With a vision chat model configured (--llm openai), it does verification's image
+    // check (the paper's GPT-4o comparison); otherwise the offline colour check.
+    let llm_check = backend
+        .images
+        .as_deref()
+        .map(|b| oon_nav::LlmImageCheck::new(b, cfg.mapping.crop_padding));
+    let backends = oon_bench::Backends {
+        text: encoder.as_ref(),
+        image: None,
+        commonsense: commonsense.as_ref(),
+        image_check: llm_check.as_ref().map(|c| c as &dyn oon_nav::ImageCheck),
+    };
     let pictured = seqs
         .first()
         .map(|(h, s)| (houses[*h].scene.name.clone(), s.seed));
@@ -266,8 +278,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         &seqs,
         &jobs,
         cfg,
-        encoder.as_ref(),
-        commonsense.as_ref(),
+        backends,
         &|record: &RunRecord, run: &SequenceRun| {
             if let Err(e) = appender.push(&PaperRecord::Sequence(record.clone())) {
                 failed
@@ -324,8 +335,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
             &seqs,
             &missing,
             cfg,
-            encoder.as_ref(),
-            commonsense.as_ref(),
+            backends,
             &|record: &RunRecord, run: &SequenceRun| {
                 kept.lock()
                     .unwrap_or_else(PoisonError::into_inner)

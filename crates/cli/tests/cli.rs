@@ -899,3 +899,36 @@ fn bench_paper_quick_writes_the_report_resumes_and_refuses_other_settings() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("results.jsonl:2"), "{}", stderr(&o));
 }
+
+#[test]
+fn bench_paper_with_an_openai_server_asks_it_and_sends_the_image_check_pictures() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (url, bodies) = answering_server();
+    let o = run(bin()
+        .args(["bench", "paper", "--quick", "--json", "--llm", "openai"])
+        .args(["--llm-cache", "off", "--out"])
+        .arg(dir.path().join("paper"))
+        .env("OPENAI_BASE_URL", &url)
+        .env_remove("OPENAI_API_KEY"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let headline: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON headline");
+    assert!(
+        headline["table3"]["ours"]["spl"].as_f64().is_some(),
+        "{headline}"
+    );
+    let run: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("paper/run.json")).expect("run.json"),
+    )
+    .expect("json");
+    assert!(
+        run["backend"]
+            .as_str()
+            .is_some_and(|b| b.starts_with("openai:")),
+        "{run}"
+    );
+    let bodies = bodies.lock().expect("lock");
+    assert!(
+        bodies.iter().any(|b| b.contains("data:image/png;base64,")),
+        "verification's image check went to the server"
+    );
+}

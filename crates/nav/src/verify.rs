@@ -112,8 +112,8 @@ pub struct SeenView<'a> {
 }
 
 /// An image comparison of a seen object with the goal: a score in [0, 1], or `None` when it
-/// cannot say.
-pub trait ImageCheck {
+/// cannot say. Shared by runs in parallel, so `Send + Sync`.
+pub trait ImageCheck: Send + Sync {
     /// A short name for traces.
     fn name(&self) -> &str;
 
