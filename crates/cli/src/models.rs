@@ -61,6 +61,16 @@ pub struct LlmBackend {
     pub images: Option<Arc<oon_llm::OpenAiBackend>>,
 }
 
+impl LlmBackend {
+    /// Verification's image check by the vision chat model (the paper's GPT-4o comparison),
+    /// when one is configured (`--llm openai`); `None`: the offline colour check does it.
+    pub fn image_check(&self, cfg: &oon_config::Config) -> Option<oon_nav::LlmImageCheck<'_>> {
+        self.images
+            .as_deref()
+            .map(|b| oon_nav::LlmImageCheck::new(b, cfg.mapping.crop_padding))
+    }
+}
+
 /// The backend `args` (over the config) asks for, falling back on the prior.
 pub fn commonsense_backend(
     ctx: &AppContext,

@@ -251,12 +251,7 @@ fn navigate(
         Some(dir) => Some(oon_embed::ClipEncoder::load(dir)?),
         None => None,
     };
-    // With a vision chat model configured, it does the image check (the paper's GPT-4o
-    // comparison); otherwise the offline colour check.
-    let llm_check = llm
-        .images
-        .as_deref()
-        .map(|b| oon_nav::LlmImageCheck::new(b, cfg.mapping.crop_padding));
+    let llm_check = llm.image_check(cfg);
     let backends = oon_bench::Backends {
         text: encoder.as_ref(),
         image: clip.as_ref().map(|c| c as &dyn oon_embed::ImageEncoder),

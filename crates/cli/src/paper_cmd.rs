@@ -256,12 +256,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         "{bar:30} {pos}/{len} sequence runs {msg} {elapsed}",
         hidden,
     );
-    // With a vision chat model configured (--llm openai), it does verification's image
-    // check (the paper's GPT-4o comparison); otherwise the offline colour check.
-    let llm_check = backend
-        .images
-        .as_deref()
-        .map(|b| oon_nav::LlmImageCheck::new(b, cfg.mapping.crop_padding));
+    let llm_check = backend.image_check(cfg);
     let backends = oon_bench::Backends {
         text: encoder.as_ref(),
         image: None,
