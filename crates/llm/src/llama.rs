@@ -234,7 +234,29 @@ impl Llama {
                 down,
             });
         }
-        let (cos, sin) = rotary_tables(head_dim, rope_base, context)
+        // Llama 3.1 and later scale the rotary frequencies: θᵢ / rope_freqs[i] (as llama.cpp).
+        let factors: Option<Vec<f32>> = if content.tensor_infos.contains_key("rope_freqs.weight") {
+            let t = dense(tensor("rope_freqs.weight")?, "rope_freqs.weight")?;
+            let f: Vec<f32> = t
+                .flatten_all()
+                .and_then(|t| t.to_vec1())
+                .map_err(|e| format_error(path, "rope_freqs.weight", e))?;
+            if f.len() != head_dim / 2 || f.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(format_error(
+                    path,
+                    "rope_freqs.weight",
+                    format!(
+                        "{} factors: needs {} positive ones (half the head width)",
+                        f.len(),
+                        head_dim / 2
+                    ),
+                ));
+            }
+            Some(f)
+        } else {
+            None
+        };
+        let (cos, sin) = rotary_tables(head_dim, rope_base, factors.as_deref(), context)
             .map_err(|e| format_error(path, &format!("{arch}.rope.freq_base"), e))?;
         Ok(Self {
             embed,
@@ -423,15 +445,20 @@ impl Llama {
 }
 
 /// The rotary tables `[positions, head_dim / 2]`: cosines and sines of position × θᵢ,
-/// θᵢ = base^(−2i / head_dim).
+/// θᵢ = base^(−2i / head_dim), divided by `factors[i]` when given.
 fn rotary_tables(
     head_dim: usize,
     base: f32,
+    factors: Option<&[f32]>,
     positions: usize,
 ) -> candle_core::Result<(Tensor, Tensor)> {
     let theta: Vec<f32> = (0..head_dim)
         .step_by(2)
-        .map(|i| 1.0 / base.powf(i as f32 / head_dim as f32))
+        .enumerate()
+        .map(|(k, i)| {
+            let f = factors.and_then(|f| f.get(k)).copied().unwrap_or(1.0);
+            1.0 / base.powf(i as f32 / head_dim as f32) / f
+        })
         .collect();
     let device = Device::Cpu;
     let theta = Tensor::from_vec(theta, (1, head_dim / 2), &device)?;

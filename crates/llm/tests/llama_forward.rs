@@ -59,6 +59,11 @@ fn byte_chars() -> Vec<char> {
 /// Writes a small decoder of architecture `arch` ("llama" or "qwen2") to `dir`, with
 /// `drop` metadata keys left out.
 fn write_model(dir: &Path, arch: &str, drop: &[&str]) -> PathBuf {
+    write_model_with(dir, arch, drop, None)
+}
+
+/// [`write_model`], with a `rope_freqs.weight` tensor of these factors when given.
+fn write_model_with(dir: &Path, arch: &str, drop: &[&str], rope_freqs: Option<&[f32]>) -> PathBuf {
     let chars = byte_chars();
     let mut tokens: Vec<String> = chars.iter().map(char::to_string).collect();
     let space = chars[b' ' as usize];
@@ -152,6 +157,13 @@ fn write_model(dir: &Path, arch: &str, drop: &[&str]) -> PathBuf {
             add("attn_k.bias", w.tensor(&[kv], 0.5, f32));
             add("attn_v.bias", w.tensor(&[kv], 0.5, f32));
         }
+    }
+    if let Some(f) = rope_freqs {
+        let t = Tensor::new(f, &Device::Cpu).expect("tensor");
+        tensors.push((
+            "rope_freqs.weight".to_owned(),
+            QTensor::quantize(&t, f32).expect("quantize"),
+        ));
     }
     let path = dir.join(format!("tiny-{arch}.gguf"));
     let mut file = std::fs::File::create(&path).expect("create");
@@ -313,4 +325,38 @@ fn a_file_missing_a_hyperparameter_is_refused_naming_it() {
         text.contains("tiny-qwen2.gguf") && text.contains("qwen2.attention.head_count_kv"),
         "{text}"
     );
+}
+
+#[test]
+fn rotary_frequency_factors_are_applied_and_checked() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let options: Vec<String> = [" the bed.", " the table by the bed."]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect();
+    let prompt = "Where is the pillow? It is on";
+    let score = |rope_freqs: Option<&[f32]>| {
+        let sub = dir.path().join(format!("{:?}", rope_freqs.map(|f| f[0])));
+        std::fs::create_dir_all(&sub).expect("dir");
+        let path = write_model_with(&sub, "llama", &[], rope_freqs);
+        LocalLlm::new(&path, None)
+            .expect("loads")
+            .score_options(prompt, &options)
+            .expect("scores")
+    };
+    let half = (DIM / HEADS as usize) / 2;
+    let plain = score(None);
+    assert_eq!(
+        score(Some(&vec![1.0; half])),
+        plain,
+        "factors of 1 change nothing"
+    );
+    assert_ne!(
+        score(Some(&vec![8.0; half])),
+        plain,
+        "factors of 8 slow the rotation"
+    );
+    let path = write_model_with(dir.path(), "llama", &[], Some(&[1.0, 2.0]));
+    let e = LocalLlm::new(&path, None).err().expect("refused");
+    assert!(e.to_string().contains("rope_freqs.weight"), "{e}");
 }
