@@ -90,9 +90,7 @@ pub struct SequenceTable {
     pub scene: String,
     /// Sequences run per method.
     pub sequences: usize,
-    /// Per method (Table II's).
-    pub rows: Vec<MethodSummary>,
-    /// Per method, by goal index: SR and Tasks_SR(i) with their 95% intervals.
+    /// Per method (Table II's), by goal index: SR and Tasks_SR(i) with their 95% intervals.
     pub rates: Vec<GoalRates>,
 }
 
@@ -169,12 +167,12 @@ impl PaperResults {
             .iter()
             .map(|t| {
                 let rows: serde_json::Map<String, serde_json::Value> = t
-                    .rows
+                    .rates
                     .iter()
                     .map(|s| {
                         (
                             s.method.name().to_owned(),
-                            serde_json::json!({"sr": s.sr_by_goal, "tasks_sr": s.tasks_sr}),
+                            serde_json::json!({"sr": means(&s.sr), "tasks_sr": means(&s.tasks_sr)}),
                         )
                     })
                     .collect();
@@ -191,10 +189,10 @@ impl PaperResults {
                 )
             })
             .collect();
-        let spl_by_goal: serde_json::Map<String, serde_json::Value> = FIG5_METHODS
+        let spl_by_goal: serde_json::Map<String, serde_json::Value> = self
+            .fig5
             .iter()
-            .filter_map(|m| self.pooled(*m))
-            .map(|s| (s.method.name().to_owned(), serde_json::json!(s.spl_by_goal)))
+            .map(|s| (s.method.name().to_owned(), serde_json::json!(means(&s.spl))))
             .collect();
         let table1: serde_json::Map<String, serde_json::Value> = self
             .table1
@@ -290,10 +288,6 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
     let table2 = scenes
         .iter()
         .map(|scene| {
-            let rows: Vec<MethodSummary> = TABLE2_METHODS
-                .iter()
-                .filter_map(|m| summary(*m, Some(scene)))
-                .collect();
             let sequences = runs
                 .iter()
                 .filter(|r| &r.house == scene && r.method == Method::Ours)
@@ -301,7 +295,6 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
             SequenceTable {
                 scene: scene.clone(),
                 sequences,
-                rows,
                 rates: TABLE2_METHODS
                     .iter()
                     .filter_map(|m| rates(*m, Some(scene)))
@@ -325,9 +318,9 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
     }
 }
 
-/// Which of `keys` (the jobs a run plans) `done` (the keys of the records it has) lacks.
-pub fn pending<'k>(keys: &'k [String], done: &BTreeSet<String>) -> Vec<&'k String> {
-    keys.iter().filter(|k| !done.contains(*k)).collect()
+/// The means of `estimates`.
+fn means(estimates: &[Estimate]) -> Vec<f32> {
+    estimates.iter().map(|e| e.mean).collect()
 }
 
 #[cfg(test)]
@@ -434,8 +427,5 @@ mod tests {
             back.key(),
             query_key("a", "a mug", QueryMethod::ConceptGraph)
         );
-        let keys = vec![back.key(), r.key()];
-        let done: BTreeSet<String> = [r.key()].into();
-        assert_eq!(pending(&keys, &done), vec![&keys[0]]);
     }
 }
