@@ -49,6 +49,16 @@ impl CommonsenseError {
     }
 }
 
+/// The error for a room-type question with no types to choose from.
+pub(crate) fn require_room_types(room_types: &[String]) -> Result<(), CommonsenseError> {
+    if room_types.is_empty() {
+        return Err(CommonsenseError::InvalidQuestion(
+            "no room types to choose from".to_owned(),
+        ));
+    }
+    Ok(())
+}
+
 /// The index of the highest score (ties go to the lower index; 0 when empty).
 pub(crate) fn best_index(scores: &[f32]) -> usize {
     scores

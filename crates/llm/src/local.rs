@@ -511,11 +511,7 @@ impl Commonsense for LocalLlm {
         object_captions: &[&str],
         room_types: &[String],
     ) -> Result<usize, CommonsenseError> {
-        if room_types.is_empty() {
-            return Err(CommonsenseError::InvalidQuestion(
-                "no room types to choose from".to_owned(),
-            ));
-        }
+        crate::require_room_types(room_types)?;
         let kinds: Vec<String> = room_types.iter().map(|r| type_phrase(r)).collect();
         let things: Vec<String> = object_captions.iter().map(|c| with_article(c)).collect();
         let things = things.join(", ");

@@ -259,11 +259,7 @@ impl Commonsense for ProcthorPrior {
         object_captions: &[&str],
         room_types: &[String],
     ) -> Result<usize, CommonsenseError> {
-        if room_types.is_empty() {
-            return Err(CommonsenseError::InvalidQuestion(
-                "no room types to choose from".to_owned(),
-            ));
-        }
+        crate::require_room_types(room_types)?;
         // Naive Bayes over the objects' room annotations (0 never, 1 sometimes, 2 often).
         let eps = self.cfg.smoothing;
         let mut log_score = vec![0f32; room_types.len()];
