@@ -27,7 +27,7 @@ fn main() {
     divan::main();
 }
 
-/// DBSCAN with the hash grid.
+/// DBSCAN on the grid of cubes (full cubes need no distance).
 #[divan::bench]
 fn grid(b: divan::Bencher) {
     let points = box_surface(Vec3::new(0.8, 0.5, 0.4), 0.025);

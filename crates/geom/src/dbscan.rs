@@ -1,5 +1,9 @@
-//! DBSCAN clustering (Ester et al. 1996), its neighbour queries answered by a hash grid of
-//! cubes one radius wide (a point's neighbours lie in its own cube and the 26 around it).
+//! DBSCAN clustering (Ester et al. 1996) on a grid of cubes one radius over √3 wide, as in
+//! Gunawan's and de Berg et al.'s grid algorithm: any two points in one cube are neighbours,
+//! so a cube holding `min_points` points makes them all core points and joins them into one
+//! cluster without a distance; a point's neighbours lie in the 5 × 5 × 5 cubes around its own.
+//! Clusters are the connected components of the core points; every cube pair is tested
+//! (until one close pair is found) only while the two are not yet joined.
 
 use glam::Vec3;
 
@@ -14,97 +18,141 @@ pub struct Dbscan {
     pub min_points: usize,
 }
 
-/// The points bucketed by the cube of side `cell` they fall in, stored cube by cube.
-struct Grid {
-    cell: f32,
+/// Cube coordinates beyond this (in cubes) fall back to the kd-tree clustering: an `i32` key
+/// stays exact and no two far points can share a cube.
+const MAX_CUBE: f32 = 1.0e6;
+
+/// The finite points bucketed by the cube they fall in, stored cube by cube, with each
+/// cube's occupied neighbours (cubes at most two steps away along every axis).
+struct Cubes {
     radius_sq: f32,
-    /// Each occupied cube and the range of `sorted` it holds, ordered by cube.
-    cubes: Vec<([i32; 3], u32, u32)>,
-    /// The finite points, cube by cube: position and index in the input.
-    sorted: Vec<(Vec3, u32)>,
-    /// Each input point's cube (`None` for a non-finite point, never anyone's neighbour).
-    keys: Vec<Option<[i32; 3]>>,
-    points: Vec<Vec3>,
+    /// Each occupied cube's range of `members`, cubes in key order.
+    ranges: Vec<(u32, u32)>,
+    /// Point indices, cube by cube, ascending within a cube.
+    members: Vec<u32>,
+    /// Each point's cube (`u32::MAX` for a non-finite point, never anyone's neighbour).
+    cube_of: Vec<u32>,
+    /// Neighbour cubes of cube `c`: `neighbours[starts[c]..starts[c + 1]]`, the adjacent
+    /// ones first, up to `neighbours[adjacent_ends[c]]`.
+    neighbours: Vec<u32>,
+    starts: Vec<u32>,
+    adjacent_ends: Vec<u32>,
 }
 
-impl Grid {
-    fn new(points: &[Vec3], radius: f32) -> Self {
-        // A hair wider than the radius, so that rounding in the division can never put two
-        // points within the radius more than one cube apart.
-        let cell = (radius * (1.0 + 1e-4)).max(f32::MIN_POSITIVE);
-        let keys: Vec<Option<[i32; 3]>> = points
-            .iter()
-            .map(|p| {
-                p.is_finite()
-                    .then(|| (*p / cell).floor().as_ivec3().to_array())
-            })
-            .collect();
-        let mut order: Vec<u32> = (0..points.len() as u32)
-            .filter(|&i| keys[i as usize].is_some())
-            .collect();
-        order.sort_by_key(|&i| (keys[i as usize], i));
-        let mut cubes: Vec<([i32; 3], u32, u32)> = Vec::new();
-        for (at, &i) in order.iter().enumerate() {
-            let Some(key) = keys[i as usize] else {
+impl Cubes {
+    /// `None` when the radius is not positive or a point lies too far out for exact keys.
+    fn new(points: &[Vec3], radius: f32) -> Option<Self> {
+        // A hair narrower than radius / √3, so that rounding in the division cannot put two
+        // points of one cube more than the radius apart.
+        let side = radius / 3f32.sqrt() * (1.0 - 1e-4);
+        if !(side > 0.0 && side.is_finite()) {
+            return None;
+        }
+        let mut keyed: Vec<([i32; 3], u32)> = Vec::with_capacity(points.len());
+        for (i, p) in points.iter().enumerate() {
+            if !p.is_finite() {
                 continue;
-            };
-            match cubes.last_mut() {
-                Some(last) if last.0 == key => last.2 = at as u32 + 1,
-                _ => cubes.push((key, at as u32, at as u32 + 1)),
             }
+            let q = (*p / side).floor();
+            if q.abs().max_element() > MAX_CUBE {
+                return None;
+            }
+            keyed.push((q.as_ivec3().to_array(), i as u32));
         }
-        let sorted = order.iter().map(|&i| (points[i as usize], i)).collect();
-        Self {
-            cell,
-            radius_sq: radius * radius,
-            cubes,
-            sorted,
-            keys,
-            points: points.to_vec(),
+        keyed.sort_unstable();
+        let mut keys: Vec<[i32; 3]> = Vec::new();
+        let mut ranges: Vec<(u32, u32)> = Vec::new();
+        let mut cube_of = vec![u32::MAX; points.len()];
+        for (at, &(key, i)) in keyed.iter().enumerate() {
+            if keys.last() != Some(&key) {
+                keys.push(key);
+                ranges.push((at as u32, at as u32));
+            }
+            if let Some(r) = ranges.last_mut() {
+                r.1 = at as u32 + 1;
+            }
+            cube_of[i as usize] = keys.len() as u32 - 1;
         }
-    }
-
-    /// Indices of the points within the radius of point `i` (inclusive, itself too), in
-    /// no particular order.
-    fn within(&self, i: usize, out: &mut Vec<usize>) {
-        out.clear();
-        let Some([x, y, z]) = self.keys[i] else {
-            return;
-        };
-        let q = self.points[i];
-        // How far q is from its cube's lower and upper faces, per axis: a neighbouring cube
-        // is visited only if its nearest point can be within the radius.
-        let lower = q - Vec3::new(x as f32, y as f32, z as f32) * self.cell;
-        let gap = |d: i32, low: f32| match d {
-            -1 => low.max(0.0),
-            1 => (self.cell - low).max(0.0),
-            _ => 0.0,
-        };
-        for dx in -1..=1 {
-            let gx = gap(dx, lower.x);
-            for dy in -1..=1 {
-                let gy = gap(dy, lower.y);
-                for dz in -1..=1 {
-                    let gz = gap(dz, lower.z);
-                    // Visited unless surely out of reach (a margin for the rounding of `lower`).
-                    if gx * gx + gy * gy + gz * gz > self.radius_sq * 1.001 {
+        let members = keyed.iter().map(|&(_, i)| i).collect();
+        // Neighbours, the 26 adjacent cubes first (where counting finds neighbours soonest),
+        // then the rest. For each column (dx, dy) around a cube, the cubes with z within two
+        // of its own are one contiguous run of the sorted keys, and where that run starts
+        // only moves forward as the cube does: one cursor per column.
+        let mut neighbours = Vec::new();
+        let mut starts = Vec::with_capacity(keys.len() + 1);
+        let mut adjacent_ends = Vec::with_capacity(keys.len());
+        let mut cursors = [0usize; 25];
+        let mut far = Vec::new();
+        for (c, &[x, y, z]) in keys.iter().enumerate() {
+            starts.push(neighbours.len() as u32);
+            far.clear();
+            for (column, cursor) in cursors.iter_mut().enumerate() {
+                let (dx, dy) = (column as i32 / 5 - 2, column as i32 % 5 - 2);
+                let (first, last) = ([x + dx, y + dy, z - 2], [x + dx, y + dy, z + 2]);
+                while *cursor < keys.len() && keys[*cursor] < first {
+                    *cursor += 1;
+                }
+                for (m, key) in keys.iter().enumerate().skip(*cursor) {
+                    if *key > last {
+                        break;
+                    }
+                    if m == c {
                         continue;
                     }
-                    let key = [x + dx, y + dy, z + dz];
-                    let Ok(c) = self.cubes.binary_search_by(|cube| cube.0.cmp(&key)) else {
-                        continue;
-                    };
-                    let (_, from, to) = self.cubes[c];
-                    out.extend(
-                        self.sorted[from as usize..to as usize]
-                            .iter()
-                            .filter(|(p, _)| p.distance_squared(q) <= self.radius_sq)
-                            .map(|&(_, j)| j as usize),
-                    );
+                    if dx.abs() <= 1 && dy.abs() <= 1 && (key[2] - z).abs() <= 1 {
+                        neighbours.push(m as u32);
+                    } else {
+                        far.push(m as u32);
+                    }
                 }
             }
+            adjacent_ends.push(neighbours.len() as u32);
+            neighbours.extend_from_slice(&far);
+        }
+        starts.push(neighbours.len() as u32);
+        Some(Self {
+            radius_sq: radius * radius,
+            ranges,
+            members,
+            cube_of,
+            neighbours,
+            starts,
+            adjacent_ends,
+        })
+    }
+
+    fn len(&self) -> usize {
+        self.ranges.len()
+    }
+
+    fn members(&self, c: usize) -> &[u32] {
+        let (a, b) = self.ranges[c];
+        &self.members[a as usize..b as usize]
+    }
+
+    fn neighbours(&self, c: usize) -> &[u32] {
+        &self.neighbours[self.starts[c] as usize..self.starts[c + 1] as usize]
+    }
+
+    /// The adjacent neighbours (`adjacent`) or the others.
+    fn ring(&self, c: usize, adjacent: bool) -> &[u32] {
+        let mid = self.adjacent_ends[c] as usize;
+        if adjacent {
+            &self.neighbours[self.starts[c] as usize..mid]
+        } else {
+            &self.neighbours[mid..self.starts[c + 1] as usize]
         }
     }
+}
+
+/// Union–find over cubes, roots by path halving.
+fn find(parent: &mut [u32], mut c: u32) -> u32 {
+    while parent[c as usize] != c {
+        let up = parent[parent[c as usize] as usize];
+        parent[c as usize] = up;
+        c = up;
+    }
+    c
 }
 
 impl Dbscan {
@@ -114,22 +162,139 @@ impl Dbscan {
     }
 
     /// Cluster label of every point (`None` = noise). Labels are `0..k`, numbered in the
-    /// order of each cluster's lowest point index, so the result is deterministic (and does
-    /// not depend on the order neighbours are found in: a cluster is grown whole before the
-    /// next starts, so a border point belongs to the first cluster that reaches it).
+    /// order of each cluster's lowest core point index, and a border point near several
+    /// clusters belongs to the lowest-numbered: what the classic expansion gives when it
+    /// grows each cluster whole from the lowest unvisited core point (the reference,
+    /// [`Self::forward_kd_tree`], does exactly that).
     pub fn forward(&self, points: &[Vec3]) -> Vec<Option<usize>> {
-        let grid = Grid::new(points, self.eps_m);
-        cluster(points.len(), self.min_points, |i, out| grid.within(i, out))
+        if self.min_points == 0 {
+            // Every point, even a non-finite one, is then a core point: the classic
+            // expansion's corner case, left to it.
+            return self.forward_kd_tree(points);
+        }
+        let Some(cubes) = Cubes::new(points, self.eps_m) else {
+            return self.forward_kd_tree(points);
+        };
+        let near = |i: u32, j: u32| {
+            points[i as usize].distance_squared(points[j as usize]) <= cubes.radius_sq
+        };
+        // Core points: a full cube's at once, else counted until `min_points`.
+        let mut core = vec![false; points.len()];
+        for c in 0..cubes.len() {
+            let own = cubes.members(c);
+            if own.len() >= self.min_points {
+                own.iter().for_each(|&i| core[i as usize] = true);
+                continue;
+            }
+            for &i in own {
+                let mut count = own.len();
+                'count: for &m in cubes.neighbours(c) {
+                    for &j in cubes.members(m as usize) {
+                        if near(i, j) {
+                            count += 1;
+                            if count >= self.min_points {
+                                break 'count;
+                            }
+                        }
+                    }
+                }
+                core[i as usize] = count >= self.min_points;
+            }
+        }
+        // Components of the core points, cube by cube.
+        let has_core: Vec<bool> = (0..cubes.len())
+            .map(|c| cubes.members(c).iter().any(|&i| core[i as usize]))
+            .collect();
+        let mut parent: Vec<u32> = (0..cubes.len() as u32).collect();
+        // Adjacent cubes first: they join most components, so that the farther pairs are
+        // mostly found joined already and need no distance.
+        for (c, adjacent) in [true, false]
+            .into_iter()
+            .flat_map(|a| (0..cubes.len()).map(move |c| (c, a)))
+        {
+            if !has_core[c] {
+                continue;
+            }
+            for &m in cubes.ring(c, adjacent) {
+                if (m as usize) < c || !has_core[m as usize] {
+                    continue;
+                }
+                let (a, b) = (find(&mut parent, c as u32), find(&mut parent, m));
+                if a == b {
+                    continue;
+                }
+                let close = cubes.members(c).iter().any(|&i| {
+                    core[i as usize]
+                        && cubes
+                            .members(m as usize)
+                            .iter()
+                            .any(|&j| core[j as usize] && near(i, j))
+                });
+                if close {
+                    parent[a.max(b) as usize] = a.min(b);
+                }
+            }
+        }
+        // Labels in the order of each component's lowest core point.
+        let mut lowest = vec![u32::MAX; cubes.len()];
+        for (i, _) in core.iter().enumerate().filter(|(_, c)| **c) {
+            let root = find(&mut parent, cubes.cube_of[i]) as usize;
+            lowest[root] = lowest[root].min(i as u32);
+        }
+        let mut roots: Vec<u32> = (0..cubes.len() as u32)
+            .filter(|&r| lowest[r as usize] != u32::MAX)
+            .collect();
+        roots.sort_unstable_by_key(|&r| lowest[r as usize]);
+        let mut label_of_root = vec![usize::MAX; cubes.len()];
+        for (l, &r) in roots.iter().enumerate() {
+            label_of_root[r as usize] = l;
+        }
+        let mut cube_label = vec![usize::MAX; cubes.len()];
+        for (c, label) in cube_label.iter_mut().enumerate() {
+            if has_core[c] {
+                *label = label_of_root[find(&mut parent, c as u32) as usize];
+            }
+        }
+        // Core points take their component's label; a border point the lowest label among
+        // the core points within reach (in its own cube every point is).
+        let mut labels = vec![None; points.len()];
+        for (i, label) in labels.iter_mut().enumerate() {
+            let c = cubes.cube_of[i];
+            if c == u32::MAX {
+                continue;
+            }
+            let c = c as usize;
+            if core[i] {
+                *label = Some(cube_label[c]);
+                continue;
+            }
+            let mut best = cube_label[c];
+            for &m in cubes.neighbours(c) {
+                let l = cube_label[m as usize];
+                if l < best
+                    && cubes
+                        .members(m as usize)
+                        .iter()
+                        .any(|&j| core[j as usize] && near(i as u32, j))
+                {
+                    best = l;
+                }
+            }
+            *label = (best != usize::MAX).then_some(best);
+        }
+        labels
     }
 
-    /// The same clustering with each point's neighbours found by a kd-tree radius query:
-    /// slower than [`Self::forward`], and the independent reference it is tested and
-    /// benchmarked against.
+    /// The same clustering by the classic expansion, each point's neighbours found by a
+    /// kd-tree radius query: slower than [`Self::forward`], and the independent reference it
+    /// is tested and benchmarked against.
     pub fn forward_kd_tree(&self, points: &[Vec3]) -> Vec<Option<usize>> {
         let index = PointIndex::new(points);
         cluster(points.len(), self.min_points, |i, out| {
             out.clear();
-            out.extend(index.within(points[i], self.eps_m));
+            if points[i].is_finite() {
+                out.extend(index.within(points[i], self.eps_m));
+            }
         })
     }
 
@@ -193,7 +358,13 @@ fn cluster(
             visited[q] = true;
             within(q, &mut found);
             if found.len() >= min_points {
-                queue.extend(found.iter().copied().filter(|&m| !visited[m]));
+                // A point met earlier as noise is still this cluster's border point.
+                queue.extend(
+                    found
+                        .iter()
+                        .copied()
+                        .filter(|&m| !visited[m] || labels[m].is_none()),
+                );
             }
         }
     }
@@ -229,7 +400,7 @@ mod tests {
         fn the_grid_clusters_as_kd_tree_queries_do(
             points in proptest::collection::vec(proptest::array::uniform3(-0.5f32..0.5), 0..300),
             eps in 0.01f32..0.3,
-            min_points in 1usize..8,
+            min_points in 0usize..16,
         ) {
             let mut pts: Vec<Vec3> = points.into_iter().map(Vec3::from_array).collect();
             if pts.len() > 3 {
@@ -238,6 +409,48 @@ mod tests {
             let dbscan = Dbscan::new(eps, min_points);
             proptest::prop_assert_eq!(dbscan.forward(&pts), dbscan.forward_kd_tree(&pts));
         }
+
+        /// Voxel-spaced surfaces with jitter and specks, as fusion feeds it: full cubes,
+        /// border points between clusters, noise.
+        #[test]
+        fn dense_surfaces_cluster_as_kd_tree_queries_do(
+            size in proptest::array::uniform2(2usize..30),
+            jitter in proptest::collection::vec(proptest::array::uniform3(-0.01f32..0.01), 900),
+            specks in proptest::collection::vec(proptest::array::uniform3(-1.0f32..1.0), 0..40),
+            gap in 0.0f32..0.3,
+            min_points in 1usize..20,
+        ) {
+            let step = 0.025;
+            let mut pts = Vec::new();
+            for i in 0..size[0] {
+                for j in 0..size[1] {
+                    let x = i as f32 * step + if i >= size[0] / 2 { gap } else { 0.0 };
+                    pts.push(Vec3::new(x, j as f32 * step, 0.0));
+                }
+            }
+            for (p, d) in pts.iter_mut().zip(&jitter) {
+                *p += Vec3::from_array(*d);
+            }
+            pts.extend(specks.iter().map(|s| Vec3::from_array(*s)));
+            let dbscan = Dbscan::new(0.1, min_points);
+            proptest::prop_assert_eq!(dbscan.forward(&pts), dbscan.forward_kd_tree(&pts));
+        }
+    }
+
+    #[test]
+    fn a_point_met_first_as_noise_is_a_border_point_of_a_later_cluster() {
+        // Point 0 has one neighbour (too few), but that neighbour is a core point.
+        let pts = [
+            Vec3::ZERO,
+            Vec3::new(0.09, 0.0, 0.0),
+            Vec3::new(0.12, 0.0, 0.0),
+            Vec3::new(0.12, 0.01, 0.0),
+            Vec3::new(0.12, 0.0, 0.01),
+            Vec3::new(0.13, 0.0, 0.0),
+        ];
+        let dbscan = Dbscan::new(0.1, 4);
+        assert_eq!(dbscan.forward(&pts), vec![Some(0); 6]);
+        assert_eq!(dbscan.forward_kd_tree(&pts), vec![Some(0); 6]);
     }
 
     #[test]
