@@ -59,9 +59,14 @@ pub struct Renderer {
     /// Every box face, for the rasteriser, and the primitive each belongs to.
     faces: Vec<Face>,
     face_prim: Vec<u32>,
+    /// Each face's shaded colour in sRGB (a face is flat-shaded: decided once, not per pixel).
+    face_srgb: Vec<[u8; 3]>,
     /// Which floor cells lie inside a room (free) — the floor and ceiling exist only there.
     inside: OccupancyGrid,
     ceiling_m: f32,
+    /// The shaded floor and ceiling colours, sRGB.
+    floor_srgb: [u8; 3],
+    ceiling_srgb: [u8; 3],
     depth_range: (f32, f32),
 }
 
@@ -139,13 +144,17 @@ impl Renderer {
             nodes: Vec::new(),
             faces: Vec::new(),
             face_prim: Vec::new(),
+            face_srgb: Vec::new(),
             inside: inside_grid(scene),
             ceiling_m: if ceiling_m > 0.0 { ceiling_m } else { 2.6 },
+            floor_srgb: to_srgb(shade(FLOOR_COLOUR, Vec3::Z)),
+            ceiling_srgb: to_srgb(shade(CEILING_COLOUR, -Vec3::Z)),
             depth_range,
         };
         r.build_bvh();
         for (pi, p) in r.prims.iter().enumerate() {
             for f in box_faces(p.center, p.half, p.box_from_world.transpose()) {
+                r.face_srgb.push(to_srgb(shade(p.colour, f.normal_in_world)));
                 r.faces.push(f);
                 r.face_prim.push(pi as u32);
             }
@@ -170,8 +179,7 @@ impl Renderer {
             if buf.face[i] != NO_FACE {
                 let face = buf.face[i] as usize;
                 let p = &self.prims[self.face_prim[face] as usize];
-                let normal = self.faces[face].normal_in_world;
-                hit = Some((1.0 / buf.inv_depth[i], shade(p.colour, normal), p.instance));
+                hit = Some((1.0 / buf.inv_depth[i], self.face_srgb[face], p.instance));
             }
             self.with_floor(camera_in_world, dir, hit)
         })
@@ -193,7 +201,7 @@ impl Renderer {
         &self,
         intrinsics: &PinholeIntrinsics,
         world_from_camera: &Pose,
-        mut shade_pixel: impl FnMut(usize, Vec3A, Vec3A) -> (f32, Vec3, u32),
+        mut shade_pixel: impl FnMut(usize, Vec3A, Vec3A) -> (f32, [u8; 3], u32),
     ) -> Frame {
         let n = intrinsics.pixel_count();
         let mut frame = Frame {
@@ -214,7 +222,7 @@ impl Renderer {
                 let ray_in_camera = Vec3A::from(intrinsics.pixel_ray(u as f32, v as f32));
                 let ray_in_world = world_from_camera_rot * ray_in_camera;
                 let (t, colour, instance) = shade_pixel(i, camera_in_world, ray_in_world);
-                frame.rgbd.rgb[i] = to_srgb(colour);
+                frame.rgbd.rgb[i] = colour;
                 frame.instance[i] = instance;
                 if t.is_finite() && t >= self.depth_range.0 && t <= self.depth_range.1 {
                     frame.rgbd.depth_m[i] = t;
@@ -229,14 +237,14 @@ impl Renderer {
         &self,
         origin: Vec3A,
         dir: Vec3A,
-        hit: Option<(f32, Vec3, u32)>,
-    ) -> (f32, Vec3, u32) {
+        hit: Option<(f32, [u8; 3], u32)>,
+    ) -> (f32, [u8; 3], u32) {
         let nearest = hit.map_or(f32::INFINITY, |h| h.0);
         if dir.z.abs() > 1e-9 {
-            let (z, colour, normal) = if dir.z < 0.0 {
-                (0.0, FLOOR_COLOUR, Vec3::Z)
+            let (z, colour) = if dir.z < 0.0 {
+                (0.0, self.floor_srgb)
             } else {
-                (self.ceiling_m, CEILING_COLOUR, -Vec3::Z)
+                (self.ceiling_m, self.ceiling_srgb)
             };
             let t = (z - origin.z) / dir.z;
             if t > NEAR_M && t < nearest {
@@ -246,21 +254,21 @@ impl Renderer {
                     .cell_at(p)
                     .is_some_and(|c| self.inside.is_free(c))
                 {
-                    return (t, shade(colour, normal), NO_INSTANCE);
+                    return (t, colour, NO_INSTANCE);
                 }
             }
         }
-        hit.unwrap_or((f32::INFINITY, Vec3::ZERO, NO_INSTANCE))
+        hit.unwrap_or((f32::INFINITY, [0; 3], NO_INSTANCE))
     }
 
-    /// The nearest box hit along `origin + t·dir`: its t, shaded colour and instance.
+    /// The nearest box hit along `origin + t·dir`: its t, shaded sRGB colour and instance.
     /// Children are visited near first, so the bound tightens early.
     fn cast(
         &self,
         origin: Vec3A,
         dir: Vec3A,
         stack: &mut Vec<(u32, f32)>,
-    ) -> Option<(f32, Vec3, u32)> {
+    ) -> Option<(f32, [u8; 3], u32)> {
         let mut best_t = f32::INFINITY;
         let mut best: Option<usize> = None;
         let inv = dir.recip();
@@ -306,7 +314,7 @@ impl Renderer {
         best.map(|pi| {
             let p = &self.prims[pi];
             let normal = box_normal(p, origin + dir * best_t);
-            (best_t, shade(p.colour, normal), p.instance)
+            (best_t, to_srgb(shade(p.colour, normal)), p.instance)
         })
     }
 
