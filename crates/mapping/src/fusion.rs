@@ -266,6 +266,9 @@ pub struct Fusion {
     vertical: (VoxelSet, Vec<Vec3>),
     camera_heights: Vec<f32>,
     stats: FrameStats,
+    /// Whether floor (horizontal) points are kept: a one-frame observation needs only the
+    /// walls (to extend furniture seen from one side back to them).
+    keep_floor: bool,
 }
 
 impl Fusion {
@@ -282,6 +285,7 @@ impl Fusion {
             vertical: (VoxelSet::new(cfg.structure_voxel_m), Vec::new()),
             camera_heights: Vec::new(),
             stats: FrameStats::default(),
+            keep_floor: true,
         }
     }
 
@@ -458,7 +462,7 @@ impl Fusion {
                 let normal = (pr - p).cross(pd - p).normalize_or_zero();
                 let c = normal.dot(self.up).abs();
                 if c >= self.cfg.horizontal_min_cos {
-                    if self.horizontal.0.insert(p) {
+                    if self.keep_floor && self.horizontal.0.insert(p) {
                         self.horizontal.1.push(p);
                     }
                 } else if c <= self.cfg.vertical_max_cos && self.vertical.0.insert(p) {
@@ -557,6 +561,7 @@ impl Fusion {
         one.min_detections = 1;
         one.association_threshold = f32::INFINITY;
         let mut fusion = Fusion::new(&one);
+        fusion.keep_floor = false;
         fusion.forward(frame, detections)?;
         // Each detection's points were denoised as it came in: only merging is left.
         let (map, origins) = fusion.finish_with_origins("one frame", false);
