@@ -185,11 +185,20 @@ fn tables(r: &PaperResults) -> Vec<Table> {
     out
 }
 
-fn preamble(meta: &ReportMeta) -> Vec<String> {
+fn preamble(r: &PaperResults, meta: &ReportMeta) -> Vec<String> {
+    let sequences = r.table2.iter().map(|t| t.sequences).max().unwrap_or(0);
+    let queries = r
+        .table1
+        .first()
+        .map_or(0, |row| row.per_scene.iter().map(|(_, n)| n).sum::<usize>());
     vec![
         format!(
-            "{} run, commonsense backend `{}`, {:.0} s.",
-            if meta.quick { "Quick" } else { "Full" },
+            "{}: {} scene{}, {} sequences per scene, {} queries; commonsense backend `{}`; {:.0} s.",
+            if meta.quick { "Quick run" } else { "Run" },
+            r.scenes.len(),
+            if r.scenes.len() == 1 { "" } else { "s" },
+            sequences,
+            queries,
             meta.backend,
             meta.elapsed_s
         ),
@@ -203,7 +212,7 @@ fn preamble(meta: &ReportMeta) -> Vec<String> {
 /// The report as Markdown.
 pub fn markdown(r: &PaperResults, meta: &ReportMeta) -> String {
     let mut s = String::from("# openobject-nav — the paper's experiments\n\n");
-    for p in preamble(meta) {
+    for p in preamble(r, meta) {
         let _ = writeln!(s, "{p}\n");
     }
     for t in tables(r) {
@@ -249,7 +258,7 @@ pub fn html(r: &PaperResults, meta: &ReportMeta) -> String {
          .note{color:#555}img{max-width:100%}</style></head><body>\n\
          <h1>openobject-nav — the paper's experiments</h1>\n",
     );
-    for p in preamble(meta) {
+    for p in preamble(r, meta) {
         let _ = writeln!(s, "<p>{}</p>", escape(&p).replace('`', ""));
     }
     for t in tables(r) {
@@ -306,6 +315,7 @@ mod tests {
         };
         let md = markdown(&results, &meta);
         let page = html(&results, &meta);
+        assert!(md.contains("Quick run: 1 scene, 0 sequences per scene, 0 queries;"));
         for text in [&md, &page] {
             for title in [
                 "Table I",
