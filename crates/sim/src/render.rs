@@ -154,7 +154,8 @@ impl Renderer {
         r.build_bvh();
         for (pi, p) in r.prims.iter().enumerate() {
             for f in box_faces(p.center, p.half, p.box_from_world.transpose()) {
-                r.face_srgb.push(to_srgb(shade(p.colour, f.normal_in_world)));
+                r.face_srgb
+                    .push(to_srgb(shade(p.colour, f.normal_in_world)));
                 r.faces.push(f);
                 r.face_prim.push(pi as u32);
             }
