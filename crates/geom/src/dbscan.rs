@@ -208,30 +208,29 @@ impl Dbscan {
         let mut parent: Vec<u32> = (0..cubes.len() as u32).collect();
         // Adjacent cubes first: they join most components, so that the farther pairs are
         // mostly found joined already and need no distance.
-        for (c, adjacent) in [true, false]
-            .into_iter()
-            .flat_map(|a| (0..cubes.len()).map(move |c| (c, a)))
-        {
-            if !has_core[c] {
-                continue;
-            }
-            for &m in cubes.ring(c, adjacent) {
-                if (m as usize) < c || !has_core[m as usize] {
+        for adjacent in [true, false] {
+            for c in 0..cubes.len() {
+                if !has_core[c] {
                     continue;
                 }
-                let (a, b) = (find(&mut parent, c as u32), find(&mut parent, m));
-                if a == b {
-                    continue;
-                }
-                let close = cubes.members(c).iter().any(|&i| {
-                    core[i as usize]
-                        && cubes
-                            .members(m as usize)
-                            .iter()
-                            .any(|&j| core[j as usize] && near(i, j))
-                });
-                if close {
-                    parent[a.max(b) as usize] = a.min(b);
+                for &m in cubes.ring(c, adjacent) {
+                    if (m as usize) < c || !has_core[m as usize] {
+                        continue;
+                    }
+                    let (a, b) = (find(&mut parent, c as u32), find(&mut parent, m));
+                    if a == b {
+                        continue;
+                    }
+                    let close = cubes.members(c).iter().any(|&i| {
+                        core[i as usize]
+                            && cubes
+                                .members(m as usize)
+                                .iter()
+                                .any(|&j| core[j as usize] && near(i, j))
+                    });
+                    if close {
+                        parent[a.max(b) as usize] = a.min(b);
+                    }
                 }
             }
         }
