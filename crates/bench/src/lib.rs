@@ -19,10 +19,12 @@ pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_room
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
 pub use nav_eval::{
-    Estimate, MethodSummary, NavHouse, RunRecord, estimate, make_sequences, run_all, run_jobs,
-    scan_house, summarize,
+    Estimate, MethodSummary, NavHouse, RunRecord, SequenceJob, estimate, make_sequences, run_all,
+    run_jobs, scan_house, summarize,
 };
-pub use nav_run::{Backends, GoalResult, NavRunError, SequenceRun, goal_input, run_sequence};
+pub use nav_run::{
+    Backends, GoalResult, NavRunError, SequenceRun, goal_input, run_methods, run_sequence,
+};
 pub use query_eval::{
     FeatureGrid, QueryAnswer, QueryMethod, QueryRecord, answer_query, judge, run_queries,
 };

@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::{GoalResult, MappingRunError, NavRunError, SequenceRun, map_scene, run_sequence};
+use crate::{GoalResult, MappingRunError, NavRunError, SequenceRun, map_scene, run_methods};
 
 /// A house ready for navigation: the scene, its navigable grid, the graph from its scan.
 pub struct NavHouse {
@@ -53,8 +53,9 @@ pub struct RunRecord {
     pub goals: Vec<GoalResult>,
 }
 
-/// Runs every method on `sequences` (house index, sequence) in parallel; `progress` is called
-/// after each sequence run. Records come in the order of `sequences`, then `methods`.
+/// Runs every method on `sequences` (house index, sequence), the sequences in parallel and
+/// the methods of one together ([`crate::run_methods`]); `progress` is called after each
+/// sequence run. Records come in the order of `sequences`, then `methods`.
 pub fn run_all(
     houses: &[NavHouse],
     sequences: &[(usize, TaskSequence)],
@@ -64,8 +65,12 @@ pub fn run_all(
     commonsense: &dyn Commonsense,
     progress: &(dyn Fn(&RunRecord) + Sync),
 ) -> Result<Vec<(RunRecord, SequenceRun)>, NavRunError> {
-    let jobs: Vec<(usize, Method)> = (0..sequences.len())
-        .flat_map(|s| methods.iter().map(move |m| (s, *m)))
+    let every: Vec<(Method, usize)> = methods.iter().map(|m| (*m, usize::MAX)).collect();
+    let jobs: Vec<SequenceJob> = (0..sequences.len())
+        .map(|s| SequenceJob {
+            sequence: s,
+            methods: every.clone(),
+        })
         .collect();
     let backends = crate::Backends {
         text,
@@ -73,52 +78,77 @@ pub fn run_all(
         commonsense,
         image_check: None,
     };
-    jobs.par_iter()
-        .map(|&job| {
-            let (record, run) = run_job(houses, sequences, job, cfg, backends)?;
-            progress(&record);
-            Ok((record, run))
+    let done: Vec<Vec<(RunRecord, SequenceRun)>> = jobs
+        .par_iter()
+        .map(|job| {
+            let runs = run_job(houses, sequences, job, cfg, backends)?;
+            for (record, _) in &runs {
+                progress(record);
+            }
+            Ok(runs)
         })
-        .collect()
+        .collect::<Result<_, NavRunError>>()?;
+    Ok(done.into_iter().flatten().collect())
 }
 
-/// Runs `jobs` (index into `sequences`, method) in parallel with `backends`, handing each
+/// The methods to run on one sequence, each for its first `goals` goals (`usize::MAX`: all).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SequenceJob {
+    /// Index into the sequences.
+    pub sequence: usize,
+    /// (method, goals to run).
+    pub methods: Vec<(Method, usize)>,
+}
+
+/// Runs `jobs` in parallel with `backends` (the methods of a job together), handing each
 /// finished run to `done` (which keeps what it needs of it: runs are not kept). Records come
-/// in job order.
+/// in job order, then the job's method order.
 pub fn run_jobs(
     houses: &[NavHouse],
     sequences: &[(usize, TaskSequence)],
-    jobs: &[(usize, Method)],
+    jobs: &[SequenceJob],
     cfg: &Config,
     backends: crate::Backends<'_>,
     done: &(dyn Fn(&RunRecord, &SequenceRun) + Sync),
 ) -> Result<Vec<RunRecord>, NavRunError> {
-    jobs.par_iter()
-        .map(|&job| {
-            let (record, run) = run_job(houses, sequences, job, cfg, backends)?;
-            done(&record, &run);
-            Ok(record)
+    let made: Vec<Vec<RunRecord>> = jobs
+        .par_iter()
+        .map(|job| {
+            let runs = run_job(houses, sequences, job, cfg, backends)?;
+            Ok(runs
+                .into_iter()
+                .map(|(record, run)| {
+                    done(&record, &run);
+                    record
+                })
+                .collect())
         })
-        .collect()
+        .collect::<Result<_, NavRunError>>()?;
+    Ok(made.into_iter().flatten().collect())
 }
 
 fn run_job(
     houses: &[NavHouse],
     sequences: &[(usize, TaskSequence)],
-    (s, method): (usize, Method),
+    job: &SequenceJob,
     cfg: &Config,
     backends: crate::Backends<'_>,
-) -> Result<(RunRecord, SequenceRun), NavRunError> {
-    let (h, seq) = &sequences[s];
+) -> Result<Vec<(RunRecord, SequenceRun)>, NavRunError> {
+    let (h, seq) = &sequences[job.sequence];
     let house = &houses[*h];
-    let run = run_sequence(seq, &house.graph, &house.nav, cfg, method, backends)?;
-    let record = RunRecord {
-        house: house.scene.name.clone(),
-        sequence: seq.seed,
-        method,
-        goals: run.goals.clone(),
-    };
-    Ok((record, run))
+    let runs = run_methods(seq, &house.graph, &house.nav, cfg, &job.methods, backends)?;
+    Ok(runs
+        .into_iter()
+        .map(|run| {
+            let record = RunRecord {
+                house: house.scene.name.clone(),
+                sequence: seq.seed,
+                method: run.method,
+                goals: run.goals.clone(),
+            };
+            (record, run)
+        })
+        .collect())
 }
 
 /// `count` sequences per house, seeded `seed`, `seed + 1`, … (houses too small for a

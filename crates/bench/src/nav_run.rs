@@ -12,7 +12,7 @@ use oon_nav::{
     ColourCheck, EndReason, Goal, GoalInput, GoalLook, ImageCheck, LookupPath, Method, Models,
     NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal, run_goal,
 };
-use oon_sim::{GoalKind, NavGrid, SimRobot, SimRobotError, TaskSequence};
+use oon_sim::{FrameCache, GoalKind, NavGrid, SimRobot, SimRobotError, TaskSequence};
 use serde::{Deserialize, Serialize};
 
 /// Why a run could not be made.
@@ -183,6 +183,23 @@ pub fn run_sequence(
     method: Method,
     backends: Backends<'_>,
 ) -> Result<SequenceRun, NavRunError> {
+    let mut runs = run_methods(seq, graph, nav, cfg, &[(method, usize::MAX)], backends)?;
+    Ok(runs.remove(0))
+}
+
+/// Runs `seq` with several methods, each for its first `goals` goals, goal by goal: every
+/// method does goal 1, then every method still going does goal 2, and so on. The robots of
+/// one goal share a [`FrameCache`] (the house does not change within a goal), so a view one
+/// method has seen is not rendered, perceived and fused again for the next; each run is the
+/// same as [`run_sequence`] of its method alone. Runs come in the order of `methods`.
+pub fn run_methods(
+    seq: &TaskSequence,
+    graph: &Crsg,
+    nav: &NavGrid,
+    cfg: &Config,
+    methods: &[(Method, usize)],
+    backends: Backends<'_>,
+) -> Result<Vec<SequenceRun>, NavRunError> {
     let colour = ColourCheck::new(&cfg.nav);
     let models = Models {
         text: backends.text,
@@ -190,32 +207,96 @@ pub fn run_sequence(
         commonsense: backends.commonsense,
         image_check: backends.image_check.unwrap_or(&colour),
     };
-    let mut navigator = Navigator::new(cfg, method, models, &nav.grid, graph.clone(), seq.seed);
-    let mut pose = RobotPose {
+    let start = RobotPose {
         position_in_world: seq.start_in_world,
         yaw: seq.start_yaw,
     };
-    let radius = cfg.tasks.success_radius_m;
-    let mut goals = Vec::with_capacity(seq.goals.len());
-    let mut paths = Vec::with_capacity(seq.goals.len());
+    let mut runs: Vec<MethodRun<'_>> = methods
+        .iter()
+        .map(|&(method, goals)| MethodRun {
+            method,
+            goals_wanted: goals,
+            navigator: Navigator::new(cfg, method, models, &nav.grid, graph.clone(), seq.seed),
+            pose: start,
+            goals: Vec::new(),
+            paths: Vec::new(),
+        })
+        .collect();
     for (i, g) in seq.goals.iter().enumerate() {
         let Some(scene) = seq.scene_at(i) else {
             break;
         };
-        let truth = scene.object(&g.target_id).map(|o| o.bbox);
+        if runs.iter().all(|r| r.goals_wanted <= i) {
+            break;
+        }
+        let given = goal_input(seq, i, cfg, backends.image);
+        let cache = FrameCache::new(cfg.robot.frame_cache_views);
+        let goal = GoalToRun {
+            index: i,
+            scene,
+            given: given.as_ref(),
+            goal: g,
+        };
+        for run in runs.iter_mut().filter(|r| r.goals_wanted > i) {
+            run.goal(&goal, nav, cfg, &cache)?;
+        }
+    }
+    Ok(runs
+        .into_iter()
+        .map(|mut r| SequenceRun {
+            method: r.method,
+            goals: r.goals,
+            paths: r.paths,
+            trace: r.navigator.take_trace(),
+            graph: r.navigator.graph().clone(),
+        })
+        .collect())
+}
+
+/// One goal of a sequence, as every method is given it.
+struct GoalToRun<'s> {
+    index: usize,
+    scene: &'s oon_sim::Scene,
+    given: Option<&'s Goal>,
+    goal: &'s oon_sim::Goal,
+}
+
+/// One method's run through a sequence, so far.
+struct MethodRun<'a> {
+    method: Method,
+    goals_wanted: usize,
+    navigator: Navigator<'a>,
+    pose: RobotPose,
+    goals: Vec<GoalResult>,
+    paths: Vec<Vec<Vec2>>,
+}
+
+impl MethodRun<'_> {
+    /// Runs the goal from where the robot stopped the last one, and scores it.
+    fn goal(
+        &mut self,
+        goal: &GoalToRun<'_>,
+        nav: &NavGrid,
+        cfg: &Config,
+        cache: &FrameCache,
+    ) -> Result<(), NavRunError> {
+        let (method, pose) = (self.method, self.pose);
+        let g = goal.goal;
+        let radius = cfg.tasks.success_radius_m;
+        let truth = goal.scene.object(&g.target_id).map(|o| o.bbox);
         let shortest = truth.and_then(|bbox| {
             let field = nav.field_from(pose.position_in_world)?;
             let cell = nav.reach_cell(&bbox, radius, &field)?;
             Some((cell, field.distance_m(cell) as f32))
         });
-        let mut sim = SimRobot::new(scene, nav, &cfg.robot, &cfg.perception, pose)?;
+        let mut sim = SimRobot::new(goal.scene, nav, &cfg.robot, &cfg.perception, pose)?
+            .with_frame_cache(cache);
         let mut robot = Tracked {
             inner: &mut sim,
             path: vec![pose.position_in_world],
         };
-        let given = goal_input(seq, i, cfg, backends.image);
-        let description = given
-            .as_ref()
+        let description = goal
+            .given
             .map_or_else(|| g.label.clone(), |g| g.look.description.clone());
         let (found, ended, lookup, actions, explorations, travelled) = if method == Method::Oracle {
             let path = shortest
@@ -225,9 +306,10 @@ pub fn run_sequence(
             let t = robot.move_along(&path)?;
             (None, None, None, 1, 0, t.distance_m)
         } else {
-            match given {
-                Some(goal) => {
-                    let (end, travelled) = run_goal(&mut navigator, &mut robot, goal)?;
+            match goal.given {
+                Some(given) => {
+                    let (end, travelled) =
+                        run_goal(&mut self.navigator, &mut robot, given.clone())?;
                     (
                         end.found,
                         Some(end.reason),
@@ -240,9 +322,9 @@ pub fn run_sequence(
                 None => (None, None, None, 0, 0, 0.0),
             }
         };
-        pose = robot.pose();
-        paths.push(std::mem::take(&mut robot.path));
-        let at = pose.position_in_world;
+        self.pose = robot.pose();
+        self.paths.push(std::mem::take(&mut robot.path));
+        let at = self.pose.position_in_world;
         let near = truth.is_some_and(|b| NavGrid::footprint_distance(&b, at) <= radius);
         let declared = method == Method::Oracle || found.is_some();
         let success = near && declared;
@@ -252,7 +334,8 @@ pub fn run_sequence(
             (true, longest) if longest <= 0.0 => 1.0, // already there, and stayed
             (true, longest) => l / longest,
         };
-        goals.push(GoalResult {
+        debug_assert_eq!(self.goals.len(), goal.index);
+        self.goals.push(GoalResult {
             goal: description,
             kind: g.kind,
             success,
@@ -267,12 +350,6 @@ pub fn run_sequence(
             ended,
             lookup,
         });
+        Ok(())
     }
-    Ok(SequenceRun {
-        method,
-        goals,
-        paths,
-        trace: navigator.take_trace(),
-        graph: navigator.graph().clone(),
-    })
 }

@@ -7,7 +7,9 @@
 //!   ours-llm and ours.
 //! - **Fig. 5** — SPL by goal index for ours, no-update and the oracle (point-to-point).
 //! - **Table III** — single-object navigation: SPL of only-carriers-random,
-//!   only-carriers-llm and ours, with nearest-unexplored (GOAT-style) and the oracle.
+//!   only-carriers-llm and ours, with nearest-unexplored (GOAT-style) and the oracle, over
+//!   the first goal of every sequence (a single object, on the scan's outdated map). The
+//!   methods only Table III has run that goal alone ([`goals_to_run`]).
 //!
 //! Every rate comes with a 95% bootstrap interval. The tables depend only on the records,
 //! not on the order they were produced in.
@@ -36,6 +38,36 @@ pub const TABLE3_METHODS: [Method; 5] = [
 
 /// Fig. 5's methods.
 pub const FIG5_METHODS: [Method; 3] = [Method::Ours, Method::NoUpdate, Method::Oracle];
+
+/// How many goals of each sequence `method` runs: all for the methods of Table II and
+/// Fig. 5, the first alone for the others (Table III reads only the first goal).
+pub fn goals_to_run(method: Method) -> usize {
+    if TABLE2_METHODS.contains(&method) || FIG5_METHODS.contains(&method) {
+        usize::MAX
+    } else {
+        1
+    }
+}
+
+/// The sequence jobs of a run: per sequence (index, scene name, seed), the methods whose
+/// records are not in `done` (keys), with [`goals_to_run`]. Sequences with nothing left are
+/// left out.
+pub fn sequence_jobs<'s>(
+    sequences: impl IntoIterator<Item = (usize, &'s str, u64)>,
+    done: &BTreeSet<String>,
+) -> Vec<crate::SequenceJob> {
+    sequences
+        .into_iter()
+        .filter_map(|(sequence, scene, seed)| {
+            let methods: Vec<(Method, usize)> = PAPER_METHODS
+                .iter()
+                .filter(|m| !done.contains(&sequence_key(scene, seed, **m)))
+                .map(|m| (*m, goals_to_run(*m)))
+                .collect();
+            (!methods.is_empty()).then_some(crate::SequenceJob { sequence, methods })
+        })
+        .collect()
+}
 
 /// One raw result, as a line of the run's JSONL file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -146,8 +178,10 @@ pub struct PaperResults {
     pub table1: Vec<QueryRow>,
     /// Table II, per scene.
     pub table2: Vec<SequenceTable>,
-    /// Every navigation method over all scenes (Table III and Fig. 5 read from it).
+    /// Every navigation method over all the goals it ran, all scenes together.
     pub pooled: Vec<MethodSummary>,
+    /// Table III: its methods over the first goal of every sequence, all scenes together.
+    pub table3: Vec<MethodSummary>,
     /// Fig. 5's methods over all scenes, by goal index with intervals.
     pub fig5: Vec<GoalRates>,
 }
@@ -156,6 +190,11 @@ impl PaperResults {
     /// The pooled summary of `method`, if it ran.
     pub fn pooled(&self, method: Method) -> Option<&MethodSummary> {
         self.pooled.iter().find(|s| s.method == method)
+    }
+
+    /// The Table III row of `method`, if it ran.
+    pub fn table3(&self, method: Method) -> Option<&MethodSummary> {
+        self.table3.iter().find(|s| s.method == method)
     }
 
     /// The headline numbers as JSON: `{"table2": {scene: {method: {"sr": [..], "tasks_sr":
@@ -179,9 +218,9 @@ impl PaperResults {
                 (t.scene.clone(), rows.into())
             })
             .collect();
-        let table3: serde_json::Map<String, serde_json::Value> = TABLE3_METHODS
+        let table3: serde_json::Map<String, serde_json::Value> = self
+            .table3
             .iter()
-            .filter_map(|m| self.pooled(*m))
             .map(|s| {
                 (
                     s.method.name().to_owned(),
@@ -306,11 +345,27 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
         .iter()
         .filter_map(|m| summary(*m, None))
         .collect();
+    let table3 = TABLE3_METHODS
+        .iter()
+        .filter_map(|&m| {
+            let first: Vec<RunRecord> = of(m, None)
+                .into_iter()
+                .filter(|r| !r.goals.is_empty())
+                .map(|r| RunRecord {
+                    goals: r.goals[..1].to_vec(),
+                    ..r.clone()
+                })
+                .collect();
+            let first: Vec<&RunRecord> = first.iter().collect();
+            (!first.is_empty()).then(|| summarize(m, &first))
+        })
+        .collect();
     PaperResults {
         scenes: scenes.to_vec(),
         table1,
         table2,
         pooled,
+        table3,
         fig5: FIG5_METHODS
             .iter()
             .filter_map(|m| rates(*m, None))
@@ -387,6 +442,10 @@ mod tests {
         let ours = forward.pooled(Method::Ours).expect("ours ran");
         assert_eq!(ours.goals, 6);
         assert_eq!(ours.tasks_sr, vec![2.0 / 3.0, 1.0 / 3.0]);
+        // Table III: the first goals only (SPL 0.5, 0, 0.2).
+        let first = forward.table3(Method::Ours).expect("ours ran");
+        assert_eq!(first.goals, 3);
+        assert!((first.spl.mean - 0.7 / 3.0).abs() < 1e-6, "{first:?}");
         let t2a = &forward.table2[0];
         assert_eq!((t2a.scene.as_str(), t2a.sequences), ("a", 2));
         let rates = &t2a.rates[0];
@@ -410,6 +469,25 @@ mod tests {
         );
         assert!(h["table3"]["oracle"]["spl"].as_f64() == Some(1.0), "{h}");
         assert!(h["table1"]["vlmap"]["sr"].as_f64() == Some(0.0), "{h}");
+    }
+
+    #[test]
+    fn table3_only_methods_run_the_first_goal_and_done_jobs_are_skipped() {
+        assert_eq!(goals_to_run(Method::Ours), usize::MAX);
+        assert_eq!(goals_to_run(Method::Oracle), usize::MAX);
+        assert_eq!(goals_to_run(Method::OnlyCarriersRandom), 1);
+        assert_eq!(goals_to_run(Method::NearestUnexplored), 1);
+        let done: BTreeSet<String> = PAPER_METHODS
+            .iter()
+            .map(|m| sequence_key("a", 1, *m))
+            .chain([sequence_key("a", 2, Method::Ours)])
+            .collect();
+        let jobs = sequence_jobs([(0, "a", 1), (1, "a", 2)], &done);
+        assert_eq!(jobs.len(), 1, "sequence 1 is done");
+        assert_eq!(jobs[0].sequence, 1);
+        assert_eq!(jobs[0].methods.len(), PAPER_METHODS.len() - 1);
+        assert!(!jobs[0].methods.iter().any(|(m, _)| *m == Method::Ours));
+        assert!(jobs[0].methods.contains(&(Method::OnlyCarriersLlm, 1)));
     }
 
     #[test]

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use oon_nav::Method;
 
 use crate::QueryMethod;
-use crate::paper::{PaperResults, TABLE3_METHODS};
+use crate::paper::PaperResults;
 
 /// The paper's Table I success rates (Gibson, 50 queries).
 pub const PAPER_TABLE1: [(QueryMethod, f32); 3] = [
@@ -141,9 +141,9 @@ fn tables(r: &PaperResults) -> Vec<Table> {
         ]
         .map(str::to_owned)
         .to_vec(),
-        rows: TABLE3_METHODS
+        rows: r
+            .table3
             .iter()
-            .filter_map(|m| r.pooled(*m))
             .map(|s| {
                 vec![
                     s.method.name().to_owned(),
@@ -157,8 +157,8 @@ fn tables(r: &PaperResults) -> Vec<Table> {
                 ]
             })
             .collect(),
-        note: "Every goal of every sequence in every scene; nearest-unexplored is GOAT's rule, \
-               the oracle walks the shortest path."
+        note: "The first goal of every sequence in every scene: one object, moved since the \
+               scan. Nearest-unexplored is GOAT's rule; the oracle walks the shortest path."
             .to_owned(),
     });
     let longest = r.fig5.iter().map(|s| s.spl.len()).max().unwrap_or(0);

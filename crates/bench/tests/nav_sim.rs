@@ -98,6 +98,42 @@ fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
     assert_eq!(again.trace, ours.trace);
 }
 
+#[test]
+fn methods_run_together_run_as_they_do_alone() {
+    let m = common::models();
+    let (house, seq) = house();
+    let backends = oon_bench::Backends {
+        text: m.encoder.as_ref(),
+        image: None,
+        commonsense: &m.prior,
+        image_check: None,
+    };
+    let cfg = Config::default();
+    let mut uncached = Config::default();
+    uncached.robot.frame_cache_views = 0;
+    let alone = |method, cfg: &Config| {
+        run_sequence(seq, &house.graph, &house.nav, cfg, method, backends).expect("runs")
+    };
+    // Ours all the way, no-update for its first goal: they share the views of goal 1.
+    let together = oon_bench::run_methods(
+        seq,
+        &house.graph,
+        &house.nav,
+        &cfg,
+        &[(Method::Ours, usize::MAX), (Method::NoUpdate, 1)],
+        backends,
+    )
+    .expect("runs");
+    let ours = alone(Method::Ours, &uncached);
+    assert_eq!(together[0].method, Method::Ours);
+    assert_eq!(together[0].goals, ours.goals);
+    assert_eq!(together[0].trace, ours.trace);
+    assert_eq!(together[0].paths, ours.paths);
+    let no_update = alone(Method::NoUpdate, &cfg);
+    assert_eq!(together[1].goals, no_update.goals[..1]);
+    assert_eq!(together[1].paths, no_update.paths[..1]);
+}
+
 /// A commonsense backend for this test that names a carrier that does not exist.
 struct FakeOutOfRange<'a>(&'a dyn Commonsense);
 impl Commonsense for FakeOutOfRange<'_> {

@@ -240,19 +240,14 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         p.sequences_per_scene
     };
     let seqs = oon_bench::make_sequences(&houses, sequences_per_scene, args.seed, cfg, &priors);
-    let jobs: Vec<(usize, Method)> = (0..seqs.len())
-        .flat_map(|s| PAPER_METHODS.iter().map(move |m| (s, *m)))
-        .filter(|&(s, m)| {
-            let (h, seq) = &seqs[s];
-            !done.contains(&oon_bench::paper::sequence_key(
-                &houses[*h].scene.name,
-                seq.seed,
-                m,
-            ))
-        })
-        .collect();
+    let jobs = oon_bench::paper::sequence_jobs(
+        seqs.iter()
+            .enumerate()
+            .map(|(s, (h, seq))| (s, houses[*h].scene.name.as_str(), seq.seed)),
+        &done,
+    );
     let bar = crate::progress::bar(
-        jobs.len() as u64,
+        jobs.iter().map(|j| j.methods.len() as u64).sum(),
         "{bar:30} {pos}/{len} sequence runs {msg} {elapsed}",
         hidden,
     );
@@ -316,19 +311,22 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
 
     // Pictures: the first sequence of the first scene, per method (run again, in parallel,
     // when an earlier invocation made it).
-    let missing: Vec<(usize, Method)> = {
+    let missing = {
         let have = kept.lock().unwrap_or_else(PoisonError::into_inner);
-        PAPER_METHODS
-            .iter()
-            .filter(|m| !have.contains_key(m))
-            .map(|m| (0, *m))
-            .collect()
+        oon_bench::SequenceJob {
+            sequence: 0,
+            methods: PAPER_METHODS
+                .iter()
+                .filter(|m| !have.contains_key(m))
+                .map(|m| (*m, oon_bench::paper::goals_to_run(*m)))
+                .collect(),
+        }
     };
-    if !seqs.is_empty() && !missing.is_empty() {
+    if !seqs.is_empty() && !missing.methods.is_empty() {
         oon_bench::run_jobs(
             &houses,
             &seqs,
-            &missing,
+            &[missing],
             cfg,
             backends,
             &|record: &RunRecord, run: &SequenceRun| {

@@ -96,6 +96,20 @@ pub fn top_down(
         )
     };
     let mut img = RgbImage::from_pixel(w, h, Rgb([255, 255, 255]));
+    let objects: Vec<(Vec<Vec2>, [u8; 3])> = scene
+        .objects
+        .iter()
+        .map(|o| {
+            let colour = if o.parent.is_some() {
+                o.color_rgb.map_or([200, 40, 40], |rgb| {
+                    rgb.map(|x| (x.clamp(0.0, 1.0) * 255.0) as u8)
+                })
+            } else {
+                [120, 100, 85]
+            };
+            (o.bbox.footprint(), colour)
+        })
+        .collect();
     for v in 0..h {
         for u in 0..w {
             let p = world(u, v);
@@ -118,15 +132,9 @@ pub fn top_down(
                     c[2].saturating_sub(18),
                 ];
             }
-            for o in &scene.objects {
-                if oon_geom::polygon::contains(&o.bbox.footprint(), p) {
-                    c = if o.parent.is_some() {
-                        o.color_rgb.map_or([200, 40, 40], |rgb| {
-                            rgb.map(|x| (x.clamp(0.0, 1.0) * 255.0) as u8)
-                        })
-                    } else {
-                        [120, 100, 85]
-                    };
+            for (footprint, colour) in &objects {
+                if oon_geom::polygon::contains(footprint, p) {
+                    c = *colour;
                 }
             }
             img.put_pixel(u, v, Rgb(c));

@@ -617,6 +617,10 @@ pub struct RobotConfig {
     pub image_width: u32,
     /// Height of the camera image in pixels. Default 240.
     pub image_height: u32,
+    /// Simulator only: views kept per goal when several methods run one sequence together,
+    /// so a view one has seen is not rendered and perceived again for the next (about 0.6 MB
+    /// each at 320×240; results do not depend on it). Default 2048.
+    pub frame_cache_views: usize,
 }
 
 impl Default for RobotConfig {
@@ -631,6 +635,7 @@ impl Default for RobotConfig {
             speed_mps: 0.5,
             image_width: 320,
             image_height: 240,
+            frame_cache_views: 2048,
         }
     }
 }

@@ -28,7 +28,7 @@ use crate::picker::{CommonsensePicker, NearestPicker, RandomPicker};
 use crate::planner::GridPlanner;
 use crate::policy::StepOutcome;
 use crate::policy::{Action, Candidate, CarrierPicker, Decision, MdpState, Policy, Reason};
-use crate::robot::{Observation, Robot, RobotPose};
+use crate::robot::{DerivedView, Observation, Robot, RobotPose};
 use crate::target::{GoalInput, LookupPath, Target, TargetLookup};
 use crate::verify::{GoalLook, ImageCheck, SeenView, Verification};
 
@@ -345,6 +345,24 @@ pub struct Navigator<'a> {
     run: Option<GoalRun>,
     trace: Vec<TraceRecord>,
     skipped_frames: usize,
+    /// Identifies what derives an observation's objects here (mapping settings, graph voxel,
+    /// the models' addresses): navigators with equal fingerprints share [`DerivedView`]s.
+    fingerprint: u64,
+}
+
+/// The in-process identity of what [`Navigator::derive`] depends on.
+fn derivation_fingerprint(cfg: &Config, models: &Models<'_>) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    // Debug prints every float exactly (shortest round trip): equal text, equal settings.
+    format!("{:?}", cfg.mapping).hash(&mut h);
+    cfg.crsg.graph_voxel_m.to_bits().hash(&mut h);
+    std::ptr::from_ref(models.text).cast::<()>().hash(&mut h);
+    models
+        .image
+        .map(|i| std::ptr::from_ref(i).cast::<()>())
+        .hash(&mut h);
+    h.finish()
 }
 
 /// The floor height of a graph: the median bottom of its carriers (furniture stands on the
@@ -395,6 +413,7 @@ impl<'a> Navigator<'a> {
             run: None,
             trace: Vec::new(),
             skipped_frames: 0,
+            fingerprint: derivation_fingerprint(cfg, &models),
         }
     }
 
@@ -495,21 +514,83 @@ impl<'a> Navigator<'a> {
         Ok(())
     }
 
-    fn observe(&mut self, obs: Observation) -> Result<(), NavError> {
-        let detections: Vec<FeaturedDetection> =
-            self.mapper.featurize(&obs.frame, obs.detections)?;
+    /// Featurises `obs` and fuses it on its own, as graph nodes; `None` when fusion refuses
+    /// the frame.
+    fn derive(&self, obs: &Observation) -> Result<Option<DerivedView>, NavError> {
+        // Only captioned detections can be featurised: keep their indices.
+        let (captioned, kept): (Vec<usize>, Vec<_>) = obs
+            .detections
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| !d.captions.is_empty())
+            .map(|(i, d)| (i, d.clone()))
+            .unzip();
+        let detections: Vec<FeaturedDetection> = self.mapper.featurize(&obs.frame, kept)?;
         let seen = match Fusion::observe(&self.cfg.mapping, &obs.frame, &detections) {
             Ok(s) => s,
             Err(e) => {
                 tracing::warn!(%e, "observation skipped");
-                self.skipped_frames += 1;
-                return Ok(());
+                return Ok(None);
             }
         };
-        let nodes: Vec<ObjectNode> = seen
+        let (origins, nodes) = seen
             .iter()
-            .map(|(_, m)| ObjectNode::from_map_object(m, self.cfg.crsg.graph_voxel_m))
-            .collect();
+            .map(|(i, m)| {
+                let node = ObjectNode::from_map_object(m, self.cfg.crsg.graph_voxel_m);
+                (captioned[*i], node)
+            })
+            .unzip();
+        Ok(Some(DerivedView {
+            made_by: self.fingerprint,
+            time_s: obs.frame.time_s,
+            origins,
+            nodes,
+        }))
+    }
+
+    fn observe(&mut self, obs: Observation) -> Result<(), NavError> {
+        let cell = &obs.derived.0;
+        let mut own = None;
+        let derived: &DerivedView = match cell.get() {
+            Some(d) if d.made_by == self.fingerprint => d,
+            filled => {
+                let Some(d) = self.derive(&obs)? else {
+                    self.skipped_frames += 1;
+                    return Ok(());
+                };
+                if filled.is_some() {
+                    own.insert(d)
+                } else {
+                    // The first navigator to see it shares what it derived.
+                    let shared = cell.get_or_init(|| d);
+                    if shared.made_by == self.fingerprint {
+                        shared
+                    } else {
+                        // Filled at the same moment by a navigator with other settings.
+                        let Some(d) = self.derive(&obs)? else {
+                            self.skipped_frames += 1;
+                            return Ok(());
+                        };
+                        own.insert(d)
+                    }
+                }
+            }
+        };
+        // Made at another moment: only the time the objects were last seen differs.
+        let retimed: Vec<ObjectNode>;
+        let nodes: &[ObjectNode] = if derived.time_s == obs.frame.time_s {
+            &derived.nodes
+        } else {
+            retimed = derived
+                .nodes
+                .iter()
+                .map(|n| ObjectNode {
+                    last_seen_s: obs.frame.time_s,
+                    ..n.clone()
+                })
+                .collect();
+            &retimed
+        };
         let view = CameraView {
             intrinsics: obs.frame.intrinsics,
             world_from_camera: obs.frame.world_from_camera,
@@ -517,7 +598,7 @@ impl<'a> Navigator<'a> {
         };
         let report = self
             .adapter
-            .forward(&mut self.graph, &nodes, &view, self.floor_z);
+            .forward(&mut self.graph, nodes, &view, self.floor_z);
         let Some(run) = self.run.as_mut() else {
             return Ok(());
         };
@@ -540,7 +621,7 @@ impl<'a> Navigator<'a> {
         let best_view_only = self.models.image_check.best_view_only();
         for &(i, id) in &report.seen {
             if wants_image && best_view_only {
-                let mask = &detections[seen[i].0].detection.mask;
+                let mask = &obs.detections[derived.origins[i]].mask;
                 let better = run
                     .best_views
                     .get(&id)
@@ -552,7 +633,7 @@ impl<'a> Navigator<'a> {
                 continue;
             }
             let score = if wants_image {
-                let mask = &detections[seen[i].0].detection.mask;
+                let mask = &obs.detections[derived.origins[i]].mask;
                 let view = SeenView {
                     frame: &obs.frame,
                     mask,

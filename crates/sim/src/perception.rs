@@ -7,7 +7,8 @@
 //! attributes ("black ceramic mug"), wrongly with a chance that grows the same way: a wrong
 //! colour, a synonym ("cup"), or a confusable category ("bowl"). Now and then a false
 //! positive appears on a wall or the floor. All draws come from a generator seeded by the
-//! config's seed and the frame's index; `perfect` turns every error off.
+//! config's seed and a seed per frame (the simulated robot's is its camera pose, so a view
+//! seen twice is perceived the same way); `perfect` turns every error off.
 
 use std::collections::BTreeMap;
 
@@ -46,11 +47,11 @@ impl Perception {
         Self { cfg: cfg.clone() }
     }
 
-    /// The detections of `frame` of `scene`; `frame_index` seeds this frame's noise.
-    pub fn forward(&self, scene: &Scene, frame: &Frame, frame_index: u64) -> Vec<Detection> {
+    /// The detections of `frame` of `scene`; `frame_seed` seeds this frame's noise.
+    pub fn forward(&self, scene: &Scene, frame: &Frame, frame_seed: u64) -> Vec<Detection> {
         let c = &self.cfg;
         let mut rng =
-            ChaCha8Rng::seed_from_u64(c.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ frame_index);
+            ChaCha8Rng::seed_from_u64(c.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ frame_seed);
         let n_pixels = frame.instance.len();
         let mut masks: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
         for (i, &id) in frame.instance.iter().enumerate() {
@@ -241,9 +242,9 @@ fn false_positive(frame: &Frame, rng: &mut ChaCha8Rng, min_pixels: usize) -> Opt
 }
 
 /// The perception model as a [`oon_mapping::Segmenter`]: each frame's detections come from
-/// rendering the scene at the frame's camera and running [`Perception`] on that, so any
-/// posed frames of a scene (a recording's, a trajectory's) can be mapped with fresh noise
-/// without re-recording.
+/// rendering the scene at the frame's camera and running [`Perception`] on that (its noise
+/// seeded by the camera pose, as the simulated robot's), so any posed frames of a scene (a
+/// recording's, a trajectory's) can be mapped without re-recording.
 pub struct SimSegmenter<'a> {
     scene: &'a Scene,
     renderer: crate::Renderer,
@@ -264,12 +265,13 @@ impl<'a> SimSegmenter<'a> {
 impl oon_mapping::Segmenter for SimSegmenter<'_> {
     fn segment(
         &mut self,
-        index: usize,
+        _index: usize,
         frame: &oon_mapping::RgbdFrame,
     ) -> Result<Vec<Detection>, oon_mapping::SegmentError> {
         let rendered = self
             .renderer
             .forward(&frame.intrinsics, &frame.world_from_camera);
-        Ok(self.perception.forward(self.scene, &rendered, index as u64))
+        let seed = crate::view_seed(&frame.world_from_camera);
+        Ok(self.perception.forward(self.scene, &rendered, seed))
     }
 }

@@ -1,8 +1,11 @@
 //! The simulated robot: moves along paths on the navigable grid, renders and perceives.
 
+use std::cell::RefCell;
+use std::collections::HashMap;
+
 use glam::Vec2;
 use oon_config::{PerceptionConfig, RobotConfig};
-use oon_geom::PinholeIntrinsics;
+use oon_geom::{PinholeIntrinsics, Pose};
 use oon_nav::{Observation, Robot, RobotPose, Traversal};
 
 use oon_config::files::FileError;
@@ -27,9 +30,60 @@ pub enum SimRobotError {
     NoStart(String),
 }
 
+/// The seed of the perception noise of a view from `world_from_camera`: the same view gives
+/// the same detections, as a deterministic segmenter and captioner would.
+pub fn view_seed(world_from_camera: &Pose) -> u64 {
+    let bits = pose_bits(world_from_camera);
+    bits.iter()
+        .fold(0x6A09_E667_F3BC_C908, |h, &b| splitmix64(h ^ u64::from(b)))
+}
+
+fn pose_bits(p: &Pose) -> [u32; 7] {
+    let (q, t) = (p.rotation, p.translation);
+    [q.x, q.y, q.z, q.w, t.x, t.y, t.z].map(f32::to_bits)
+}
+
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Observations of one unchanging scene by pose, shared by the robots of several methods
+/// walking through it (robots made with [`SimRobot::with_frame_cache`]): a view seen again is
+/// not rendered and perceived again, and what a navigator derived from it
+/// ([`oon_nav::Observation::derived`]) comes with it. An observation is a function of the
+/// scene and the camera pose only (its noise is seeded by [`view_seed`]), so a cache changes
+/// no result. It keeps at most `capacity` views, the first ones taken.
+pub struct FrameCache {
+    views: RefCell<HashMap<[u32; 7], Observation>>,
+    capacity: usize,
+}
+
+impl FrameCache {
+    /// An empty cache for at most `capacity` views.
+    pub fn new(capacity: usize) -> Self {
+        Self {
+            views: RefCell::new(HashMap::new()),
+            capacity,
+        }
+    }
+
+    /// Views held.
+    pub fn len(&self) -> usize {
+        self.views.borrow().len()
+    }
+
+    /// Whether it holds no view.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 /// A simulated robot in a scene: [`Robot`] over the renderer, the perception model and the
-/// navigable grid. Frames are numbered in the order they are taken, which seeds their noise.
-/// Its only error is failing to write a recording it was asked to keep.
+/// navigable grid. Each frame's noise is seeded by its camera pose ([`view_seed`]). Its only
+/// error is failing to write a recording it was asked to keep.
 pub struct SimRobot<'a> {
     scene: &'a Scene,
     nav: &'a NavGrid,
@@ -42,6 +96,7 @@ pub struct SimRobot<'a> {
     time_s: f64,
     recorder: Option<RecordingWriter>,
     seen: Option<crate::SeenLog>,
+    cache: Option<&'a FrameCache>,
 }
 
 impl<'a> SimRobot<'a> {
@@ -76,6 +131,7 @@ impl<'a> SimRobot<'a> {
             time_s: 0.0,
             recorder: None,
             seen: None,
+            cache: None,
         })
     }
 
@@ -98,6 +154,14 @@ impl<'a> SimRobot<'a> {
                 yaw: 0.0,
             },
         )
+    }
+
+    /// Takes views from `cache` and adds the ones it renders to it. `cache` must only ever
+    /// hold views of this robot's scene, with this robot's camera and perception settings.
+    /// Not used while a recording or a seen log is kept (they need every rendered frame).
+    pub fn with_frame_cache(mut self, cache: &'a FrameCache) -> Self {
+        self.cache = Some(cache);
+        self
     }
 
     /// Writes every frame the robot takes from now on, with its ground-truth instance image,
@@ -140,20 +204,35 @@ impl<'a> SimRobot<'a> {
             self.pose.yaw,
             self.cfg.camera_height_m,
         );
+        self.frames += 1;
+        let cache = self
+            .cache
+            .filter(|_| self.seen.is_none() && self.recorder.is_none());
+        let key = pose_bits(&pose);
+        if let Some(obs) = cache.and_then(|c| c.views.borrow().get(&key).cloned()) {
+            let mut obs = obs;
+            obs.frame.time_s = self.time_s;
+            return Ok(obs);
+        }
         let mut frame = self.renderer.forward(&self.intrinsics, &pose);
         frame.rgbd.time_s = self.time_s;
-        let detections = self.perception.forward(self.scene, &frame, self.frames);
-        self.frames += 1;
+        let detections = self
+            .perception
+            .forward(self.scene, &frame, view_seed(&pose));
         if let Some(log) = self.seen.as_mut() {
             log.add(&frame.rgbd, &frame.instance);
         }
         if let Some(w) = self.recorder.as_mut() {
             w.push(&frame, &detections)?;
         }
-        Ok(Observation {
-            frame: frame.rgbd,
-            detections,
-        })
+        let obs = Observation::new(frame.rgbd, detections);
+        if let Some(c) = cache {
+            let mut views = c.views.borrow_mut();
+            if views.len() < c.capacity {
+                views.insert(key, obs.clone());
+            }
+        }
+        Ok(obs)
     }
 }
 

@@ -434,3 +434,58 @@ fn recordings_round_trip_through_their_loader() {
     };
     assert!(err.to_string().contains("000001.png"), "{err}");
 }
+
+#[test]
+fn a_frame_cache_hands_later_robots_the_views_earlier_ones_saw() {
+    use oon_nav::{Robot, RobotPose};
+    let mut cfg = Config::default();
+    cfg.robot.image_width = 80;
+    cfg.robot.image_height = 60;
+    let s = house(2, Some(4));
+    let nav = NavGrid::from_scene(&s, cfg.grid.cell_m, cfg.robot.radius_m);
+    let start = RobotPose {
+        position_in_world: doorway(&s, &nav),
+        yaw: 0.0,
+    };
+    let tour = oon_sim::recording::coverage_tour(&s, &nav, start.position_in_world);
+    let walk = |robot: &mut oon_sim::SimRobot<'_>| {
+        let mut seen = robot.look_around(4).expect("looks");
+        seen.extend(robot.move_along(&tour[0].1).expect("moves").observations);
+        seen
+    };
+    let robot = || oon_sim::SimRobot::new(&s, &nav, &cfg.robot, &cfg.perception, start);
+    let alone = walk(&mut robot().expect("starts"));
+    assert!(alone.len() > 4 && alone.iter().any(|o| !o.detections.is_empty()));
+
+    let cache = oon_sim::FrameCache::new(1000);
+    let first = walk(&mut robot().expect("starts").with_frame_cache(&cache));
+    assert_eq!(cache.len(), alone.len(), "every view is kept");
+    assert_eq!(first, alone, "a cache changes no observation");
+    let mut later = robot().expect("starts").with_frame_cache(&cache);
+    assert_eq!(walk(&mut later), alone);
+    assert_eq!(cache.len(), alone.len(), "nothing new was rendered");
+    // Back to the start and along the path again: the same views, at later times.
+    let back: Vec<Vec2> = tour[0]
+        .1
+        .iter()
+        .rev()
+        .copied()
+        .chain([start.position_in_world])
+        .collect();
+    later.move_along(&back).expect("moves back");
+    let again = later.move_along(&tour[0].1).expect("moves").observations;
+    assert_eq!(again.len(), alone.len() - 4);
+    for (a, b) in alone[4..].iter().zip(&again) {
+        assert_eq!(a.detections, b.detections);
+        assert_eq!(a.frame.depth_m, b.frame.depth_m);
+        assert_eq!(a.frame.world_from_camera, b.frame.world_from_camera);
+        assert!(b.frame.time_s > a.frame.time_s, "its own time stamps");
+    }
+    // Noise follows the view: the same pose seen again is perceived the same way.
+    let again = walk(&mut robot().expect("starts"));
+    assert_eq!(again, alone);
+    // A full cache keeps what it has and still hands out new views.
+    let small = oon_sim::FrameCache::new(2);
+    let capped = walk(&mut robot().expect("starts").with_frame_cache(&small));
+    assert_eq!((small.len(), capped), (2, alone));
+}
