@@ -6,6 +6,7 @@ use glam::Vec2;
 use oon_config::Config;
 use oon_crsg::Crsg;
 use oon_embed::{ImageEncoder, TextEncoder};
+use oon_geom::plan::FieldCache;
 use oon_llm::Commonsense;
 use oon_nav::episode::TraceRecord;
 use oon_nav::{
@@ -190,8 +191,9 @@ pub fn run_sequence(
 /// Runs `seq` with several methods, each for its first `goals` goals, goal by goal: every
 /// method does goal 1, then every method still going does goal 2, and so on. The robots of
 /// one goal share a [`FrameCache`] (the house does not change within a goal), so a view one
-/// method has seen is not rendered, perceived and fused again for the next; each run is the
-/// same as [`run_sequence`] of its method alone. Runs come in the order of `methods`.
+/// method has seen is not rendered, perceived and fused again for the next, and all share a
+/// [`FieldCache`] of the grid's geodesic fields; each run is the same as [`run_sequence`] of
+/// its method alone. Runs come in the order of `methods`.
 pub fn run_methods(
     seq: &TaskSequence,
     graph: &Crsg,
@@ -211,12 +213,14 @@ pub fn run_methods(
         position_in_world: seq.start_in_world,
         yaw: seq.start_yaw,
     };
+    let fields = FieldCache::new(&nav.grid, cfg.grid.field_cache_fields);
     let mut runs: Vec<MethodRun<'_>> = methods
         .iter()
         .map(|&(method, goals)| MethodRun {
             method,
             goals_wanted: goals,
-            navigator: Navigator::new(cfg, method, models, &nav.grid, graph.clone(), seq.seed),
+            navigator: Navigator::new(cfg, method, models, &nav.grid, graph.clone(), seq.seed)
+                .with_field_cache(&fields),
             pose: start,
             goals: Vec::new(),
             paths: Vec::new(),
@@ -238,7 +242,7 @@ pub fn run_methods(
             goal: g,
         };
         for run in runs.iter_mut().filter(|r| r.goals_wanted > i) {
-            run.goal(&goal, nav, cfg, &cache)?;
+            run.goal(&goal, nav, cfg, &cache, &fields)?;
         }
     }
     Ok(runs
@@ -279,18 +283,22 @@ impl MethodRun<'_> {
         nav: &NavGrid,
         cfg: &Config,
         cache: &FrameCache,
+        fields: &FieldCache<'_>,
     ) -> Result<(), NavRunError> {
         let (method, pose) = (self.method, self.pose);
         let g = goal.goal;
         let radius = cfg.tasks.success_radius_m;
         let truth = goal.scene.object(&g.target_id).map(|o| o.bbox);
         let shortest = truth.and_then(|bbox| {
-            let field = nav.field_from(pose.position_in_world)?;
+            let field = fields.field(nav.nearest_free(pose.position_in_world, 0.5)?);
             let cell = nav.reach_cell(&bbox, radius, &field)?;
             Some((cell, field.distance_m(cell) as f32))
         });
         let mut sim = SimRobot::new(goal.scene, nav, &cfg.robot, &cfg.perception, pose)?
             .with_frame_cache(cache);
+        if method == Method::Oracle {
+            sim = sim.without_camera_on_the_way();
+        }
         let mut robot = Tracked {
             inner: &mut sim,
             path: vec![pose.position_in_world],

@@ -646,11 +646,18 @@ impl Default for RobotConfig {
 pub struct GridConfig {
     /// Side of one grid cell, metres. Default 0.05.
     pub cell_m: f32,
+    /// Geodesic distance fields (one per place planned from, 8 bytes per cell) kept while
+    /// several methods run one sequence together, so each is computed once; results do not
+    /// depend on it. Default 128.
+    pub field_cache_fields: usize,
 }
 
 impl Default for GridConfig {
     fn default() -> Self {
-        Self { cell_m: 0.05 }
+        Self {
+            cell_m: 0.05,
+            field_cache_fields: 128,
+        }
     }
 }
 

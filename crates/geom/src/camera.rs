@@ -1,6 +1,6 @@
 //! Pinhole camera intrinsics and depth back-projection.
 
-use glam::{Vec2, Vec3};
+use glam::{Mat3A, Vec2, Vec3, Vec3A};
 use serde::{Deserialize, Serialize};
 
 use crate::pose::Pose;
@@ -78,6 +78,53 @@ pub struct BackprojectStats {
     pub out_of_range: usize,
 }
 
+/// Pixels with depth to world points for one posed camera: the rotation as a matrix and the
+/// intrinsics' divisions done once, for back-projection's inner loops. Agrees with
+/// `world_from_camera.transform_point(intrinsics.unproject(u, v, depth))` up to rounding.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthToWorld {
+    world_from_camera_rot: Mat3A,
+    camera_in_world: Vec3A,
+    inv_fx: f32,
+    inv_fy: f32,
+    cx: f32,
+    cy: f32,
+    width: u32,
+}
+
+impl DepthToWorld {
+    /// For a camera with `intrinsics` at `world_from_camera`.
+    pub fn new(intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Self {
+        Self {
+            world_from_camera_rot: Mat3A::from(world_from_camera.rotation_matrix()),
+            camera_in_world: world_from_camera.translation.into(),
+            inv_fx: 1.0 / intrinsics.fx,
+            inv_fy: 1.0 / intrinsics.fy,
+            cx: intrinsics.cx,
+            cy: intrinsics.cy,
+            width: intrinsics.width,
+        }
+    }
+
+    /// The world point seen at pixel `(u, v)` at `depth` metres along the optical axis.
+    #[inline]
+    pub fn point_in_world(&self, u: u32, v: u32, depth: f32) -> Vec3 {
+        let ray_in_camera = Vec3A::new(
+            (u as f32 - self.cx) * self.inv_fx,
+            (v as f32 - self.cy) * self.inv_fy,
+            1.0,
+        );
+        (self.world_from_camera_rot * (ray_in_camera * depth) + self.camera_in_world).into()
+    }
+
+    /// [`Self::point_in_world`] of the pixel at row-major index `pixel`.
+    #[inline]
+    pub fn pixel_in_world(&self, pixel: u32, depth: f32) -> Vec3 {
+        let v = pixel / self.width;
+        self.point_in_world(pixel - v * self.width, v, depth)
+    }
+}
+
 /// Back-projects a depth image (metres, row-major, `intrinsics.width × height`) into world
 /// points. `mask`, when given, selects the pixels to use (same layout). Pixels with NaN,
 /// non-positive or out-of-range depth are skipped and counted, never turned into points.
@@ -124,6 +171,25 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
+        #[test]
+        fn depth_to_world_agrees_with_unproject_then_transform(
+            pixel in 0u32..(640 * 480),
+            z in 0.1f32..8.0,
+            yaw in -3.2f32..3.2,
+            pitch in -1.0f32..1.0,
+            t in proptest::array::uniform3(-20f32..20.0),
+        ) {
+            let k = PinholeIntrinsics { width: 640, height: 480, fx: 518.0, fy: 519.0, cx: 325.5, cy: 253.5 };
+            let pose = Pose::new(
+                glam::Quat::from_euler(glam::EulerRot::ZYX, yaw, pitch, 0.3),
+                Vec3::from(t),
+            );
+            let (u, v) = (pixel % 640, pixel / 640);
+            let want = pose.transform_point(k.unproject(u as f32, v as f32, z));
+            let got = DepthToWorld::new(&k, &pose).pixel_in_world(pixel, z);
+            prop_assert!((want - got).length() < 1e-5 * (1.0 + want.length()), "{want} vs {got}");
+        }
+
         #[test]
         fn project_inverts_unproject(u in 0f32..639.0, v in 0f32..479.0, z in 0.1f32..8.0) {
             let k = PinholeIntrinsics { width: 640, height: 480, fx: 518.0, fy: 519.0, cx: 325.5, cy: 253.5 };

@@ -18,7 +18,7 @@ pub mod pose;
 pub mod voxel;
 
 pub use bbox::{Aabb, Obb};
-pub use camera::PinholeIntrinsics;
+pub use camera::{DepthToWorld, PinholeIntrinsics};
 pub use dbscan::Dbscan;
 pub use grid::{Cell, OccupancyGrid};
 pub use index::PointIndex;

@@ -5,7 +5,8 @@
 //! `cell_m · √2`. So the A* path length from s to t equals the geodesic field of s at t.
 
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, HashMap};
+use std::sync::{Arc, Mutex, PoisonError};
 
 use glam::Vec2;
 
@@ -210,6 +211,60 @@ impl GeodesicField {
     }
 }
 
+/// Geodesic fields of one grid by source cell, each computed once (several navigators
+/// planning on the same house start from the same places: goal starts, carriers' approach
+/// cells). Keeps at most `capacity` fields, the first ones asked for; shared between threads.
+#[derive(Debug)]
+pub struct FieldCache<'g> {
+    grid: &'g OccupancyGrid,
+    fields: Mutex<HashMap<Cell, Arc<GeodesicField>>>,
+    capacity: usize,
+}
+
+impl<'g> FieldCache<'g> {
+    /// An empty cache of `grid`'s fields.
+    pub fn new(grid: &'g OccupancyGrid, capacity: usize) -> Self {
+        Self {
+            grid,
+            fields: Mutex::new(HashMap::new()),
+            capacity,
+        }
+    }
+
+    /// Whether this caches the fields of `grid` (the same grid, not an equal one).
+    pub fn is_for(&self, grid: &OccupancyGrid) -> bool {
+        std::ptr::eq(self.grid, grid)
+    }
+
+    /// The field from `source`, computed now or earlier.
+    pub fn field(&self, source: Cell) -> Arc<GeodesicField> {
+        let lock = || self.fields.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(f) = lock().get(&source) {
+            return Arc::clone(f);
+        }
+        // Computed outside the lock: another thread may compute the same field meanwhile.
+        let field = Arc::new(GeodesicField::new(self.grid, source));
+        let mut fields = lock();
+        if fields.len() < self.capacity {
+            fields.entry(source).or_insert_with(|| Arc::clone(&field));
+        }
+        field
+    }
+
+    /// Fields held.
+    pub fn len(&self) -> usize {
+        self.fields
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .len()
+    }
+
+    /// Whether it holds no field.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 impl OccupancyGrid {
     fn idx_unchecked(&self, c: Cell) -> usize {
         c.y as usize * self.width as usize + c.x as usize
@@ -275,5 +330,37 @@ mod tests {
         g.set(Cell::new(5, 9), CellState::Occupied);
         assert!(astar(&g, Cell::new(0, 0), Cell::new(9, 0)).is_none());
         assert!(!GeodesicField::new(&g, Cell::new(0, 0)).reachable(Cell::new(9, 0)));
+    }
+
+    #[test]
+    fn a_field_cache_gives_the_fields_it_would_compute_and_keeps_up_to_its_capacity() {
+        let mut g = OccupancyGrid::new(Vec2::ZERO, 0.1, 10, 10, CellState::Free);
+        for y in 0..9 {
+            g.set(Cell::new(5, y), CellState::Occupied);
+        }
+        let other = g.clone();
+        let cache = FieldCache::new(&g, 2);
+        assert!(cache.is_for(&g) && !cache.is_for(&other));
+        let sources = [
+            Cell::new(0, 0),
+            Cell::new(9, 9),
+            Cell::new(0, 0),
+            Cell::new(3, 7),
+        ];
+        for s in sources {
+            let f = cache.field(s);
+            let fresh = GeodesicField::new(&g, s);
+            assert_eq!(f.distance_cells, fresh.distance_cells);
+            assert_eq!(f.source(), s);
+        }
+        assert_eq!(
+            cache.len(),
+            2,
+            "the third distinct source is computed, not kept"
+        );
+        assert!(Arc::ptr_eq(
+            &cache.field(Cell::new(0, 0)),
+            &cache.field(Cell::new(0, 0))
+        ));
     }
 }

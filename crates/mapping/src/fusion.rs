@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 use glam::Vec3;
 use oon_config::MappingConfig;
 use oon_embed::{Embedding, cosine, normalize};
-use oon_geom::{Aabb, Dbscan, Obb, VoxelSet, voxel::voxel_downsample};
+use oon_geom::{Aabb, Dbscan, DepthToWorld, Obb, VoxelSet, voxel::voxel_downsample};
 
 use crate::{CaptionCount, Detection, InstanceMap, MapObject, RgbdFrame};
 
@@ -308,8 +308,7 @@ impl Fusion {
     /// downsampled and denoised; with the mean depth of its valid pixels and the count of
     /// invalid ones.
     fn detection_points(&self, frame: &RgbdFrame, mask: &[u32]) -> (Vec<Vec3>, f32, usize) {
-        let k = &frame.intrinsics;
-        let w = k.width as usize;
+        let to_world = DepthToWorld::new(&frame.intrinsics, &frame.world_from_camera);
         let (lo, hi) = (self.cfg.depth_min_m, self.cfg.depth_max_m);
         let mut points = Vec::with_capacity(mask.len());
         let (mut sum, mut invalid) = (0f64, 0usize);
@@ -320,12 +319,7 @@ impl Fusion {
                 continue;
             }
             sum += f64::from(z);
-            let (u, v) = ((p as usize % w) as f32, (p as usize / w) as f32);
-            points.push(
-                frame
-                    .world_from_camera
-                    .transform_point(k.unproject(u, v, z)),
-            );
+            points.push(to_world.pixel_in_world(p, z));
         }
         let mean = if points.is_empty() {
             0.0
@@ -441,11 +435,12 @@ impl Fusion {
         let (lo, hi) = (self.cfg.depth_min_m, self.cfg.depth_max_m);
         let pose = &frame.world_from_camera;
         self.camera_heights.push(pose.translation.dot(self.up));
+        let to_world = DepthToWorld::new(k, pose);
         let point = |u: usize, v: usize| -> Option<(f32, Vec3)> {
             let i = v * w + u;
             let z = frame.depth_m[i];
             (z.is_finite() && z >= lo && z <= hi && z > 0.0 && !covered[i])
-                .then(|| (z, pose.transform_point(k.unproject(u as f32, v as f32, z))))
+                .then(|| (z, to_world.point_in_world(u as u32, v as u32, z)))
         };
         for v in (0..h.saturating_sub(s)).step_by(s) {
             for u in (0..w.saturating_sub(s)).step_by(s) {

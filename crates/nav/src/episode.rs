@@ -18,6 +18,7 @@ use glam::Vec2;
 use oon_config::Config;
 use oon_crsg::{Adapter, CameraView, Crsg, ObjectNode};
 use oon_embed::{EmbedError, ImageEncoder, TextEncoder};
+use oon_geom::plan::FieldCache;
 use oon_geom::{Cell, OccupancyGrid};
 use oon_llm::Commonsense;
 use oon_mapping::{FeaturedDetection, Fusion, Mapper, RgbdFrame};
@@ -345,6 +346,8 @@ pub struct Navigator<'a> {
     run: Option<GoalRun>,
     trace: Vec<TraceRecord>,
     skipped_frames: usize,
+    /// Geodesic fields shared with other navigators on the same grid, if given.
+    fields: Option<&'a FieldCache<'a>>,
     /// Identifies what derives an observation's objects here (mapping settings, graph voxel,
     /// the models' addresses): navigators with equal fingerprints share [`DerivedView`]s.
     fingerprint: u64,
@@ -414,7 +417,15 @@ impl<'a> Navigator<'a> {
             trace: Vec::new(),
             skipped_frames: 0,
             fingerprint: derivation_fingerprint(cfg, &models),
+            fields: None,
         }
+    }
+
+    /// Plans with the geodesic fields of `fields` (when it caches this navigator's grid),
+    /// shared with other navigators, instead of computing each itself.
+    pub fn with_field_cache(mut self, fields: &'a FieldCache<'a>) -> Self {
+        self.fields = Some(fields);
+        self
     }
 
     /// The graph as it is now.
@@ -675,7 +686,13 @@ impl<'a> Navigator<'a> {
         let Some(from) = snap(self.grid, pose.position_in_world) else {
             return Ok(self.end(run, None, EndReason::OffGrid));
         };
-        let planner = GridPlanner::new(self.grid, &self.graph, from, self.cfg.nav.reach_m);
+        let planner = GridPlanner::with_fields(
+            self.grid,
+            &self.graph,
+            from,
+            self.cfg.nav.reach_m,
+            self.fields,
+        );
         let Some(planner) = planner else {
             return Ok(self.end(run, None, EndReason::OffGrid));
         };

@@ -5,9 +5,11 @@
 //! One field per decision point (tens of milliseconds on a house-sized 5 cm grid; the
 //! decision itself is microseconds, see `cargo bench -p oon-nav`).
 
+use std::sync::Arc;
+
 use glam::Vec2;
 use oon_crsg::Crsg;
-use oon_geom::plan::{GeodesicField, astar};
+use oon_geom::plan::{FieldCache, GeodesicField, astar};
 use oon_geom::{Cell, OccupancyGrid, polygon};
 
 use crate::policy::PathLengths;
@@ -18,7 +20,7 @@ pub struct GridPlanner<'a> {
     graph: &'a Crsg,
     reach_m: f32,
     from: Cell,
-    field: GeodesicField,
+    field: Arc<GeodesicField>,
 }
 
 impl<'a> GridPlanner<'a> {
@@ -31,13 +33,28 @@ impl<'a> GridPlanner<'a> {
         from_in_world: Vec2,
         reach_m: f32,
     ) -> Option<Self> {
+        Self::with_fields(grid, graph, from_in_world, reach_m, None)
+    }
+
+    /// [`Self::new`], taking the field from `fields` when it caches `grid`'s.
+    pub fn with_fields(
+        grid: &'a OccupancyGrid,
+        graph: &'a Crsg,
+        from_in_world: Vec2,
+        reach_m: f32,
+        fields: Option<&FieldCache<'_>>,
+    ) -> Option<Self> {
         let from = grid.cell_at(from_in_world).filter(|c| grid.is_free(*c))?;
+        let field = match fields.filter(|f| f.is_for(grid)) {
+            Some(f) => f.field(from),
+            None => Arc::new(GeodesicField::new(grid, from)),
+        };
         Some(Self {
             grid,
             graph,
             reach_m,
             from,
-            field: GeodesicField::new(grid, from),
+            field,
         })
     }
 

@@ -43,6 +43,32 @@ struct Prim {
     instance: u32,
 }
 
+/// Room floor cells as a row-major mask.
+struct FloorCells {
+    origin: Vec2,
+    per_m: f32,
+    width: usize,
+    height: usize,
+    inside: Vec<bool>,
+}
+
+impl FloorCells {
+    fn new(g: &OccupancyGrid) -> Self {
+        let (width, height) = (g.width as usize, g.height as usize);
+        let inside = (0..height)
+            .flat_map(|y| (0..width).map(move |x| oon_geom::Cell::new(x as i32, y as i32)))
+            .map(|c| g.is_free(c))
+            .collect();
+        Self {
+            origin: g.origin_in_world,
+            per_m: 1.0 / g.cell_m,
+            width,
+            height,
+            inside,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Node {
     min: Vec3A,
@@ -63,6 +89,10 @@ pub struct Renderer {
     face_srgb: Vec<[u8; 3]>,
     /// Which floor cells lie inside a room (free) — the floor and ceiling exist only there.
     inside: OccupancyGrid,
+    /// The same, as a plain mask for the per-pixel test of [`Self::forward`].
+    floor_cells: FloorCells,
+    /// Each face's instance id.
+    face_instance: Vec<u32>,
     ceiling_m: f32,
     /// The shaded floor and ceiling colours, sRGB.
     floor_srgb: [u8; 3],
@@ -139,13 +169,16 @@ impl Renderer {
                 prims.push(prim(&part, object_colour(o), instance));
             }
         }
+        let inside = inside_grid(scene);
         let mut r = Self {
             prims,
             nodes: Vec::new(),
             faces: Vec::new(),
             face_prim: Vec::new(),
             face_srgb: Vec::new(),
-            inside: inside_grid(scene),
+            floor_cells: FloorCells::new(&inside),
+            face_instance: Vec::new(),
+            inside,
             ceiling_m: if ceiling_m > 0.0 { ceiling_m } else { 2.6 },
             floor_srgb: to_srgb(shade(FLOOR_COLOUR, Vec3::Z)),
             ceiling_srgb: to_srgb(shade(CEILING_COLOUR, -Vec3::Z)),
@@ -158,6 +191,7 @@ impl Renderer {
                     .push(to_srgb(shade(p.colour, f.normal_in_world)));
                 r.faces.push(f);
                 r.face_prim.push(pi as u32);
+                r.face_instance.push(p.instance);
             }
         }
         r
@@ -166,24 +200,83 @@ impl Renderer {
     /// Renders a frame from `world_from_camera` (OpenCV camera frame: x right, y down, z
     /// forward) by rasterising the boxes into a z-buffer, then the floor and ceiling per pixel.
     pub fn forward(&self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
+        let k = intrinsics;
         let camera_in_world = Vec3A::from(world_from_camera.translation);
         let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
         let buf = rasterize(
             &self.faces,
-            intrinsics,
+            k,
             world_from_camera_rot.transpose(),
             camera_in_world,
             NEAR_M,
         );
-        self.frame(intrinsics, world_from_camera, |i, camera_in_world, dir| {
-            let mut hit = None;
-            if buf.face[i] != NO_FACE {
-                let face = buf.face[i] as usize;
-                let p = &self.prims[self.face_prim[face] as usize];
-                hit = Some((1.0 / buf.inv_depth[i], self.face_srgb[face], p.instance));
+        let (w, h) = (k.width as usize, k.height as usize);
+        let n = w * h;
+        let mut rgb = vec![[0u8; 3]; n];
+        let mut depth_m = vec![0.0f32; n];
+        let mut instance = vec![NO_INSTANCE; n];
+        let (lo, hi) = self.depth_range;
+        // The ray of pixel (u, v), z = 1 in the camera frame, is row(v) + u · step.
+        let step = world_from_camera_rot.x_axis / k.fx;
+        for v in 0..h {
+            let row =
+                world_from_camera_rot * Vec3A::new(-k.cx / k.fx, (v as f32 - k.cy) / k.fy, 1.0);
+            let at = v * w;
+            for u in 0..w {
+                let i = at + u;
+                let dir = row + step * u as f32;
+                let (mut t, mut colour, mut id) = (f32::INFINITY, [0u8; 3], NO_INSTANCE);
+                let face = buf.face[i];
+                if face != NO_FACE {
+                    t = 1.0 / buf.inv_depth[i];
+                    colour = self.face_srgb[face as usize];
+                    id = self.face_instance[face as usize];
+                }
+                if let Some(floor_t) = self.floor_or_ceiling(camera_in_world, dir, t) {
+                    t = floor_t;
+                    colour = if dir.z < 0.0 {
+                        self.floor_srgb
+                    } else {
+                        self.ceiling_srgb
+                    };
+                    id = NO_INSTANCE;
+                }
+                rgb[i] = colour;
+                instance[i] = id;
+                if t >= lo && t <= hi {
+                    depth_m[i] = t;
+                }
             }
-            self.with_floor(camera_in_world, dir, hit)
-        })
+        }
+        Frame {
+            rgbd: RgbdFrame {
+                intrinsics: *k,
+                world_from_camera: *world_from_camera,
+                rgb,
+                depth_m,
+                time_s: 0.0,
+            },
+            instance,
+        }
+    }
+
+    /// The parameter at which `origin + t·dir` meets the floor (going down) or the ceiling
+    /// (going up) inside a room, if that is nearer than `nearest`.
+    fn floor_or_ceiling(&self, origin: Vec3A, dir: Vec3A, nearest: f32) -> Option<f32> {
+        if dir.z.abs() <= 1e-9 {
+            return None;
+        }
+        let z = if dir.z < 0.0 { 0.0 } else { self.ceiling_m };
+        let t = (z - origin.z) / dir.z;
+        if !(t > NEAR_M && t < nearest) {
+            return None;
+        }
+        let f = &self.floor_cells;
+        let x = (origin.x + dir.x * t - f.origin.x) * f.per_m;
+        let y = (origin.y + dir.y * t - f.origin.y) * f.per_m;
+        // Also false for NaN.
+        let on_grid = x >= 0.0 && y >= 0.0 && x < f.width as f32 && y < f.height as f32;
+        (on_grid && f.inside[y as usize * f.width + x as usize]).then_some(t)
     }
 
     /// The same frame by casting one ray per pixel through a bounding volume hierarchy: slower

@@ -97,6 +97,7 @@ pub struct SimRobot<'a> {
     recorder: Option<RecordingWriter>,
     seen: Option<crate::SeenLog>,
     cache: Option<&'a FrameCache>,
+    camera_on: bool,
 }
 
 impl<'a> SimRobot<'a> {
@@ -132,6 +133,7 @@ impl<'a> SimRobot<'a> {
             recorder: None,
             seen: None,
             cache: None,
+            camera_on: true,
         })
     }
 
@@ -161,6 +163,13 @@ impl<'a> SimRobot<'a> {
     /// Not used while a recording or a seen log is kept (they need every rendered frame).
     pub fn with_frame_cache(mut self, cache: &'a FrameCache) -> Self {
         self.cache = Some(cache);
+        self
+    }
+
+    /// Takes no pictures while moving (a robot only walking paths, as the oracle does, has no
+    /// use for them); it still observes when asked to.
+    pub fn without_camera_on_the_way(mut self) -> Self {
+        self.camera_on = false;
         self
     }
 
@@ -274,7 +283,7 @@ impl Robot for SimRobot<'_> {
                 since_obs += d;
                 self.pose.position_in_world = here;
                 self.time_s += f64::from(d / self.cfg.speed_mps);
-                if since_obs + 1e-6 >= self.cfg.observe_every_m {
+                if self.camera_on && since_obs + 1e-6 >= self.cfg.observe_every_m {
                     since_obs = 0.0;
                     observations.push(self.take()?);
                 }
