@@ -1131,4 +1131,52 @@ mod tests {
         }
         assert_eq!(Method::from_name("best"), None);
     }
+
+    fn models_of<'a>(
+        text: &'a dyn TextEncoder,
+        commonsense: &'a dyn Commonsense,
+        image_check: &'a dyn ImageCheck,
+    ) -> Models<'a> {
+        Models {
+            text,
+            image: None,
+            commonsense,
+            image_check,
+        }
+    }
+
+    #[test]
+    fn navigators_share_derived_views_only_with_the_same_settings_and_models() {
+        /// A test encoder with a size, so that two of them have different addresses.
+        struct FakeSizedEncoder(#[allow(dead_code)] u64);
+        impl TextEncoder for FakeSizedEncoder {
+            fn dim(&self) -> usize {
+                FakeEncoder.dim()
+            }
+            fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
+                FakeEncoder.encode_batch(texts)
+            }
+        }
+        let cfg = Config::default();
+        let check = ColourCheck::new(&cfg.nav);
+        let commonsense = FakeCommonsense(Ok(0));
+        let encoders = [FakeSizedEncoder(1), FakeSizedEncoder(2)];
+        let fingerprint = |cfg: &Config, text: &FakeSizedEncoder| {
+            derivation_fingerprint(cfg, &models_of(text, &commonsense, &check))
+        };
+        let base = fingerprint(&cfg, &encoders[0]);
+        assert_eq!(base, fingerprint(&cfg, &encoders[0]));
+        let mut coarser = cfg.clone();
+        coarser.mapping.voxel_m *= 2.0;
+        assert_ne!(base, fingerprint(&coarser, &encoders[0]));
+        let mut graph_voxel = cfg.clone();
+        graph_voxel.crsg.graph_voxel_m *= 2.0;
+        assert_ne!(base, fingerprint(&graph_voxel, &encoders[0]));
+        // Another encoder object (which might be another model) is another derivation.
+        assert_ne!(base, fingerprint(&cfg, &encoders[1]));
+        // What policy and verification use is not part of it: methods share views.
+        let mut policy = cfg.clone();
+        policy.nav.success_score = 0.9;
+        assert_eq!(base, fingerprint(&policy, &encoders[0]));
+    }
 }
