@@ -234,7 +234,7 @@ pub fn run_methods(
             break;
         }
         let given = goal_input(seq, i, cfg, backends.image);
-        let cache = FrameCache::new(cfg.robot.frame_cache_views);
+        let cache = FrameCache::new(scene, cfg.robot.frame_cache_views);
         let goal = GoalToRun {
             index: i,
             scene,
@@ -282,7 +282,7 @@ impl MethodRun<'_> {
         goal: &GoalToRun<'_>,
         nav: &NavGrid,
         cfg: &Config,
-        cache: &FrameCache,
+        cache: &FrameCache<'_>,
         fields: &FieldCache<'_>,
     ) -> Result<(), NavRunError> {
         let (method, pose) = (self.method, self.pose);

@@ -56,15 +56,17 @@ fn splitmix64(mut z: u64) -> u64 {
 /// ([`oon_nav::Observation::derived`]) comes with it. An observation is a function of the
 /// scene and the camera pose only (its noise is seeded by [`view_seed`]), so a cache changes
 /// no result. It keeps at most `capacity` views, the first ones taken.
-pub struct FrameCache {
+pub struct FrameCache<'s> {
+    scene: &'s Scene,
     views: RefCell<HashMap<[u32; 7], Observation>>,
     capacity: usize,
 }
 
-impl FrameCache {
-    /// An empty cache for at most `capacity` views.
-    pub fn new(capacity: usize) -> Self {
+impl<'s> FrameCache<'s> {
+    /// An empty cache of views of `scene`, for at most `capacity` of them.
+    pub fn new(scene: &'s Scene, capacity: usize) -> Self {
         Self {
+            scene,
             views: RefCell::new(HashMap::new()),
             capacity,
         }
@@ -96,7 +98,7 @@ pub struct SimRobot<'a> {
     time_s: f64,
     recorder: Option<RecordingWriter>,
     seen: Option<crate::SeenLog>,
-    cache: Option<&'a FrameCache>,
+    cache: Option<&'a FrameCache<'a>>,
     camera_on: bool,
 }
 
@@ -158,11 +160,14 @@ impl<'a> SimRobot<'a> {
         )
     }
 
-    /// Takes views from `cache` and adds the ones it renders to it. `cache` must only ever
-    /// hold views of this robot's scene, with this robot's camera and perception settings.
-    /// Not used while a recording or a seen log is kept (they need every rendered frame).
-    pub fn with_frame_cache(mut self, cache: &'a FrameCache) -> Self {
-        self.cache = Some(cache);
+    /// Takes views from `cache` and adds the ones it renders to it, when it caches this
+    /// robot's scene (the same scene, not an equal one); the robots sharing it must have the
+    /// same camera and perception settings. Not used while a recording or a seen log is kept
+    /// (they need every rendered frame).
+    pub fn with_frame_cache(mut self, cache: &'a FrameCache<'a>) -> Self {
+        if std::ptr::eq(cache.scene, self.scene) {
+            self.cache = Some(cache);
+        }
         self
     }
 

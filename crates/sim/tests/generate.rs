@@ -457,7 +457,7 @@ fn a_frame_cache_hands_later_robots_the_views_earlier_ones_saw() {
     let alone = walk(&mut robot().expect("starts"));
     assert!(alone.len() > 4 && alone.iter().any(|o| !o.detections.is_empty()));
 
-    let cache = oon_sim::FrameCache::new(1000);
+    let cache = oon_sim::FrameCache::new(&s, 1000);
     let first = walk(&mut robot().expect("starts").with_frame_cache(&cache));
     assert_eq!(cache.len(), alone.len(), "every view is kept");
     assert_eq!(first, alone, "a cache changes no observation");
@@ -485,7 +485,12 @@ fn a_frame_cache_hands_later_robots_the_views_earlier_ones_saw() {
     let again = walk(&mut robot().expect("starts"));
     assert_eq!(again, alone);
     // A full cache keeps what it has and still hands out new views.
-    let small = oon_sim::FrameCache::new(2);
+    let small = oon_sim::FrameCache::new(&s, 2);
     let capped = walk(&mut robot().expect("starts").with_frame_cache(&small));
-    assert_eq!((small.len(), capped), (2, alone));
+    assert_eq!((small.len(), &capped), (2, &alone));
+    // A cache of another scene (even an equal one) is not used.
+    let copy = s.clone();
+    let elsewhere = oon_sim::FrameCache::new(&copy, 1000);
+    let apart = walk(&mut robot().expect("starts").with_frame_cache(&elsewhere));
+    assert_eq!((elsewhere.len(), apart), (0, alone));
 }
