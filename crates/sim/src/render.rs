@@ -87,9 +87,7 @@ pub struct Renderer {
     face_prim: Vec<u32>,
     /// Each face's shaded colour in sRGB (a face is flat-shaded: decided once, not per pixel).
     face_srgb: Vec<[u8; 3]>,
-    /// Which floor cells lie inside a room (free) — the floor and ceiling exist only there.
-    inside: OccupancyGrid,
-    /// The same, as a plain mask for the per-pixel test of [`Self::forward`].
+    /// Which floor cells lie inside a room — the floor and ceiling exist only there.
     floor_cells: FloorCells,
     /// Each face's instance id.
     face_instance: Vec<u32>,
@@ -178,7 +176,6 @@ impl Renderer {
             face_srgb: Vec::new(),
             floor_cells: FloorCells::new(&inside),
             face_instance: Vec::new(),
-            inside,
             ceiling_m: if ceiling_m > 0.0 { ceiling_m } else { 2.6 },
             floor_srgb: to_srgb(shade(FLOOR_COLOUR, Vec3::Z)),
             ceiling_srgb: to_srgb(shade(CEILING_COLOUR, -Vec3::Z)),
@@ -225,22 +222,12 @@ impl Renderer {
             for u in 0..w {
                 let i = at + u;
                 let dir = row + step * u as f32;
-                let (mut t, mut colour, mut id) = (f32::INFINITY, [0u8; 3], NO_INSTANCE);
-                let face = buf.face[i];
-                if face != NO_FACE {
-                    t = 1.0 / buf.inv_depth[i];
-                    colour = self.face_srgb[face as usize];
-                    id = self.face_instance[face as usize];
-                }
-                if let Some(floor_t) = self.floor_or_ceiling(camera_in_world, dir, t) {
-                    t = floor_t;
-                    colour = if dir.z < 0.0 {
-                        self.floor_srgb
-                    } else {
-                        self.ceiling_srgb
-                    };
-                    id = NO_INSTANCE;
-                }
+                let face = buf.face[i] as usize;
+                let hit = (buf.face[i] != NO_FACE).then(|| {
+                    let t = 1.0 / buf.inv_depth[i];
+                    (t, self.face_srgb[face], self.face_instance[face])
+                });
+                let (t, colour, id) = self.with_floor(camera_in_world, dir, hit);
                 rgb[i] = colour;
                 instance[i] = id;
                 if t >= lo && t <= hi {
@@ -334,25 +321,11 @@ impl Renderer {
         hit: Option<(f32, [u8; 3], u32)>,
     ) -> (f32, [u8; 3], u32) {
         let nearest = hit.map_or(f32::INFINITY, |h| h.0);
-        if dir.z.abs() > 1e-9 {
-            let (z, colour) = if dir.z < 0.0 {
-                (0.0, self.floor_srgb)
-            } else {
-                (self.ceiling_m, self.ceiling_srgb)
-            };
-            let t = (z - origin.z) / dir.z;
-            if t > NEAR_M && t < nearest {
-                let p = Vec2::new(origin.x + dir.x * t, origin.y + dir.y * t);
-                if self
-                    .inside
-                    .cell_at(p)
-                    .is_some_and(|c| self.inside.is_free(c))
-                {
-                    return (t, colour, NO_INSTANCE);
-                }
-            }
+        match self.floor_or_ceiling(origin, dir, nearest) {
+            Some(t) if dir.z < 0.0 => (t, self.floor_srgb, NO_INSTANCE),
+            Some(t) => (t, self.ceiling_srgb, NO_INSTANCE),
+            None => hit.unwrap_or((f32::INFINITY, [0; 3], NO_INSTANCE)),
         }
-        hit.unwrap_or((f32::INFINITY, [0; 3], NO_INSTANCE))
     }
 
     /// The nearest box hit along `origin + t·dir`: its t, shaded sRGB colour and instance.
