@@ -78,17 +78,10 @@ pub fn run_all(
         commonsense,
         image_check: None,
     };
-    let done: Vec<Vec<(RunRecord, SequenceRun)>> = jobs
-        .par_iter()
-        .map(|job| {
-            let runs = run_job(houses, sequences, job, cfg, backends)?;
-            for (record, _) in &runs {
-                progress(record);
-            }
-            Ok(runs)
-        })
-        .collect::<Result<_, NavRunError>>()?;
-    Ok(done.into_iter().flatten().collect())
+    run_parallel(houses, sequences, &jobs, cfg, backends, &|record, run| {
+        progress(&record);
+        (record, run)
+    })
 }
 
 /// The methods to run on one sequence, each for its first `goals` goals (`usize::MAX`: all).
@@ -111,16 +104,29 @@ pub fn run_jobs(
     backends: crate::Backends<'_>,
     done: &(dyn Fn(&RunRecord, &SequenceRun) + Sync),
 ) -> Result<Vec<RunRecord>, NavRunError> {
-    let made: Vec<Vec<RunRecord>> = jobs
+    run_parallel(houses, sequences, jobs, cfg, backends, &|record, run| {
+        done(&record, &run);
+        record
+    })
+}
+
+/// Runs `jobs` in parallel, each finished run through `keep`, in job order, then the job's
+/// method order.
+fn run_parallel<T: Send>(
+    houses: &[NavHouse],
+    sequences: &[(usize, TaskSequence)],
+    jobs: &[SequenceJob],
+    cfg: &Config,
+    backends: crate::Backends<'_>,
+    keep: &(dyn Fn(RunRecord, SequenceRun) -> T + Sync),
+) -> Result<Vec<T>, NavRunError> {
+    let made: Vec<Vec<T>> = jobs
         .par_iter()
         .map(|job| {
             let runs = run_job(houses, sequences, job, cfg, backends)?;
             Ok(runs
                 .into_iter()
-                .map(|(record, run)| {
-                    done(&record, &run);
-                    record
-                })
+                .map(|(record, run)| keep(record, run))
                 .collect())
         })
         .collect::<Result<_, NavRunError>>()?;
