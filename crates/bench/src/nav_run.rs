@@ -236,7 +236,6 @@ pub fn run_methods(
         let given = goal_input(seq, i, cfg, backends.image);
         let cache = FrameCache::new(scene, cfg.robot.frame_cache_views);
         let goal = GoalToRun {
-            index: i,
             scene,
             given: given.as_ref(),
             goal: g,
@@ -259,7 +258,6 @@ pub fn run_methods(
 
 /// One goal of a sequence, as every method is given it.
 struct GoalToRun<'s> {
-    index: usize,
     scene: &'s oon_sim::Scene,
     given: Option<&'s Goal>,
     goal: &'s oon_sim::Goal,
@@ -290,7 +288,7 @@ impl MethodRun<'_> {
         let radius = cfg.tasks.success_radius_m;
         let truth = goal.scene.object(&g.target_id).map(|o| o.bbox);
         let shortest = truth.and_then(|bbox| {
-            let field = fields.field(nav.nearest_free(pose.position_in_world, 0.5)?);
+            let field = nav.cached_field_from(pose.position_in_world, fields)?;
             let cell = nav.reach_cell(&bbox, radius, &field)?;
             Some((cell, field.distance_m(cell) as f32))
         });
@@ -342,7 +340,6 @@ impl MethodRun<'_> {
             (true, longest) if longest <= 0.0 => 1.0, // already there, and stayed
             (true, longest) => l / longest,
         };
-        debug_assert_eq!(self.goals.len(), goal.index);
         self.goals.push(GoalResult {
             goal: description,
             kind: g.kind,

@@ -236,6 +236,16 @@ impl<'g> FieldCache<'g> {
         std::ptr::eq(self.grid, grid)
     }
 
+    /// The field of `grid` from `source`: from the cache when it caches `grid`'s fields,
+    /// else computed (and not kept).
+    pub fn field_on(&self, grid: &OccupancyGrid, source: Cell) -> Arc<GeodesicField> {
+        if self.is_for(grid) {
+            self.field(source)
+        } else {
+            Arc::new(GeodesicField::new(grid, source))
+        }
+    }
+
     /// The field from `source`, computed now or earlier.
     pub fn field(&self, source: Cell) -> Arc<GeodesicField> {
         let lock = || self.fields.lock().unwrap_or_else(PoisonError::into_inner);
@@ -362,5 +372,12 @@ mod tests {
             &cache.field(Cell::new(0, 0)),
             &cache.field(Cell::new(0, 0))
         ));
+        // Another grid's field is computed on that grid, and not kept.
+        let mut open = other.clone();
+        open.set(Cell::new(5, 0), CellState::Free);
+        let f = cache.field_on(&open, Cell::new(0, 0));
+        let fresh = GeodesicField::new(&open, Cell::new(0, 0));
+        assert_eq!(f.distance_cells, fresh.distance_cells);
+        assert_eq!(cache.len(), 2);
     }
 }

@@ -45,8 +45,8 @@ impl<'a> GridPlanner<'a> {
         fields: Option<&FieldCache<'_>>,
     ) -> Option<Self> {
         let from = grid.cell_at(from_in_world).filter(|c| grid.is_free(*c))?;
-        let field = match fields.filter(|f| f.is_for(grid)) {
-            Some(f) => f.field(from),
+        let field = match fields {
+            Some(f) => f.field_on(grid, from),
             None => Arc::new(GeodesicField::new(grid, from)),
         };
         Some(Self {

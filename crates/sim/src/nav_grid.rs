@@ -1,8 +1,10 @@
 //! The navigable grid of a scene: where a round robot can be, and how far apart places are.
 
+use std::sync::Arc;
+
 use glam::Vec2;
 use oon_geom::grid::CellState;
-use oon_geom::plan::{GeodesicField, GridPath, astar};
+use oon_geom::plan::{FieldCache, GeodesicField, GridPath, astar};
 use oon_geom::{Cell, Obb, OccupancyGrid};
 
 use crate::Scene;
@@ -100,17 +102,33 @@ impl NavGrid {
         best.map(|b| b.1)
     }
 
+    /// The free cell paths and fields start from for a world point: the nearest within
+    /// 0.5 m.
+    fn snap(&self, point_in_world: Vec2) -> Option<Cell> {
+        self.nearest_free(point_in_world, 0.5)
+    }
+
     /// Geodesic distances from the free cell nearest to a point (within 0.5 m).
     pub fn field_from(&self, point_in_world: Vec2) -> Option<GeodesicField> {
-        let c = self.nearest_free(point_in_world, 0.5)?;
-        Some(GeodesicField::new(&self.grid, c))
+        Some(GeodesicField::new(&self.grid, self.snap(point_in_world)?))
+    }
+
+    /// [`Self::field_from`], taken from `fields` when it caches this grid's fields.
+    pub fn cached_field_from(
+        &self,
+        point_in_world: Vec2,
+        fields: &FieldCache<'_>,
+    ) -> Option<Arc<GeodesicField>> {
+        Some(fields.field_on(&self.grid, self.snap(point_in_world)?))
     }
 
     /// The shortest path between the free cells nearest to two points.
     pub fn path(&self, from_in_world: Vec2, to_in_world: Vec2) -> Option<GridPath> {
-        let a = self.nearest_free(from_in_world, 0.5)?;
-        let b = self.nearest_free(to_in_world, 0.5)?;
-        astar(&self.grid, a, b)
+        astar(
+            &self.grid,
+            self.snap(from_in_world)?,
+            self.snap(to_in_world)?,
+        )
     }
 
     /// Where the robot "reaches" an object: of the free cells within `success_radius_m` of
