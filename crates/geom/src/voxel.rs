@@ -52,26 +52,117 @@ pub fn voxel_downsample(points: &[Vec3], voxel_m: f32) -> Vec<Vec3> {
     if !(voxel_m.is_finite() && voxel_m > 0.0) {
         return points.iter().copied().filter(|p| p.is_finite()).collect();
     }
-    // f64 sums so that the centroid does not depend on summation order beyond rounding.
-    let mut cells: HashMap<u64, ([i32; 3], [f64; 3], u32), VoxelBuild> =
-        HashMap::with_capacity_and_hasher(points.len() / 4, VoxelBuild::default());
-    for p in points.iter().filter(|p| p.is_finite()) {
-        let key = voxel_key(*p, voxel_m);
-        let e = cells.entry(pack(key)).or_insert((key, [0.0; 3], 0));
-        e.1[0] += f64::from(p.x);
-        e.1[1] += f64::from(p.y);
-        e.1[2] += f64::from(p.z);
-        e.2 += 1;
-    }
-    let mut cells: Vec<([i32; 3], [f64; 3], u32)> = cells.into_values().collect();
-    cells.sort_unstable_by_key(|c| c.0);
-    cells
-        .into_iter()
-        .map(|(_, s, n)| {
+    let keyed: Vec<([i32; 3], Vec3)> = points
+        .iter()
+        .filter(|p| p.is_finite())
+        .map(|&p| (voxel_key(p, voxel_m), p))
+        .collect();
+    // f64 sums, in input order, so that the centroid does not depend on how voxels are
+    // looked up.
+    let sums = match DenseVoxels::new(&keyed) {
+        Some(dense) => dense.sums(&keyed),
+        None => hashed_sums(&keyed),
+    };
+    sums.into_iter()
+        .map(|(s, n)| {
             let n = f64::from(n);
             Vec3::new((s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32)
         })
         .collect()
+}
+
+/// The sum of a voxel's points and their count.
+type VoxelSum = ([f64; 3], u32);
+
+fn add_point(cell: &mut VoxelSum, p: Vec3) {
+    cell.0[0] += f64::from(p.x);
+    cell.0[1] += f64::from(p.y);
+    cell.0[2] += f64::from(p.z);
+    cell.1 += 1;
+}
+
+/// Voxel sums in key order through a hash map, for points spread too far for
+/// [`DenseVoxels`].
+fn hashed_sums(keyed: &[([i32; 3], Vec3)]) -> Vec<VoxelSum> {
+    let mut cells: HashMap<u64, ([i32; 3], VoxelSum), VoxelBuild> =
+        HashMap::with_capacity_and_hasher(keyed.len() / 4, VoxelBuild::default());
+    for &(key, p) in keyed {
+        let e = cells.entry(pack(key)).or_insert((key, ([0.0; 3], 0)));
+        add_point(&mut e.1, p);
+    }
+    let mut cells: Vec<([i32; 3], VoxelSum)> = cells.into_values().collect();
+    cells.sort_unstable_by_key(|c| c.0);
+    cells.into_iter().map(|(_, sum)| sum).collect()
+}
+
+/// The box of voxels the points occupy, as one dense array: a lookup is an index, not a
+/// hash. Used when the box holds at most [`DenseVoxels::MAX_PER_POINT`] voxels per point
+/// (one object's points, or one frame's, always do).
+struct DenseVoxels {
+    min: [i64; 3],
+    /// Voxels along y and z.
+    ny: i64,
+    nz: i64,
+    volume: usize,
+}
+
+impl DenseVoxels {
+    const MAX_PER_POINT: u64 = 16;
+    /// Always dense below this many voxels, whatever the number of points.
+    const SMALL: u64 = 4096;
+
+    /// The box of `keyed`, when it is small enough to be worth it.
+    fn new(keyed: &[([i32; 3], Vec3)]) -> Option<Self> {
+        let limit = (keyed.len() as u64)
+            .saturating_mul(Self::MAX_PER_POINT)
+            .max(Self::SMALL);
+        Self::spanning(keyed).filter(|d| d.volume as u64 <= limit)
+    }
+
+    /// The box of `keyed`, however large; `None` for no points or a box whose voxels cannot
+    /// be counted.
+    fn spanning(keyed: &[([i32; 3], Vec3)]) -> Option<Self> {
+        let (mut min, mut max) = ([i64::MAX; 3], [i64::MIN; 3]);
+        for (key, _) in keyed {
+            for a in 0..3 {
+                min[a] = min[a].min(i64::from(key[a]));
+                max[a] = max[a].max(i64::from(key[a]));
+            }
+        }
+        if keyed.is_empty() {
+            return None;
+        }
+        let extent = |a: usize| (max[a] - min[a] + 1) as u64;
+        let volume = extent(0).checked_mul(extent(1))?.checked_mul(extent(2))?;
+        Some(Self {
+            min,
+            ny: extent(1) as i64,
+            nz: extent(2) as i64,
+            volume: usize::try_from(volume).ok()?,
+        })
+    }
+
+    /// The voxel's place in the array; increasing in key order (x, then y, then z).
+    fn index(&self, key: [i32; 3]) -> usize {
+        let d = |a: usize| i64::from(key[a]) - self.min[a];
+        ((d(0) * self.ny + d(1)) * self.nz + d(2)) as usize
+    }
+
+    /// Voxel sums in key order.
+    fn sums(&self, keyed: &[([i32; 3], Vec3)]) -> Vec<VoxelSum> {
+        let mut slot = vec![u32::MAX; self.volume];
+        let mut cells: Vec<(usize, VoxelSum)> = Vec::new();
+        for &(key, p) in keyed {
+            let i = self.index(key);
+            if slot[i] == u32::MAX {
+                slot[i] = cells.len() as u32;
+                cells.push((i, ([0.0; 3], 0)));
+            }
+            add_point(&mut cells[slot[i] as usize].1, p);
+        }
+        cells.sort_unstable_by_key(|c| c.0);
+        cells.into_iter().map(|(_, sum)| sum).collect()
+    }
 }
 
 /// The set of voxels (side `voxel_m`) that some point occupies: the spatial part of instance
@@ -179,6 +270,46 @@ mod tests {
                 prop_assert!((*x - *y).length() < 1e-5);
             }
         }
+
+        #[test]
+        fn dense_and_hashed_sums_agree_bit_for_bit(
+            points in prop::collection::vec(
+                prop::array::uniform3(-0.5f32..0.5).prop_map(Vec3::from_array),
+                0..300,
+            ),
+            voxel in 0.01f32..0.5,
+        ) {
+            let keyed: Vec<([i32; 3], Vec3)> =
+                points.iter().map(|&p| (voxel_key(p, voxel), p)).collect();
+            let bits = |s: &[VoxelSum]| -> Vec<([u64; 3], u32)> {
+                s.iter().map(|(sum, n)| (sum.map(f64::to_bits), *n)).collect()
+            };
+            // However far apart: the test is not bound by the size limit of `new`.
+            if let Some(dense) = DenseVoxels::spanning(&keyed) {
+                prop_assert_eq!(bits(&dense.sums(&keyed)), bits(&hashed_sums(&keyed)));
+            } else {
+                prop_assert!(keyed.is_empty());
+            }
+        }
+    }
+
+    #[test]
+    fn far_apart_points_are_hashed_and_near_ones_dense() {
+        let near: Vec<([i32; 3], Vec3)> = (0..100)
+            .map(|i| Vec3::new(i as f32 * 0.01, 0.0, 0.0))
+            .map(|p| (voxel_key(p, 0.025), p))
+            .collect();
+        assert!(DenseVoxels::new(&near).is_some());
+        let far: Vec<([i32; 3], Vec3)> = [Vec3::ZERO, Vec3::splat(1000.0)]
+            .into_iter()
+            .map(|p| (voxel_key(p, 0.025), p))
+            .collect();
+        assert!(DenseVoxels::new(&far).is_none());
+        assert!(DenseVoxels::new(&[]).is_none());
+        assert_eq!(
+            voxel_downsample(&[Vec3::ZERO, Vec3::splat(1000.0)], 0.025).len(),
+            2
+        );
     }
 
     #[test]

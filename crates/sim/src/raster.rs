@@ -76,24 +76,40 @@ pub(crate) fn box_faces(center_in_world: Vec3A, half: Vec3A, world_from_box: Mat
     ]
 }
 
-/// A depth buffer: per pixel, 1/depth of the nearest face (0 where none) and that face's index.
-#[derive(Debug, Clone)]
-pub(crate) struct DepthBuffer {
+/// What the z-buffer holds at one pixel: 1/depth of the nearest face (0 where none) and that
+/// face's index, side by side so that a span touches one cache line per pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Texel {
     /// 1 / depth along the optical axis; 0 = nothing.
-    pub inv_depth: Vec<f32>,
+    pub inv_depth: f32,
     /// Index into the face list, or [`NO_FACE`].
-    pub face: Vec<u32>,
+    pub face: u32,
+}
+
+/// A pixel no face covers.
+const EMPTY: Texel = Texel {
+    inv_depth: 0.0,
+    face: NO_FACE,
+};
+
+/// A depth buffer, row-major; kept between frames so that each frame only clears it.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct DepthBuffer {
+    /// One texel per pixel.
+    pub texels: Vec<Texel>,
 }
 
 /// Rasterises `faces` seen by a camera at `camera_in_world` with rotation
-/// `camera_from_world`; faces nearer than `near_m` along the axis are clipped.
+/// `camera_from_world` into `buf` (cleared first); faces nearer than `near_m` along the axis
+/// are clipped.
 pub(crate) fn rasterize(
     faces: &[Face],
     intrinsics: &PinholeIntrinsics,
     camera_from_world: Mat3A,
     camera_in_world: Vec3A,
     near_m: f32,
-) -> DepthBuffer {
+    buf: &mut DepthBuffer,
+) {
     rasterize_culled(
         faces,
         intrinsics,
@@ -101,7 +117,8 @@ pub(crate) fn rasterize(
         camera_in_world,
         near_m,
         true,
-    )
+        buf,
+    );
 }
 
 /// [`rasterize`], with frustum culling on or off (off: the reference it is tested against).
@@ -112,12 +129,11 @@ fn rasterize_culled(
     camera_in_world: Vec3A,
     near_m: f32,
     cull: bool,
-) -> DepthBuffer {
+    buf: &mut DepthBuffer,
+) {
     let (w, h) = (intrinsics.width as usize, intrinsics.height as usize);
-    let mut buf = DepthBuffer {
-        inv_depth: vec![0.0; w * h],
-        face: vec![NO_FACE; w * h],
-    };
+    buf.texels.clear();
+    buf.texels.resize(w * h, EMPTY);
     let k = intrinsics;
     let mut clipped: Vec<Vec3A> = Vec::with_capacity(8);
     let mut screen: Vec<(f32, f32)> = Vec::with_capacity(8);
@@ -165,20 +181,21 @@ fn rasterize_culled(
         let d = n.dot(corners_in_camera[0]);
         let (du, dv) = (n.x / (k.fx * d), n.y / (k.fy * d));
         let c0 = (n.z - n.x * k.cx / k.fx - n.y * k.cy / k.fy) / d;
+        let face = fi as u32;
         fill_convex(&screen, w, h, |row, u0, u1| {
             let base = row * w;
             let mut inv_z = c0 + du * u0 as f32 + dv * row as f32;
-            for u in u0..=u1 {
-                let i = base + u;
-                if inv_z > buf.inv_depth[i] {
-                    buf.inv_depth[i] = inv_z;
-                    buf.face[i] = fi as u32;
+            for texel in &mut buf.texels[base + u0..=base + u1] {
+                if inv_z > texel.inv_depth {
+                    *texel = Texel {
+                        inv_depth: inv_z,
+                        face,
+                    };
                 }
                 inv_z += du;
             }
         });
     }
-    buf
 }
 
 /// Sutherland–Hodgman against the plane `z = near_m`, keeping `z ≥ near_m`.
@@ -294,17 +311,17 @@ mod tests {
                 );
             let camera_in_world = Vec3A::new(0.1 * step as f32, -0.2, 0.5);
             let rot = world_from_camera.transpose();
-            let on = rasterize_culled(&faces, &k, rot, camera_in_world, 0.05, true);
-            let off = rasterize_culled(&faces, &k, rot, camera_in_world, 0.05, false);
-            assert_eq!(on.face, off.face, "step {step}");
-            assert!(
-                on.inv_depth
+            let (mut on, mut off) = (DepthBuffer::default(), DepthBuffer::default());
+            rasterize_culled(&faces, &k, rot, camera_in_world, 0.05, true, &mut on);
+            rasterize_culled(&faces, &k, rot, camera_in_world, 0.05, false, &mut off);
+            let bits = |b: &DepthBuffer| -> Vec<(u32, u32)> {
+                b.texels
                     .iter()
-                    .zip(&off.inv_depth)
-                    .all(|(a, b)| a.to_bits() == b.to_bits()),
-                "step {step}"
-            );
-            saw_something |= on.face.iter().any(|f| *f != NO_FACE);
+                    .map(|t| (t.inv_depth.to_bits(), t.face))
+                    .collect()
+            };
+            assert_eq!(bits(&on), bits(&off), "step {step}");
+            saw_something |= on.texels.iter().any(|t| t.face != NO_FACE);
         }
         assert!(saw_something, "the cameras see something");
     }

@@ -14,7 +14,7 @@ use oon_geom::grid::CellState;
 use oon_geom::{Obb, OccupancyGrid, PinholeIntrinsics, Pose};
 use oon_mapping::RgbdFrame;
 
-use crate::raster::{Face, NO_FACE, box_faces, rasterize};
+use crate::raster::{DepthBuffer, Face, NO_FACE, box_faces, rasterize};
 use crate::{Scene, furniture};
 
 /// What a pixel sees when no object is hit.
@@ -85,23 +85,27 @@ pub struct Renderer {
     /// Every box face, for the rasteriser, and the primitive each belongs to.
     faces: Vec<Face>,
     face_prim: Vec<u32>,
-    /// Each face's shaded colour in sRGB (a face is flat-shaded: decided once, not per pixel).
-    face_srgb: Vec<[u8; 3]>,
+    /// Each face's shaded colour in sRGB (a face is flat-shaded: decided once, not per pixel)
+    /// and instance id.
+    face_look: Vec<([u8; 3], u32)>,
     /// Which floor cells lie inside a room — the floor and ceiling exist only there.
     floor_cells: FloorCells,
-    /// Each face's instance id.
-    face_instance: Vec<u32>,
     ceiling_m: f32,
     /// The shaded floor and ceiling colours, sRGB.
     floor_srgb: [u8; 3],
     ceiling_srgb: [u8; 3],
     depth_range: (f32, f32),
+    /// The z-buffer, kept between frames (one renderer draws one frame at a time; another
+    /// thread drawing with it waits).
+    scratch: std::sync::Mutex<DepthBuffer>,
 }
 
 const WALL_COLOUR: Vec3 = Vec3::new(0.86, 0.84, 0.80);
 const FLOOR_COLOUR: Vec3 = Vec3::new(0.55, 0.45, 0.35);
 const CEILING_COLOUR: Vec3 = Vec3::new(0.95, 0.95, 0.95);
 const LIGHT: Vec3 = Vec3::new(0.35, 0.5, 0.79);
+/// What a ray that hits no box sees, before the floor and ceiling: nothing, at infinity.
+const NOTHING: (f32, [u8; 3], u32) = (f32::INFINITY, [0; 3], NO_INSTANCE);
 /// Nothing nearer than this (metres along the ray's axis) is seen.
 const NEAR_M: f32 = 1e-3;
 
@@ -173,22 +177,21 @@ impl Renderer {
             nodes: Vec::new(),
             faces: Vec::new(),
             face_prim: Vec::new(),
-            face_srgb: Vec::new(),
+            face_look: Vec::new(),
             floor_cells: FloorCells::new(&inside),
-            face_instance: Vec::new(),
             ceiling_m: if ceiling_m > 0.0 { ceiling_m } else { 2.6 },
             floor_srgb: to_srgb(shade(FLOOR_COLOUR, Vec3::Z)),
             ceiling_srgb: to_srgb(shade(CEILING_COLOUR, -Vec3::Z)),
             depth_range,
+            scratch: std::sync::Mutex::new(DepthBuffer::default()),
         };
         r.build_bvh();
         for (pi, p) in r.prims.iter().enumerate() {
             for f in box_faces(p.center, p.half, p.box_from_world.transpose()) {
-                r.face_srgb
-                    .push(to_srgb(shade(p.colour, f.normal_in_world)));
+                r.face_look
+                    .push((to_srgb(shade(p.colour, f.normal_in_world)), p.instance));
                 r.faces.push(f);
                 r.face_prim.push(pi as u32);
-                r.face_instance.push(p.instance);
             }
         }
         r
@@ -200,39 +203,44 @@ impl Renderer {
         let k = intrinsics;
         let camera_in_world = Vec3A::from(world_from_camera.translation);
         let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
-        let buf = rasterize(
+        // A panic elsewhere while holding the buffer leaves nothing that clearing it does
+        // not repair.
+        let mut buf = self
+            .scratch
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        rasterize(
             &self.faces,
             k,
             world_from_camera_rot.transpose(),
             camera_in_world,
             NEAR_M,
+            &mut buf,
         );
         let (w, h) = (k.width as usize, k.height as usize);
         let n = w * h;
-        let mut rgb = vec![[0u8; 3]; n];
-        let mut depth_m = vec![0.0f32; n];
-        let mut instance = vec![NO_INSTANCE; n];
+        // Every pixel is written once, in order: no buffer is filled before.
+        let mut rgb = Vec::with_capacity(n);
+        let mut depth_m = Vec::with_capacity(n);
+        let mut instance = Vec::with_capacity(n);
         let (lo, hi) = self.depth_range;
         // The ray of pixel (u, v), z = 1 in the camera frame, is row(v) + u · step.
         let step = world_from_camera_rot.x_axis / k.fx;
-        for v in 0..h {
+        for (v, texels) in buf.texels.chunks_exact(w).take(h).enumerate() {
             let row =
                 world_from_camera_rot * Vec3A::new(-k.cx / k.fx, (v as f32 - k.cy) / k.fy, 1.0);
-            let at = v * w;
-            for u in 0..w {
-                let i = at + u;
+            for (u, texel) in texels.iter().enumerate() {
                 let dir = row + step * u as f32;
-                let face = buf.face[i] as usize;
-                let hit = (buf.face[i] != NO_FACE).then(|| {
-                    let t = 1.0 / buf.inv_depth[i];
-                    (t, self.face_srgb[face], self.face_instance[face])
-                });
+                let hit = if texel.face == NO_FACE {
+                    NOTHING
+                } else {
+                    let (colour, id) = self.face_look[texel.face as usize];
+                    (1.0 / texel.inv_depth, colour, id)
+                };
                 let (t, colour, id) = self.with_floor(camera_in_world, dir, hit);
-                rgb[i] = colour;
-                instance[i] = id;
-                if t >= lo && t <= hi {
-                    depth_m[i] = t;
-                }
+                rgb.push(colour);
+                instance.push(id);
+                depth_m.push(if t >= lo && t <= hi { t } else { 0.0 });
             }
         }
         Frame {
@@ -272,7 +280,7 @@ impl Renderer {
         let mut stack = Vec::with_capacity(64);
         self.frame(intrinsics, world_from_camera, |_, camera_in_world, dir| {
             let hit = self.cast(camera_in_world, dir, &mut stack);
-            self.with_floor(camera_in_world, dir, hit)
+            self.with_floor(camera_in_world, dir, hit.unwrap_or(NOTHING))
         })
     }
 
@@ -313,18 +321,19 @@ impl Renderer {
         frame
     }
 
-    /// `hit`, or the floor or ceiling where it is nearer and inside a room.
+    /// `hit` (its t, colour and instance; [`NOTHING`] for none), or the floor or ceiling
+    /// where it is nearer and inside a room.
+    #[inline(always)]
     fn with_floor(
         &self,
         origin: Vec3A,
         dir: Vec3A,
-        hit: Option<(f32, [u8; 3], u32)>,
+        hit: (f32, [u8; 3], u32),
     ) -> (f32, [u8; 3], u32) {
-        let nearest = hit.map_or(f32::INFINITY, |h| h.0);
-        match self.floor_or_ceiling(origin, dir, nearest) {
+        match self.floor_or_ceiling(origin, dir, hit.0) {
             Some(t) if dir.z < 0.0 => (t, self.floor_srgb, NO_INSTANCE),
             Some(t) => (t, self.ceiling_srgb, NO_INSTANCE),
-            None => hit.unwrap_or((f32::INFINITY, [0; 3], NO_INSTANCE)),
+            None => hit,
         }
     }
 
