@@ -83,7 +83,7 @@ pub fn map_scene(
                 return;
             }
             let fused = mapper
-                .featurize(&obs.frame, obs.detections)
+                .featurize(&obs.frame, obs.detections.to_vec())
                 .map_err(MappingRunError::from)
                 .and_then(|dets| Ok(fusion.forward(&obs.frame, &dets)?));
             if let Err(e) = fused {

@@ -19,105 +19,132 @@ pub struct Dbscan {
 }
 
 /// Cube coordinates beyond this (in cubes) fall back to the kd-tree clustering: an `i32` key
-/// stays exact and no two far points can share a cube.
+/// stays exact.
 const MAX_CUBE: f32 = 1.0e6;
 
-/// The finite points bucketed by the cube they fall in, stored cube by cube, with each
-/// cube's occupied neighbours (cubes at most two steps away along every axis).
+/// The box of cubes is allocated whole when it holds at most this many cubes per point (or
+/// [`SMALL_BOX`]); points spread wider fall back to the kd-tree clustering.
+const MAX_CUBES_PER_POINT: usize = 32;
+const SMALL_BOX: usize = 1 << 15;
+
+/// What a cell of the box holds when no point falls in it.
+const EMPTY: u32 = u32::MAX;
+
+/// The finite points bucketed by the cube they fall in, stored cube by cube, and the box of
+/// cubes around them as one array (two empty cubes of padding on every side), so that a
+/// cube's neighbours (cubes at most two steps away along every axis) are found by offsets.
 struct Cubes {
     radius_sq: f32,
-    /// Each occupied cube's range of `members`, cubes in key order.
+    /// Each occupied cube's range of `members`.
     ranges: Vec<(u32, u32)>,
     /// Point indices, cube by cube, ascending within a cube.
     members: Vec<u32>,
     /// Each point's cube (`u32::MAX` for a non-finite point, never anyone's neighbour).
     cube_of: Vec<u32>,
-    /// Neighbour cubes of cube `c`: `neighbours[starts[c]..starts[c + 1]]`, the adjacent
-    /// ones first, up to `neighbours[adjacent_ends[c]]`.
-    neighbours: Vec<u32>,
-    starts: Vec<u32>,
-    adjacent_ends: Vec<u32>,
+    /// Each cube's cell in `cells`.
+    cell_of: Vec<u32>,
+    /// The padded box, x-major: the cube at each cell, or [`EMPTY`].
+    cells: Vec<u32>,
+    /// Cell offsets of the 124 neighbours, the 26 adjacent ones first.
+    offsets: Vec<isize>,
 }
 
 impl Cubes {
-    /// `None` when the radius is not positive or a point lies too far out for exact keys.
-    fn new(points: &[Vec3], radius: f32) -> Option<Self> {
+    /// `None` when the radius is not positive, a point lies too far out for exact keys, or
+    /// the box would hold more than `max_cells` cells.
+    fn new(points: &[Vec3], radius: f32, max_cells: usize) -> Option<Self> {
         // A hair narrower than radius / √3, so that rounding in the division cannot put two
         // points of one cube more than the radius apart.
         let side = radius / 3f32.sqrt() * (1.0 - 1e-4);
         if !(side > 0.0 && side.is_finite()) {
             return None;
         }
-        let mut keyed: Vec<([i32; 3], u32)> = Vec::with_capacity(points.len());
-        for (i, p) in points.iter().enumerate() {
+        let mut keys: Vec<[i64; 3]> = Vec::with_capacity(points.len());
+        let (mut lo, mut hi) = ([i64::MAX; 3], [i64::MIN; 3]);
+        for p in points {
             if !p.is_finite() {
+                keys.push([i64::MIN; 3]);
                 continue;
             }
             let q = (*p / side).floor();
             if q.abs().max_element() > MAX_CUBE {
                 return None;
             }
-            keyed.push((q.as_ivec3().to_array(), i as u32));
+            let key = q.as_i64vec3().to_array();
+            for a in 0..3 {
+                lo[a] = lo[a].min(key[a]);
+                hi[a] = hi[a].max(key[a]);
+            }
+            keys.push(key);
         }
-        keyed.sort_unstable();
-        let mut keys: Vec<[i32; 3]> = Vec::new();
-        let mut ranges: Vec<(u32, u32)> = Vec::new();
+        if lo[0] > hi[0] {
+            // No finite point: an empty box.
+            (lo, hi) = ([0; 3], [0; 3]);
+        }
+        let extent = |a: usize| (hi[a] - lo[a] + 5) as usize;
+        let (nx, ny, nz) = (extent(0), extent(1), extent(2));
+        let volume = nx.checked_mul(ny)?.checked_mul(nz)?;
+        if volume > max_cells {
+            return None;
+        }
+        let cell_at = |k: &[i64; 3]| {
+            let d = |a: usize| (k[a] - lo[a] + 2) as usize;
+            (d(0) * ny + d(1)) * nz + d(2)
+        };
+        let mut cells = vec![EMPTY; volume];
+        let mut cell_of: Vec<u32> = Vec::new();
+        let mut counts: Vec<u32> = Vec::new();
         let mut cube_of = vec![u32::MAX; points.len()];
-        for (at, &(key, i)) in keyed.iter().enumerate() {
-            if keys.last() != Some(&key) {
-                keys.push(key);
-                ranges.push((at as u32, at as u32));
+        for (i, key) in keys.iter().enumerate() {
+            if key[0] == i64::MIN {
+                continue;
             }
-            if let Some(r) = ranges.last_mut() {
-                r.1 = at as u32 + 1;
+            let cell = cell_at(key);
+            if cells[cell] == EMPTY {
+                cells[cell] = cell_of.len() as u32;
+                cell_of.push(cell as u32);
+                counts.push(0);
             }
-            cube_of[i as usize] = keys.len() as u32 - 1;
+            let c = cells[cell];
+            counts[c as usize] += 1;
+            cube_of[i] = c;
         }
-        let members = keyed.iter().map(|&(_, i)| i).collect();
-        // Neighbours, the 26 adjacent cubes first (where counting finds neighbours soonest),
-        // then the rest. For each column (dx, dy) around a cube, the cubes with z within two
-        // of its own are one contiguous run of the sorted keys, and where that run starts
-        // only moves forward as the cube does: one cursor per column.
-        let mut neighbours = Vec::new();
-        let mut starts = Vec::with_capacity(keys.len() + 1);
-        let mut adjacent_ends = Vec::with_capacity(keys.len());
-        let mut cursors = [0usize; 25];
-        let mut far = Vec::new();
-        for (c, &[x, y, z]) in keys.iter().enumerate() {
-            starts.push(neighbours.len() as u32);
-            far.clear();
-            for (column, cursor) in cursors.iter_mut().enumerate() {
-                let (dx, dy) = (column as i32 / 5 - 2, column as i32 % 5 - 2);
-                let (first, last) = ([x + dx, y + dy, z - 2], [x + dx, y + dy, z + 2]);
-                while *cursor < keys.len() && keys[*cursor] < first {
-                    *cursor += 1;
-                }
-                for (m, key) in keys.iter().enumerate().skip(*cursor) {
-                    if *key > last {
-                        break;
-                    }
-                    if m == c {
-                        continue;
-                    }
-                    if dx.abs() <= 1 && dy.abs() <= 1 && (key[2] - z).abs() <= 1 {
-                        neighbours.push(m as u32);
-                    } else {
-                        far.push(m as u32);
+        // Members cube by cube, each cube's in point order.
+        let mut ranges = Vec::with_capacity(counts.len());
+        let mut at = 0u32;
+        for &n in &counts {
+            ranges.push((at, at));
+            at += n;
+        }
+        let mut members = vec![0u32; at as usize];
+        for (i, &c) in cube_of.iter().enumerate() {
+            if c != u32::MAX {
+                let r = &mut ranges[c as usize];
+                members[r.1 as usize] = i as u32;
+                r.1 += 1;
+            }
+        }
+        let (sy, sx) = (nz as isize, (ny * nz) as isize);
+        let mut offsets: Vec<(bool, isize)> = Vec::with_capacity(124);
+        for dx in -2isize..=2 {
+            for dy in -2isize..=2 {
+                for dz in -2isize..=2 {
+                    if (dx, dy, dz) != (0, 0, 0) {
+                        let far = dx.abs().max(dy.abs()).max(dz.abs()) > 1;
+                        offsets.push((far, dx * sx + dy * sy + dz));
                     }
                 }
             }
-            adjacent_ends.push(neighbours.len() as u32);
-            neighbours.extend_from_slice(&far);
         }
-        starts.push(neighbours.len() as u32);
+        offsets.sort_by_key(|&(far, _)| far);
         Some(Self {
             radius_sq: radius * radius,
             ranges,
             members,
             cube_of,
-            neighbours,
-            starts,
-            adjacent_ends,
+            cell_of,
+            cells,
+            offsets: offsets.into_iter().map(|(_, o)| o).collect(),
         })
     }
 
@@ -130,18 +157,25 @@ impl Cubes {
         &self.members[a as usize..b as usize]
     }
 
-    fn neighbours(&self, c: usize) -> &[u32] {
-        &self.neighbours[self.starts[c] as usize..self.starts[c + 1] as usize]
+    /// The occupied cubes among `offsets` around cube `c`.
+    fn around<'a>(&'a self, c: usize, offsets: &'a [isize]) -> impl Iterator<Item = u32> + 'a {
+        // The padding keeps every offset cell inside the box.
+        let cell = self.cell_of[c] as isize;
+        offsets
+            .iter()
+            .map(move |&o| self.cells[(cell + o) as usize])
+            .filter(|&m| m != EMPTY)
     }
 
-    /// The adjacent neighbours (`adjacent`) or the others.
-    fn ring(&self, c: usize, adjacent: bool) -> &[u32] {
-        let mid = self.adjacent_ends[c] as usize;
-        if adjacent {
-            &self.neighbours[self.starts[c] as usize..mid]
-        } else {
-            &self.neighbours[mid..self.starts[c + 1] as usize]
-        }
+    /// Every occupied neighbour of cube `c`, the adjacent ones first.
+    fn neighbours(&self, c: usize) -> impl Iterator<Item = u32> + '_ {
+        self.around(c, &self.offsets)
+    }
+
+    /// The occupied adjacent neighbours of cube `c` (`adjacent`) or the others.
+    fn ring(&self, c: usize, adjacent: bool) -> impl Iterator<Item = u32> + '_ {
+        let (near, far) = self.offsets.split_at(26);
+        self.around(c, if adjacent { near } else { far })
     }
 }
 
@@ -172,7 +206,13 @@ impl Dbscan {
             // expansion's corner case, left to it.
             return self.forward_kd_tree(points);
         }
-        let Some(cubes) = Cubes::new(points, self.eps_m) else {
+        let max_cells = (points.len().saturating_mul(MAX_CUBES_PER_POINT)).max(SMALL_BOX);
+        self.forward_within(points, max_cells)
+    }
+
+    /// [`Self::forward`] on a box of at most `max_cells` cubes, else by the kd-tree.
+    fn forward_within(&self, points: &[Vec3], max_cells: usize) -> Vec<Option<usize>> {
+        let Some(cubes) = Cubes::new(points, self.eps_m, max_cells) else {
             return self.forward_kd_tree(points);
         };
         let near = |i: u32, j: u32| {
@@ -188,7 +228,7 @@ impl Dbscan {
             }
             for &i in own {
                 let mut count = own.len();
-                'count: for &m in cubes.neighbours(c) {
+                'count: for m in cubes.neighbours(c) {
                     for &j in cubes.members(m as usize) {
                         if near(i, j) {
                             count += 1;
@@ -213,7 +253,7 @@ impl Dbscan {
                 if !has_core[c] {
                     continue;
                 }
-                for &m in cubes.ring(c, adjacent) {
+                for m in cubes.ring(c, adjacent) {
                     if (m as usize) < c || !has_core[m as usize] {
                         continue;
                     }
@@ -268,7 +308,7 @@ impl Dbscan {
                 continue;
             }
             let mut best = cube_label[c];
-            for &m in cubes.neighbours(c) {
+            for m in cubes.neighbours(c) {
                 let l = cube_label[m as usize];
                 if l < best
                     && cubes
@@ -406,7 +446,13 @@ mod tests {
                 pts[3] = Vec3::NAN; // never a neighbour, always noise
             }
             let dbscan = Dbscan::new(eps, min_points);
-            proptest::prop_assert_eq!(dbscan.forward(&pts), dbscan.forward_kd_tree(&pts));
+            let reference = dbscan.forward_kd_tree(&pts);
+            proptest::prop_assert_eq!(&dbscan.forward(&pts), &reference);
+            // The box of cubes however sparse (`forward` falls back to the kd-tree for a
+            // sparse one; below 3 cm a box of 1 m has millions of cubes, too slow to test).
+            if min_points > 0 && eps >= 0.03 {
+                proptest::prop_assert_eq!(&dbscan.forward_within(&pts, usize::MAX), &reference);
+            }
         }
 
         /// Voxel-spaced surfaces with jitter and specks, as fusion feeds it: full cubes,
@@ -450,6 +496,15 @@ mod tests {
         let dbscan = Dbscan::new(0.1, 4);
         assert_eq!(dbscan.forward(&pts), vec![Some(0); 6]);
         assert_eq!(dbscan.forward_kd_tree(&pts), vec![Some(0); 6]);
+    }
+
+    #[test]
+    fn points_spread_wide_are_clustered_by_the_kd_tree() {
+        let pts: Vec<Vec3> = (0..20).map(|i| Vec3::ONE * i as f32 * 0.6).collect();
+        let dbscan = Dbscan::new(0.1, 1);
+        assert!(Cubes::new(&pts, 0.1, 1 << 15).is_none());
+        assert!(Cubes::new(&pts, 0.1, usize::MAX).is_some());
+        assert_eq!(dbscan.forward(&pts), (0..20).map(Some).collect::<Vec<_>>());
     }
 
     #[test]

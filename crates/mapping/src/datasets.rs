@@ -130,8 +130,8 @@ impl RgbdSource for RgbdDataset {
         Ok(RgbdFrame {
             intrinsics: k,
             world_from_camera,
-            rgb,
-            depth_m,
+            rgb: rgb.into(),
+            depth_m: depth_m.into(),
             time_s: e.time_s,
         })
     }

@@ -17,7 +17,9 @@ pub struct Detection {
     pub source_id: Option<String>,
 }
 
-/// One RGB-D frame with its pose: what a camera gives the mapping pipeline.
+/// One RGB-D frame with its pose: what a camera gives the mapping pipeline. Its pixels are
+/// shared by its clones (a clone costs no copy; the simulator hands one view to several
+/// robots, each with its own time).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RgbdFrame {
     /// The camera.
@@ -25,9 +27,9 @@ pub struct RgbdFrame {
     /// Where the camera was (OpenCV camera frame).
     pub world_from_camera: oon_geom::Pose,
     /// Colour, row-major, sRGB.
-    pub rgb: Vec<[u8; 3]>,
+    pub rgb: std::sync::Arc<[[u8; 3]]>,
     /// Depth along the optical axis, metres; 0 (or NaN) where there is no reading.
-    pub depth_m: Vec<f32>,
+    pub depth_m: std::sync::Arc<[f32]>,
     /// When it was taken, seconds since the start.
     pub time_s: f64,
 }

@@ -742,8 +742,8 @@ mod tests {
         let frame = RgbdFrame {
             intrinsics: K,
             world_from_camera: pose,
-            rgb: vec![[128, 128, 128]; depth.len()],
-            depth_m: depth,
+            rgb: vec![[128, 128, 128]; depth.len()].into(),
+            depth_m: depth.into(),
             time_s: camera_in_world.y as f64,
         };
         (frame, ids)
@@ -918,14 +918,15 @@ mod tests {
         let (mut frame, ids) = view(Vec3::new(0.0, 0.0, 0.5), &boxes());
         let dets = detections(&ids, &[("red box", 0), ("blue box", 1)]);
         let mask = &dets[0].detection.mask;
+        let depth = std::sync::Arc::make_mut(&mut frame.depth_m);
         for (j, &p) in mask.iter().enumerate() {
-            frame.depth_m[p as usize] = match j % 3 {
+            depth[p as usize] = match j % 3 {
                 0 => f32::NAN,
                 1 => 0.0,
-                _ => frame.depth_m[p as usize],
+                _ => depth[p as usize],
             };
         }
-        frame.depth_m[0] = f32::INFINITY;
+        depth[0] = f32::INFINITY;
         let stats = fusion.forward(&frame, &dets).expect("fuses");
         assert_eq!(
             stats.invalid_depth_pixels,
@@ -966,7 +967,7 @@ mod tests {
             .expect_err("outside");
         assert!(matches!(err, FusionError::MaskOutside { .. }), "{err}");
         let mut short = frame.clone();
-        short.depth_m.pop();
+        short.depth_m = short.depth_m[1..].into();
         assert!(matches!(
             fusion.forward(&short, &[]),
             Err(FusionError::FrameSize { .. })

@@ -237,8 +237,8 @@ mod tests {
         let frame = RgbdFrame {
             intrinsics: k,
             world_from_camera: Pose::IDENTITY,
-            rgb,
-            depth_m: vec![1.0; 80],
+            rgb: rgb.into(),
+            depth_m: vec![1.0; 80].into(),
             time_s: 0.0,
         };
         let mask: Vec<u32> = (2..4)

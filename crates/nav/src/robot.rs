@@ -21,8 +21,8 @@ pub struct RobotPose {
 pub struct Observation {
     /// The frame, with the camera's pose.
     pub frame: RgbdFrame,
-    /// The detections in it.
-    pub detections: Vec<Detection>,
+    /// The detections in it (shared by the observation's clones).
+    pub detections: Arc<[Detection]>,
     /// What a navigator derived from it, shared by its clones: see [`Derived`].
     pub derived: Derived,
 }
@@ -32,7 +32,7 @@ impl Observation {
     pub fn new(frame: RgbdFrame, detections: Vec<Detection>) -> Self {
         Self {
             frame,
-            detections,
+            detections: detections.into(),
             derived: Derived::default(),
         }
     }

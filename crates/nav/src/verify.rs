@@ -269,8 +269,8 @@ mod tests {
         let frame = RgbdFrame {
             intrinsics: oon_geom::PinholeIntrinsics::from_hfov(4, 1, 90.0),
             world_from_camera: oon_geom::Pose::IDENTITY,
-            rgb: vec![[200, 20, 20], [200, 20, 20], [10, 10, 10], [10, 10, 10]],
-            depth_m: vec![1.0; 4],
+            rgb: vec![[200, 20, 20], [200, 20, 20], [10, 10, 10], [10, 10, 10]].into(),
+            depth_m: vec![1.0; 4].into(),
             time_s: 0.0,
         };
         let check = ColourCheck::new(&NavConfig::default());

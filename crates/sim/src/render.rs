@@ -32,6 +32,14 @@ pub struct Frame {
     pub instance: Vec<u32>,
 }
 
+/// A renderer's buffers for one frame: the z-buffer, and what each pixel's ray met (its t,
+/// colour and instance).
+#[derive(Default)]
+struct Scratch {
+    depth: DepthBuffer,
+    shaded: Vec<(f32, [u8; 3], u32)>,
+}
+
 /// A box to intersect, in its own frame.
 #[derive(Debug, Clone, Copy)]
 struct Prim {
@@ -95,9 +103,9 @@ pub struct Renderer {
     floor_srgb: [u8; 3],
     ceiling_srgb: [u8; 3],
     depth_range: (f32, f32),
-    /// The z-buffer, kept between frames (one renderer draws one frame at a time; another
-    /// thread drawing with it waits).
-    scratch: std::sync::Mutex<DepthBuffer>,
+    /// Buffers kept between frames (one renderer draws one frame at a time; another thread
+    /// drawing with it waits).
+    scratch: std::sync::Mutex<Scratch>,
 }
 
 const WALL_COLOUR: Vec3 = Vec3::new(0.86, 0.84, 0.80);
@@ -183,7 +191,7 @@ impl Renderer {
             floor_srgb: to_srgb(shade(FLOOR_COLOUR, Vec3::Z)),
             ceiling_srgb: to_srgb(shade(CEILING_COLOUR, -Vec3::Z)),
             depth_range,
-            scratch: std::sync::Mutex::new(DepthBuffer::default()),
+            scratch: std::sync::Mutex::default(),
         };
         r.build_bvh();
         for (pi, p) in r.prims.iter().enumerate() {
@@ -203,30 +211,26 @@ impl Renderer {
         let k = intrinsics;
         let camera_in_world = Vec3A::from(world_from_camera.translation);
         let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
-        // A panic elsewhere while holding the buffer leaves nothing that clearing it does
-        // not repair.
-        let mut buf = self
+        // A panic elsewhere while holding the buffers leaves nothing that clearing them
+        // does not repair.
+        let mut scratch = self
             .scratch
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let Scratch { depth, shaded } = &mut *scratch;
         rasterize(
             &self.faces,
             k,
             world_from_camera_rot.transpose(),
             camera_in_world,
             NEAR_M,
-            &mut buf,
+            depth,
         );
-        let (w, h) = (k.width as usize, k.height as usize);
-        let n = w * h;
-        // Every pixel is written once, in order: no buffer is filled before.
-        let mut rgb = Vec::with_capacity(n);
-        let mut depth_m = Vec::with_capacity(n);
-        let mut instance = Vec::with_capacity(n);
-        let (lo, hi) = self.depth_range;
+        let w = k.width as usize;
+        shaded.clear();
         // The ray of pixel (u, v), z = 1 in the camera frame, is row(v) + u · step.
         let step = world_from_camera_rot.x_axis / k.fx;
-        for (v, texels) in buf.texels.chunks_exact(w).take(h).enumerate() {
+        for (v, texels) in depth.texels.chunks_exact(w).enumerate() {
             let row =
                 world_from_camera_rot * Vec3A::new(-k.cx / k.fx, (v as f32 - k.cy) / k.fy, 1.0);
             for (u, texel) in texels.iter().enumerate() {
@@ -237,22 +241,10 @@ impl Renderer {
                     let (colour, id) = self.face_look[texel.face as usize];
                     (1.0 / texel.inv_depth, colour, id)
                 };
-                let (t, colour, id) = self.with_floor(camera_in_world, dir, hit);
-                rgb.push(colour);
-                instance.push(id);
-                depth_m.push(if t >= lo && t <= hi { t } else { 0.0 });
+                shaded.push(self.with_floor(camera_in_world, dir, hit));
             }
         }
-        Frame {
-            rgbd: RgbdFrame {
-                intrinsics: *k,
-                world_from_camera: *world_from_camera,
-                rgb,
-                depth_m,
-                time_s: 0.0,
-            },
-            instance,
-        }
+        self.frame(k, world_from_camera, shaded)
     }
 
     /// The parameter at which `origin + t·dir` meets the floor (going down) or the ceiling
@@ -278,47 +270,43 @@ impl Renderer {
     /// than [`Self::forward`], and the independent reference it is tested against.
     pub fn ray_cast(&self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
         let mut stack = Vec::with_capacity(64);
-        self.frame(intrinsics, world_from_camera, |_, camera_in_world, dir| {
-            let hit = self.cast(camera_in_world, dir, &mut stack);
-            self.with_floor(camera_in_world, dir, hit.unwrap_or(NOTHING))
-        })
+        let camera_in_world = Vec3A::from(world_from_camera.translation);
+        let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
+        let mut shaded = Vec::with_capacity(intrinsics.pixel_count());
+        for v in 0..intrinsics.height {
+            for u in 0..intrinsics.width {
+                let ray_in_camera = Vec3A::from(intrinsics.pixel_ray(u as f32, v as f32));
+                let ray_in_world = world_from_camera_rot * ray_in_camera;
+                let hit = self.cast(camera_in_world, ray_in_world, &mut stack);
+                shaded.push(self.with_floor(camera_in_world, ray_in_world, hit.unwrap_or(NOTHING)));
+            }
+        }
+        self.frame(intrinsics, world_from_camera, &shaded)
     }
 
-    /// Fills a frame pixel by pixel from `shade_pixel(index, camera_in_world, ray_in_world)`,
-    /// whose ray has z = 1 in the camera frame, so a hit's parameter is its depth.
+    /// The frame of what each pixel's ray (z = 1 in the camera frame, so a hit's parameter
+    /// is its depth) met, row-major: its t, colour and instance. Each output is written
+    /// once, straight into its own allocation.
     fn frame(
         &self,
         intrinsics: &PinholeIntrinsics,
         world_from_camera: &Pose,
-        mut shade_pixel: impl FnMut(usize, Vec3A, Vec3A) -> (f32, [u8; 3], u32),
+        shaded: &[(f32, [u8; 3], u32)],
     ) -> Frame {
-        let n = intrinsics.pixel_count();
-        let mut frame = Frame {
+        let (lo, hi) = self.depth_range;
+        Frame {
             rgbd: RgbdFrame {
                 intrinsics: *intrinsics,
                 world_from_camera: *world_from_camera,
-                rgb: vec![[0, 0, 0]; n],
-                depth_m: vec![0.0; n],
+                rgb: shaded.iter().map(|s| s.1).collect(),
+                depth_m: shaded
+                    .iter()
+                    .map(|&(t, ..)| if t >= lo && t <= hi { t } else { 0.0 })
+                    .collect(),
                 time_s: 0.0,
             },
-            instance: vec![NO_INSTANCE; n],
-        };
-        let camera_in_world = Vec3A::from(world_from_camera.translation);
-        let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
-        for v in 0..intrinsics.height {
-            for u in 0..intrinsics.width {
-                let i = (v * intrinsics.width + u) as usize;
-                let ray_in_camera = Vec3A::from(intrinsics.pixel_ray(u as f32, v as f32));
-                let ray_in_world = world_from_camera_rot * ray_in_camera;
-                let (t, colour, instance) = shade_pixel(i, camera_in_world, ray_in_world);
-                frame.rgbd.rgb[i] = colour;
-                frame.instance[i] = instance;
-                if t.is_finite() && t >= self.depth_range.0 && t <= self.depth_range.1 {
-                    frame.rgbd.depth_m[i] = t;
-                }
-            }
+            instance: shaded.iter().map(|s| s.2).collect(),
         }
-        frame
     }
 
     /// `hit` (its t, colour and instance; [`NOTHING`] for none), or the floor or ceiling

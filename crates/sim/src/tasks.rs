@@ -157,7 +157,7 @@ impl TaskSequence {
         Some(GoalPicture {
             width: frame.rgbd.intrinsics.width,
             height: frame.rgbd.intrinsics.height,
-            rgb: frame.rgbd.rgb,
+            rgb: frame.rgbd.rgb.to_vec(),
             detections,
         })
     }

@@ -380,7 +380,7 @@ fn recordings_round_trip_through_their_loader() {
     for (i, obs) in taken.iter().enumerate() {
         let (frame, detections) = rec.frame(i).expect("frame loads");
         assert_eq!(frame.rgb, obs.frame.rgb);
-        for (a, b) in frame.depth_m.iter().zip(&obs.frame.depth_m) {
+        for (a, b) in frame.depth_m.iter().zip(obs.frame.depth_m.iter()) {
             assert!((a - b).abs() <= 0.0005 + 1e-6, "{a} vs {b}");
         }
         let (p, q) = (frame.world_from_camera, obs.frame.world_from_camera);
@@ -389,7 +389,7 @@ fn recordings_round_trip_through_their_loader() {
                 && p.rotation.dot(q.rotation).abs() > 1.0 - 1e-6
         );
         assert!((frame.time_s - obs.frame.time_s).abs() < 1e-5);
-        assert_eq!(detections, obs.detections);
+        assert_eq!(detections[..], obs.detections[..]);
     }
     // The perception model as a segmenter over the recorded frames gives what was recorded.
     let mut segmenter = oon_sim::SimSegmenter::new(
@@ -401,7 +401,7 @@ fn recordings_round_trip_through_their_loader() {
     for (i, obs) in taken.iter().enumerate() {
         let (frame, _) = rec.frame(i).expect("frame loads");
         let again = oon_mapping::Segmenter::segment(&mut segmenter, i, &frame).expect("segments");
-        same += usize::from(again == obs.detections);
+        same += usize::from(again[..] == obs.detections[..]);
     }
     assert!(
         same * 10 >= taken.len() * 9,
