@@ -27,9 +27,9 @@ pub struct RgbdFrame {
     /// Where the camera was (OpenCV camera frame).
     pub world_from_camera: oon_geom::Pose,
     /// Colour, row-major, sRGB.
-    pub rgb: std::sync::Arc<[[u8; 3]]>,
+    pub rgb: std::sync::Arc<Vec<[u8; 3]>>,
     /// Depth along the optical axis, metres; 0 (or NaN) where there is no reading.
-    pub depth_m: std::sync::Arc<[f32]>,
+    pub depth_m: std::sync::Arc<Vec<f32>>,
     /// When it was taken, seconds since the start.
     pub time_s: f64,
 }

@@ -967,7 +967,7 @@ mod tests {
             .expect_err("outside");
         assert!(matches!(err, FusionError::MaskOutside { .. }), "{err}");
         let mut short = frame.clone();
-        short.depth_m = short.depth_m[1..].into();
+        std::sync::Arc::make_mut(&mut short.depth_m).pop();
         assert!(matches!(
             fusion.forward(&short, &[]),
             Err(FusionError::FrameSize { .. })

@@ -268,8 +268,8 @@ impl Recording {
         };
         let k = self.intrinsics;
         let open = |sub: &str| self.image(sub, i);
-        let rgb = open("rgb")?.to_rgb8().pixels().map(|p| p.0).collect();
-        let depth_m = open("depth")?
+        let rgb: Vec<[u8; 3]> = open("rgb")?.to_rgb8().pixels().map(|p| p.0).collect();
+        let depth_m: Vec<f32> = open("depth")?
             .to_luma16()
             .pixels()
             .map(|p| {
@@ -286,8 +286,8 @@ impl Recording {
             RgbdFrame {
                 intrinsics: k,
                 world_from_camera,
-                rgb,
-                depth_m,
+                rgb: rgb.into(),
+                depth_m: depth_m.into(),
                 time_s,
             },
             detections,

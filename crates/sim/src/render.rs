@@ -32,12 +32,45 @@ pub struct Frame {
     pub instance: Vec<u32>,
 }
 
-/// A renderer's buffers for one frame: the z-buffer, and what each pixel's ray met (its t,
-/// colour and instance).
-#[derive(Default)]
-struct Scratch {
-    depth: DepthBuffer,
-    shaded: Vec<(f32, [u8; 3], u32)>,
+/// A frame being written pixel by pixel, row-major, from what each pixel's ray (z = 1 in
+/// the camera frame, so a hit's parameter is its depth) met: its t, colour and instance.
+struct FrameWriter {
+    rgb: Vec<[u8; 3]>,
+    depth_m: Vec<f32>,
+    instance: Vec<u32>,
+    depth_range: (f32, f32),
+}
+
+impl FrameWriter {
+    fn new(pixels: usize, depth_range: (f32, f32)) -> Self {
+        Self {
+            rgb: Vec::with_capacity(pixels),
+            depth_m: Vec::with_capacity(pixels),
+            instance: Vec::with_capacity(pixels),
+            depth_range,
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, (t, colour, id): (f32, [u8; 3], u32)) {
+        let (lo, hi) = self.depth_range;
+        self.rgb.push(colour);
+        self.instance.push(id);
+        self.depth_m.push(if t >= lo && t <= hi { t } else { 0.0 });
+    }
+
+    fn finish(self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
+        Frame {
+            rgbd: RgbdFrame {
+                intrinsics: *intrinsics,
+                world_from_camera: *world_from_camera,
+                rgb: self.rgb.into(),
+                depth_m: self.depth_m.into(),
+                time_s: 0.0,
+            },
+            instance: self.instance,
+        }
+    }
 }
 
 /// A box to intersect, in its own frame.
@@ -105,7 +138,7 @@ pub struct Renderer {
     depth_range: (f32, f32),
     /// Buffers kept between frames (one renderer draws one frame at a time; another thread
     /// drawing with it waits).
-    scratch: std::sync::Mutex<Scratch>,
+    scratch: std::sync::Mutex<DepthBuffer>,
 }
 
 const WALL_COLOUR: Vec3 = Vec3::new(0.86, 0.84, 0.80);
@@ -217,7 +250,7 @@ impl Renderer {
             .scratch
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let Scratch { depth, shaded } = &mut *scratch;
+        let depth = &mut *scratch;
         rasterize(
             &self.faces,
             k,
@@ -227,7 +260,7 @@ impl Renderer {
             depth,
         );
         let w = k.width as usize;
-        shaded.clear();
+        let mut frame = FrameWriter::new(k.pixel_count(), self.depth_range);
         // The ray of pixel (u, v), z = 1 in the camera frame, is row(v) + u · step.
         let step = world_from_camera_rot.x_axis / k.fx;
         for (v, texels) in depth.texels.chunks_exact(w).enumerate() {
@@ -241,10 +274,10 @@ impl Renderer {
                     let (colour, id) = self.face_look[texel.face as usize];
                     (1.0 / texel.inv_depth, colour, id)
                 };
-                shaded.push(self.with_floor(camera_in_world, dir, hit));
+                frame.push(self.with_floor(camera_in_world, dir, hit));
             }
         }
-        self.frame(k, world_from_camera, shaded)
+        frame.finish(k, world_from_camera)
     }
 
     /// The parameter at which `origin + t·dir` meets the floor (going down) or the ceiling
@@ -272,41 +305,16 @@ impl Renderer {
         let mut stack = Vec::with_capacity(64);
         let camera_in_world = Vec3A::from(world_from_camera.translation);
         let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
-        let mut shaded = Vec::with_capacity(intrinsics.pixel_count());
+        let mut frame = FrameWriter::new(intrinsics.pixel_count(), self.depth_range);
         for v in 0..intrinsics.height {
             for u in 0..intrinsics.width {
                 let ray_in_camera = Vec3A::from(intrinsics.pixel_ray(u as f32, v as f32));
                 let ray_in_world = world_from_camera_rot * ray_in_camera;
                 let hit = self.cast(camera_in_world, ray_in_world, &mut stack);
-                shaded.push(self.with_floor(camera_in_world, ray_in_world, hit.unwrap_or(NOTHING)));
+                frame.push(self.with_floor(camera_in_world, ray_in_world, hit.unwrap_or(NOTHING)));
             }
         }
-        self.frame(intrinsics, world_from_camera, &shaded)
-    }
-
-    /// The frame of what each pixel's ray (z = 1 in the camera frame, so a hit's parameter
-    /// is its depth) met, row-major: its t, colour and instance. Each output is written
-    /// once, straight into its own allocation.
-    fn frame(
-        &self,
-        intrinsics: &PinholeIntrinsics,
-        world_from_camera: &Pose,
-        shaded: &[(f32, [u8; 3], u32)],
-    ) -> Frame {
-        let (lo, hi) = self.depth_range;
-        Frame {
-            rgbd: RgbdFrame {
-                intrinsics: *intrinsics,
-                world_from_camera: *world_from_camera,
-                rgb: shaded.iter().map(|s| s.1).collect(),
-                depth_m: shaded
-                    .iter()
-                    .map(|&(t, ..)| if t >= lo && t <= hi { t } else { 0.0 })
-                    .collect(),
-                time_s: 0.0,
-            },
-            instance: shaded.iter().map(|s| s.2).collect(),
-        }
+        frame.finish(intrinsics, world_from_camera)
     }
 
     /// `hit` (its t, colour and instance; [`NOTHING`] for none), or the floor or ceiling
