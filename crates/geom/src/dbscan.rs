@@ -66,11 +66,11 @@ impl Cubes {
                 keys.push([i64::MIN; 3]);
                 continue;
             }
-            let q = (*p / side).floor();
+            let q = (glam::Vec3A::from(*p) / side).floor();
             if q.abs().max_element() > MAX_CUBE {
                 return None;
             }
-            let key = q.as_i64vec3().to_array();
+            let key = Vec3::from(q).as_i64vec3().to_array();
             for a in 0..3 {
                 lo[a] = lo[a].min(key[a]);
                 hi[a] = hi[a].max(key[a]);

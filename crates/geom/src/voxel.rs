@@ -7,7 +7,8 @@ use glam::Vec3;
 
 /// The integer voxel that holds `point`, for voxels of side `voxel_m` anchored at the origin.
 pub fn voxel_key(point: Vec3, voxel_m: f32) -> [i32; 3] {
-    let v = (point / voxel_m).floor();
+    // In SIMD lanes: the same divisions, one instruction.
+    let v = (glam::Vec3A::from(point) / voxel_m).floor();
     [v.x as i32, v.y as i32, v.z as i32]
 }
 

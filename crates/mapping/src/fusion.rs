@@ -13,6 +13,7 @@
 //!
 //! Pure: no I/O; encoders run before (see [`crate::pipeline`]).
 
+use std::cell::OnceCell;
 use std::collections::BTreeMap;
 
 use glam::Vec3;
@@ -93,7 +94,10 @@ impl std::ops::AddAssign for FrameStats {
 struct Track {
     /// One point per occupied voxel.
     points_in_world: Vec<Vec3>,
-    voxels: VoxelSet,
+    /// The voxels of `points_in_world`, made when first needed (an object of one frame that
+    /// nothing overlaps never needs them).
+    voxels: OnceCell<VoxelSet>,
+    voxel_m: f32,
     aabb: Aabb,
     captions: Vec<CaptionCount>,
     text_sum: Vec<f32>,
@@ -115,7 +119,7 @@ struct Track {
 
 /// A detection's share of its points within one voxel of `t`'s.
 fn spatial(t: &Track, points: &[Vec3]) -> f32 {
-    t.voxels.overlap_ratio(points)
+    t.voxels().overlap_ratio(points)
 }
 
 fn aabb_touch(a: &Aabb, b: &Aabb, margin: f32) -> bool {
@@ -146,7 +150,8 @@ impl Track {
         first_detection: usize,
     ) -> Self {
         let mut track = Self {
-            voxels: VoxelSet::from_points(&points_in_world, voxel_m),
+            voxels: OnceCell::new(),
+            voxel_m,
             points_in_world,
             aabb,
             captions: Vec::new(),
@@ -181,12 +186,23 @@ impl Track {
         }
     }
 
+    fn voxels(&self) -> &VoxelSet {
+        self.voxels
+            .get_or_init(|| VoxelSet::from_points(&self.points_in_world, self.voxel_m))
+    }
+
+    /// Keeps the points `points` that fall in voxels it does not occupy yet.
     fn add_points(&mut self, points: &[Vec3]) {
+        let mut voxels = self
+            .voxels
+            .take()
+            .unwrap_or_else(|| VoxelSet::from_points(&self.points_in_world, self.voxel_m));
         for p in points {
-            if self.voxels.insert(*p) {
+            if voxels.insert(*p) {
                 self.points_in_world.push(*p);
             }
         }
+        self.voxels = voxels.into();
         if let Some(a) = Aabb::from_points(&self.points_in_world) {
             self.aabb = a;
         }
@@ -469,11 +485,10 @@ impl Fusion {
 
     /// Denoises the objects that changed, then merges pairs that overlap and look alike.
     fn denoise_and_merge(&mut self) {
-        let voxel = self.cfg.voxel_m;
         for t in self.tracks.iter_mut().filter(|t| t.dirty) {
             let kept = self.dbscan.largest_cluster(&t.points_in_world);
             if !kept.is_empty() && kept.len() < t.points_in_world.len() {
-                t.voxels = VoxelSet::from_points(&kept, voxel);
+                t.voxels = OnceCell::new();
                 t.points_in_world = kept;
                 if let Some(a) = Aabb::from_points(&t.points_in_world) {
                     t.aabb = a;
@@ -574,7 +589,8 @@ impl Fusion {
         let mut map = InstanceMap::new(source);
         let z_up = self.up.abs_diff_eq(Vec3::Z, 1e-4);
         let floor = self.floor_level();
-        let walls = oon_geom::PointIndex::new(&self.vertical.1);
+        // Indexed only when some object is a slab to extend back to a wall.
+        let walls = OnceCell::new();
         for t in std::mem::take(&mut self.tracks) {
             if (t.detections as usize) < self.cfg.min_detections {
                 continue;
@@ -637,11 +653,17 @@ impl Fusion {
     /// viewing direction are extended, by at most `extrude_max_m`, and only when at least
     /// `extrude_wall_min_points` wall points lie behind them within their width (at any
     /// height above their bottom).
-    fn extrude_to_wall(&self, bbox: &mut Obb, view_sum: Vec3, walls: &oon_geom::PointIndex) {
+    /// `walls` indexes the wall points (`self.vertical.1`) once it is first needed.
+    fn extrude_to_wall(
+        &self,
+        bbox: &mut Obb,
+        view_sum: Vec3,
+        walls: &OnceCell<oon_geom::PointIndex>,
+    ) {
         let c = &self.cfg;
         let h = bbox.half_extents;
         let dir = Vec3::new(view_sum.x, view_sum.y, 0.0).normalize_or_zero();
-        if 2.0 * h.z < c.extrude_min_height_m || dir == Vec3::ZERO || walls.is_empty() {
+        if 2.0 * h.z < c.extrude_min_height_m || dir == Vec3::ZERO || self.vertical.1.is_empty() {
             return;
         }
         let (ax, ay) = (bbox.rotation * Vec3::X, bbox.rotation * Vec3::Y);
@@ -653,6 +675,7 @@ impl Fusion {
         if 2.0 * depth_half > c.extrude_max_thickness_m {
             return;
         }
+        let walls = walls.get_or_init(|| oon_geom::PointIndex::new(&self.vertical.1));
         let far = bbox.center + axis * depth_half;
         let lateral = axis.cross(Vec3::Z);
         let (bottom, _) = bbox.z_interval();
@@ -994,13 +1017,14 @@ mod tests {
     #[test]
     fn a_slab_before_a_wall_reaches_back_to_it() {
         let cfg = MappingConfig::default();
-        let fusion = Fusion::new(&cfg);
+        let mut fusion = Fusion::new(&cfg);
         let wall: Vec<Vec3> = (0..40)
             .flat_map(|i| {
                 (0..20).map(move |k| Vec3::new(3.0, -1.0 + i as f32 * 0.05, k as f32 * 0.1))
             })
             .collect();
-        let index = oon_geom::PointIndex::new(&wall);
+        fusion.vertical.1 = wall;
+        let index = OnceCell::new();
         // A 1 m wide, 0.8 m tall front face at x = 2.4, seen from −x.
         let mut b = Obb::upright(Vec3::new(2.4, 0.0, 0.4), Vec3::new(0.02, 1.0, 0.8), 0.0);
         fusion.extrude_to_wall(&mut b, Vec3::X, &index);
