@@ -286,6 +286,13 @@ impl Renderer {
         if dir.z.abs() <= 1e-9 {
             return None;
         }
+        // A hit clearly between the floor and the ceiling is nearer than either plane (the
+        // ray crosses neither before it): no division. The margin dwarfs any rounding.
+        const CLEARLY_M: f32 = 1e-3;
+        let hit_z = origin.z + dir.z * nearest;
+        if hit_z > CLEARLY_M && hit_z < self.ceiling_m - CLEARLY_M {
+            return None;
+        }
         let z = if dir.z < 0.0 { 0.0 } else { self.ceiling_m };
         let t = (z - origin.z) / dir.z;
         if !(t > NEAR_M && t < nearest) {
