@@ -44,12 +44,13 @@ impl Support {
         floor_z: f32,
     ) -> Option<SupportMatch> {
         let c = &self.cfg;
-        let (bottom, top) = object.bbox.z_interval();
+        let oa = object.bbox.aabb();
+        let (bottom, top) = (oa.min.z, oa.max.z);
         if bottom - floor_z < c.carried_min_floor_gap_m {
             return None;
         }
         // Cheap rejection first: boxes that are apart by more than the distance limit.
-        let (oa, ca) = (object.bbox.aabb(), carrier.bbox.aabb());
+        let ca = carrier.bbox.aabb();
         let reach = glam::Vec3::splat(c.carried_max_distance_m);
         if (oa.min - reach).cmpgt(ca.max).any() || (oa.max + reach).cmplt(ca.min).any() {
             return None;

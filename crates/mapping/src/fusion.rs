@@ -328,14 +328,21 @@ impl Fusion {
         let (lo, hi) = (self.cfg.depth_min_m, self.cfg.depth_max_m);
         let mut points = Vec::with_capacity(mask.len());
         let (mut sum, mut invalid) = (0f64, 0usize);
+        // The pixel's row, found by a division only when the mask (ascending) enters another.
+        let w = frame.intrinsics.width.max(1);
+        let (mut v, mut row_start) = (0u32, 0u32);
         for &p in mask {
             let z = frame.depth_m[p as usize];
             if !(z.is_finite() && z >= lo && z <= hi && z > 0.0) {
                 invalid += 1;
                 continue;
             }
+            if p < row_start || p - row_start >= w {
+                v = p / w;
+                row_start = v * w;
+            }
             sum += f64::from(z);
-            points.push(to_world.pixel_in_world(p, z));
+            points.push(to_world.point_in_world(p - row_start, v, z));
         }
         let mean = if points.is_empty() {
             0.0
