@@ -51,12 +51,15 @@ impl FrameWriter {
         }
     }
 
-    #[inline(always)]
-    fn push(&mut self, (t, colour, id): (f32, [u8; 3], u32)) {
+    /// Appends one row of pixels (whole rows extend each buffer in one go).
+    fn push_row(&mut self, row: &[(f32, [u8; 3], u32)]) {
         let (lo, hi) = self.depth_range;
-        self.rgb.push(colour);
-        self.instance.push(id);
-        self.depth_m.push(if t >= lo && t <= hi { t } else { 0.0 });
+        self.rgb.extend(row.iter().map(|p| p.1));
+        self.instance.extend(row.iter().map(|p| p.2));
+        self.depth_m.extend(
+            row.iter()
+                .map(|&(t, ..)| if t >= lo && t <= hi { t } else { 0.0 }),
+        );
     }
 
     fn finish(self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
@@ -263,10 +266,11 @@ impl Renderer {
         let mut frame = FrameWriter::new(k.pixel_count(), self.depth_range);
         // The ray of pixel (u, v), z = 1 in the camera frame, is row(v) + u · step.
         let step = world_from_camera_rot.x_axis / k.fx;
+        let mut row_hits = vec![NOTHING; w];
         for (v, texels) in depth.texels.chunks_exact(w).enumerate() {
             let row =
                 world_from_camera_rot * Vec3A::new(-k.cx / k.fx, (v as f32 - k.cy) / k.fy, 1.0);
-            for (u, texel) in texels.iter().enumerate() {
+            for (u, (texel, out)) in texels.iter().zip(&mut row_hits).enumerate() {
                 let dir = row + step * u as f32;
                 let hit = if texel.face == NO_FACE {
                     NOTHING
@@ -274,8 +278,9 @@ impl Renderer {
                     let (colour, id) = self.face_look[texel.face as usize];
                     (1.0 / texel.inv_depth, colour, id)
                 };
-                frame.push(self.with_floor(camera_in_world, dir, hit));
+                *out = self.with_floor(camera_in_world, dir, hit);
             }
+            frame.push_row(&row_hits);
         }
         frame.finish(k, world_from_camera)
     }
@@ -314,12 +319,15 @@ impl Renderer {
         let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
         let mut frame = FrameWriter::new(intrinsics.pixel_count(), self.depth_range);
         for v in 0..intrinsics.height {
-            for u in 0..intrinsics.width {
-                let ray_in_camera = Vec3A::from(intrinsics.pixel_ray(u as f32, v as f32));
-                let ray_in_world = world_from_camera_rot * ray_in_camera;
-                let hit = self.cast(camera_in_world, ray_in_world, &mut stack);
-                frame.push(self.with_floor(camera_in_world, ray_in_world, hit.unwrap_or(NOTHING)));
-            }
+            let row_hits: Vec<_> = (0..intrinsics.width)
+                .map(|u| {
+                    let ray_in_camera = Vec3A::from(intrinsics.pixel_ray(u as f32, v as f32));
+                    let ray_in_world = world_from_camera_rot * ray_in_camera;
+                    let hit = self.cast(camera_in_world, ray_in_world, &mut stack);
+                    self.with_floor(camera_in_world, ray_in_world, hit.unwrap_or(NOTHING))
+                })
+                .collect();
+            frame.push_row(&row_hits);
         }
         frame.finish(intrinsics, world_from_camera)
     }
