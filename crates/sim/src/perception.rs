@@ -10,7 +10,6 @@
 //! config's seed and a seed per frame (the simulated robot's is its camera pose, so a view
 //! seen twice is perceived the same way); `perfect` turns every error off.
 
-use std::collections::BTreeMap;
 
 use glam::Vec2;
 use oon_config::PerceptionConfig;
@@ -53,17 +52,21 @@ impl Perception {
         let mut rng =
             ChaCha8Rng::seed_from_u64(c.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ frame_seed);
         let n_pixels = frame.instance.len();
-        let mut masks: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+        // Each object's pixels, by instance id (1 + its index; an id of no object is no
+        // detection).
+        let mut masks: Vec<Vec<u32>> = vec![Vec::new(); scene.objects.len() + 1];
         for (i, &id) in frame.instance.iter().enumerate() {
-            if id != NO_INSTANCE {
-                masks.entry(id).or_default().push(i as u32);
+            if id != NO_INSTANCE
+                && let Some(mask) = masks.get_mut(id as usize)
+            {
+                mask.push(i as u32);
             }
         }
         let mut out = Vec::new();
-        for (id, mask) in masks {
-            let Some(object) = scene.objects.get(id as usize - 1) else {
+        for (object, mask) in scene.objects.iter().zip(masks.into_iter().skip(1)) {
+            if mask.is_empty() {
                 continue;
-            };
+            }
             if mask.len() < c.min_pixels
                 || mask.len() as f32 > c.max_mask_fraction * n_pixels as f32
             {
