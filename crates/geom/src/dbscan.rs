@@ -45,7 +45,8 @@ struct Cubes {
     cell_of: Vec<u32>,
     /// The padded box, x-major: the cube at each cell, or [`EMPTY`].
     cells: Vec<u32>,
-    /// Cell offsets of the 124 neighbours, the 26 adjacent ones first.
+    /// Cell offsets of the 124 neighbours: the 26 adjacent ones first, and of each ring the
+    /// half ahead (after the cube in (x, y, z) order) before the half behind.
     offsets: Vec<isize>,
 }
 
@@ -125,18 +126,20 @@ impl Cubes {
             }
         }
         let (sy, sx) = (nz as isize, (ny * nz) as isize);
-        let mut offsets: Vec<(bool, isize)> = Vec::with_capacity(124);
+        // Adjacent before far; within each, the half after (0, 0, 0) in (x, y, z) order first.
+        let mut offsets: Vec<(bool, bool, isize)> = Vec::with_capacity(124);
         for dx in -2isize..=2 {
             for dy in -2isize..=2 {
                 for dz in -2isize..=2 {
                     if (dx, dy, dz) != (0, 0, 0) {
                         let far = dx.abs().max(dy.abs()).max(dz.abs()) > 1;
-                        offsets.push((far, dx * sx + dy * sy + dz));
+                        let behind = (dx, dy, dz) < (0, 0, 0);
+                        offsets.push((far, behind, dx * sx + dy * sy + dz));
                     }
                 }
             }
         }
-        offsets.sort_by_key(|&(far, _)| far);
+        offsets.sort_by_key(|&(far, behind, _)| (far, behind));
         Some(Self {
             radius_sq: radius * radius,
             ranges,
@@ -144,7 +147,7 @@ impl Cubes {
             cube_of,
             cell_of,
             cells,
-            offsets: offsets.into_iter().map(|(_, o)| o).collect(),
+            offsets: offsets.into_iter().map(|(.., o)| o).collect(),
         })
     }
 
@@ -172,10 +175,15 @@ impl Cubes {
         self.around(c, &self.offsets)
     }
 
-    /// The occupied adjacent neighbours of cube `c` (`adjacent`) or the others.
-    fn ring(&self, c: usize, adjacent: bool) -> impl Iterator<Item = u32> + '_ {
-        let (near, far) = self.offsets.split_at(26);
-        self.around(c, if adjacent { near } else { far })
+    /// The occupied adjacent neighbours of cube `c` (`adjacent`) or the farther ones, on the
+    /// side after it in (x, y, z) order only: every pair of neighbours once.
+    fn ring_ahead(&self, c: usize, adjacent: bool) -> impl Iterator<Item = u32> + '_ {
+        let ahead = if adjacent {
+            &self.offsets[..13]
+        } else {
+            &self.offsets[26..26 + 49]
+        };
+        self.around(c, ahead)
     }
 }
 
@@ -253,8 +261,8 @@ impl Dbscan {
                 if !has_core[c] {
                     continue;
                 }
-                for m in cubes.ring(c, adjacent) {
-                    if (m as usize) < c || !has_core[m as usize] {
+                for m in cubes.ring_ahead(c, adjacent) {
+                    if !has_core[m as usize] {
                         continue;
                     }
                     let (a, b) = (find(&mut parent, c as u32), find(&mut parent, m));
