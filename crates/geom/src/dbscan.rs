@@ -85,7 +85,8 @@ impl Cubes {
         let extent = |a: usize| (hi[a] - lo[a] + 5) as usize;
         let (nx, ny, nz) = (extent(0), extent(1), extent(2));
         let volume = nx.checked_mul(ny)?.checked_mul(nz)?;
-        if volume > max_cells {
+        // Cells are numbered in `u32`.
+        if volume > max_cells.min(u32::MAX as usize) {
             return None;
         }
         let cell_at = |k: &[i64; 3]| {

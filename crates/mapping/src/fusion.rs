@@ -285,6 +285,11 @@ pub struct Fusion {
     /// Whether floor (horizontal) points are kept: a one-frame observation needs only the
     /// walls (to extend furniture seen from one side back to them).
     keep_floor: bool,
+    /// A one-frame observation's frame and the pixels its detections cover, kept instead of
+    /// its structure points: the walls are found only if some object needs them.
+    deferred_walls: Option<(RgbdFrame, Vec<bool>)>,
+    /// Whether [`Fusion::forward`] defers the structure points so.
+    defer_walls: bool,
 }
 
 impl Fusion {
@@ -302,6 +307,8 @@ impl Fusion {
             camera_heights: Vec::new(),
             stats: FrameStats::default(),
             keep_floor: true,
+            deferred_walls: None,
+            defer_walls: false,
         }
     }
 
@@ -440,7 +447,11 @@ impl Fusion {
                 }
             }
         }
-        self.add_structure(frame, &covered);
+        if self.defer_walls {
+            self.deferred_walls = Some((frame.clone(), covered));
+        } else {
+            self.add_structure(frame, &covered);
+        }
         self.frames += 1;
         if self.frames.is_multiple_of(self.cfg.merge_every_frames) {
             self.denoise_and_merge();
@@ -449,45 +460,41 @@ impl Fusion {
         Ok(stats)
     }
 
-    /// Floor and wall points from the pixels no detection covers: every `stride`-th pixel
-    /// with a surface normal from its right and lower neighbours.
+    /// Floor and wall points from the pixels no detection covers (see [`structure_samples`]),
+    /// one per structure voxel.
     fn add_structure(&mut self, frame: &RgbdFrame, covered: &[bool]) {
-        let k = &frame.intrinsics;
-        let s = self.cfg.structure_pixel_stride as usize;
-        let (w, h) = (k.width as usize, k.height as usize);
-        let (lo, hi) = (self.cfg.depth_min_m, self.cfg.depth_max_m);
-        let pose = &frame.world_from_camera;
-        self.camera_heights.push(pose.translation.dot(self.up));
-        let to_world = DepthToWorld::new(k, pose);
-        let point = |u: usize, v: usize| -> Option<(f32, Vec3)> {
-            let i = v * w + u;
-            let z = frame.depth_m[i];
-            (z.is_finite() && z >= lo && z <= hi && z > 0.0 && !covered[i])
-                .then(|| (z, to_world.point_in_world(u as u32, v as u32, z)))
-        };
-        for v in (0..h.saturating_sub(s)).step_by(s) {
-            for u in (0..w.saturating_sub(s)).step_by(s) {
-                let (Some((z, p)), Some((zr, pr)), Some((zd, pd))) =
-                    (point(u, v), point(u + s, v), point(u, v + s))
-                else {
-                    continue;
-                };
-                // Neighbours on another surface (a depth jump) give no normal.
-                let jump = self.cfg.structure_max_depth_jump * z;
-                if (zr - z).abs() > jump || (zd - z).abs() > jump {
-                    continue;
+        self.camera_heights
+            .push(frame.world_from_camera.translation.dot(self.up));
+        let keep_floor = self.keep_floor;
+        let (horizontal, vertical) = (&mut self.horizontal, &mut self.vertical);
+        structure_samples(&self.cfg, self.up, frame, covered, |p, is_floor| {
+            let (set, points) = if is_floor {
+                if !keep_floor {
+                    return;
                 }
-                let normal = (pr - p).cross(pd - p).normalize_or_zero();
-                let c = normal.dot(self.up).abs();
-                if c >= self.cfg.horizontal_min_cos {
-                    if self.keep_floor && self.horizontal.0.insert(p) {
-                        self.horizontal.1.push(p);
-                    }
-                } else if c <= self.cfg.vertical_max_cos && self.vertical.0.insert(p) {
-                    self.vertical.1.push(p);
-                }
+                (&mut horizontal.0, &mut horizontal.1)
+            } else {
+                (&mut vertical.0, &mut vertical.1)
+            };
+            if set.insert(p) {
+                points.push(p);
             }
-        }
+        });
+    }
+
+    /// The wall points: those fused so far, or a deferred frame's (the same points
+    /// [`Fusion::add_structure`] would have kept).
+    fn wall_points(&self) -> std::borrow::Cow<'_, [Vec3]> {
+        let Some((frame, covered)) = &self.deferred_walls else {
+            return std::borrow::Cow::Borrowed(&self.vertical.1);
+        };
+        let (mut set, mut points) = (VoxelSet::new(self.cfg.structure_voxel_m), Vec::new());
+        structure_samples(&self.cfg, self.up, frame, covered, |p, is_floor| {
+            if !is_floor && set.insert(p) {
+                points.push(p);
+            }
+        });
+        std::borrow::Cow::Owned(points)
     }
 
     /// Denoises the objects that changed, then merges pairs that overlap and look alike.
@@ -579,6 +586,7 @@ impl Fusion {
         one.association_threshold = f32::INFINITY;
         let mut fusion = Fusion::new(&one);
         fusion.keep_floor = false;
+        fusion.defer_walls = true;
         fusion.forward(frame, detections)?;
         // Each detection's points were denoised as it came in: only merging is left.
         let (map, origins) = fusion.finish_with_origins("one frame", false);
@@ -660,7 +668,7 @@ impl Fusion {
     /// viewing direction are extended, by at most `extrude_max_m`, and only when at least
     /// `extrude_wall_min_points` wall points lie behind them within their width (at any
     /// height above their bottom).
-    /// `walls` indexes the wall points (`self.vertical.1`) once it is first needed.
+    /// `walls` indexes the wall points ([`Fusion::wall_points`]) once it is first needed.
     fn extrude_to_wall(
         &self,
         bbox: &mut Obb,
@@ -670,7 +678,7 @@ impl Fusion {
         let c = &self.cfg;
         let h = bbox.half_extents;
         let dir = Vec3::new(view_sum.x, view_sum.y, 0.0).normalize_or_zero();
-        if 2.0 * h.z < c.extrude_min_height_m || dir == Vec3::ZERO || self.vertical.1.is_empty() {
+        if 2.0 * h.z < c.extrude_min_height_m || dir == Vec3::ZERO {
             return;
         }
         let (ax, ay) = (bbox.rotation * Vec3::X, bbox.rotation * Vec3::Y);
@@ -682,7 +690,10 @@ impl Fusion {
         if 2.0 * depth_half > c.extrude_max_thickness_m {
             return;
         }
-        let walls = walls.get_or_init(|| oon_geom::PointIndex::new(&self.vertical.1));
+        let walls = walls.get_or_init(|| oon_geom::PointIndex::new(&self.wall_points()));
+        if walls.is_empty() {
+            return;
+        }
         let far = bbox.center + axis * depth_half;
         let lateral = axis.cross(Vec3::Z);
         let (bottom, _) = bbox.z_interval();
@@ -709,6 +720,50 @@ impl Fusion {
             bbox.half_extents.x += 0.5 * d;
         } else {
             bbox.half_extents.y += 0.5 * d;
+        }
+    }
+}
+
+/// The structure samples of a frame: every `stride`-th pixel no detection covers, with a
+/// surface normal from its right and lower neighbours, handed to `each(point, is_floor)`:
+/// horizontal surfaces (`true`) and vertical ones (`false`); slanted ones are skipped.
+fn structure_samples(
+    cfg: &MappingConfig,
+    up: Vec3,
+    frame: &RgbdFrame,
+    covered: &[bool],
+    mut each: impl FnMut(Vec3, bool),
+) {
+    let k = &frame.intrinsics;
+    let s = cfg.structure_pixel_stride as usize;
+    let (w, h) = (k.width as usize, k.height as usize);
+    let (lo, hi) = (cfg.depth_min_m, cfg.depth_max_m);
+    let to_world = DepthToWorld::new(k, &frame.world_from_camera);
+    let point = |u: usize, v: usize| -> Option<(f32, Vec3)> {
+        let i = v * w + u;
+        let z = frame.depth_m[i];
+        (z.is_finite() && z >= lo && z <= hi && z > 0.0 && !covered[i])
+            .then(|| (z, to_world.point_in_world(u as u32, v as u32, z)))
+    };
+    for v in (0..h.saturating_sub(s)).step_by(s) {
+        for u in (0..w.saturating_sub(s)).step_by(s) {
+            let (Some((z, p)), Some((zr, pr)), Some((zd, pd))) =
+                (point(u, v), point(u + s, v), point(u, v + s))
+            else {
+                continue;
+            };
+            // Neighbours on another surface (a depth jump) give no normal.
+            let jump = cfg.structure_max_depth_jump * z;
+            if (zr - z).abs() > jump || (zd - z).abs() > jump {
+                continue;
+            }
+            let normal = (pr - p).cross(pd - p).normalize_or_zero();
+            let c = normal.dot(up).abs();
+            if c >= cfg.horizontal_min_cos {
+                each(p, true);
+            } else if c <= cfg.vertical_max_cos {
+                each(p, false);
+            }
         }
     }
 }

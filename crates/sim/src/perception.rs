@@ -10,7 +10,6 @@
 //! config's seed and a seed per frame (the simulated robot's is its camera pose, so a view
 //! seen twice is perceived the same way); `perfect` turns every error off.
 
-
 use glam::Vec2;
 use oon_config::PerceptionConfig;
 use oon_geom::polygon;

@@ -32,8 +32,8 @@ pub struct Frame {
     pub instance: Vec<u32>,
 }
 
-/// A frame being written pixel by pixel, row-major, from what each pixel's ray (z = 1 in
-/// the camera frame, so a hit's parameter is its depth) met: its t, colour and instance.
+/// A frame being written row by row from what each pixel's ray (z = 1 in the camera frame,
+/// so a hit's parameter is its depth) met: its t, colour and instance.
 struct FrameWriter {
     rgb: Vec<[u8; 3]>,
     depth_m: Vec<f32>,
@@ -139,8 +139,8 @@ pub struct Renderer {
     floor_srgb: [u8; 3],
     ceiling_srgb: [u8; 3],
     depth_range: (f32, f32),
-    /// Buffers kept between frames (one renderer draws one frame at a time; another thread
-    /// drawing with it waits).
+    /// The z-buffer, kept between frames (one renderer draws one frame at a time; another
+    /// thread drawing with it waits).
     scratch: std::sync::Mutex<DepthBuffer>,
 }
 
@@ -247,8 +247,8 @@ impl Renderer {
         let k = intrinsics;
         let camera_in_world = Vec3A::from(world_from_camera.translation);
         let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
-        // A panic elsewhere while holding the buffers leaves nothing that clearing them
-        // does not repair.
+        // A panic elsewhere while holding the z-buffer leaves nothing that clearing it does
+        // not repair.
         let mut scratch = self
             .scratch
             .lock()
