@@ -286,7 +286,8 @@ pub struct Fusion {
     /// walls (to extend furniture seen from one side back to them).
     keep_floor: bool,
     /// A one-frame observation's frame and the pixels its detections cover, kept instead of
-    /// its structure points: the walls are found only if some object needs them.
+    /// its structure points: the walls are found only if some object needs them (the last
+    /// frame only: for fusing one frame).
     deferred_walls: Option<(RgbdFrame, Vec<bool>)>,
     /// Whether [`Fusion::forward`] defers the structure points so.
     defer_walls: bool,
@@ -1074,6 +1075,26 @@ mod tests {
             .0
         };
         assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn deferred_wall_points_are_the_ones_fused_at_once() {
+        let cfg = MappingConfig::default();
+        let (frame, ids) = view(Vec3::new(0.0, 0.0, 0.5), &boxes());
+        let dets = detections(&ids, &[("red box", 0), ("blue box", 1)]);
+        let mut eager = Fusion::new(&cfg);
+        let mut deferred = Fusion::new(&cfg);
+        eager.keep_floor = false;
+        deferred.keep_floor = false;
+        deferred.defer_walls = true;
+        eager.forward(&frame, &dets).expect("fuses");
+        deferred.forward(&frame, &dets).expect("fuses");
+        assert!(
+            deferred.vertical.1.is_empty(),
+            "nothing found before it is needed"
+        );
+        assert!(!eager.vertical.1.is_empty(), "the view shows a wall");
+        assert_eq!(eager.wall_points(), deferred.wall_points());
     }
 
     #[test]
