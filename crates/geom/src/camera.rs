@@ -89,7 +89,6 @@ pub struct DepthToWorld {
     inv_fy: f32,
     cx: f32,
     cy: f32,
-    width: u32,
 }
 
 impl DepthToWorld {
@@ -102,7 +101,6 @@ impl DepthToWorld {
             inv_fy: 1.0 / intrinsics.fy,
             cx: intrinsics.cx,
             cy: intrinsics.cy,
-            width: intrinsics.width,
         }
     }
 
@@ -115,13 +113,6 @@ impl DepthToWorld {
             1.0,
         );
         (self.world_from_camera_rot * (ray_in_camera * depth) + self.camera_in_world).into()
-    }
-
-    /// [`Self::point_in_world`] of the pixel at row-major index `pixel`.
-    #[inline]
-    pub fn pixel_in_world(&self, pixel: u32, depth: f32) -> Vec3 {
-        let v = pixel / self.width;
-        self.point_in_world(pixel - v * self.width, v, depth)
     }
 }
 
@@ -186,7 +177,7 @@ mod tests {
             );
             let (u, v) = (pixel % 640, pixel / 640);
             let want = pose.transform_point(k.unproject(u as f32, v as f32, z));
-            let got = DepthToWorld::new(&k, &pose).pixel_in_world(pixel, z);
+            let got = DepthToWorld::new(&k, &pose).point_in_world(u, v, z);
             prop_assert!((want - got).length() < 1e-5 * (1.0 + want.length()), "{want} vs {got}");
         }
 

@@ -187,8 +187,11 @@ impl Track {
     }
 
     fn voxels(&self) -> &VoxelSet {
-        self.voxels
-            .get_or_init(|| VoxelSet::from_points(&self.points_in_world, self.voxel_m))
+        self.voxels.get_or_init(|| self.voxels_of_points())
+    }
+
+    fn voxels_of_points(&self) -> VoxelSet {
+        VoxelSet::from_points(&self.points_in_world, self.voxel_m)
     }
 
     /// Keeps the points `points` that fall in voxels it does not occupy yet.
@@ -196,7 +199,7 @@ impl Track {
         let mut voxels = self
             .voxels
             .take()
-            .unwrap_or_else(|| VoxelSet::from_points(&self.points_in_world, self.voxel_m));
+            .unwrap_or_else(|| self.voxels_of_points());
         for p in points {
             if voxels.insert(*p) {
                 self.points_in_world.push(*p);

@@ -63,9 +63,6 @@ impl Perception {
         }
         let mut out = Vec::new();
         for (object, mask) in scene.objects.iter().zip(masks.into_iter().skip(1)) {
-            if mask.is_empty() {
-                continue;
-            }
             if mask.len() < c.min_pixels
                 || mask.len() as f32 > c.max_mask_fraction * n_pixels as f32
             {
