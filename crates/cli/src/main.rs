@@ -3,8 +3,12 @@
 //! Every subcommand lives in its own module; this file parses arguments, sets up logging and
 //! turns errors into a message and a non-zero exit code.
 
+mod annotate;
 mod commonsense_cmd;
+mod crsg_pictures;
+mod demo_cmd;
 mod embed_cmd;
+mod export_cmd;
 mod graph_cmd;
 mod map_cmd;
 mod models;
@@ -46,13 +50,26 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The main job, end to end: a house (generated, or --procthor FILE) scanned into an RGB-D
+    /// recording, an instance map fused from it, its scene graph, and a five-goal sequence
+    /// navigated with that graph while objects move; pictures, graph, metrics and the
+    /// decision trace in one folder.
+    ///
+    /// Example: openobject-nav demo --out out/demo --seed 17
+    Demo(Box<demo_cmd::DemoArgs>),
     /// Import and inspect household scenes.
+    ///
+    /// Example: openobject-nav scene show house.json
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
-    /// The household simulator: generate houses.
+    /// The household simulator: generate houses, draw them, record scans, make task sequences.
+    ///
+    /// Example: openobject-nav sim generate --seed 7 --rooms 6 --out house.json
     #[command(subcommand)]
     Sim(sim_cmd::SimCommand),
     /// Build, show and evaluate Carrier-Relationship Scene Graphs.
+    ///
+    /// Example: openobject-nav graph build --map map.json --out crsg.json
     #[command(subcommand)]
     Graph(graph_cmd::GraphCommand),
     /// Build an instance map from RGB-D frames and detections, or evaluate one.
@@ -70,9 +87,18 @@ enum Command {
     Navigate(Box<nav_cmd::NavigateArgs>),
     /// Ask the commonsense backend which carrier holds an object, or measure a backend on
     /// AI2-THOR's hand-made scenes.
+    ///
+    /// Example: openobject-nav commonsense rank --object "a dirty plate" --carrier sink --carrier "dining table"
     #[command(subcommand)]
     Commonsense(commonsense_cmd::CommonsenseCommand),
+    /// Export a graph, a map and a decision trace: PLY point cloud, Graphviz DOT, Rerun.
+    ///
+    /// Example: openobject-nav export ply --map out/demo/map.json --out cloud.ply
+    #[command(subcommand)]
+    Export(export_cmd::ExportCommand),
     /// Reproduce the paper's experiments: `bench paper`.
+    ///
+    /// Example: openobject-nav bench paper --quick --out paper-quick
     #[command(subcommand)]
     Bench(paper_cmd::BenchCommand),
     /// Encode texts with SBERT and print their pairwise cosine similarities.
@@ -80,6 +106,8 @@ enum Command {
     /// Example: openobject-nav embed "black cup" "a dark mug" "white cup"
     Embed(embed_cmd::EmbedArgs),
     /// Show the configuration in effect.
+    ///
+    /// Example: openobject-nav config show > my.toml
     #[command(subcommand)]
     Config(ConfigCommand),
 }
@@ -130,6 +158,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         quiet: cli.quiet,
     };
     match cli.command {
+        Command::Demo(args) => demo_cmd::run(*args, &ctx),
+        Command::Export(cmd) => export_cmd::run(cmd, &ctx),
         Command::Scene(cmd) => scene_cmd::run(cmd, &ctx),
         Command::Embed(args) => embed_cmd::run(args, &ctx),
         Command::Graph(cmd) => graph_cmd::run(cmd, &ctx),

@@ -37,7 +37,7 @@ pub fn save_rgb(frame: &Frame, out: &Path) -> anyhow::Result<()> {
 }
 
 /// Room fill colours by type.
-fn room_colour(room_type: &str) -> [u8; 3] {
+pub fn room_colour(room_type: &str) -> [u8; 3] {
     match room_type {
         "Kitchen" => [252, 236, 196],
         "LivingRoom" => [214, 234, 248],
@@ -68,6 +68,12 @@ pub struct TopDown {
 }
 
 impl TopDown {
+    /// Where a world point falls in the picture, in pixels (it may be outside).
+    pub fn point(&self, point_in_world: Vec2) -> Vec2 {
+        let q = (point_in_world - self.lo) * self.px_per_m;
+        Vec2::new(q.x, self.size.y - q.y)
+    }
+
     /// The pixel a world point falls in, if inside the picture.
     pub fn pixel(&self, point_in_world: Vec2) -> Option<(u32, u32)> {
         let q = (point_in_world - self.lo) * self.px_per_m;
@@ -175,7 +181,7 @@ pub fn top_down(
 }
 
 /// A disc of radius `r` pixels.
-fn disc(img: &mut RgbImage, at: (u32, u32), r: i64, c: [u8; 3]) {
+pub fn disc(img: &mut RgbImage, at: (u32, u32), r: i64, c: [u8; 3]) {
     for dv in -r..=r {
         for du in -r..=r {
             if du * du + dv * dv <= r * r {
@@ -184,6 +190,33 @@ fn disc(img: &mut RgbImage, at: (u32, u32), r: i64, c: [u8; 3]) {
                     img.put_pixel(u as u32, v as u32, Rgb(c));
                 }
             }
+        }
+    }
+}
+
+/// A ring of outer radius `r` and `thickness` pixels.
+pub fn ring(img: &mut RgbImage, at: (u32, u32), r: i64, thickness: i64, c: [u8; 3]) {
+    let inner = (r - thickness).max(0);
+    for dv in -r..=r {
+        for du in -r..=r {
+            let d2 = du * du + dv * dv;
+            if d2 <= r * r && d2 > inner * inner {
+                let (u, v) = (i64::from(at.0) + du, i64::from(at.1) + dv);
+                if u >= 0 && v >= 0 && u < i64::from(img.width()) && v < i64::from(img.height()) {
+                    img.put_pixel(u as u32, v as u32, Rgb(c));
+                }
+            }
+        }
+    }
+}
+
+/// A line `thickness` pixels wide from `a` to `b` (pixel coordinates).
+pub fn line(img: &mut RgbImage, a: Vec2, b: Vec2, thickness: i64, c: [u8; 3]) {
+    let steps = (a.distance(b) * 2.0).ceil().max(1.0) as usize;
+    for k in 0..=steps {
+        let p = a.lerp(b, k as f32 / steps as f32);
+        if p.x >= 0.0 && p.y >= 0.0 {
+            disc(img, (p.x as u32, p.y as u32), thickness / 2, c);
         }
     }
 }
@@ -242,10 +275,6 @@ pub fn save_paths(
     write_png(&img, out)
 }
 
-/// DejaVu Sans, cut to printable ASCII (and dashes): plots need a font and the machine may
-/// have none. Its licence is `assets/fonts/DejaVuSans-LICENSE.txt`.
-const PLOT_FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans-ASCII.ttf");
-
 /// A plotted series: its name, and at x = 1, 2, … a value with its interval `(mean, lo, hi)`.
 pub type Series = (String, Vec<(f32, f32, f32)>);
 
@@ -259,11 +288,7 @@ pub fn save_line_plot(
     out: &Path,
 ) -> anyhow::Result<()> {
     use plotters::prelude::*;
-    static FONT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let registered = *FONT.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, PLOT_FONT).is_ok()
-    });
-    anyhow::ensure!(registered, "the embedded plot font does not load");
+    crate::annotate::register_font()?;
     let (w, h) = (800u32, 500u32);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     let longest = series.iter().map(|s| s.1.len()).max().unwrap_or(1).max(1);
@@ -337,7 +362,7 @@ pub fn save_line_plot(
 }
 
 /// Encodes an image as PNG and writes it atomically.
-fn write_png(img: &RgbImage, out: &Path) -> anyhow::Result<()> {
+pub fn write_png(img: &RgbImage, out: &Path) -> anyhow::Result<()> {
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),

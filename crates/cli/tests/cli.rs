@@ -932,3 +932,238 @@ fn bench_paper_with_an_openai_server_asks_it_and_sends_the_image_check_pictures(
         "verification's image check went to the server"
     );
 }
+
+/// Runs `demo` on a small generated house into `dir`.
+fn small_demo(dir: &std::path::Path, seed: u64) -> Output {
+    run(bin()
+        .args(["demo", "--rooms", "3", "--goals", "2", "--json", "--seed"])
+        .arg(seed.to_string())
+        .arg("--out")
+        .arg(dir))
+}
+
+#[test]
+fn demo_writes_its_folder_and_is_deterministic() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let o = small_demo(&a, 3);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let printed: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON summary");
+    let metrics: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(a.join("metrics.json")).expect("metrics.json"),
+    )
+    .expect("metrics JSON");
+    assert_eq!(printed, metrics, "--json prints metrics.json");
+    let goals = metrics["navigation"]["goals"].as_array().expect("goals");
+    assert_eq!(goals.len(), 2);
+    for g in goals {
+        let spl = g["spl"].as_f64().expect("spl");
+        assert!((0.0..=1.0).contains(&spl), "{g}");
+    }
+    assert!(metrics["map"]["objects"].as_u64().expect("objects") > 5);
+    assert!(metrics["graph"]["carriers"].as_u64().expect("carriers") > 0);
+    // The recording is a dataset `map` reads; the graph and map load.
+    assert!(a.join("scan/intrinsics.json").is_file());
+    assert!(a.join("scan/poses.txt").is_file());
+    let frames = metrics["frames_recorded"].as_u64().expect("frames") as usize;
+    assert_eq!(
+        std::fs::read_dir(a.join("scan/rgb")).expect("rgb/").count(),
+        frames
+    );
+    let tree = std::fs::read_to_string(a.join("crsg.txt")).expect("crsg.txt");
+    assert!(tree.starts_with("building ("), "{tree}");
+    // Pictures: the graph's and one per goal, under a title bar and beside a legend.
+    for name in ["crsg.png", "goal-1.png", "goal-2.png"] {
+        let img = image::open(a.join(name)).expect(name).to_rgb8();
+        assert!(img.width() > 600 && img.height() > 500, "{name}");
+        let distinct: std::collections::BTreeSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+        assert!(distinct.len() > 20, "{name} is drawn, not blank");
+    }
+    // Every trace line is a record the exporters read.
+    let trace = std::fs::read_to_string(a.join("trace.jsonl")).expect("trace");
+    assert!(trace.lines().count() >= 4);
+    assert!(trace.lines().all(|l| l.starts_with("{\"event\":")));
+    // Same seed, same files, bit for bit (but the timing).
+    let o = small_demo(&b, 3);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in [
+        "scene.json",
+        "map.json",
+        "crsg.json",
+        "crsg.txt",
+        "trace.jsonl",
+        "tasks.json",
+        "crsg.png",
+        "goal-1.png",
+        "goal-2.png",
+    ] {
+        let (x, y) = (
+            std::fs::read(a.join(name)).expect(name),
+            std::fs::read(b.join(name)).expect(name),
+        );
+        assert!(x == y, "{name} differs between two runs of one seed");
+    }
+}
+
+#[test]
+fn demo_reports_bad_input_and_what_to_do() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let missing = dir.path().join("no-such-house.json");
+    let o = run(bin()
+        .args(["demo", "--procthor"])
+        .arg(&missing)
+        .arg("--out")
+        .arg(dir.path().join("out")));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("no-such-house.json"), "{}", stderr(&o));
+    let o = run(bin()
+        .args(["demo", "--method", "teleport", "--out"])
+        .arg(dir.path()));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("use one of ours"), "{}", stderr(&o));
+    let o = run(bin()
+        .args(["demo", "--out"])
+        .arg(dir.path())
+        .arg("--home")
+        .arg(dir.path().join("empty-home")));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("fetch-assets.sh"), "{}", stderr(&o));
+}
+
+#[test]
+fn export_ply_dot_and_rerun_from_a_demo() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let demo = dir.path().join("demo");
+    let o = small_demo(&demo, 4);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let map: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(demo.join("map.json")).expect("map"))
+            .expect("map JSON");
+    let count = |v: &serde_json::Value| v.as_array().map_or(0, Vec::len);
+    let object_points: usize = map["objects"]
+        .as_array()
+        .expect("objects")
+        .iter()
+        .map(|o| count(&o["points_in_world"]))
+        .sum();
+    let structure = count(&map["structure"]["wall_points_in_world"])
+        + count(&map["structure"]["floor_points_in_world"]);
+    for (extra, points) in [
+        (None, object_points + structure),
+        (Some("--objects-only"), object_points),
+    ] {
+        let ply = dir.path().join("cloud.ply");
+        let mut cmd = bin();
+        cmd.args(["export", "ply", "--map"])
+            .arg(demo.join("map.json"))
+            .arg("--out")
+            .arg(&ply);
+        if let Some(flag) = extra {
+            cmd.arg(flag);
+        }
+        let o = run(&mut cmd);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let bytes = std::fs::read(&ply).expect("ply");
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(text.starts_with("ply\nformat binary_little_endian 1.0\n"));
+        assert!(
+            text.contains(&format!("element vertex {points}\n")),
+            "{extra:?}"
+        );
+        let header = text.find("end_header\n").expect("header end") + "end_header\n".len();
+        assert_eq!(bytes.len() - header, points * 19, "19 bytes per vertex");
+    }
+    let dot = dir.path().join("crsg.dot");
+    let o = run(bin()
+        .args(["export", "dot", "--graph"])
+        .arg(demo.join("crsg.json"))
+        .arg("--out")
+        .arg(&dot));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&dot).expect("dot");
+    assert!(text.starts_with("digraph crsg {") && text.ends_with("}\n"));
+    assert!(text.contains("building -> room_"));
+    assert!(text.contains("[label=\"carries\"]"));
+    // A malformed trace is refused with its line, whatever the build.
+    let bad = dir.path().join("bad.jsonl");
+    std::fs::write(
+        &bad,
+        "{\"event\":\"goal\",\"goal\":0,\"description\":\"x\"}\nnot json\n",
+    )
+    .expect("write");
+    let rrd = dir.path().join("x.rrd");
+    let o = run(bin()
+        .args(["export", "rerun", "--graph"])
+        .arg(demo.join("crsg.json"))
+        .arg("--trace")
+        .arg(&bad)
+        .arg("--out")
+        .arg(&rrd));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("bad.jsonl"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("line 2: not JSON"), "{}", stderr(&o));
+    assert!(!rrd.exists());
+    let o = run(bin()
+        .args(["export", "rerun", "--graph"])
+        .arg(demo.join("crsg.json"))
+        .arg("--map")
+        .arg(demo.join("map.json"))
+        .arg("--trace")
+        .arg(demo.join("trace.jsonl"))
+        .arg("--out")
+        .arg(&rrd));
+    if cfg!(feature = "rerun") {
+        assert!(o.status.success(), "{}", stderr(&o));
+        let bytes = std::fs::read(&rrd).expect("rrd");
+        assert_eq!(&bytes[..4], b"RRF2");
+    } else {
+        assert!(!o.status.success());
+        assert!(stderr(&o).contains("--features rerun"), "{}", stderr(&o));
+        assert!(!rrd.exists());
+    }
+    // A map file that is not one names itself.
+    let o = run(bin()
+        .args(["export", "ply", "--map"])
+        .arg(demo.join("crsg.json"))
+        .arg("--out")
+        .arg(dir.path().join("y.ply")));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("crsg.json"), "{}", stderr(&o));
+}
+
+/// The subcommands `--help` lists for `path`.
+fn subcommands(path: &[&str]) -> Vec<String> {
+    let o = run(bin().args(path).arg("--help"));
+    let text = stdout(&o);
+    text.lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
+        .filter(|c| c != "help")
+        .collect()
+}
+
+#[test]
+fn every_command_has_an_example_in_its_help() {
+    let mut todo: Vec<Vec<String>> = subcommands(&[]).into_iter().map(|c| vec![c]).collect();
+    assert!(todo.len() >= 10, "{todo:?}");
+    let mut checked = 0;
+    while let Some(path) = todo.pop() {
+        let args: Vec<&str> = path.iter().map(String::as_str).collect();
+        let o = run(bin().args(&args).arg("--help"));
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(
+            stdout(&o).contains("Example: openobject-nav "),
+            "`openobject-nav {} --help` shows no example",
+            args.join(" ")
+        );
+        checked += 1;
+        for sub in subcommands(&args) {
+            let mut next = path.clone();
+            next.push(sub);
+            todo.push(next);
+        }
+    }
+    assert!(checked >= 30, "{checked} commands");
+}

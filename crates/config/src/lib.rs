@@ -1145,4 +1145,21 @@ mod doc_tests {
             }
         }
     }
+
+    /// The README's configuration reference lists every field with its default as
+    /// `config show` prints it.
+    #[test]
+    fn the_readme_reference_has_every_field_and_its_default() {
+        let readme = include_str!("../../../README.md");
+        let value: toml::Table = toml::from_str(&Config::default().to_toml_string()).expect("toml");
+        for (section, fields) in &value {
+            for (field, default) in fields.as_table().expect("section is a table") {
+                let row = format!("| `{section}.{field}` | `{default}` |");
+                assert!(
+                    readme.contains(&row),
+                    "README.md has no row starting {row:?}"
+                );
+            }
+        }
+    }
 }
