@@ -101,7 +101,12 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
 
     // 2. The scan, recorded as an RGB-D dataset.
     let scan_dir = out.join("scan");
-    let (frames, seen_log) = record_scan(&scene, &nav, &cfg, &scan_dir, hidden)?;
+    let recorded =
+        crate::sim_cmd::record_scan(&scene, &nav, &cfg, (false, true), &scan_dir, hidden)?;
+    let frames = recorded.frames;
+    let seen_log = recorded
+        .seen
+        .context("the scan kept no log of what it saw")?;
 
     // 3. The instance map, fused from the recording as `map --frames` does.
     let recording = oon_sim::Recording::open(&scan_dir)?;
@@ -186,7 +191,7 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
         image_check: llm_check.as_ref().map(|c| c as &dyn oon_nav::ImageCheck),
     };
     let run = oon_bench::run_sequence(&seq, &graph, &nav, &cfg, method, backends)?;
-    write_trace(&out.join("trace.jsonl"), &run.trace)?;
+    crate::nav_cmd::write_jsonl(&out.join("trace.jsonl"), run.trace.iter())?;
     run.graph.save(&out.join("crsg-after.json"))?;
     stage(&spin, "drawing the goals");
     for (i, result) in run.goals.iter().enumerate() {
@@ -262,67 +267,6 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
         quiet: ctx.quiet,
     });
     Ok(())
-}
-
-/// Records the coverage scan into `dir` (as `sim record`), keeping what each frame showed for
-/// the map's evaluation. Returns the frame count and that log.
-fn record_scan(
-    scene: &Scene,
-    nav: &NavGrid,
-    cfg: &oon_config::Config,
-    dir: &Path,
-    hidden: bool,
-) -> anyhow::Result<(usize, oon_sim::SeenLog)> {
-    let mut robot = oon_sim::SimRobot::at_scan_start(scene, nav, &cfg.robot, &cfg.perception)?;
-    robot.keep_seen_log(cfg.mapping.voxel_m);
-    let start = oon_nav::Robot::pose(&robot).position_in_world;
-    let k = oon_geom::PinholeIntrinsics::from_hfov(
-        cfg.robot.image_width,
-        cfg.robot.image_height,
-        cfg.robot.hfov_deg,
-    );
-    robot.record_into(oon_sim::RecordingWriter::create(dir, &k)?);
-    let rooms = oon_sim::recording::coverage_tour(scene, nav, start).len();
-    let bar = crate::progress::bar(
-        rooms as u64,
-        "{bar:30} {pos}/{len} rooms scanned {msg} {elapsed}",
-        hidden,
-    );
-    let scan = oon_sim::scan(
-        &mut robot,
-        scene,
-        nav,
-        8,
-        |room| {
-            bar.set_message(room.to_owned());
-            bar.inc(1);
-        },
-        |_| (),
-    )?;
-    bar.finish_and_clear();
-    if scan.rooms_skipped > 0 {
-        tracing::warn!(
-            skipped = scan.rooms_skipped,
-            "rooms with no reachable free floor near their centre were not visited"
-        );
-    }
-    let frames = robot.take_recorder().map_or(0, |w| w.len());
-    let seen = robot
-        .seen_log()
-        .cloned()
-        .context("the scan kept no log of what it saw")?;
-    Ok((frames, seen))
-}
-
-/// Writes the decision trace as JSON lines, atomically.
-fn write_trace(file: &Path, trace: &[oon_nav::TraceRecord]) -> anyhow::Result<()> {
-    let mut bytes = Vec::new();
-    for r in trace {
-        serde_json::to_writer(&mut bytes, r)?;
-        bytes.push(b'\n');
-    }
-    oon_config::files::write_atomic(file, &bytes)
-        .with_context(|| format!("cannot write {}", file.display()))
 }
 
 struct Summary<'a> {

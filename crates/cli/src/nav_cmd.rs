@@ -269,7 +269,7 @@ fn navigate(
 }
 
 /// Writes `records` as JSON lines, atomically.
-fn write_jsonl<T: serde::Serialize>(
+pub fn write_jsonl<T: serde::Serialize>(
     file: &Path,
     records: impl Iterator<Item = T>,
 ) -> anyhow::Result<()> {

@@ -36,16 +36,8 @@ pub fn save_rgb(frame: &Frame, out: &Path) -> anyhow::Result<()> {
     write_png(&img, out)
 }
 
-/// Room fill colours by type.
-pub fn room_colour(room_type: &str) -> [u8; 3] {
-    match room_type {
-        "Kitchen" => [252, 236, 196],
-        "LivingRoom" => [214, 234, 248],
-        "Bedroom" => [226, 239, 218],
-        "Bathroom" => [236, 222, 243],
-        _ => [235, 235, 235],
-    }
-}
+/// Room fill colours by type (shared with the exporters).
+pub use oon_export::palette::room_colour;
 
 /// A top-down picture of a scene at `px_per_m`: rooms coloured by type, the navigable area
 /// tinted, furniture as dark boxes, small objects in their own colours, walls black, doors

@@ -106,6 +106,71 @@ pub enum SimCommand {
     },
 }
 
+/// A recorded scan: its frames, the tour, and what each frame showed (for evaluation).
+pub struct RecordedScan {
+    /// Frames written.
+    pub frames: usize,
+    /// Rooms visited and skipped.
+    pub scan: oon_sim::Scan,
+    /// What the frames showed.
+    pub seen: Option<oon_sim::SeenLog>,
+}
+
+/// Records the coverage tour of every room of `scene` into the dataset folder `dir` (8
+/// headings per room, a progress bar by room unless `hidden`), with the perception model of
+/// the config (`perfect`: without its errors); `keep_seen` keeps what each frame showed.
+pub fn record_scan(
+    scene: &oon_sim::Scene,
+    nav: &oon_sim::NavGrid,
+    cfg: &oon_config::Config,
+    (perfect, keep_seen): (bool, bool),
+    dir: &std::path::Path,
+    hidden: bool,
+) -> anyhow::Result<RecordedScan> {
+    let mut perception = cfg.perception.clone();
+    perception.perfect |= perfect;
+    let mut robot = oon_sim::SimRobot::at_scan_start(scene, nav, &cfg.robot, &perception)?;
+    if keep_seen {
+        robot.keep_seen_log(cfg.mapping.voxel_m);
+    }
+    let start = oon_nav::Robot::pose(&robot).position_in_world;
+    let k = oon_geom::PinholeIntrinsics::from_hfov(
+        cfg.robot.image_width,
+        cfg.robot.image_height,
+        cfg.robot.hfov_deg,
+    );
+    robot.record_into(oon_sim::RecordingWriter::create(dir, &k)?);
+    let rooms = oon_sim::recording::coverage_tour(scene, nav, start).len();
+    let bar = crate::progress::bar(
+        rooms as u64,
+        "{bar:30} {pos}/{len} rooms scanned {msg} {elapsed}",
+        hidden,
+    );
+    let scan = oon_sim::scan(
+        &mut robot,
+        scene,
+        nav,
+        8,
+        |room| {
+            bar.set_message(room.to_owned());
+            bar.inc(1);
+        },
+        |_| (),
+    )?;
+    bar.finish_and_clear();
+    if scan.rooms_skipped > 0 {
+        tracing::warn!(
+            skipped = scan.rooms_skipped,
+            "rooms with no reachable free floor near their centre were not visited"
+        );
+    }
+    Ok(RecordedScan {
+        frames: robot.take_recorder().map_or(0, |w| w.len()),
+        scan,
+        seen: robot.seen_log().cloned(),
+    })
+}
+
 /// ProcTHOR's priors from the asset home.
 pub fn load_priors(ctx: &AppContext) -> anyhow::Result<HousePriors> {
     Ok(HousePriors::from_home(&ctx.home)?)
@@ -230,39 +295,8 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
             let scene = oon_sim::Scene::load(&scene)?;
             let cfg = &ctx.config;
             let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
-            let mut perception = cfg.perception.clone();
-            perception.perfect |= perfect;
-            let mut robot =
-                oon_sim::SimRobot::at_scan_start(&scene, &nav, &cfg.robot, &perception)?;
-            let start = oon_nav::Robot::pose(&robot).position_in_world;
-            let k = oon_geom::PinholeIntrinsics::from_hfov(
-                cfg.robot.image_width,
-                cfg.robot.image_height,
-                cfg.robot.hfov_deg,
-            );
-            robot.record_into(oon_sim::RecordingWriter::create(&out, &k)?);
-            let rooms = oon_sim::recording::coverage_tour(&scene, &nav, start).len();
-            let bar =
-                crate::progress::bar(rooms as u64, "{bar:30} {pos}/{len} rooms {msg}", ctx.quiet);
-            let scan = oon_sim::scan(
-                &mut robot,
-                &scene,
-                &nav,
-                8,
-                |room| {
-                    bar.set_message(room.to_owned());
-                    bar.inc(1);
-                },
-                |_| (),
-            )?;
-            bar.finish_and_clear();
-            if scan.rooms_skipped > 0 {
-                tracing::warn!(
-                    skipped = scan.rooms_skipped,
-                    "rooms with no reachable free floor near their centre were not visited"
-                );
-            }
-            let frames = robot.take_recorder().map_or(0, |w| w.len());
+            let recorded = record_scan(&scene, &nav, cfg, (perfect, false), &out, ctx.quiet)?;
+            let (frames, scan) = (recorded.frames, recorded.scan);
             if !ctx.quiet {
                 println!(
                     "recorded {frames} frames of {} ({} rooms) -> {}",

@@ -24,15 +24,10 @@ fn quoted(s: &str) -> String {
     out
 }
 
-/// Fill colour of a room cluster by its type (the same hues as the top-down pictures).
-pub fn room_fill(room_type: &str) -> &'static str {
-    match room_type {
-        "Kitchen" => "#fcecc4",
-        "LivingRoom" => "#d6eaf8",
-        "Bedroom" => "#e2efda",
-        "Bathroom" => "#ecdef3",
-        _ => "#ebebeb",
-    }
+/// Fill colour of a room cluster by its type ([`crate::palette::room_colour`]), as `#rrggbb`.
+pub fn room_fill(room_type: &str) -> String {
+    let [r, g, b] = crate::palette::room_colour(room_type);
+    format!("#{r:02x}{g:02x}{b:02x}")
 }
 
 /// The graph as a DOT digraph named `crsg`. Node ids: `building`, `room_N`, `o_N`.
@@ -74,7 +69,7 @@ pub fn to_dot(graph: &Crsg) -> String {
         let _ = writeln!(
             out,
             "    style=filled; fillcolor={}; color=\"#888888\"; label={};",
-            quoted(room_fill(&r.room_type)),
+            quoted(&room_fill(&r.room_type)),
             quoted(&format!("{} {} ({:.1} m²)", r.room_type, r.id, r.area_m2))
         );
         let _ = writeln!(

@@ -32,3 +32,14 @@ pub const CARRIER: [u8; 3] = [139, 94, 60];
 pub const CARRIED: [u8; 3] = [214, 39, 40];
 /// Objects not on a carrier, and doors.
 pub const OTHER: [u8; 3] = [120, 120, 120];
+
+/// Fill colour of a room by its type, as every picture and drawing uses it.
+pub fn room_colour(room_type: &str) -> [u8; 3] {
+    match room_type {
+        "Kitchen" => [252, 236, 196],
+        "LivingRoom" => [214, 234, 248],
+        "Bedroom" => [226, 239, 218],
+        "Bathroom" => [236, 222, 243],
+        _ => [235, 235, 235],
+    }
+}
