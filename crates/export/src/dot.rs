@@ -37,7 +37,7 @@ pub fn to_dot(graph: &Crsg) -> String {
     let _ = writeln!(out, "  label={};", quoted(&graph.source));
     let _ = writeln!(
         out,
-        "  rankdir=LR; compound=true; fontname=\"Helvetica\";\n  node [fontname=\"Helvetica\", fontsize=10];"
+        "  rankdir=LR; compound=true; fontname=\"Helvetica\";\n  node [fontname=\"Helvetica\", fontsize=10];\n  edge [fontname=\"Helvetica\", fontsize=9, color=\"#555555\"];"
     );
     let _ = writeln!(
         out,
