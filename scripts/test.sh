@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/fetch-assets.sh "$@"
 cargo test --workspace --locked
-# The Rerun exporter is a cargo feature (the Rerun SDK doubles a clean build), so its tests run
+# The Rerun exporter is a cargo feature (the Rerun SDK more than doubles a clean build), so its tests run
 # on request: OPENOBJECT_NAV_TEST_RERUN=1 bash scripts/test.sh
 if [ "${OPENOBJECT_NAV_TEST_RERUN:-}" = 1 ]; then
   cargo test --locked -p oon-export -p openobject-nav --features openobject-nav/rerun
