@@ -9,12 +9,13 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
     /// The file could not be read.
-    #[error("{file}: {source}")]
+    #[error("{file}: {cause}")]
     Read {
         /// The file.
         file: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (in the message, so not also a `source` that would print it
+        /// twice).
+        cause: std::io::Error,
     },
     /// The text is not JSON of the expected shape (syntax error, missing field, wrong type).
     #[error("{file}: at `{json_path}`: {message}")]
@@ -37,12 +38,12 @@ pub enum FileError {
         reason: String,
     },
     /// The file could not be written.
-    #[error("{file}: cannot write: {source}")]
+    #[error("{file}: cannot write: {cause}")]
     Write {
         /// The file.
         file: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (in the message only).
+        cause: std::io::Error,
     },
 }
 
@@ -75,8 +76,8 @@ impl FileError {
                 json_path,
                 reason,
             } => Self::invalid(file, json_path.clone(), reason.clone()),
-            Self::Read { file, source } | Self::Write { file, source } => {
-                Self::invalid(file, ".", source.to_string())
+            Self::Read { file, cause } | Self::Write { file, cause } => {
+                Self::invalid(file, ".", cause.to_string())
             }
         }
     }
@@ -84,10 +85,38 @@ impl FileError {
 
 /// Reads and parses a JSON file into `T`; errors name the file and the JSON path.
 pub fn read_json<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, FileError> {
-    let bytes = std::fs::read(file).map_err(|source| FileError::Read {
+    let bytes = std::fs::read(file).map_err(|cause| FileError::Read {
         file: file.to_owned(),
-        source,
+        cause,
     })?;
+    parse_json(&bytes, file)
+}
+
+/// Reads a versioned JSON file into `T`, first checking its `format` and `version` fields
+/// against `expected` (so another kind of file is refused as such, not by the first field it
+/// lacks).
+pub fn read_json_versioned<T: serde::de::DeserializeOwned>(
+    file: &Path,
+    expected: (&str, u32),
+) -> Result<T, FileError> {
+    /// Only the header; the rest of the document is skipped.
+    #[derive(serde::Deserialize)]
+    struct Header {
+        format: Option<String>,
+        version: Option<u32>,
+    }
+    let bytes = std::fs::read(file).map_err(|cause| FileError::Read {
+        file: file.to_owned(),
+        cause,
+    })?;
+    // A document that is not even a header is reported by the full parse below.
+    if let Ok(Header {
+        format: Some(format),
+        version,
+    }) = serde_json::from_slice::<Header>(&bytes)
+    {
+        check_header(file, (&format, version.unwrap_or(expected.1)), expected)?;
+    }
     parse_json(&bytes, file)
 }
 
@@ -126,9 +155,9 @@ pub fn write_json<T: serde::Serialize>(
         serde_json::to_vec(value)
     }
     .map_err(|e| FileError::invalid(file, ".", format!("cannot serialise: {e}")))?;
-    write_atomic(file, &text).map_err(|source| FileError::Write {
+    write_atomic(file, &text).map_err(|cause| FileError::Write {
         file: file.to_owned(),
-        source,
+        cause,
     })
 }
 
@@ -195,5 +224,54 @@ mod tests {
         let entries = std::fs::read_dir(dir.join("sub")).expect("lists").count();
         assert_eq!(entries, 1, "no temporary file left behind");
         std::fs::remove_dir_all(&dir).expect("cleans up");
+    }
+
+    #[derive(Debug, serde::Deserialize, PartialEq)]
+    struct Doc {
+        format: String,
+        version: u32,
+        items: Vec<u32>,
+    }
+
+    #[test]
+    fn a_versioned_file_of_another_kind_is_refused_by_its_format() {
+        let dir = std::env::temp_dir().join(format!("oon-versioned-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let file = dir.join("doc.json");
+        let read = |text: &str| {
+            std::fs::write(&file, text).expect("write");
+            read_json_versioned::<Doc>(&file, ("doc", 2))
+        };
+        assert_eq!(
+            read(r#"{"format": "doc", "version": 2, "items": [1]}"#).expect("reads"),
+            Doc {
+                format: "doc".into(),
+                version: 2,
+                items: vec![1]
+            }
+        );
+        let e = read(r#"{"format": "map", "version": 1, "objects": []}"#)
+            .expect_err("another kind")
+            .to_string();
+        assert!(
+            e.contains("at `format`: expected \"doc\", got \"map\""),
+            "{e}"
+        );
+        let e = read(r#"{"format": "doc", "version": 3, "items": []}"#)
+            .expect_err("newer")
+            .to_string();
+        assert!(e.contains("at `version`"), "{e}");
+        // Without a header, the full parse says what is missing.
+        let e = read(r#"{"items": []}"#).expect_err("no header").to_string();
+        assert!(e.contains("missing field `format`"), "{e}");
+        let e = read("{not json").expect_err("not JSON").to_string();
+        assert!(e.contains("doc.json: at `"), "{e}");
+        assert!(e.contains("line 1 column 2"), "{e}");
+        std::fs::remove_dir_all(&dir).expect("cleans up");
+        // A missing file is said once.
+        let e = read_json_versioned::<Doc>(&dir.join("none.json"), ("doc", 2))
+            .expect_err("missing")
+            .to_string();
+        assert_eq!(e.matches("os error").count(), 1, "{e}");
     }
 }

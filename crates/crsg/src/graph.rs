@@ -223,7 +223,7 @@ impl Crsg {
 
     /// Reads and validates a graph file.
     pub fn load(file: &Path) -> Result<Self, CrsgError> {
-        let g: Crsg = oon_config::files::read_json(file)?;
+        let g: Crsg = oon_config::files::read_json_versioned(file, (CRSG_FORMAT, CRSG_VERSION))?;
         g.validate(file)?;
         Ok(g)
     }

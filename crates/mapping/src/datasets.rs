@@ -187,9 +187,9 @@ fn check_intrinsics(file: &Path, k: &PinholeIntrinsics, depth_scale: f32) -> Res
 }
 
 fn read_text(file: &Path) -> Result<String, FileError> {
-    std::fs::read_to_string(file).map_err(|source| FileError::Read {
+    std::fs::read_to_string(file).map_err(|cause| FileError::Read {
         file: file.to_owned(),
-        source,
+        cause,
     })
 }
 
@@ -476,9 +476,9 @@ fn check_size(file: &Path, (w, h): (u32, u32), k: PinholeIntrinsics) -> Result<(
 
 /// A colour image (PNG or JPEG) as sRGB pixels, row-major.
 fn read_rgb(file: &Path, k: PinholeIntrinsics) -> Result<Vec<[u8; 3]>, FileError> {
-    let bytes = std::fs::read(file).map_err(|source| FileError::Read {
+    let bytes = std::fs::read(file).map_err(|cause| FileError::Read {
         file: file.to_owned(),
-        source,
+        cause,
     })?;
     let img = image::load_from_memory(&bytes)
         .map_err(|e| image_error(file, e))?
@@ -490,9 +490,9 @@ fn read_rgb(file: &Path, k: PinholeIntrinsics) -> Result<Vec<[u8; 3]>, FileError
 /// A 16-bit depth image (PNG, or binary PGM `P5` with maxval > 255, big-endian) in metres;
 /// 0 stays 0 (no reading).
 fn read_depth(file: &Path, k: PinholeIntrinsics, depth_scale: f32) -> Result<Vec<f32>, FileError> {
-    let bytes = std::fs::read(file).map_err(|source| FileError::Read {
+    let bytes = std::fs::read(file).map_err(|cause| FileError::Read {
         file: file.to_owned(),
-        source,
+        cause,
     })?;
     let raw: Vec<u16> = if bytes.starts_with(b"P5") {
         let (w, h, values) = parse_pgm16(&bytes).map_err(|r| image_error(file, r))?;

@@ -127,7 +127,8 @@ impl InstanceMap {
 
     /// Reads and validates a map file.
     pub fn load(file: &Path) -> Result<Self, MapError> {
-        let map: InstanceMap = oon_config::files::read_json(file)?;
+        let map: InstanceMap =
+            oon_config::files::read_json_versioned(file, (MAP_FORMAT, MAP_VERSION))?;
         map.validate(file)?;
         Ok(map)
     }

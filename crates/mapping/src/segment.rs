@@ -201,9 +201,9 @@ impl FileSegmenter {
                 image::ImageFormat::Png,
             )
             .map_err(|e| FileError::invalid(&png, ".", format!("cannot encode PNG: {e}")))?;
-        write_atomic(&png, &bytes).map_err(|source| FileError::Write {
+        write_atomic(&png, &bytes).map_err(|cause| FileError::Write {
             file: png.clone(),
-            source,
+            cause,
         })?;
         let file = DetectionsFile {
             detections: detections

@@ -42,9 +42,9 @@ pub struct RecordingWriter {
 }
 
 fn io(file: &Path) -> impl Fn(std::io::Error) -> FileError + '_ {
-    move |source| FileError::Write {
+    move |cause| FileError::Write {
         file: file.to_owned(),
-        source,
+        cause,
     }
 }
 
@@ -179,9 +179,9 @@ impl Recording {
     pub fn open(dir: &Path) -> Result<Self, FileError> {
         let k: IntrinsicsFile = read_json(&dir.join("intrinsics.json"))?;
         let poses_file = dir.join("poses.txt");
-        let text = std::fs::read_to_string(&poses_file).map_err(|source| FileError::Read {
+        let text = std::fs::read_to_string(&poses_file).map_err(|cause| FileError::Read {
             file: poses_file.clone(),
-            source,
+            cause,
         })?;
         let mut poses = Vec::new();
         for (n, line) in text.lines().enumerate() {

@@ -213,7 +213,8 @@ impl Scene {
 
     /// Reads and validates a scene file.
     pub fn load(file: &Path) -> Result<Self, SceneError> {
-        let scene: Scene = oon_config::files::read_json(file)?;
+        let scene: Scene =
+            oon_config::files::read_json_versioned(file, (SCENE_FORMAT, SCENE_VERSION))?;
         scene.validate(file)?;
         Ok(scene)
     }
