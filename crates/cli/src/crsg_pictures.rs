@@ -458,7 +458,6 @@ fn goal_decisions(
 /// path, where it started and stopped, the candidates it weighed (orange rings), the carriers
 /// and candidates it went to (numbered in order), the true target (magenta ring, with where
 /// the scan had seen it when it has moved since), and the object it accepted (green).
-#[allow(clippy::too_many_arguments)]
 pub fn save_goal(
     seq: &TaskSequence,
     nav: &NavGrid,
@@ -530,9 +529,9 @@ pub fn save_goal(
             ring(&mut img, p, 7, 2, CANDIDATE);
         }
     }
-    if let Some(p) = target_at.and_then(|at| c.upx(at)) {
+    if let Some((at, p)) = target_at.and_then(|at| Some((at, c.upx(at)?))) {
         ring(&mut img, p, 12, 3, TARGET);
-        ann.reserve_disc(c.ipx(target_at.unwrap_or_default()), 12);
+        ann.reserve_disc(c.ipx(at), 12);
     }
     let found = view
         .result

@@ -21,7 +21,8 @@ use crate::{AppContext, models};
 /// `demo [--out DIR] [--procthor FILE] [--seed N]`.
 #[derive(Args)]
 pub struct DemoArgs {
-    /// The folder to write everything into (created; the demo's files in it are replaced).
+    /// The folder to write everything into (created; the demo's files in it, `scan/` among
+    /// them, are replaced).
     #[arg(long, short, default_value = "out/demo", value_name = "DIR")]
     out: PathBuf,
     /// Use this ProcTHOR house JSON instead of a generated house.
@@ -101,6 +102,11 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
 
     // 2. The scan, recorded as an RGB-D dataset.
     let scan_dir = out.join("scan");
+    // A scan of an earlier run would leave its extra frames behind.
+    if scan_dir.join("poses.txt").is_file() {
+        std::fs::remove_dir_all(&scan_dir)
+            .with_context(|| format!("cannot replace the earlier scan {}", scan_dir.display()))?;
+    }
     let recorded =
         crate::sim_cmd::record_scan(&scene, &nav, &cfg, (false, true), &scan_dir, hidden)?;
     let frames = recorded.frames;
