@@ -116,13 +116,11 @@ impl Canvas {
 /// Fills `polygon` (world frame) with `colour` on the map part of `img`; `darken` draws its
 /// one-pixel outline in a darker shade.
 fn fill_polygon(img: &mut RgbImage, c: &Canvas, polygon: &[Vec2], colour: [u8; 3], darken: bool) {
-    if polygon.len() < 3 {
+    let Some((lo, hi)) =
+        oon_geom::polygon::bounds(polygon.iter().copied()).filter(|_| polygon.len() >= 3)
+    else {
         return;
-    }
-    let (lo, hi) = polygon.iter().fold(
-        (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
+    };
     let (a, b) = (c.px(Vec2::new(lo.x, hi.y)), c.px(Vec2::new(hi.x, lo.y)));
     let (w, h) = c.map_size();
     let u0 = a.x.floor().max(0.0) as u32;
@@ -170,10 +168,9 @@ fn draw_walls(img: &mut RgbImage, c: &Canvas, scene: &Scene) {
 /// candidates, else the vertex mean.
 fn label_point(polygon: &[Vec2]) -> Vec2 {
     let mean = polygon.iter().copied().sum::<Vec2>() / polygon.len().max(1) as f32;
-    let (lo, hi) = polygon.iter().fold(
-        (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
+    let Some((lo, hi)) = oon_geom::polygon::bounds(polygon.iter().copied()) else {
+        return mean;
+    };
     let edge_distance = |p: Vec2| {
         (0..polygon.len())
             .map(|i| {
@@ -244,11 +241,8 @@ pub fn save_crsg(graph: &Crsg, scene: Option<&Scene>, out: &Path) -> anyhow::Res
     if let Some((lo, hi)) = scene.and_then(Scene::floor_bounds) {
         pts.extend([lo, hi]);
     }
-    anyhow::ensure!(!pts.is_empty(), "the graph {} is empty", graph.source);
-    let (lo, hi) = pts.iter().fold(
-        (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
+    let (lo, hi) = oon_geom::polygon::bounds(pts)
+        .with_context(|| format!("the graph {} is empty", graph.source))?;
     let c = Canvas::new(lo, hi, 1000.0);
     let mut img = c.image();
     let mut ann = Annotator::new(img.width(), img.height());

@@ -170,12 +170,9 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     oon_config::files::write_json(&out.join("tasks.json"), &tasks_doc, true)?;
     let mut goal_pictures = Vec::new();
     for i in 0..seq.goals.len() {
-        let picture = seq.goal_image(i, &cfg.robot).map(|frame| {
-            let (w, h) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
-            image::RgbImage::from_fn(w, h, |u, v| {
-                image::Rgb(frame.rgbd.rgb[(v * w + u) as usize])
-            })
-        });
+        let picture = seq
+            .goal_image(i, &cfg.robot)
+            .map(|frame| crate::pictures::rgb_image(&frame));
         if let Some(p) = &picture {
             crate::pictures::write_png(p, &out.join(format!("goal-{}-picture.png", i + 1)))?;
         }

@@ -31,9 +31,13 @@ pub fn save_rgb_depth(frame: &Frame, depth_max_m: f32, out: &Path) -> anyhow::Re
 
 /// Writes the frame's colour image alone (an image goal), atomically.
 pub fn save_rgb(frame: &Frame, out: &Path) -> anyhow::Result<()> {
+    write_png(&rgb_image(frame), out)
+}
+
+/// The frame's colour image.
+pub fn rgb_image(frame: &Frame) -> RgbImage {
     let (w, h) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
-    let img = RgbImage::from_fn(w, h, |u, v| Rgb(frame.rgbd.rgb[(v * w + u) as usize]));
-    write_png(&img, out)
+    RgbImage::from_fn(w, h, |u, v| Rgb(frame.rgbd.rgb[(v * w + u) as usize]))
 }
 
 /// Room fill colours by type (shared with the exporters).

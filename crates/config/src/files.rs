@@ -85,11 +85,15 @@ impl FileError {
 
 /// Reads and parses a JSON file into `T`; errors name the file and the JSON path.
 pub fn read_json<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, FileError> {
-    let bytes = std::fs::read(file).map_err(|cause| FileError::Read {
+    parse_json(&read_bytes(file)?, file)
+}
+
+/// The file's bytes, or a [`FileError::Read`] naming it.
+fn read_bytes(file: &Path) -> Result<Vec<u8>, FileError> {
+    std::fs::read(file).map_err(|cause| FileError::Read {
         file: file.to_owned(),
         cause,
-    })?;
-    parse_json(&bytes, file)
+    })
 }
 
 /// Reads a versioned JSON file into `T`, first checking its `format` and `version` fields
@@ -105,10 +109,7 @@ pub fn read_json_versioned<T: serde::de::DeserializeOwned>(
         format: Option<String>,
         version: Option<u32>,
     }
-    let bytes = std::fs::read(file).map_err(|cause| FileError::Read {
-        file: file.to_owned(),
-        cause,
-    })?;
+    let bytes = read_bytes(file)?;
     // A document that is not even a header is reported by the full parse below.
     if let Ok(Header {
         format: Some(format),

@@ -24,28 +24,43 @@ pub struct CloudPoint {
 /// The fused cloud of an instance map: every object's points in its instance colour, then
 /// the wall and floor points in grey (when `structure`).
 pub fn map_cloud(map: &InstanceMap, structure: bool) -> Vec<CloudPoint> {
-    let mut out = Vec::new();
-    for o in &map.objects {
-        let rgb = palette::instance_colour(o.id);
-        out.extend(o.points_in_world.iter().map(|&p| CloudPoint {
-            point_in_world: p,
-            rgb,
-            instance: o.id,
-        }));
-    }
+    let mut out = object_cloud(map);
     if structure {
-        for (points, rgb) in [
-            (&map.structure.wall_points_in_world, palette::WALL),
-            (&map.structure.floor_points_in_world, palette::FLOOR),
-        ] {
-            out.extend(points.iter().map(|&p| CloudPoint {
-                point_in_world: p,
-                rgb,
-                instance: 0,
-            }));
-        }
+        out.extend(structure_cloud(map));
     }
     out
+}
+
+/// The map's object points, each in its instance colour.
+pub fn object_cloud(map: &InstanceMap) -> Vec<CloudPoint> {
+    map.objects
+        .iter()
+        .flat_map(|o| {
+            let rgb = palette::instance_colour(o.id);
+            o.points_in_world.iter().map(move |&p| CloudPoint {
+                point_in_world: p,
+                rgb,
+                instance: o.id,
+            })
+        })
+        .collect()
+}
+
+/// The map's wall points, then its floor points, in their greys (instance 0).
+pub fn structure_cloud(map: &InstanceMap) -> Vec<CloudPoint> {
+    [
+        (&map.structure.wall_points_in_world, palette::WALL),
+        (&map.structure.floor_points_in_world, palette::FLOOR),
+    ]
+    .into_iter()
+    .flat_map(|(points, rgb)| {
+        points.iter().map(move |&p| CloudPoint {
+            point_in_world: p,
+            rgb,
+            instance: 0,
+        })
+    })
+    .collect()
 }
 
 /// A graph's points: carriers brown, carried objects red, the rest grey (the graph keeps

@@ -179,14 +179,8 @@ fn log_all(
     // Points: the fused cloud, or the graph's own.
     match map {
         Some(map) => {
-            let objects = crate::ply::map_cloud(map, false);
-            let structure = crate::ply::map_cloud(
-                &InstanceMap {
-                    objects: Vec::new(),
-                    ..map.clone()
-                },
-                true,
-            );
+            let objects = crate::ply::object_cloud(map);
+            let structure = crate::ply::structure_cloud(map);
             for (path, cloud) in [
                 ("world/map/objects", objects),
                 ("world/map/structure", structure),

@@ -22,6 +22,13 @@ pub fn area(polygon: &[Vec2]) -> f32 {
     signed_area(polygon).abs()
 }
 
+/// The smallest axis-aligned rectangle `(lo, hi)` holding every point, or `None` for none.
+pub fn bounds(points: impl IntoIterator<Item = Vec2>) -> Option<(Vec2, Vec2)> {
+    let mut points = points.into_iter();
+    let first = points.next()?;
+    Some(points.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+}
+
 /// Whether `point` lies inside the polygon (even-odd rule; points on the boundary may go
 /// either way).
 pub fn contains(polygon: &[Vec2], point: Vec2) -> bool {

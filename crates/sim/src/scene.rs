@@ -348,12 +348,11 @@ impl Scene {
 
     /// The x–y bounds `(min, max)` of all rooms' floors, or `None` without rooms.
     pub fn floor_bounds(&self) -> Option<(Vec2, Vec2)> {
-        let mut pts = self
-            .rooms
-            .iter()
-            .flat_map(|r| r.floor_polygon.iter().copied());
-        let first = pts.next()?;
-        Some(pts.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+        oon_geom::polygon::bounds(
+            self.rooms
+                .iter()
+                .flat_map(|r| r.floor_polygon.iter().copied()),
+        )
     }
 
     /// The object with this id.
