@@ -158,15 +158,16 @@ fn run_job(
 }
 
 /// `count` sequences per house, seeded `seed`, `seed + 1`, … (houses too small for a
-/// sequence are skipped, with a warning).
+/// sequence are skipped, with a warning; a move policy that cannot be used is an error).
 pub fn make_sequences(
     houses: &[NavHouse],
     count: usize,
     seed: u64,
     cfg: &Config,
     priors: &oon_sim::HousePriors,
-) -> Vec<(usize, TaskSequence)> {
+) -> Result<Vec<(usize, TaskSequence)>, oon_sim::TaskError> {
     let generator = TaskGenerator::new(&cfg.tasks, &cfg.robot, priors);
+    generator.policy()?;
     let mut out = Vec::new();
     for (h, house) in houses.iter().enumerate() {
         for k in 0..count as u64 {
@@ -178,7 +179,7 @@ pub fn make_sequences(
             }
         }
     }
-    out
+    Ok(out)
 }
 
 /// A mean with its 95% bootstrap confidence interval.

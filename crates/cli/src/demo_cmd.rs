@@ -41,6 +41,10 @@ pub struct DemoArgs {
     /// The navigation method (see `navigate --help`).
     #[arg(long, default_value = "ours")]
     method: String,
+    /// Where moved objects go: `people` (by the votes of the shared data's placement
+    /// study; needs the data folder), `uniform` or `prior`; default tasks.move_policy.
+    #[arg(long, value_name = "POLICY")]
+    move_policy: Option<String>,
     /// Print the summary as JSON (the contents of metrics.json) instead of tables.
     #[arg(long)]
     json: bool,
@@ -73,6 +77,9 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     let mut cfg = ctx.config.clone();
     cfg.tasks.goals_min = args.goals;
     cfg.tasks.goals_max = args.goals;
+    if let Some(p) = &args.move_policy {
+        cfg.tasks.move_policy.clone_from(p);
+    }
     let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| {
         format!(
@@ -85,6 +92,8 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     let llm = models::commonsense_backend(ctx, &args.llm, encoder.clone())?;
     let prior = models::commonsense(ctx, encoder.clone())?;
     let priors = crate::sim_cmd::load_priors(ctx)?;
+    // Refused before the scan, not after it.
+    TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors).policy()?;
 
     // 1. The house.
     let scene = match &args.procthor {
@@ -154,12 +163,15 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     stage(&spin, "making the goals");
     let seq = TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors)
         .forward(&scene, &nav, args.seed)
-        .map_err(|e| {
-            anyhow::anyhow!(
-                "{}: no sequence of {} goals: {e} (try another --seed, more --rooms or fewer --goals)",
-                scene.name,
-                args.goals
-            )
+        .map_err(|e| match e {
+            oon_sim::TaskError::TooFewTargets { .. } | oon_sim::TaskError::NoStart => {
+                anyhow::anyhow!(
+                    "{}: no sequence of {} goals: {e} (try another --seed, more --rooms or fewer --goals)",
+                    scene.name,
+                    args.goals
+                )
+            }
+            other => anyhow::Error::new(other),
         })?;
     let tasks_doc = json!({
         "format": "openobject-nav-tasks",

@@ -85,8 +85,9 @@ struct BenchArgs {
     /// First sequence seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Where moved objects go: `uniform` (any carrier, as the paper moves them) or
-    /// `prior` (carriers by ProcTHOR's receptacle frequencies); default tasks.move_policy.
+    /// Where moved objects go: `people` (as people put things away or leave them out, by
+    /// the Housekeep votes), `uniform` (any carrier, as the paper moves them) or `prior`
+    /// (carriers by ProcTHOR's receptacle frequencies); default tasks.move_policy.
     #[arg(long, value_name = "POLICY")]
     move_policy: Option<String>,
     /// Write every goal's result as JSONL (atomically, at the end).
@@ -105,8 +106,8 @@ pub fn run(args: NavigateArgs, ctx: &AppContext) -> anyhow::Result<()> {
     if let Some(NavigateCommand::Bench(bench_args)) = args.command {
         let mut cfg = ctx.config.clone();
         if let Some(p) = &bench_args.move_policy {
-            if p != "uniform" && p != "prior" {
-                bail!("--move-policy {p:?}: use uniform or prior");
+            if oon_sim::MovePolicy::from_name(p).is_none() {
+                bail!("--move-policy {p:?}: use people, uniform or prior");
             }
             cfg.tasks.move_policy.clone_from(p);
         }
@@ -374,7 +375,7 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let seqs = oon_bench::make_sequences(&built, sequences, seed, cfg, &priors);
+    let seqs = oon_bench::make_sequences(&built, sequences, seed, cfg, &priors)?;
     let bar = progress((seqs.len() * methods.len()) as u64, "sequence runs", hidden);
     let runs = oon_bench::run_all(
         &built,

@@ -239,7 +239,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
     } else {
         p.sequences_per_scene
     };
-    let seqs = oon_bench::make_sequences(&houses, sequences_per_scene, args.seed, cfg, &priors);
+    let seqs = oon_bench::make_sequences(&houses, sequences_per_scene, args.seed, cfg, &priors)?;
     let jobs = oon_bench::paper::sequence_jobs(
         seqs.iter()
             .enumerate()

@@ -411,8 +411,10 @@ pub struct TasksConfig {
     /// Chance, before each goal, that a new instance of the goal's category (another colour)
     /// appears somewhere. Default 0.25.
     pub new_distractor_probability: f64,
-    /// How moved objects choose their carrier: `uniform` (as the paper) or `prior`
-    /// (ProcTHOR's receptacle frequencies). Default `uniform`.
+    /// How moved objects choose their carrier: `people` (where people put things away or
+    /// leave them out, from the Housekeep study's votes; the simulator alone reads them),
+    /// `uniform` (any carrier, as the paper) or `prior` (ProcTHOR's receptacle frequencies,
+    /// which the `prior` commonsense backend also ranks by). Default `people`.
     pub move_policy: String,
     /// Image goals are views from this close to the target, metres. Default 0.7.
     pub image_view_min_m: f32,
@@ -435,7 +437,7 @@ impl Default for TasksConfig {
             target_move_probability: 1.0,
             moves_per_goal: 2,
             new_distractor_probability: 0.25,
-            move_policy: "uniform".to_owned(),
+            move_policy: "people".to_owned(),
             image_view_min_m: 0.7,
             image_view_max_m: 1.8,
             image_view_min_pixels: 300,
@@ -975,8 +977,14 @@ impl Config {
                 return Err(bad(field, &format!("must be in [0, 1], got {v}")));
             }
         }
-        if !matches!(self.tasks.move_policy.as_str(), "uniform" | "prior") {
-            return Err(bad("tasks.move_policy", "must be \"uniform\" or \"prior\""));
+        if !matches!(
+            self.tasks.move_policy.as_str(),
+            "people" | "uniform" | "prior"
+        ) {
+            return Err(bad(
+                "tasks.move_policy",
+                "must be \"people\", \"uniform\" or \"prior\"",
+            ));
         }
         if !(0.0 < self.tasks.image_view_min_m
             && self.tasks.image_view_min_m < self.tasks.image_view_max_m)

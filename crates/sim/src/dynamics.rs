@@ -2,8 +2,10 @@
 //! appear, some disappear. Every choice comes from the caller's seeded generator and every
 //! change is returned as a log entry.
 
+use std::collections::BTreeMap;
+
 use glam::{Vec2, Vec3};
-use rand::seq::IndexedRandom;
+use rand::seq::{IndexedRandom, SliceRandom};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -20,6 +22,22 @@ pub enum MovePolicy {
     Uniform,
     /// Carriers weighted by how often ProcTHOR found the item's type on their type.
     Prior,
+    /// As people put things away or leave them out: a (room type, carrier type) drawn by
+    /// people's plausible votes from the Housekeep study, never where most said implausible,
+    /// then one carrier of that kind ([`crate::people`]).
+    People,
+}
+
+impl MovePolicy {
+    /// The policy called `name` in the config (`tasks.move_policy`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "uniform" => Some(Self::Uniform),
+            "prior" => Some(Self::Prior),
+            "people" => Some(Self::People),
+            _ => None,
+        }
+    }
 }
 
 /// One change to a scene.
@@ -95,43 +113,46 @@ impl<'a> Dynamics<'a> {
             .position(|o| o.id == object_id && o.parent.is_some())?;
         let from = scene.objects[i].parent.clone();
         let carriers = self.carriers(scene, from.as_deref());
-        let weights: Vec<f64> = carriers
-            .iter()
-            .map(|&c| match policy {
-                MovePolicy::Uniform => 1.0,
-                MovePolicy::Prior => {
-                    let t = &scene.objects[i].object_type;
-                    let r = &scene.objects[c].object_type;
-                    0.5 + self
-                        .priors
-                        .receptacles
-                        .get(r)
-                        .and_then(|l| l.iter().find(|e| &e.0 == t))
-                        .map_or(0.0, |e| f64::from(e.1))
-                }
-            })
-            .collect();
-        let order = weighted_order(&weights, rng);
+        let t = scene.objects[i].object_type.clone();
+        let order: Vec<usize> = match policy {
+            MovePolicy::People => self.people_order(scene, &t, &carriers, rng),
+            MovePolicy::Uniform | MovePolicy::Prior => {
+                let weights: Vec<f64> = carriers
+                    .iter()
+                    .map(|&c| {
+                        if policy == MovePolicy::Uniform {
+                            return 1.0;
+                        }
+                        let r = &scene.objects[c].object_type;
+                        0.5 + self
+                            .priors
+                            .receptacles
+                            .get(r)
+                            .and_then(|l| l.iter().find(|e| e.0 == t))
+                            .map_or(0.0, |e| f64::from(e.1))
+                    })
+                    .collect();
+                weighted_order(&weights, rng)
+                    .into_iter()
+                    .map(|o| carriers[o])
+                    .collect()
+            }
+        };
         let size = scene.objects[i].bbox.size();
         let before = scene.objects[i].bbox.center;
-        for ci in order.into_iter().map(|o| carriers[o]) {
-            let taken = taken_on(scene, ci, Some(i));
-            if let Some((center, _)) = spot_on(&scene.objects[ci], size, &taken, rng) {
-                let carrier = scene.objects[ci].clone();
-                let o = &mut scene.objects[i];
-                o.bbox.center = center;
-                o.parent = Some(carrier.id.clone());
-                o.room = carrier.room.clone();
-                return Some(Change {
-                    object_id: o.id.clone(),
-                    from,
-                    to: o.parent.clone(),
-                    from_center: Some(before),
-                    to_center: Some(center),
-                });
-            }
-        }
-        None
+        let (ci, center) = self.place_first(scene, &order, size, Some(i), rng)?;
+        let carrier = scene.objects[ci].clone();
+        let o = &mut scene.objects[i];
+        o.bbox.center = center;
+        o.parent = Some(carrier.id.clone());
+        o.room = carrier.room.clone();
+        Some(Change {
+            object_id: o.id.clone(),
+            from,
+            to: o.parent.clone(),
+            from_center: Some(before),
+            to_center: Some(center),
+        })
     }
 
     /// Removes a carried object (it left the house).
@@ -150,17 +171,27 @@ impl<'a> Dynamics<'a> {
         })
     }
 
-    /// Puts `object` (its box's size and yaw are kept) on a random carrier with room.
+    /// Puts `object` (its box's size and yaw are kept) on a carrier with room: a random one,
+    /// or under [`MovePolicy::People`] where a person would put it.
     pub fn add_item(
         &self,
         scene: &mut Scene,
         mut object: SceneObject,
+        policy: MovePolicy,
         rng: &mut ChaCha8Rng,
     ) -> Option<Change> {
         let carriers = self.carriers(scene, None);
-        let &ci = carriers.choose(rng)?;
-        let taken = taken_on(scene, ci, None);
-        let (center, _) = spot_on(&scene.objects[ci], object.bbox.size(), &taken, rng)?;
+        let (ci, center) = if policy == MovePolicy::People {
+            let order = self.people_order(scene, &object.object_type, &carriers, rng);
+            self.place_first(scene, &order, object.bbox.size(), None, rng)?
+        } else {
+            let &ci = carriers.choose(rng)?;
+            let taken = taken_on(scene, ci, None);
+            (
+                ci,
+                spot_on(&scene.objects[ci], object.bbox.size(), &taken, rng)?.0,
+            )
+        };
         object.bbox.center = center;
         object.parent = Some(scene.objects[ci].id.clone());
         object.room = scene.objects[ci].room.clone();
@@ -173,6 +204,60 @@ impl<'a> Dynamics<'a> {
         };
         scene.objects.push(object);
         Some(change)
+    }
+
+    /// The carriers in the order a person would try them for an object of `object_type`:
+    /// (room type, carrier type) kinds drawn without replacement by people's weights (kinds of
+    /// weight 0 left out), the carriers of a kind in random order.
+    fn people_order(
+        &self,
+        scene: &Scene,
+        object_type: &str,
+        carriers: &[usize],
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<usize> {
+        let Some(people) = self.priors.people.as_ref() else {
+            return Vec::new();
+        };
+        let mut kinds: BTreeMap<(Option<&str>, &str), Vec<usize>> = BTreeMap::new();
+        for &c in carriers {
+            let o = &scene.objects[c];
+            kinds
+                .entry((room_type(scene, o), o.object_type.as_str()))
+                .or_default()
+                .push(c);
+        }
+        let kinds: Vec<(f64, Vec<usize>)> = kinds
+            .into_iter()
+            .filter_map(|((room, carrier), list)| {
+                let w = people.judgement(object_type, room, carrier)?.weight();
+                (w > 0.0).then_some((w, list))
+            })
+            .collect();
+        let weights: Vec<f64> = kinds.iter().map(|k| k.0).collect();
+        let mut out = Vec::new();
+        for k in weighted_order(&weights, rng) {
+            let mut list = kinds[k].1.clone();
+            list.shuffle(rng);
+            out.extend(list);
+        }
+        out
+    }
+
+    /// The first carrier of `order` with room for an object of `size` (not counting `skip`'s
+    /// own footprint), and the object's centre there.
+    fn place_first(
+        &self,
+        scene: &Scene,
+        order: &[usize],
+        size: Vec3,
+        skip: Option<usize>,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<(usize, Vec3)> {
+        order.iter().find_map(|&ci| {
+            let taken = taken_on(scene, ci, skip);
+            spot_on(&scene.objects[ci], size, &taken, rng).map(|(center, _)| (ci, center))
+        })
     }
 
     /// Floor-standing receptacles (by ProcTHOR's receptacle list) other than `except`.
@@ -192,6 +277,15 @@ impl<'a> Dynamics<'a> {
             })
             .collect()
     }
+}
+
+/// The type of the room `o` is in: its own field, else where its centre lies.
+fn room_type<'s>(scene: &'s Scene, o: &SceneObject) -> Option<&'s str> {
+    o.room
+        .as_deref()
+        .and_then(|id| scene.rooms.iter().find(|r| r.id == id))
+        .or_else(|| scene.room_at(o.bbox.center.truncate()))
+        .map(|r| r.room_type.as_str())
 }
 
 /// Footprints of the objects already on carrier `c` (except `skip`).

@@ -8,6 +8,7 @@ use std::path::Path;
 use oon_llm::procthor_data::{PlacementAnnotations, load_receptacles};
 
 use crate::SceneError;
+use crate::people::PeoplePlacements;
 use crate::procthor::AssetDatabase;
 
 /// The sampling tables.
@@ -20,6 +21,10 @@ pub struct HousePriors {
     pub in_middle: Vec<String>,
     /// receptacle type → small object types found on it, with counts.
     pub receptacles: BTreeMap<String, Vec<(String, u32)>>,
+    /// People's judgements of where objects go (the Housekeep study), for
+    /// [`crate::MovePolicy::People`]: from the shared data folder when it holds them
+    /// ([`PeoplePlacements::default_path`]), else `None`.
+    pub people: Option<PeoplePlacements>,
 }
 
 impl HousePriors {
@@ -30,14 +35,20 @@ impl HousePriors {
             home.require(home.procthor_db(f))
                 .map_err(|e| SceneError::invalid(&home.procthor_db(f), ".", e.to_string()))
         };
-        Self::load(
+        let mut priors = Self::load(
             &need("asset-database.json")?,
             &need("placement-annotations.json")?,
             &need("receptacles.json")?,
-        )
+        )?;
+        let people = PeoplePlacements::default_path();
+        if people.exists() {
+            priors.people = Some(PeoplePlacements::load(&people)?);
+        }
+        Ok(priors)
     }
 
-    /// Loads the three ProcTHOR databases.
+    /// Loads the three ProcTHOR databases (no people's placements: set
+    /// [`HousePriors::people`] for [`crate::MovePolicy::People`]).
     pub fn load(asset_db: &Path, placement: &Path, receptacles: &Path) -> Result<Self, SceneError> {
         let assets = AssetDatabase::load(asset_db)?;
         let raw = PlacementAnnotations::load(placement)?;
@@ -85,6 +96,7 @@ impl HousePriors {
             furniture,
             in_middle,
             receptacles,
+            people: None,
         })
     }
 }

@@ -185,6 +185,17 @@ pub enum TaskError {
     /// No navigable cell to start from.
     #[error("the house has no navigable cell to start from")]
     NoStart,
+    /// `tasks.move_policy` names no policy.
+    #[error("tasks.move_policy {0:?}: use \"people\", \"uniform\" or \"prior\"")]
+    UnknownMovePolicy(String),
+    /// People's moves without people's placements.
+    #[error(
+        "tasks.move_policy = \"people\" needs the Housekeep placements at {}: set \
+         OPENOBJECT_NAV_DATA to the data folder holding housekeep-placements/, or use \
+         move_policy \"uniform\"",
+        .0.display()
+    )]
+    NoPeoplePlacements(std::path::PathBuf),
 }
 
 /// Makes task sequences from the config's `[tasks]` and `[robot]` sections.
@@ -200,6 +211,19 @@ impl<'a> TaskGenerator<'a> {
         Self { cfg, robot, priors }
     }
 
+    /// The move policy of the config, when it can be used with these priors (an unknown
+    /// name, or `people` without people's placements, is an error).
+    pub fn policy(&self) -> Result<MovePolicy, TaskError> {
+        let p = MovePolicy::from_name(&self.cfg.move_policy)
+            .ok_or_else(|| TaskError::UnknownMovePolicy(self.cfg.move_policy.clone()))?;
+        if p == MovePolicy::People && self.priors.people.is_none() {
+            return Err(TaskError::NoPeoplePlacements(
+                crate::PeoplePlacements::default_path(),
+            ));
+        }
+        Ok(p)
+    }
+
     /// The sequence of `seed` in `scene` (as scanned), on its navigable grid `nav`.
     pub fn forward(
         &self,
@@ -207,6 +231,7 @@ impl<'a> TaskGenerator<'a> {
         nav: &NavGrid,
         seed: u64,
     ) -> Result<TaskSequence, TaskError> {
+        self.policy()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7A5C_0F5E_u64.rotate_left(17));
         let (start_cell, field) = Self::start(nav, &mut rng)?;
         let reachable = |s: &Scene, o: &SceneObject| {
@@ -253,6 +278,7 @@ impl<'a> TaskGenerator<'a> {
         seed: u64,
         goals: Vec<Goal>,
     ) -> Result<TaskSequence, TaskError> {
+        self.policy()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7A5C_0F5E_u64.rotate_left(17));
         let (start_cell, field) = Self::start(nav, &mut rng)?;
         let start_yaw = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
@@ -299,11 +325,7 @@ impl<'a> TaskGenerator<'a> {
         // The house changes: targets after the scan, other objects and new distractors
         // before every goal.
         let dynamics = Dynamics::new(self.priors);
-        let policy = if self.cfg.move_policy == "prior" {
-            MovePolicy::Prior
-        } else {
-            MovePolicy::Uniform
-        };
+        let policy = self.policy().unwrap_or(MovePolicy::Uniform);
         let mut house = scene.clone();
         let mut scenes = Vec::with_capacity(goals.len());
         for gi in 0..goals.len() {
@@ -334,7 +356,7 @@ impl<'a> TaskGenerator<'a> {
             if rng.random_bool(self.cfg.new_distractor_probability)
                 && let Some(o) = self.new_instance(&house, &target, gi, seed, &mut rng)
             {
-                changes.extend(dynamics.add_item(&mut house, o, &mut rng));
+                changes.extend(dynamics.add_item(&mut house, o, policy, &mut rng));
             }
             // A target moved out of reach is moved on (a few times at most).
             for _ in 0..5 {

@@ -199,7 +199,7 @@ fn same_seed_same_house_bit_for_bit() {
 #[test]
 fn items_move_to_other_carriers_and_rest_on_them() {
     use oon_sim::{Dynamics, MovePolicy};
-    for policy in [MovePolicy::Uniform, MovePolicy::Prior] {
+    for policy in [MovePolicy::Uniform, MovePolicy::Prior, MovePolicy::People] {
         let mut s = house(5, Some(6));
         let before = s.clone();
         let dynamics = Dynamics::new(priors());
@@ -251,7 +251,7 @@ fn items_move_to_other_carriers_and_rest_on_them() {
         let mut back = before.object(&gone).expect("was there").clone();
         back.id = format!("{gone}|new");
         let added = dynamics
-            .add_item(&mut s, back, &mut Dynamics::rng(5, 1))
+            .add_item(&mut s, back, policy, &mut Dynamics::rng(5, 1))
             .expect("adds");
         assert!(added.to.is_some());
         s.validate(std::path::Path::new("moved"))
