@@ -1028,6 +1028,28 @@ fn demo_reports_bad_input_and_what_to_do() {
         .arg(dir.path().join("empty-home")));
     assert!(!o.status.success());
     assert!(stderr(&o).contains("fetch-assets.sh"), "{}", stderr(&o));
+    // People's moves without the data folder: refused before the scan, naming the file and
+    // what to do; an unknown policy names the three.
+    let o = run(bin()
+        .args(["demo", "--out"])
+        .arg(dir.path().join("no-people"))
+        .env("OPENOBJECT_NAV_DATA", dir.path().join("no-data")));
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("placements.csv") && stderr(&o).contains("OPENOBJECT_NAV_DATA"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("no-people/scan").exists());
+    let o = run(bin()
+        .args(["demo", "--move-policy", "tidy", "--out"])
+        .arg(dir.path()));
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("\"people\", \"uniform\" or \"prior\""),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
