@@ -4,7 +4,10 @@
 //! This crate reads the method's outputs and the simulator's ground truth; it changes
 //! neither.
 
+#[cfg(test)]
+mod baseline_test_util;
 mod commonsense_eval;
+pub mod concept_graph;
 mod graph_eval;
 mod map_eval;
 mod mapping_run;
@@ -13,8 +16,10 @@ mod nav_run;
 pub mod paper;
 pub mod paper_report;
 mod query_eval;
+pub mod vlmap;
 
 pub use commonsense_eval::{CarrierQuestion, CommonsenseScore, load_questions, score_backend};
+pub use concept_graph::ObjectListQuery;
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
@@ -25,6 +30,5 @@ pub use nav_eval::{
 pub use nav_run::{
     Backends, GoalResult, NavRunError, SequenceRun, goal_input, run_methods, run_sequence,
 };
-pub use query_eval::{
-    FeatureGrid, QueryAnswer, QueryMethod, QueryRecord, answer_query, judge, run_queries,
-};
+pub use query_eval::{QueryAnswer, QueryMethod, QueryMethods, QueryRecord, judge, run_queries};
+pub use vlmap::{FeatureGrid, VlmapQuery};

@@ -3,12 +3,13 @@
 //!
 //! - **ours** — the CRSG query ([`QueryEngine::text`]): the target's SBERT match, times the
 //!   anchors' match with the object's carrier or room.
-//! - **concept-graph** — a ConceptGraphs-style object list: the same objects, each with its
-//!   caption feature (and no carrier or room relation); the whole query is encoded and the
-//!   best-matching object returned.
-//! - **vlmap** — a VLMaps-style top-down feature grid: every mapped point projected onto a
-//!   grid, each cell keeping the feature of its highest point's object; the query returns the
-//!   best-matching cell (the first in row-major order among equals).
+//! - **concept-graph** — a ConceptGraphs-style object list ([`crate::concept_graph`]): the
+//!   same objects with caption features and boxes, no carrier edges and no room layer; the
+//!   query split by ours' parser, relations answered from the boxes' geometry, rooms from
+//!   the captions of the objects around.
+//! - **vlmap** — a VLMaps-style top-down grid ([`crate::vlmap`]): the points' features
+//!   averaged per cell, a category found by argmax over a label set, its connected
+//!   components the instances, relations in 2D between components.
 //!
 //! An object answer is right when the object is one of the query's right instances (the map
 //! object's ground-truth id); a cell answer when its centre lies within `place_tolerance_m` of
@@ -16,14 +17,15 @@
 //! weights cannot be fetched here; with a CLIP-built map the list and grid use the same text
 //! features all the same, so the comparison is between structures, not encoders).
 
-use std::collections::BTreeMap;
-
 use glam::Vec2;
-use oon_config::QueryConfig;
+use oon_config::{PaperConfig, QueryConfig};
 use oon_crsg::{Crsg, CrsgError, QueryEngine};
-use oon_embed::{TextEncoder, cosine};
+use oon_embed::TextEncoder;
 use oon_sim::{NavGrid, ObjectQuery, QueryKind, Scene};
 use serde::{Deserialize, Serialize};
+
+use crate::concept_graph::ObjectListQuery;
+use crate::vlmap::{FeatureGrid, VlmapQuery};
 
 /// How a query is answered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
@@ -89,100 +91,68 @@ pub struct QueryRecord {
     pub success: bool,
 }
 
-/// The top-down feature grid of a map: per cell, the object whose point is highest there.
-pub struct FeatureGrid {
-    cell_m: f32,
-    /// (cell, object) in row-major order (y, then x).
-    cells: Vec<((i32, i32), u32)>,
+/// The three methods, ready to answer queries on one map.
+pub struct QueryMethods<'a> {
+    graph: &'a Crsg,
+    encoder: &'a dyn TextEncoder,
+    cfg: &'a QueryConfig,
+    list: ObjectListQuery<'a>,
+    vlmap: VlmapQuery<'a>,
 }
 
-impl FeatureGrid {
-    /// Projects every object point of `graph` onto cells of `cell_m`.
-    pub fn new(graph: &Crsg, cell_m: f32) -> Self {
-        let mut top: BTreeMap<(i32, i32), (f32, u32)> = BTreeMap::new();
-        for o in &graph.objects {
-            for p in &o.points_in_world {
-                if !p.is_finite() {
-                    continue;
-                }
-                let key = ((p.y / cell_m).floor() as i32, (p.x / cell_m).floor() as i32);
-                let e = top.entry(key).or_insert((f32::NEG_INFINITY, o.id));
-                if p.z > e.0 || (p.z == e.0 && o.id < e.1) {
-                    *e = (p.z, o.id);
-                }
+impl<'a> QueryMethods<'a> {
+    /// The methods over `graph` (and its `grid`, for the VLMaps-style one), the baselines'
+    /// distances from `paper` (`baseline_relation_m`, `baseline_room_radius_m`); encodes the
+    /// VLMaps-style label set once.
+    pub fn new(
+        graph: &'a Crsg,
+        grid: &'a FeatureGrid,
+        encoder: &'a dyn TextEncoder,
+        cfg: &'a QueryConfig,
+        paper: &PaperConfig,
+    ) -> Result<Self, CrsgError> {
+        Ok(Self {
+            graph,
+            encoder,
+            cfg,
+            list: ObjectListQuery::new(
+                graph,
+                encoder,
+                cfg,
+                paper.baseline_relation_m,
+                paper.baseline_room_radius_m,
+            ),
+            vlmap: VlmapQuery::new(
+                graph,
+                grid,
+                encoder,
+                cfg,
+                paper.baseline_relation_m,
+                paper.baseline_room_radius_m,
+            )?,
+        })
+    }
+
+    /// Answers `query` with `method`.
+    pub fn answer(&self, method: QueryMethod, query: &str) -> Result<QueryAnswer, CrsgError> {
+        let object = |id: u32| QueryAnswer::Object {
+            map_id: id,
+            source_id: self.graph.object(id).and_then(|o| o.source_id.clone()),
+        };
+        Ok(match method {
+            QueryMethod::Ours => QueryEngine::new(self.graph, self.encoder, self.cfg)
+                .text(query)?
+                .first()
+                .map_or(QueryAnswer::Nothing, |h| object(h.object_id)),
+            QueryMethod::ConceptGraph => {
+                self.list.best(query)?.map_or(QueryAnswer::Nothing, object)
             }
-        }
-        Self {
-            cell_m,
-            cells: top.into_iter().map(|(k, (_, id))| (k, id)).collect(),
-        }
+            QueryMethod::Vlmap => self
+                .vlmap
+                .answer(query)?
+                .map_or(QueryAnswer::Nothing, |p| QueryAnswer::Place(p.to_array())),
+        })
     }
-
-    /// Cells that hold a feature.
-    pub fn len(&self) -> usize {
-        self.cells.len()
-    }
-
-    /// Whether no cell holds a feature.
-    pub fn is_empty(&self) -> bool {
-        self.cells.is_empty()
-    }
-
-    /// The centre of the cell that best matches `feature` (the objects' caption features in
-    /// `graph`), the first in row-major order among equals.
-    pub fn best_place(&self, graph: &Crsg, feature: &[f32]) -> Option<Vec2> {
-        let score: BTreeMap<u32, f32> = graph
-            .objects
-            .iter()
-            .map(|o| (o.id, cosine(feature, &o.text_feature)))
-            .collect();
-        let mut best: Option<((i32, i32), f32)> = None;
-        for &(key, id) in &self.cells {
-            let s = score.get(&id).copied().unwrap_or(f32::NEG_INFINITY);
-            if best.is_none_or(|(_, b)| s > b) {
-                best = Some((key, s));
-            }
-        }
-        best.map(|((y, x), _)| Vec2::new(x as f32 + 0.5, y as f32 + 0.5) * self.cell_m)
-    }
-}
-
-/// Answers `query` with `method` on the map `graph` (and its `grid` for the VLMaps-style
-/// method).
-pub fn answer_query(
-    method: QueryMethod,
-    query: &str,
-    graph: &Crsg,
-    grid: &FeatureGrid,
-    encoder: &dyn TextEncoder,
-    cfg: &QueryConfig,
-) -> Result<QueryAnswer, CrsgError> {
-    let object = |id: u32| QueryAnswer::Object {
-        map_id: id,
-        source_id: graph.object(id).and_then(|o| o.source_id.clone()),
-    };
-    Ok(match method {
-        QueryMethod::Ours => QueryEngine::new(graph, encoder, cfg)
-            .text(query)?
-            .first()
-            .map_or(QueryAnswer::Nothing, |h| object(h.object_id)),
-        QueryMethod::ConceptGraph => {
-            let f = encoder.encode(query)?;
-            let mut best: Option<(u32, f32)> = None;
-            for o in &graph.objects {
-                let s = cosine(&f, &o.text_feature);
-                if best.is_none_or(|(_, b)| s > b) {
-                    best = Some((o.id, s));
-                }
-            }
-            best.map_or(QueryAnswer::Nothing, |(id, _)| object(id))
-        }
-        QueryMethod::Vlmap => {
-            let f = encoder.encode(query)?;
-            grid.best_place(graph, &f)
-                .map_or(QueryAnswer::Nothing, |p| QueryAnswer::Place(p.to_array()))
-        }
-    })
 }
 
 /// Whether `answer` is right for `query` in `scene` (the scene as scanned).
@@ -201,22 +171,23 @@ pub fn judge(answer: &QueryAnswer, query: &ObjectQuery, scene: &Scene, tolerance
 }
 
 /// Every query of `queries` answered by every method on the map of `scene`, in query then
-/// method order.
+/// method order; the grid of `paper.feature_grid_cell_m`, places judged within
+/// `paper.place_tolerance_m`.
 pub fn run_queries(
     scene: &Scene,
     graph: &Crsg,
     queries: &[ObjectQuery],
     encoder: &dyn TextEncoder,
     cfg: &QueryConfig,
-    grid_cell_m: f32,
-    tolerance_m: f32,
+    paper: &PaperConfig,
 ) -> Result<Vec<QueryRecord>, CrsgError> {
-    let grid = FeatureGrid::new(graph, grid_cell_m);
+    let grid = FeatureGrid::new(graph, paper.feature_grid_cell_m);
+    let methods = QueryMethods::new(graph, &grid, encoder, cfg, paper)?;
     let mut out = Vec::with_capacity(queries.len() * QueryMethod::ALL.len());
     for q in queries {
         for method in QueryMethod::ALL {
-            let answer = answer_query(method, &q.text, graph, &grid, encoder, cfg)?;
-            let success = judge(&answer, q, scene, tolerance_m);
+            let answer = methods.answer(method, &q.text)?;
+            let success = judge(&answer, q, scene, paper.place_tolerance_m);
             out.push(QueryRecord {
                 scene: scene.name.clone(),
                 query: q.text.clone(),

@@ -521,8 +521,11 @@ fn object_queries_of_each_kind_are_answered_by_each_method_and_judged() {
             &queries,
             m.encoder.as_ref(),
             &cfg.query,
-            0.05,
-            0.1,
+            &oon_config::PaperConfig {
+                feature_grid_cell_m: 0.05,
+                place_tolerance_m: 0.1,
+                ..cfg.paper.clone()
+            },
         )
         .expect("answers")
     };

@@ -221,8 +221,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
             &queries,
             encoder.as_ref(),
             &cfg.query,
-            p.feature_grid_cell_m,
-            p.place_tolerance_m,
+            p,
         )?;
         for r in answered {
             if !done.contains(&query_key(&r.scene, &r.query, r.method)) {

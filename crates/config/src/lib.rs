@@ -116,6 +116,16 @@ pub struct PaperConfig {
     /// A place answer (the grid baseline's) is right within this distance of the right
     /// object's footprint, metres. Default 0.1.
     pub place_tolerance_m: f32,
+    /// The baselines' relation distance, metres: an object is "on" or "in" an anchor object
+    /// (ConceptGraphs-style) when its box centre lies within this of the anchor's box
+    /// footprint and its bottom between the anchor's bottom and top (each widened by this);
+    /// a target component is "on" or "in" an anchor component (VLMaps-style) when a cell of
+    /// one lies within this of a cell of the other. Default 0.15.
+    pub baseline_relation_m: f32,
+    /// The baselines' room radius, metres: with no room layer, "X in the kitchen" scores an
+    /// object (a grid component) by the mean similarity of the room word to the caption
+    /// features of the objects (the grid cells) within this of it. Default 2.0.
+    pub baseline_room_radius_m: f32,
 }
 
 impl Default for PaperConfig {
@@ -130,6 +140,8 @@ impl Default for PaperConfig {
             quick_house_rooms: 3,
             feature_grid_cell_m: 0.05,
             place_tolerance_m: 0.1,
+            baseline_relation_m: 0.15,
+            baseline_room_radius_m: 2.0,
         }
     }
 }
@@ -1023,6 +1035,20 @@ impl Config {
             return Err(bad(
                 "paper.feature_grid_cell_m",
                 "the cell must be positive and place_tolerance_m not negative",
+            ));
+        }
+        if !(self.paper.baseline_relation_m >= 0.0 && self.paper.baseline_relation_m.is_finite()) {
+            return Err(bad(
+                "paper.baseline_relation_m",
+                "must be a finite distance, not negative",
+            ));
+        }
+        if !(self.paper.baseline_room_radius_m > 0.0
+            && self.paper.baseline_room_radius_m.is_finite())
+        {
+            return Err(bad(
+                "paper.baseline_room_radius_m",
+                "must be a finite distance above 0",
             ));
         }
         if self.nav.max_actions == 0 {
