@@ -50,8 +50,13 @@ pub enum Method {
     OnlyCarriersRandom,
     /// No candidates: explore the carrier the commonsense backend picks.
     OnlyCarriersLlm,
-    /// `ours` with the graph restored to the scan's at every goal.
+    /// The paper's no-update: `ours` on the scan's graph throughout — the graph does not
+    /// change, within or between goals (no adaptation). What a visit's frames show is
+    /// matched against the scan's graph only to verify what the explored carrier holds.
     NoUpdate,
+    /// `ours` with the graph restored to the scan's at every goal: it adapts within a goal,
+    /// and what one goal learns is forgotten by the next.
+    ResetEachGoal,
     /// GOAT-style: the target's last known place, then the nearest unexplored carrier.
     NearestUnexplored,
     /// The shortest path to the true location (needs the ground truth: the simulator's
@@ -61,13 +66,14 @@ pub enum Method {
 
 impl Method {
     /// Every method, in table order.
-    pub const ALL: [Method; 8] = [
+    pub const ALL: [Method; 9] = [
         Method::Ours,
         Method::OursText,
         Method::OursLlm,
         Method::OnlyCarriersRandom,
         Method::OnlyCarriersLlm,
         Method::NoUpdate,
+        Method::ResetEachGoal,
         Method::NearestUnexplored,
         Method::Oracle,
     ];
@@ -81,6 +87,7 @@ impl Method {
             Method::OnlyCarriersRandom => "only-carriers-random",
             Method::OnlyCarriersLlm => "only-carriers-llm",
             Method::NoUpdate => "no-update",
+            Method::ResetEachGoal => "reset-each-goal",
             Method::NearestUnexplored => "nearest-unexplored",
             Method::Oracle => "oracle",
         }
@@ -101,6 +108,11 @@ impl Method {
 
     fn uses_candidates(self) -> bool {
         !matches!(self, Method::OnlyCarriersRandom | Method::OnlyCarriersLlm)
+    }
+
+    /// Whether observations change the navigator's graph (all but the paper's no-update).
+    pub fn adapts(self) -> bool {
+        self != Method::NoUpdate
     }
 }
 
@@ -309,6 +321,8 @@ pub struct Models<'a> {
 struct GoalRun {
     index: usize,
     target: Target,
+    /// For a category goal ("a mug"): the category's SBERT feature, for verification.
+    category: Option<Vec<f32>>,
     look: GoalLook,
     /// What the commonsense backend is asked about.
     ask: String,
@@ -340,6 +354,10 @@ pub struct Navigator<'a> {
     policy: Policy,
     graph: Crsg,
     scanned: Crsg,
+    /// For a method that does not adapt ([`Method::adapts`]): the scan's graph with the
+    /// current visit's frames matched into it, to verify what the explored carrier holds
+    /// (made afresh at every visit; the navigator's graph stays the scan's).
+    visit_view: Option<Crsg>,
     floor_z: f32,
     seed: u64,
     goals: usize,
@@ -410,6 +428,7 @@ impl<'a> Navigator<'a> {
             policy: Policy::new(&cfg.nav),
             floor_z: floor_of(&graph),
             scanned: graph.clone(),
+            visit_view: None,
             graph,
             seed,
             goals: 0,
@@ -456,9 +475,10 @@ impl<'a> Navigator<'a> {
         if self.method == Method::Oracle {
             return Err(NavError::Oracle);
         }
-        if self.method == Method::NoUpdate {
+        if self.method == Method::ResetEachGoal {
             self.graph = self.scanned.clone();
         }
+        self.visit_view = None;
         let lookup = TargetLookup::new(
             &self.graph,
             self.models.text,
@@ -478,8 +498,14 @@ impl<'a> Navigator<'a> {
         };
         let target_node = target.object_id.and_then(|id| self.graph.object(id));
         let target_caption = target_node.map(|o| o.caption().to_owned());
+        // "a mug": any mug will do, so the looks of the one ranked first are not the goal's.
+        let any_of_category = match &goal.input {
+            GoalInput::Text(t) => crate::target::category_of(t).is_some(),
+            _ => false,
+        };
         let mut look = goal.look;
         if look.colour_rgb.is_none()
+            && !any_of_category
             && let Some(o) = target_node
         {
             let captions = o.top_captions(self.cfg.crsg.carrier_top_captions);
@@ -490,6 +516,7 @@ impl<'a> Navigator<'a> {
         }
         let ask = target_caption
             .clone()
+            .filter(|_| !any_of_category)
             .unwrap_or_else(|| look.description.clone());
         let carriers: Vec<u32> = self.graph.carriers().map(|c| c.id).collect();
         let state = MdpState::initial(Vec2::ZERO, carriers.iter().copied(), candidates);
@@ -507,6 +534,7 @@ impl<'a> Navigator<'a> {
         });
         self.run = Some(GoalRun {
             index,
+            category: any_of_category.then(|| target.reference.clone()),
             target,
             look,
             ask,
@@ -607,18 +635,26 @@ impl<'a> Navigator<'a> {
             world_from_camera: obs.frame.world_from_camera,
             depth_m: &obs.frame.depth_m,
         };
-        let report = self
-            .adapter
-            .forward(&mut self.graph, nodes, &view, self.floor_z);
+        let adapts = self.method.adapts();
+        let seen_in = if adapts {
+            &mut self.graph
+        } else {
+            // Matched into this visit's view of the scan's graph, never into the graph.
+            self.visit_view.get_or_insert_with(|| self.graph.clone())
+        };
+        let report = self.adapter.forward(seen_in, nodes, &view, self.floor_z);
+        let seen_in: &Crsg = seen_in;
         let Some(run) = self.run.as_mut() else {
             return Ok(());
         };
         run.observations += 1;
-        run.added.extend_from_slice(&report.added);
-        run.removed.extend_from_slice(&report.removed);
+        if adapts {
+            run.added.extend_from_slice(&report.added);
+            run.removed.extend_from_slice(&report.removed);
+        }
         let camera = obs.frame.world_from_camera.translation.truncate();
         self.judge.observe(
-            &self.graph,
+            seen_in,
             &report,
             &run.state,
             &run.target,
@@ -627,6 +663,11 @@ impl<'a> Navigator<'a> {
         );
         if !self.method.uses_candidates() {
             run.outcome.seen.clear();
+        }
+        if !adapts {
+            // No adaptation: candidates are the scan's, none appear and none are gone.
+            run.outcome.seen.clear();
+            run.outcome.gone.clear();
         }
         let wants_image = self.method.verification() != Verification::TextOnly;
         let best_view_only = self.models.image_check.best_view_only();
@@ -681,7 +722,7 @@ impl<'a> Navigator<'a> {
             return Ok(self.end(run, found, EndReason::Found));
         }
         if let Some(action) = run.pending.take() {
-            self.conclude(&mut run, action, pose.position_in_world);
+            self.conclude(&mut run, action, pose.position_in_world)?;
         }
         let Some(from) = snap(self.grid, pose.position_in_world) else {
             return Ok(self.end(run, None, EndReason::OffGrid));
@@ -698,8 +739,20 @@ impl<'a> Navigator<'a> {
         };
         run.state.robot_in_world = from;
         if let Some(found) = run.state.found {
-            // Found on the explored carrier: go up to it, unless already there.
-            let path = planner.path_to(found).unwrap_or_default();
+            // Found on the explored carrier: go up to it, unless already there (for a method
+            // that does not adapt, the object is in the visit's view of the graph).
+            let path = match &self.visit_view {
+                Some(view) => GridPlanner::with_fields(
+                    self.grid,
+                    view,
+                    from,
+                    self.cfg.nav.reach_m,
+                    self.fields,
+                )
+                .and_then(|p| p.path_to(found)),
+                None => planner.path_to(found),
+            }
+            .unwrap_or_default();
             let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
             if length <= self.grid.cell_m {
                 return Ok(self.end(run, Some(found), EndReason::Found));
@@ -766,6 +819,8 @@ impl<'a> Navigator<'a> {
             run.explorations += 1;
         }
         run.pending = Some(decision.action);
+        // A new visit: its frames are matched into a fresh view of the scan's graph.
+        self.visit_view = None;
         let visit = Visit {
             path_in_world: path,
             look_steps: self.cfg.nav.look_steps,
@@ -775,15 +830,26 @@ impl<'a> Navigator<'a> {
         Ok(Command::Visit(visit))
     }
 
+    /// The graph this visit's frames were matched into: the navigator's graph, or the visit's
+    /// view of it for a method that does not adapt.
+    fn seen_graph(&self) -> &Crsg {
+        self.visit_view.as_ref().unwrap_or(&self.graph)
+    }
+
     /// Verification and the transition after a visit.
-    fn conclude(&mut self, run: &mut GoalRun, action: Action, robot_in_world: Vec2) {
+    fn conclude(
+        &mut self,
+        run: &mut GoalRun,
+        action: Action,
+        robot_in_world: Vec2,
+    ) -> Result<(), NavError> {
         let Some(explored) = action.explored_carrier() else {
-            return;
+            return Ok(());
         };
+        let seen_in = self.seen_graph();
         // A best-view-only check looks once at each object on the explored carrier.
         for (id, (frame, mask)) in std::mem::take(&mut run.best_views) {
-            if self
-                .graph
+            if seen_in
                 .object(id)
                 .is_some_and(|o| o.carrier == Some(explored))
             {
@@ -805,9 +871,20 @@ impl<'a> Navigator<'a> {
             })
             .collect();
         let mode = self.method.verification();
-        let verified =
-            self.judge
-                .verification_scores(&self.graph, explored, &checked, &run.target, mode);
+        let verified = match &run.category {
+            None => self
+                .judge
+                .verification_scores(seen_in, explored, &checked, &run.target, mode),
+            Some(category) => self.judge.category_verification_scores(
+                seen_in,
+                explored,
+                &checked,
+                category,
+                mode,
+                self.models.text,
+                self.cfg.crsg.carrier_top_captions,
+            )?,
+        };
         let found = self.judge.best(&verified).map(|f| f.0);
         let mut outcome = std::mem::take(&mut run.outcome);
         outcome.robot_in_world = robot_in_world;
@@ -829,6 +906,7 @@ impl<'a> Navigator<'a> {
         run.state = self.policy.transition(&run.state, &action, &outcome);
         run.checked.clear();
         run.observations = 0;
+        Ok(())
     }
 
     fn decision_record(

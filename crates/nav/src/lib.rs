@@ -27,5 +27,5 @@ pub use picker::{CommonsensePicker, NearestPicker, RandomPicker};
 pub use planner::GridPlanner;
 pub use policy::{Action, Candidate, Decision, MdpState, Policy, Reason};
 pub use robot::{Observation, Robot, RobotPose, Traversal};
-pub use target::{GoalInput, LookupPath, Target, TargetLookup};
+pub use target::{GoalInput, LookupPath, Target, TargetLookup, category_of};
 pub use verify::{ColourCheck, GoalLook, ImageCheck, LlmImageCheck, SeenView, Verification};

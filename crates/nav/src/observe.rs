@@ -10,7 +10,7 @@
 use glam::Vec2;
 use oon_config::NavConfig;
 use oon_crsg::{AdaptReport, Crsg};
-use oon_embed::cosine;
+use oon_embed::{EmbedError, TextEncoder, cosine};
 
 use crate::policy::{Candidate, MdpState, StepOutcome};
 use crate::target::Target;
@@ -97,6 +97,62 @@ impl StepJudge {
                     .is_some_and(|o| o.carrier == Some(explored))
             })
             .map(|&(id, image)| (id, mode.score(self.score(graph, id, target), image)))
+            .collect()
+    }
+
+    /// The text check of a carried object against a category goal ("a mug", whose
+    /// reference `category` is the SBERT feature of "mug"): the best similarity to it of the
+    /// object's feature and of its `top` most frequent captions, each encoded by `encoder`.
+    /// A captioner names an object's category beside its full description ("mug" beside
+    /// "white ceramic mug", which is only 0.67 from "mug" with MiniLM), and any object of the
+    /// category is the goal.
+    pub fn category_score(
+        &self,
+        graph: &Crsg,
+        object: u32,
+        category: &[f32],
+        encoder: &dyn TextEncoder,
+        top: usize,
+    ) -> Result<f32, EmbedError> {
+        let Some(o) = graph.object(object) else {
+            return Ok(f32::NEG_INFINITY);
+        };
+        let captions = o.top_captions(top);
+        let features = if captions.is_empty() {
+            Vec::new()
+        } else {
+            encoder.encode_batch(&captions)?
+        };
+        Ok(features
+            .iter()
+            .map(|f| cosine(f, category))
+            .fold(cosine(&o.text_feature, category), f32::max))
+    }
+
+    /// [`StepJudge::verification_scores`] for a category goal: the text check is
+    /// [`StepJudge::category_score`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn category_verification_scores(
+        &self,
+        graph: &Crsg,
+        explored: u32,
+        checked: &[(u32, Option<f32>)],
+        category: &[f32],
+        mode: Verification,
+        encoder: &dyn TextEncoder,
+        top: usize,
+    ) -> Result<Vec<(u32, f32)>, EmbedError> {
+        checked
+            .iter()
+            .filter(|(id, _)| {
+                graph
+                    .object(*id)
+                    .is_some_and(|o| o.carrier == Some(explored))
+            })
+            .map(|&(id, image)| {
+                let text = self.category_score(graph, id, category, encoder, top)?;
+                Ok((id, mode.score(text, image)))
+            })
             .collect()
     }
 
@@ -190,6 +246,32 @@ mod tests {
         let combined = Verification::Combined;
         assert_eq!(verify(3, &[(6, Some(0.1))], combined), None);
         assert_eq!(verify(3, &[(6, Some(0.9))], combined), Some((6, 0.9)));
+        // A category goal goes by the best of the object's captions: the thing on 2 (0.6 by
+        // its feature) was also captioned the category itself.
+        let mut g2 = g.clone();
+        let k = g2.objects.iter().position(|o| o.id == 5).expect("node 5");
+        g2.objects[k].captions = vec![
+            oon_mapping::CaptionCount {
+                text: "red mug".to_owned(),
+                count: 2,
+            },
+            oon_mapping::CaptionCount {
+                text: "mug".to_owned(),
+                count: 1,
+            },
+        ];
+        let enc = crate::test_nodes::FakeEncoder;
+        let mug = enc.encode("mug").expect("encodes");
+        let by_feature = judge.category_score(&g, 5, &mug, &enc, 3).expect("scores");
+        let by_captions = judge.category_score(&g2, 5, &mug, &enc, 3).expect("scores");
+        assert!(
+            by_feature < 0.75 && (by_captions - 1.0).abs() < 1e-5,
+            "{by_feature} {by_captions}"
+        );
+        let scores = judge
+            .category_verification_scores(&g2, 2, &[(4, None), (5, None)], &mug, text, &enc, 3)
+            .expect("scores");
+        assert_eq!(judge.best(&scores).map(|f| f.0), Some(5));
         let mut far = StepOutcome::default();
         judge.observe(&g, &report, &state, &target, Vec2::new(7.5, 0.0), &mut far);
         assert!(

@@ -2,6 +2,11 @@
 //! current CRSG gives `O_target`; its SBERT feature is the reference every candidate's `ss`
 //! is measured against, and the objects on carriers that resemble it form `CT_0`.
 //!
+//! A text goal with an indefinite article ("a mug", "an apple", "any mug") asks for any
+//! object of its category ([`category_of`]): its reference is the category's own SBERT
+//! feature, so every object of the category is a candidate and passes verification alike,
+//! whichever instance the lookup ranks first.
+//!
 //! Image goals use CLIP when an image encoder is configured; otherwise the goal image goes
 //! through the segmenter + captioner that perceives the scene and is matched by its
 //! captions. [`LookupPath`] says which ran.
@@ -49,6 +54,17 @@ pub struct Target {
     pub hits: Vec<QueryHit>,
 }
 
+/// The category a text goal asks for when it asks for any object of one: the words after
+/// an indefinite article ("a mug" → "mug", "an apple" → "apple", "any mug" → "mug");
+/// `None` for a goal naming one instance ("the white mug", "the mug on the table").
+pub fn category_of(text: &str) -> Option<&str> {
+    let text = text.trim();
+    let (first, rest) = text.split_once(char::is_whitespace)?;
+    let rest = rest.trim();
+    (matches!(first.to_lowercase().as_str(), "a" | "an" | "any") && !rest.is_empty())
+        .then_some(rest)
+}
+
 /// Looks goals up in a graph.
 pub struct TargetLookup<'a> {
     graph: &'a Crsg,
@@ -89,10 +105,16 @@ impl<'a> TargetLookup<'a> {
             .first()
             .filter(|h| h.score >= self.min_score)
             .map(|h| h.object_id);
-        let reference = match object_id.and_then(|id| self.graph.object(id)) {
-            Some(o) => o.text_feature.clone(),
-            None if !fallback.is_empty() => self.encoder.encode(&fallback)?,
-            None => Vec::new(),
+        let category = match goal {
+            GoalInput::Text(t) => category_of(t),
+            _ => None,
+        };
+        let reference = match (category, object_id.and_then(|id| self.graph.object(id))) {
+            // Any of the category: the category itself, not the instance ranked first.
+            (Some(noun), _) => self.encoder.encode(noun)?,
+            (None, Some(o)) => o.text_feature.clone(),
+            (None, None) if !fallback.is_empty() => self.encoder.encode(&fallback)?,
+            (None, None) => Vec::new(),
         };
         Ok(Target {
             object_id,
@@ -171,6 +193,41 @@ mod tests {
         assert!((c.similarity - 1.0).abs() < 1e-5 && c.carrier == 0 && c.mean_depth_m == 1.5);
         // Even above every threshold, the target itself stays a candidate.
         assert_eq!(lookup.candidates(&t, 0.999_999).len(), 1);
+    }
+
+    #[test]
+    fn a_category_goal_takes_any_object_of_the_category() {
+        assert_eq!(category_of("a mug"), Some("mug"));
+        assert_eq!(category_of("An apple"), Some("apple"));
+        assert_eq!(category_of("any alarm clock"), Some("alarm clock"));
+        assert_eq!(category_of("the red mug"), None);
+        assert_eq!(category_of("a"), None);
+        let mut g = graph();
+        g.objects
+            .push(node(4, "mug", Some(0), Some(vec![1.0, 0.0])));
+        let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
+        let t = lookup
+            .forward(&GoalInput::Text("a mug".into()))
+            .expect("looks up");
+        // The reference is "mug", not the first-ranked instance: the red mug and the plain
+        // one score alike, and both are candidates.
+        assert_eq!(t.reference, FakeEncoder.encode("mug").expect("encodes"));
+        assert!(matches!(t.object_id, Some(1 | 4)), "{:?}", t.object_id);
+        let ids: Vec<u32> = lookup
+            .candidates(&t, 0.5)
+            .iter()
+            .map(|c| c.object)
+            .collect();
+        assert!(
+            ids.contains(&1) && ids.contains(&4) && !ids.contains(&3),
+            "{ids:?}"
+        );
+        // "the red mug" keeps the red mug's own feature.
+        let t = lookup
+            .forward(&GoalInput::Text("red mug".into()))
+            .expect("looks up");
+        assert_eq!(t.object_id, Some(1));
+        assert_ne!(t.reference, FakeEncoder.encode("mug").expect("encodes"));
     }
 
     #[test]
