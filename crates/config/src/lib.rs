@@ -411,6 +411,10 @@ pub struct TasksConfig {
     /// Chance, before each goal, that a new instance of the goal's category (another colour)
     /// appears somewhere. Default 0.25.
     pub new_distractor_probability: f64,
+    /// Chance that each goal of a sequence is a category goal ("a mug": any object of the
+    /// category counts) rather than an instance goal (text, relational or image: only that
+    /// one object counts). Default 0.25 (one goal in four).
+    pub category_share: f64,
     /// How moved objects choose their carrier: `uniform` (as the paper) or `prior`
     /// (ProcTHOR's receptacle frequencies). Default `uniform`.
     pub move_policy: String,
@@ -435,6 +439,7 @@ impl Default for TasksConfig {
             target_move_probability: 1.0,
             moves_per_goal: 2,
             new_distractor_probability: 0.25,
+            category_share: 0.25,
             move_policy: "uniform".to_owned(),
             image_view_min_m: 0.7,
             image_view_max_m: 1.8,
@@ -970,6 +975,7 @@ impl Config {
                 "tasks.new_distractor_probability",
                 self.tasks.new_distractor_probability,
             ),
+            ("tasks.category_share", self.tasks.category_share),
         ] {
             if !(0.0..=1.0).contains(&v) {
                 return Err(bad(field, &format!("must be in [0, 1], got {v}")));

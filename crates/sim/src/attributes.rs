@@ -24,6 +24,83 @@ pub fn material_adjective(category: &str) -> Option<&'static str> {
     })
 }
 
+/// The words of a ProcTHOR material name, lower case: split at non-letters and at
+/// camel-case humps ("Porcelain_Off_White_Mat" → porcelain, off, white, mat;
+/// "LightBlueRubber" → light, blue, rubber; "GREYGRANITE" → greygranite).
+fn name_words(name: &str) -> Vec<String> {
+    let mut words = Vec::new();
+    for chunk in name.split(|c: char| !c.is_ascii_alphabetic()) {
+        let mut word = String::new();
+        let mut prev_lower = false;
+        for c in chunk.chars() {
+            if c.is_ascii_uppercase() && prev_lower && !word.is_empty() {
+                words.push(std::mem::take(&mut word));
+            }
+            prev_lower = c.is_ascii_lowercase();
+            word.push(c.to_ascii_lowercase());
+        }
+        if !word.is_empty() {
+            words.push(word);
+        }
+    }
+    words
+}
+
+/// Whether `word` is `stem`, or `stem` joined to a word of four letters or more
+/// ("greygranite", "blueplastic"; not "redo" nor "hammered").
+fn word_is(word: &str, stem: &str) -> bool {
+    word == stem || (word.starts_with(stem) && word.len() >= stem.len() + 4)
+}
+
+/// The colour (in [`COLOURS`]' names) a ProcTHOR material name names, if any: the first of
+/// its words that is a colour name or a shade of one (grey, maroon, teal, aqua).
+pub fn colour_in_material_name(name: &str) -> Option<&'static str> {
+    const SHADES: [(&str, &str); 4] = [
+        ("grey", "gray"),
+        ("maroon", "red"),
+        ("teal", "green"),
+        ("aqua", "blue"),
+    ];
+    name_words(name).iter().find_map(|w| {
+        COLOURS
+            .iter()
+            .map(|(n, _)| (*n, *n))
+            .chain(SHADES)
+            .find(|(stem, _)| word_is(w, stem))
+            .map(|(_, colour)| colour)
+    })
+}
+
+/// The material category (as ProcTHOR names them: `Ceramic`, `Metal`, …, each with a
+/// [`material_adjective`]) a ProcTHOR material name names, if any ("Porcelain_Off_White_Mat"
+/// → `Ceramic`, "BlackPlastic" → `Plastic`, "DarkWoodSmooth2" → `Wood`).
+pub fn material_in_name(name: &str) -> Option<&'static str> {
+    const STEMS: [(&str, &str); 16] = [
+        ("porcelain", "Ceramic"),
+        ("ceramic", "Ceramic"),
+        ("glass", "Glass"),
+        ("plastic", "Plastic"),
+        ("plasitc", "Plastic"),
+        ("metal", "Metal"),
+        ("steel", "Metal"),
+        ("aluminum", "Metal"),
+        ("iron", "Metal"),
+        ("copper", "Metal"),
+        ("brass", "Metal"),
+        ("wood", "Wood"),
+        ("fabric", "Fabric"),
+        ("cloth", "Fabric"),
+        ("leather", "Leather"),
+        ("granite", "Stone"),
+    ];
+    name_words(name).iter().find_map(|w| {
+        STEMS
+            .iter()
+            .find(|(stem, _)| word_is(w, stem) || w.ends_with(stem))
+            .map(|(_, category)| *category)
+    })
+}
+
 /// The captions a perfect captioner gives an object, most frequent first, with counts: its
 /// full description (colour, material, category) and its bare category.
 pub fn captions(object: &SceneObject) -> Vec<(String, u32)> {
@@ -111,5 +188,31 @@ mod tests {
         assert_eq!(colour_name([0.54, 0.11, 0.40]), "purple");
         assert_eq!(material_adjective("Wood"), Some("wooden"));
         assert_eq!(material_adjective("AlarmClock"), None);
+    }
+
+    #[test]
+    fn reads_colours_and_materials_from_procthor_material_names() {
+        let colour = colour_in_material_name;
+        assert_eq!(colour("Porcelain_Off_White_Mat"), Some("white"));
+        assert_eq!(colour("LightBlueRubber"), Some("blue"));
+        assert_eq!(colour("GREYGRANITE"), Some("gray"));
+        assert_eq!(colour("MaroonPlasticScratched"), Some("red"));
+        assert_eq!(colour("BlackPlastic"), Some("black"));
+        // "hammered" holds "red" but is no colour; nor is a material without one.
+        assert_eq!(colour("HammeredMetal_AlbedoTransparency"), None);
+        assert_eq!(colour("Mug_Mat1"), None);
+        assert_eq!(material_in_name("Porcelain_Off_White_Mat"), Some("Ceramic"));
+        assert_eq!(
+            material_in_name("HammeredMetal_AlbedoTransparency"),
+            Some("Metal")
+        );
+        assert_eq!(material_in_name("DarkWoodSmooth2"), Some("Wood"));
+        assert_eq!(material_in_name("TealPlasitc"), Some("Plastic"));
+        assert_eq!(material_in_name("Cup1_Mat"), None);
+        for m in [
+            "Ceramic", "Metal", "Wood", "Plastic", "Glass", "Fabric", "Leather", "Stone",
+        ] {
+            assert!(material_adjective(m).is_some(), "{m}");
+        }
     }
 }

@@ -41,4 +41,4 @@ pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,
 };
 pub use seen::SeenLog;
-pub use tasks::{Goal, GoalKind, GoalPicture, TaskError, TaskGenerator, TaskSequence};
+pub use tasks::{Goal, GoalKind, GoalLevel, GoalPicture, TaskError, TaskGenerator, TaskSequence};

@@ -5,7 +5,9 @@
 //! `(x, y, z)` becomes `(x, z, y)` and a yaw of θ degrees about Unity's y becomes a yaw of
 //! −θ about our z. Object sizes are not in the house file: they come from ProcTHOR's
 //! `asset-database.json` ([`AssetDatabase`]), and `position` is the centre of the asset's
-//! box.
+//! box. Small (pickupable) objects get a colour and materials in the vocabulary of generated
+//! houses: the file's colour, else the one the asset's material names name, else one drawn
+//! from the scene's name and the object's id (docs/scene-format.md, "From ProcTHOR").
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -14,6 +16,7 @@ use glam::{Mat3, Quat, Vec2, Vec3};
 use oon_geom::{Obb, polygon};
 use serde::Deserialize;
 
+use crate::attributes::{COLOURS, colour_in_material_name, material_adjective, material_in_name};
 use crate::{Opening, Room, Scene, SceneError, SceneObject, Wall};
 
 /// Facts about one asset, from ProcTHOR's asset database.
@@ -27,6 +30,9 @@ pub struct AssetInfo {
     pub pickupable: bool,
     /// Material categories in the order listed, without repeats.
     pub materials: Vec<String>,
+    /// The materials' own names ("Porcelain_Off_White_Mat"), in the order listed, without
+    /// repeats: where an asset's colour variant shows.
+    pub material_names: Vec<String>,
 }
 
 /// ProcTHOR's `asset-database.json`: the size, category and materials of 1,653 assets.
@@ -88,6 +94,12 @@ impl AssetDatabase {
                         materials.push(m.clone());
                     }
                 }
+                let mut material_names: Vec<String> = Vec::new();
+                for m in a.materials.iter().filter_map(|m| m.get(1)) {
+                    if !material_names.contains(m) {
+                        material_names.push(m.clone());
+                    }
+                }
                 by_id.insert(
                     a.asset_id.clone(),
                     AssetInfo {
@@ -95,6 +107,7 @@ impl AssetDatabase {
                         size,
                         pickupable: a.primary_property.as_deref() == Some("CanPickup"),
                         materials,
+                        material_names,
                     },
                 );
             }
@@ -436,6 +449,12 @@ fn import_object(
         ));
     }
     let room = scene.room_at(center.truncate()).map(|r| r.id.clone());
+    let given = o.color.map(|c| [c.r, c.g, c.b]);
+    let (color_rgb, materials) = if info.pickupable {
+        small_object_looks(&scene.name, &o.id, given, info)
+    } else {
+        (given, info.materials.clone())
+    };
     scene.objects.push(SceneObject {
         id: o.id.clone(),
         object_type: info.object_type.clone(),
@@ -448,11 +467,51 @@ fn import_object(
         parent: parent.map(str::to_owned),
         room,
         pickupable: info.pickupable,
-        color_rgb: o.color.map(|c| [c.r, c.g, c.b]),
-        materials: info.materials.clone(),
+        color_rgb,
+        materials,
         openness: o.openness,
     });
     Ok(o.id.clone())
+}
+
+/// A small (pickupable) object's colour and materials, in the vocabulary of generated
+/// houses: the colour the house gives it, else the one its asset's material names name (the
+/// asset's colour variant: `Vase_Tall_2` is "Porcelain_Red_Mat"), else one of [`COLOURS`]
+/// drawn from the scene's name and the object's id (FNV-1a: the same file gives the same
+/// colours); the asset's material categories, plus the material its material names name
+/// when no category is a material (ProcTHOR files many under the object's own name).
+fn small_object_looks(
+    scene: &str,
+    id: &str,
+    given: Option<[f32; 3]>,
+    info: &AssetInfo,
+) -> (Option<[f32; 3]>, Vec<String>) {
+    let from_asset = || {
+        let name = info
+            .material_names
+            .iter()
+            .find_map(|n| colour_in_material_name(n))?;
+        COLOURS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, rgb)| *rgb)
+    };
+    let seeded = || {
+        let h = format!("{scene}\u{1f}{id}")
+            .bytes()
+            .fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+            });
+        COLOURS[(h % COLOURS.len() as u64) as usize].1
+    };
+    let colour = given.or_else(from_asset).unwrap_or_else(seeded);
+    let mut materials = info.materials.clone();
+    if !materials.iter().any(|m| material_adjective(m).is_some())
+        && let Some(m) = info.material_names.iter().find_map(|n| material_in_name(n))
+    {
+        materials.push(m.to_owned());
+    }
+    (Some(colour), materials)
 }
 
 #[cfg(test)]

@@ -1,11 +1,14 @@
 //! Task sequences, as in the paper's long-sequence experiment (Sec. IV-C): 4–5 goals in a
 //! house, each a carried object given as text ("the black mug"), as a relation ("the mug on
-//! the dining table", "the mug in the kitchen") or as an image (a rendered view of it), with
-//! same-category distractors present. The targets are moved after the scan, more objects are
-//! moved before every goal, and new instances of a goal's category may appear.
+//! the dining table", "the mug in the kitchen") or as an image (a rendered view of it) — an
+//! instance goal, only that object counts — or by its category alone ("a mug": any mug
+//! counts), with same-category distractors present. The targets are moved after the scan,
+//! more objects are moved before every goal, and new instances of a goal's category may
+//! appear.
 //!
 //! Descriptions and goal images are made from the scene as it was scanned — what a user who
-//! last saw the object there would say — and each names its target uniquely in that scene.
+//! last saw the object there would say — and each instance goal names its target uniquely
+//! in that scene.
 //! Everything follows from the scene, the config and the seed.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -26,7 +29,7 @@ use crate::render::{Frame, look_at_pose};
 use crate::{Change, Dynamics, HousePriors, MovePolicy, NavGrid, Renderer, Scene, SceneObject};
 
 /// How a goal is given to the robot.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GoalKind {
     /// Attributes and category: "the black mug".
@@ -35,6 +38,59 @@ pub enum GoalKind {
     Relational,
     /// A picture of the object.
     Image,
+    /// The category alone: "a mug" — any object of the category counts.
+    Category,
+}
+
+impl GoalKind {
+    /// Every kind, in table order.
+    pub const ALL: [GoalKind; 4] = [
+        GoalKind::Category,
+        GoalKind::Text,
+        GoalKind::Relational,
+        GoalKind::Image,
+    ];
+
+    /// Its name in tables and files.
+    pub fn name(self) -> &'static str {
+        match self {
+            GoalKind::Text => "text",
+            GoalKind::Relational => "relational",
+            GoalKind::Image => "image",
+            GoalKind::Category => "category",
+        }
+    }
+
+    /// What counts as reached: any object of the category, or the one instance.
+    pub fn level(self) -> GoalLevel {
+        match self {
+            GoalKind::Category => GoalLevel::Category,
+            GoalKind::Text | GoalKind::Relational | GoalKind::Image => GoalLevel::Instance,
+        }
+    }
+}
+
+/// What a goal asks for (the paper's semantic and instance levels).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalLevel {
+    /// Any object of the target's category ("a mug").
+    Category,
+    /// That one object ("the white mug", "the mug on the desk", a picture of it).
+    Instance,
+}
+
+impl GoalLevel {
+    /// Both levels, in table order.
+    pub const ALL: [GoalLevel; 2] = [GoalLevel::Category, GoalLevel::Instance];
+
+    /// Its name in tables and files.
+    pub fn name(self) -> &'static str {
+        match self {
+            GoalLevel::Category => "category",
+            GoalLevel::Instance => "instance",
+        }
+    }
 }
 
 /// Where an image goal's picture is taken in the scanned scene: a camera at the robot's
@@ -59,15 +115,16 @@ impl ImageView {
 /// One goal of a sequence.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Goal {
-    /// Text, relational or image.
+    /// Text, relational, image or category.
     pub kind: GoalKind,
-    /// The instruction for text and relational goals.
+    /// The instruction for text, relational and category goals.
     pub text: Option<String>,
     /// The picture's pose for image goals ([`TaskSequence::goal_image`] renders it).
     pub image_view: Option<ImageView>,
     /// A full description of the target for people and logs (never given to the robot).
     pub label: String,
-    /// The scene object to find.
+    /// The scene object to find (for a category goal, the instance the goal was drawn for:
+    /// it or any of `distractor_ids` counts).
     pub target_id: String,
     /// Other objects of the target's category in the house when the goal is given.
     pub distractor_ids: Vec<String>,
@@ -215,10 +272,15 @@ impl<'a> TaskGenerator<'a> {
                 && s.object(o.parent.as_deref().unwrap_or("")).is_some()
         };
         let (candidates, n) = self.candidates(scene, &reachable, &mut rng)?;
+        // Category goals by their share; the instance kinds in turn for the rest.
+        let categories = (0..n)
+            .filter(|_| rng.random_bool(self.cfg.category_share))
+            .count();
         let mut kinds: Vec<GoalKind> = [GoalKind::Text, GoalKind::Relational, GoalKind::Image]
             .into_iter()
             .cycle()
-            .take(n)
+            .take(n - categories)
+            .chain(std::iter::repeat_n(GoalKind::Category, categories))
             .collect();
         kinds.shuffle(&mut rng);
         let renderer = Renderer::new(scene, (self.robot.depth_min_m, self.robot.depth_max_m));
@@ -417,10 +479,11 @@ impl<'a> TaskGenerator<'a> {
         rng: &mut ChaCha8Rng,
     ) -> Option<Goal> {
         let o = &scene.objects[ti];
-        let order = match kind {
-            GoalKind::Text => [GoalKind::Text, GoalKind::Relational, GoalKind::Image],
-            GoalKind::Relational => [GoalKind::Relational, GoalKind::Text, GoalKind::Image],
-            GoalKind::Image => [GoalKind::Image, GoalKind::Text, GoalKind::Relational],
+        let order: &[GoalKind] = match kind {
+            GoalKind::Text => &[GoalKind::Text, GoalKind::Relational, GoalKind::Image],
+            GoalKind::Relational => &[GoalKind::Relational, GoalKind::Text, GoalKind::Image],
+            GoalKind::Image => &[GoalKind::Image, GoalKind::Text, GoalKind::Relational],
+            GoalKind::Category => &[GoalKind::Category],
         };
         let on_carrier_first = rng.random_bool(0.5);
         let mut goal = Goal {
@@ -432,8 +495,13 @@ impl<'a> TaskGenerator<'a> {
             distractor_ids: Vec::new(),
             changes_before: Vec::new(),
         };
-        for k in order {
+        for &k in order {
             match k {
+                GoalKind::Category => {
+                    goal.kind = k;
+                    goal.text = Some(category_goal(o));
+                    return Some(goal);
+                }
                 GoalKind::Text => {
                     if let Some(t) = text_goal(scene, o) {
                         goal.kind = k;
@@ -578,6 +646,17 @@ fn same_kind<'s>(scene: &'s Scene, o: &'s SceneObject) -> impl Iterator<Item = &
         .objects
         .iter()
         .filter(move |x| x.object_type == o.object_type && x.id != o.id)
+}
+
+/// "a mug", "an apple": the category alone, with its indefinite article.
+pub(crate) fn category_goal(o: &SceneObject) -> String {
+    let noun = type_phrase(&o.object_type);
+    let article = if noun.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    };
+    format!("{article} {noun}")
 }
 
 /// The shortest of "the black mug", "the ceramic mug", "the black ceramic mug" that no other

@@ -226,3 +226,63 @@ fn doors_and_windows_are_not_blocked_by_furniture() {
         }
     }
 }
+
+#[test]
+fn small_objects_get_colours_deterministically_from_their_assets_or_the_file() {
+    /// The objects `procthor_train_1.json` gives a `color` of its own.
+    const FILE_COLOURED: [&str; 3] = [
+        "Vase|surface|3|22",
+        "Statue|surface|4|41",
+        "Statue|surface|8|73",
+    ];
+    let db = assets();
+    let a = import_house(&house(), &db).expect("imports");
+    let b = import_house(&house(), &db).expect("imports");
+    let small: Vec<_> = a.objects.iter().filter(|o| o.pickupable).collect();
+    assert!(small.len() > 50, "{} small objects", small.len());
+    for o in &small {
+        let rgb = o
+            .color_rgb
+            .unwrap_or_else(|| panic!("{} has no colour", o.id));
+        let name = oon_sim::attributes::colour_name(rgb);
+        assert!(
+            oon_sim::attributes::COLOURS
+                .iter()
+                .any(|(n, c)| *n == name && *c == rgb)
+                || FILE_COLOURED.contains(&o.id.as_str()),
+            "{}: {rgb:?} is neither the file's nor in the colour vocabulary",
+            o.id
+        );
+        let again = b.object(&o.id).expect("same objects");
+        assert_eq!(again.color_rgb, o.color_rgb, "{}", o.id);
+        assert_eq!(again.materials, o.materials, "{}", o.id);
+    }
+    // The asset's colour variant: Vase_Tall_… / Mug_1 are named by their material.
+    let by_asset = |asset: &str| {
+        a.objects
+            .iter()
+            .find(|o| o.asset_id.as_deref() == Some(asset))
+            .and_then(|o| o.color_rgb.map(oon_sim::attributes::colour_name))
+    };
+    assert_eq!(by_asset("Ladle_3"), Some("blue"), "LightBlueRubber");
+    assert_eq!(
+        by_asset("Wine_Bottle_1"),
+        Some("green"),
+        "Glass_Detailed_Green_Mat"
+    );
+    // The file's own colour wins: (0.54, 0.11, 0.40) is purple.
+    let vase = a.object("Vase|surface|3|22").expect("the vase");
+    assert_eq!(
+        vase.color_rgb.map(oon_sim::attributes::colour_name),
+        Some("purple")
+    );
+    // Furniture keeps what the file says (nothing).
+    let table = a.object("DiningTable|3|0|0").expect("the table");
+    assert_eq!(table.color_rgb, None);
+    // Colours vary: more than three names among the small objects.
+    let names: std::collections::BTreeSet<&str> = small
+        .iter()
+        .filter_map(|o| o.color_rgb.map(oon_sim::attributes::colour_name))
+        .collect();
+    assert!(names.len() > 3, "{names:?}");
+}

@@ -1,5 +1,7 @@
-//! Task sequences: 4–5 goals of three kinds naming their targets uniquely, distractors
-//! present, targets moved, image goals that show the target, and determinism. Needs
+//! Task sequences: 4–5 goals, category goals naming their target's category and instance
+//! goals of three kinds naming their targets uniquely, distractors present, targets moved,
+//! image goals that show the target, text goals in the imported ProcTHOR house, and
+//! determinism. Needs
 //! ProcTHOR's databases: `scripts/fetch-assets.sh`.
 
 mod common;
@@ -81,7 +83,16 @@ fn sequences_have_unique_goals_of_every_kind_with_distractors_and_moved_targets(
                 kinds.insert(format!("{:?}", g.kind));
                 assert_eq!(g.kind == GoalKind::Image, g.image_view.is_some());
                 assert_eq!(g.kind == GoalKind::Image, g.text.is_none());
-                if let Some(text) = &g.text {
+                if g.kind == GoalKind::Category {
+                    let t = scanned.object(&g.target_id).expect("target");
+                    let noun = type_phrase(&t.object_type);
+                    assert!(
+                        [format!("a {noun}"), format!("an {noun}")]
+                            .contains(g.text.as_ref().expect("a category goal has text")),
+                        "{:?} for a {noun}",
+                        g.text
+                    );
+                } else if let Some(text) = &g.text {
                     let matching: Vec<&str> = scanned
                         .objects
                         .iter()
@@ -124,7 +135,7 @@ fn sequences_have_unique_goals_of_every_kind_with_distractors_and_moved_targets(
             }
         }
     }
-    assert_eq!(kinds.len(), 3, "{kinds:?}");
+    assert_eq!(kinds.len(), 4, "{kinds:?}");
     assert!(
         with_distractors * 2 >= goals,
         "{with_distractors} of {goals} with distractors"
@@ -143,4 +154,22 @@ fn same_seed_same_sequence() {
     for i in 0..a.goals.len() {
         assert_eq!(a.scene_at(i), b.scene_at(i));
     }
+}
+
+#[test]
+fn the_imported_procthor_house_has_text_goals_and_goal_kinds_round_trip() {
+    let scene = procthor();
+    let text_goals = (0..4)
+        .flat_map(|seed| sequence(&scene, seed).goals)
+        .filter(|g| g.kind == GoalKind::Text)
+        .count();
+    assert!(text_goals >= 1, "no text goal in four ProcTHOR sequences");
+    for kind in GoalKind::ALL {
+        let json = serde_json::to_string(&kind).expect("serialises");
+        assert_eq!(json, format!("\"{}\"", kind.name()));
+        let back: GoalKind = serde_json::from_str(&json).expect("parses");
+        assert_eq!(back, kind);
+    }
+    assert_eq!(GoalKind::Category.level(), oon_sim::GoalLevel::Category);
+    assert_eq!(GoalKind::Relational.level(), oon_sim::GoalLevel::Instance);
 }
