@@ -5,6 +5,7 @@
 //! neither.
 
 mod commonsense_eval;
+mod goal_levels;
 mod graph_eval;
 mod map_eval;
 mod mapping_run;
@@ -15,6 +16,7 @@ pub mod paper_report;
 mod query_eval;
 
 pub use commonsense_eval::{CarrierQuestion, CommonsenseScore, load_questions, score_backend};
+pub use goal_levels::{GroupRates, LevelRates, level_header, level_rows};
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
@@ -23,7 +25,8 @@ pub use nav_eval::{
     run_jobs, scan_house, summarize,
 };
 pub use nav_run::{
-    Backends, GoalResult, NavRunError, SequenceRun, goal_input, run_methods, run_sequence,
+    Backends, GoalResult, NavRunError, SequenceRun, goal_input, goal_objects, reached_object,
+    run_methods, run_sequence,
 };
 pub use query_eval::{
     FeatureGrid, QueryAnswer, QueryMethod, QueryRecord, answer_query, judge, run_queries,

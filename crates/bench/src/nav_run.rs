@@ -1,6 +1,7 @@
 //! Navigation experiments in the simulator: a task sequence run by one method, goal by goal,
 //! with the house changing between goals, scored against the truth (success within the
-//! success radius of the true instance, SPL against the geodesic shortest path).
+//! success radius of the true instance — of any object of its category for a category goal
+//! ([`goal_objects`]) — SPL against the geodesic shortest path to the nearest of them).
 
 use glam::Vec2;
 use oon_config::Config;
@@ -13,7 +14,10 @@ use oon_nav::{
     ColourCheck, EndReason, Goal, GoalInput, GoalLook, ImageCheck, LookupPath, Method, Models,
     NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal, run_goal,
 };
-use oon_sim::{FrameCache, GoalKind, NavGrid, SimRobot, SimRobotError, TaskSequence};
+use oon_sim::{
+    FrameCache, GoalKind, GoalLevel, NavGrid, Scene, SceneObject, SimRobot, SimRobotError,
+    TaskSequence,
+};
 use serde::{Deserialize, Serialize};
 
 /// Why a run could not be made.
@@ -45,9 +49,10 @@ pub struct GoalResult {
     /// The goal as given (text, or the image goal's caption; the target's label when the
     /// picture showed nothing recognisable).
     pub goal: String,
-    /// Text, relational or image.
+    /// Text, relational, image or category (its level: [`GoalKind::level`]).
     pub kind: GoalKind,
-    /// Stopped, having found an object, within the success radius of the true target.
+    /// Stopped, having found an object, within the success radius of the true target (of
+    /// any object of its category in the house, for a category goal).
     pub success: bool,
     /// Distance travelled, metres.
     pub path_length: f32,
@@ -63,8 +68,13 @@ pub struct GoalResult {
     pub stopped_at: [f32; 2],
     /// The scene object to find.
     pub target_true_id: String,
-    /// The graph node the robot declared found, if any.
+    /// The graph node the robot declared found, if any (for `no-update`, a node of the
+    /// visit's view of the scan's graph).
     pub target_found_id: Option<u32>,
+    /// The scene object the robot stopped within the success radius of, among those the goal
+    /// counts ([`goal_objects`]; the nearest when several), if any.
+    #[serde(default)]
+    pub reached_id: Option<String>,
     /// How the goal ended (`None` for the oracle, or an image goal nothing was recognised in).
     pub ended: Option<EndReason>,
     /// How the goal was looked up.
@@ -170,6 +180,31 @@ pub fn goal_input(
         input,
         look: GoalLook::from_picture(&description, &pixels, picture),
     })
+}
+
+/// The objects of `scene` that goal `g` counts as reached: the target alone for an instance
+/// goal; the target and every other object of its category in the house when the goal is
+/// given (its `distractor_ids`) for a category goal.
+pub fn goal_objects<'s>(scene: &'s Scene, g: &oon_sim::Goal) -> Vec<&'s SceneObject> {
+    let counts = |id: &str| {
+        id == g.target_id
+            || (g.kind.level() == GoalLevel::Category && g.distractor_ids.iter().any(|d| d == id))
+    };
+    scene.objects.iter().filter(|o| counts(&o.id)).collect()
+}
+
+/// The one of `objects` whose footprint is nearest to `at`, if within `radius_m`.
+pub fn reached_object<'s>(
+    objects: &[&'s SceneObject],
+    at: Vec2,
+    radius_m: f32,
+) -> Option<&'s SceneObject> {
+    objects
+        .iter()
+        .map(|o| (*o, NavGrid::footprint_distance(&o.bbox, at)))
+        .filter(|(_, d)| *d <= radius_m)
+        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.id.cmp(&b.0.id)))
+        .map(|(o, _)| o)
 }
 
 /// Runs `seq` with `method` from the graph `graph` built from the scan, on the scanned
@@ -286,12 +321,22 @@ impl MethodRun<'_> {
         let (method, pose) = (self.method, self.pose);
         let g = goal.goal;
         let radius = cfg.tasks.success_radius_m;
-        let truth = goal.scene.object(&g.target_id).map(|o| o.bbox);
-        let shortest = truth.and_then(|bbox| {
-            let field = nav.cached_field_from(pose.position_in_world, fields)?;
-            let cell = nav.reach_cell(&bbox, radius, &field)?;
-            Some((cell, field.distance_m(cell) as f32))
-        });
+        let counted = goal_objects(goal.scene, g);
+        // The nearest of the objects the goal counts, by path.
+        let shortest = nav
+            .cached_field_from(pose.position_in_world, fields)
+            .and_then(|field| {
+                counted
+                    .iter()
+                    .filter_map(|o| {
+                        let cell = nav.reach_cell(&o.bbox, radius, &field)?;
+                        Some((cell, field.distance_m(cell) as f32))
+                    })
+                    .min_by(|a, b| {
+                        a.1.total_cmp(&b.1)
+                            .then((a.0.y, a.0.x).cmp(&(b.0.y, b.0.x)))
+                    })
+            });
         let mut sim = SimRobot::new(goal.scene, nav, &cfg.robot, &cfg.perception, pose)?
             .with_frame_cache(cache);
         if method == Method::Oracle {
@@ -331,9 +376,9 @@ impl MethodRun<'_> {
         self.pose = robot.pose();
         self.paths.push(std::mem::take(&mut robot.path));
         let at = self.pose.position_in_world;
-        let near = truth.is_some_and(|b| NavGrid::footprint_distance(&b, at) <= radius);
+        let reached = reached_object(&counted, at, radius);
         let declared = method == Method::Oracle || found.is_some();
-        let success = near && declared;
+        let success = reached.is_some() && declared;
         let l = shortest.map_or(f32::INFINITY, |s| s.1);
         let spl = match (success && l.is_finite(), travelled.max(l)) {
             (false, _) => 0.0,
@@ -352,9 +397,68 @@ impl MethodRun<'_> {
             stopped_at: at.to_array(),
             target_true_id: g.target_id.clone(),
             target_found_id: found,
+            reached_id: reached.map(|o| o.id.clone()),
             ended,
             lookup,
         });
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+    use oon_geom::Obb;
+
+    fn mug(id: &str, x: f32) -> SceneObject {
+        SceneObject {
+            id: id.to_owned(),
+            object_type: "Mug".to_owned(),
+            asset_id: None,
+            bbox: Obb::upright(Vec3::new(x, 0.0, 0.8), Vec3::splat(0.1), 0.0),
+            parent: None,
+            room: None,
+            pickupable: true,
+            color_rgb: None,
+            materials: Vec::new(),
+            openness: None,
+        }
+    }
+
+    #[test]
+    fn a_category_goal_counts_a_distractor_of_its_category_an_instance_goal_does_not() {
+        let mut scene = Scene::empty("test");
+        scene.objects = vec![mug("Mug|1", 0.0), mug("Mug|2", 5.0)];
+        let mut bowl = mug("Bowl|1", 5.2);
+        bowl.object_type = "Bowl".to_owned();
+        scene.objects.push(bowl);
+        let mut goal = oon_sim::Goal {
+            kind: GoalKind::Category,
+            text: Some("a mug".to_owned()),
+            image_view: None,
+            label: "the white mug".to_owned(),
+            target_id: "Mug|1".to_owned(),
+            distractor_ids: vec!["Mug|2".to_owned()],
+            changes_before: Vec::new(),
+        };
+        // Stopped by the other mug (and the bowl): the category goal is reached.
+        let at = Vec2::new(5.5, 0.0);
+        let counted = goal_objects(&scene, &goal);
+        assert_eq!(counted.len(), 2);
+        let reached = reached_object(&counted, at, 1.0).map(|o| o.id.as_str());
+        assert_eq!(reached, Some("Mug|2"));
+        // The same stop for "the white mug": only the target counts.
+        goal.kind = GoalKind::Text;
+        let counted = goal_objects(&scene, &goal);
+        assert_eq!(counted.len(), 1);
+        assert_eq!(
+            reached_object(&counted, at, 1.0).map(|o| o.id.as_str()),
+            None
+        );
+        assert_eq!(
+            reached_object(&counted, Vec2::new(0.5, 0.0), 1.0).map(|o| o.id.as_str()),
+            Some("Mug|1")
+        );
     }
 }

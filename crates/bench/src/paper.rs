@@ -5,11 +5,14 @@
 //! - **Table I** — object queries on the offline map: success per scene and method.
 //! - **Table II** — long sequences: SR by goal index and Tasks_SR(i) per scene for ours-text,
 //!   ours-llm and ours.
-//! - **Fig. 5** — SPL by goal index for ours, no-update and the oracle (point-to-point).
+//! - **Fig. 5** — SPL by goal index for ours, the paper's no-update (the scan's graph
+//!   throughout, never adapted) and the oracle (point-to-point).
 //! - **Table III** — single-object navigation: SPL of only-carriers-random,
 //!   only-carriers-llm and ours, with nearest-unexplored (GOAT-style) and the oracle, over
 //!   the first goal of every sequence (a single object, on the scan's outdated map). The
 //!   methods only Table III has run that goal alone ([`goals_to_run`]).
+//! - **Goal levels** — SR and SPL of category goals ("a mug") and instance goals ("the white
+//!   mug", relational, image), and by goal kind, per method over every goal it ran.
 //!
 //! Every rate comes with a 95% bootstrap interval. The tables depend only on the records,
 //! not on the order they were produced in.
@@ -19,10 +22,22 @@ use std::collections::BTreeSet;
 use oon_nav::Method;
 use serde::{Deserialize, Serialize};
 
-use crate::{Estimate, MethodSummary, QueryMethod, QueryRecord, RunRecord, estimate, summarize};
+use crate::{
+    Estimate, LevelRates, MethodSummary, QueryMethod, QueryRecord, RunRecord, estimate, summarize,
+};
 
-/// The navigation methods a full run runs, in table order.
-pub const PAPER_METHODS: [Method; 8] = Method::ALL;
+/// The navigation methods a full run runs, in table order: every method but
+/// `reset-each-goal` (no table of the paper has it; `navigate bench` runs it).
+pub const PAPER_METHODS: [Method; 8] = [
+    Method::Ours,
+    Method::OursText,
+    Method::OursLlm,
+    Method::OnlyCarriersRandom,
+    Method::OnlyCarriersLlm,
+    Method::NoUpdate,
+    Method::NearestUnexplored,
+    Method::Oracle,
+];
 
 /// Table II's methods.
 pub const TABLE2_METHODS: [Method; 3] = [Method::OursText, Method::OursLlm, Method::Ours];
@@ -184,6 +199,8 @@ pub struct PaperResults {
     pub table3: Vec<MethodSummary>,
     /// Fig. 5's methods over all scenes, by goal index with intervals.
     pub fig5: Vec<GoalRates>,
+    /// Every navigation method over all the goals it ran, by goal level and kind.
+    pub levels: Vec<LevelRates>,
 }
 
 impl PaperResults {
@@ -199,6 +216,7 @@ impl PaperResults {
 
     /// The headline numbers as JSON: `{"table2": {scene: {method: {"sr": [..], "tasks_sr":
     /// [..]}}}, "table3": {method: {"spl", "ci95"}}, "spl_by_goal": {method: [..]},
+    /// "by_level": {method: {level or kind: {"goals", "sr", "spl"}}},
     /// "table1": {method: {"sr"}}}`.
     pub fn headline(&self) -> serde_json::Value {
         let table2: serde_json::Map<String, serde_json::Value> = self
@@ -243,11 +261,30 @@ impl PaperResults {
                 )
             })
             .collect();
+        let by_level: serde_json::Map<String, serde_json::Value> = self
+            .levels
+            .iter()
+            .map(|l| {
+                let groups: serde_json::Map<String, serde_json::Value> = l
+                    .levels
+                    .iter()
+                    .chain(&l.kinds)
+                    .map(|g| {
+                        (
+                            g.group.to_owned(),
+                            serde_json::json!({"goals": g.goals, "sr": g.sr.mean, "spl": g.spl.mean}),
+                        )
+                    })
+                    .collect();
+                (l.method.name().to_owned(), groups.into())
+            })
+            .collect();
         serde_json::json!({
             "table1": table1,
             "table2": table2,
             "table3": table3,
             "spl_by_goal": spl_by_goal,
+            "by_level": by_level,
         })
     }
 }
@@ -360,6 +397,13 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
             (!first.is_empty()).then(|| summarize(m, &first))
         })
         .collect();
+    let levels = PAPER_METHODS
+        .iter()
+        .filter_map(|&m| {
+            let mine = of(m, None);
+            (!mine.is_empty()).then(|| LevelRates::new(m, &mine))
+        })
+        .collect();
     PaperResults {
         scenes: scenes.to_vec(),
         table1,
@@ -370,6 +414,7 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
             .iter()
             .filter_map(|m| rates(*m, None))
             .collect(),
+        levels,
     }
 }
 
@@ -397,6 +442,7 @@ mod tests {
             stopped_at: [0.0, 0.0],
             target_true_id: "mug".to_owned(),
             target_found_id: None,
+            reached_id: None,
             ended: None,
             lookup: None,
         }
@@ -469,6 +515,12 @@ mod tests {
         );
         assert!(h["table3"]["oracle"]["spl"].as_f64() == Some(1.0), "{h}");
         assert!(h["table1"]["vlmap"]["sr"].as_f64() == Some(0.0), "{h}");
+        // Every goal of these records is a text goal: an instance goal.
+        let levels = &forward.levels[0];
+        assert_eq!(levels.method, Method::Ours);
+        assert_eq!(levels.group("instance").map(|g| g.goals), Some(6));
+        assert_eq!(levels.group("category").map(|g| g.goals), Some(0));
+        assert_eq!(h["by_level"]["ours"]["text"]["goals"], 6);
     }
 
     #[test]
@@ -477,6 +529,10 @@ mod tests {
         assert_eq!(goals_to_run(Method::Oracle), usize::MAX);
         assert_eq!(goals_to_run(Method::OnlyCarriersRandom), 1);
         assert_eq!(goals_to_run(Method::NearestUnexplored), 1);
+        // Fig. 5 runs the paper's no-update over whole sequences; the reset variant is no
+        // paper method.
+        assert_eq!(goals_to_run(Method::NoUpdate), usize::MAX);
+        assert!(!PAPER_METHODS.contains(&Method::ResetEachGoal));
         let done: BTreeSet<String> = PAPER_METHODS
             .iter()
             .map(|m| sequence_key("a", 1, *m))

@@ -179,7 +179,18 @@ fn tables(r: &PaperResults) -> Vec<Table> {
             })
             .collect(),
         note: "Mean SPL of the i-th goal over all sequences with its 95% bootstrap interval; \
-               no-update restores the scan's graph at every goal."
+               no-update navigates on the scan's graph throughout (never adapted, within or \
+               between goals; it still verifies what it sees on the carrier it explores)."
+            .to_owned(),
+    });
+    out.push(Table {
+        title: "Goal levels — category vs instance goals".to_owned(),
+        header: crate::level_header(),
+        rows: crate::level_rows(&r.levels),
+        note: "Every method over all the goals it ran (Table III's baselines ran the first \
+               goal of each sequence only). Category goals (\"a mug\") succeed at any object \
+               of the category in the house; instance goals (text, relational, image) only \
+               at the target."
             .to_owned(),
     });
     out
@@ -322,6 +333,7 @@ mod tests {
                 "Table II",
                 "Table III",
                 "Fig. 5",
+                "Goal levels",
                 "paths-ours.png",
             ] {
                 assert!(text.contains(title), "{title}");

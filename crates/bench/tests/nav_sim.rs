@@ -134,6 +134,69 @@ fn methods_run_together_run_as_they_do_alone() {
     assert_eq!(together[1].paths, no_update.paths[..1]);
 }
 
+#[test]
+fn no_update_never_changes_its_graph_and_reset_each_goal_adapts_within_a_goal() {
+    let m = common::models();
+    let (house, seq) = house();
+    let backends = oon_bench::Backends {
+        text: m.encoder.as_ref(),
+        image: None,
+        commonsense: &m.prior,
+        image_check: None,
+    };
+    let cfg = Config::default();
+    let runs = oon_bench::run_methods(
+        seq,
+        &house.graph,
+        &house.nav,
+        &cfg,
+        &[
+            (Method::NoUpdate, usize::MAX),
+            (Method::ResetEachGoal, usize::MAX),
+        ],
+        backends,
+    )
+    .expect("runs");
+    let outcomes = |run: &oon_bench::SequenceRun| -> Vec<(usize, usize, usize, usize)> {
+        run.trace
+            .iter()
+            .filter_map(|t| match t {
+                TraceRecord::Outcome {
+                    observations,
+                    added,
+                    removed,
+                    verified,
+                    ..
+                } => Some((*observations, added.len(), removed.len(), verified.len())),
+                _ => None,
+            })
+            .collect()
+    };
+    // The paper's no-update: it looked (the targets were moved after the scan) and verified
+    // what it saw, yet its graph is the scan's, unchanged.
+    let no_update = outcomes(&runs[0]);
+    assert!(
+        no_update.iter().map(|o| o.0).sum::<usize>() > 0,
+        "it observed"
+    );
+    assert!(
+        no_update.iter().any(|o| o.3 > 0),
+        "it verified: {no_update:?}"
+    );
+    assert!(
+        no_update.iter().all(|o| o.1 == 0 && o.2 == 0),
+        "{no_update:?}"
+    );
+    assert!(runs[0].graph == house.graph, "no-update changed its graph");
+    // reset-each-goal adapts within a goal: objects added or removed on the way.
+    let reset = outcomes(&runs[1]);
+    assert!(reset.iter().any(|o| o.1 + o.2 > 0), "{reset:?}");
+    assert!(
+        runs[1].graph != house.graph,
+        "reset-each-goal kept the scan's graph"
+    );
+}
+
 /// A commonsense backend for this test that names a carrier that does not exist.
 struct FakeOutOfRange<'a>(&'a dyn Commonsense);
 impl Commonsense for FakeOutOfRange<'_> {

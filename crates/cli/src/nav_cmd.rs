@@ -26,7 +26,8 @@ pub struct NavigateArgs {
     /// The graph built from its scan (`graph build`).
     #[arg(long, required = true)]
     graph: Option<PathBuf>,
-    /// A text goal ("the black mug", "the mug on the dining table"); repeat for a sequence.
+    /// A text goal ("the black mug", "the mug on the dining table"; "a mug" for any mug);
+    /// repeat for a sequence.
     #[arg(long = "goal", value_name = "TEXT")]
     goals: Vec<String>,
     /// An image goal: a picture from `sim tasks --out`, with its detections in the folder of
@@ -35,7 +36,7 @@ pub struct NavigateArgs {
     #[arg(long = "image-goal", value_name = "PNG")]
     image_goals: Vec<PathBuf>,
     /// The method: ours, ours-text, ours-llm, only-carriers-random, only-carriers-llm,
-    /// no-update, nearest-unexplored, oracle.
+    /// no-update, reset-each-goal, nearest-unexplored, oracle.
     #[arg(long, default_value = "ours")]
     method: String,
     /// Seeds the robot's start, the objects moved between goals and every random choice.
@@ -95,7 +96,7 @@ struct BenchArgs {
     /// Write each sequence run's decision trace to DIR/HOUSE-seqN-METHOD.jsonl.
     #[arg(long, value_name = "DIR")]
     traces: Option<PathBuf>,
-    /// Print the summaries as JSON.
+    /// Print `{"methods": [summary per method], "levels": [rates by goal level and kind]}`.
     #[arg(long)]
     json: bool,
 }
@@ -227,8 +228,14 @@ fn navigate(
     let (truth, _) = CrsgBuilder::new(&cfg.crsg).forward(&truth_map, encoder.as_ref(), &prior)?;
     let mut goals = Vec::new();
     for text in &args.goals {
+        // "a mug": any mug counts (scored against every mug in the house).
+        let kind = if oon_nav::category_of(text).is_some() {
+            GoalKind::Category
+        } else {
+            GoalKind::Text
+        };
         goals.push(Goal {
-            kind: GoalKind::Text,
+            kind,
             text: Some(text.clone()),
             image_view: None,
             label: text.clone(),
@@ -318,7 +325,7 @@ fn print_run(run: &SequenceRun, json: bool, quiet: bool) -> anyhow::Result<()> {
 fn goal_row(g: &GoalResult) -> Vec<String> {
     vec![
         g.goal.clone(),
-        format!("{:?}", g.kind).to_lowercase(),
+        g.kind.name().to_owned(),
         if g.success { "yes" } else { "no" }.to_owned(),
         format!("{:.2}", g.path_length),
         format!("{:.2}", g.shortest_path),
@@ -413,8 +420,16 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
             oon_bench::summarize(*m, &mine)
         })
         .collect();
+    let levels: Vec<oon_bench::LevelRates> = methods
+        .iter()
+        .map(|m| {
+            let mine: Vec<&RunRecord> = records.iter().filter(|r| r.method == *m).collect();
+            oon_bench::LevelRates::new(*m, &mine)
+        })
+        .collect();
     if json {
-        println!("{}", serde_json::to_string_pretty(&summaries)?);
+        let doc = serde_json::json!({ "methods": summaries, "levels": levels });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
     println!(
@@ -424,12 +439,25 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
         summaries.first().map_or(0, |s| s.goals)
     );
     print!("{}", summary_table(&summaries));
+    println!("By goal level (category: any of the category counts; instance: only the target):");
+    print!("{}", level_table(&levels));
     Ok(())
 }
 
 fn progress(len: u64, what: &str, hidden: bool) -> indicatif::ProgressBar {
     let template = format!("{{bar:30}} {{pos}}/{{len}} {what} {{msg}} {{elapsed}}");
     crate::progress::bar(len, &template, hidden)
+}
+
+/// SR and SPL by goal level (with 95% intervals) and by instance kind, per method.
+pub fn level_table(levels: &[oon_bench::LevelRates]) -> String {
+    let header = oon_bench::level_header();
+    let names: Vec<&str> = header.iter().map(String::as_str).collect();
+    let mut t = Table::new(&names).right(1).right(4);
+    for row in oon_bench::level_rows(levels) {
+        t.row(row);
+    }
+    t.render()
 }
 
 /// The evaluation table: SR and SPL with 95% intervals, SPL of goal 1 and of goals 2–5.
