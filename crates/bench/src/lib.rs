@@ -8,6 +8,7 @@
 mod baseline_test_util;
 mod commonsense_eval;
 pub mod concept_graph;
+mod goal_levels;
 mod graph_eval;
 mod map_eval;
 mod mapping_run;
@@ -20,6 +21,7 @@ pub mod vlmap;
 
 pub use commonsense_eval::{CarrierQuestion, CommonsenseScore, load_questions, score_backend};
 pub use concept_graph::ObjectListQuery;
+pub use goal_levels::{GroupRates, LevelRates, level_header, level_rows};
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
@@ -28,7 +30,8 @@ pub use nav_eval::{
     run_jobs, scan_house, summarize,
 };
 pub use nav_run::{
-    Backends, GoalResult, NavRunError, SequenceRun, goal_input, run_methods, run_sequence,
+    Backends, GoalResult, NavRunError, SequenceRun, goal_input, goal_objects, reached_object,
+    run_methods, run_sequence,
 };
 pub use query_eval::{QueryAnswer, QueryMethod, QueryMethods, QueryRecord, judge, run_queries};
 pub use vlmap::{FeatureGrid, VlmapQuery};
