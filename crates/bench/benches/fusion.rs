@@ -70,7 +70,7 @@ fn fixture() -> &'static Fixture {
             .forward(1, Some(8))
             .unwrap_or_else(|e| panic!("{e}"));
         let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
-        let renderer = Renderer::new(&scene, (cfg.robot.depth_min_m, cfg.robot.depth_max_m));
+        let renderer = Renderer::new(&scene, &cfg.robot);
         let perception = Perception::new(&oon_config::PerceptionConfig {
             perfect: true,
             ..cfg.perception.clone()

@@ -155,6 +155,12 @@ pub fn goal_input(
         .collect();
     let picture =
         oon_mapping::crop_rgb(p.width, p.height, &p.rgb, &d.mask, cfg.mapping.crop_padding);
+    let mut in_target = vec![false; p.rgb.len()];
+    for &px in &d.mask {
+        if let Some(x) = in_target.get_mut(px as usize) {
+            *x = true;
+        }
+    }
     let clip = image.and_then(|enc| match enc.encode_images(&[picture.view()]) {
         Ok(mut f) => f.pop(),
         Err(e) => {
@@ -168,7 +174,12 @@ pub fn goal_input(
     };
     Some(Goal {
         input,
-        look: GoalLook::from_picture(&description, &pixels, picture),
+        look: GoalLook::from_picture(
+            &description,
+            &pixels,
+            oon_nav::verify::frame_white(&p.rgb, |px| in_target[px], cfg.nav.colour_white_quantile),
+            picture,
+        ),
     })
 }
 

@@ -337,7 +337,7 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
         } => {
             let scene = oon_sim::Scene::load(&scene)?;
             let robot = &ctx.config.robot;
-            let renderer = oon_sim::Renderer::new(&scene, (robot.depth_min_m, robot.depth_max_m));
+            let renderer = oon_sim::Renderer::new(&scene, robot);
             let height = (width * 3 / 4).max(1);
             let k = oon_geom::PinholeIntrinsics::from_hfov(width.max(1), height, robot.hfov_deg);
             let pose = oon_sim::camera_pose(

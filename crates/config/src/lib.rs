@@ -216,11 +216,19 @@ pub struct NavConfig {
     /// Headings of the look-around at each place the robot goes to. Default 8.
     pub look_steps: usize,
     /// The colour check of verification: how far (RGB in [0, 1]) a seen colour may be from
-    /// the goal's, after the best shading, for a score of 1/e. Default 0.2.
+    /// the goal's, after white balance and the best shading, for a score of 1/e. Default
+    /// 0.375 (fitted: `cargo run -p oon-sim --example fit_colour`, docs/navigation.md).
     pub colour_tolerance: f32,
-    /// The colour check: the darkest a lit surface looks relative to its colour (shading
-    /// between this and 1 is allowed for). Default 0.45.
+    /// The colour check: the darkest a white-balanced surface looks relative to its colour
+    /// (shading between this and `colour_shading_max` is allowed for). Default 0.9 (fitted).
     pub colour_shading_min: f32,
+    /// The colour check: the brightest a white-balanced surface looks relative to its
+    /// colour. Default 1.6 (fitted).
+    pub colour_shading_max: f32,
+    /// The colour check: a frame's white is this quantile, per channel, of its pixels
+    /// around the object (its brightest surroundings, taken to be white, as a camera's white
+    /// balance does). Default 0.8 (fitted).
+    pub colour_white_quantile: f32,
     /// Target lookup: the best match is `O_target` only when its query score reaches this
     /// (else the graph holds nothing like the goal, and the goal's own SBERT feature is the
     /// reference). Default 0.5, as σ1 (with MiniLM, "a purple giraffe" reaches 0.47 against
@@ -242,8 +250,10 @@ impl Default for NavConfig {
             observe_radius_m: 1.5,
             reach_m: 0.8,
             look_steps: 8,
-            colour_tolerance: 0.2,
-            colour_shading_min: 0.45,
+            colour_tolerance: 0.375,
+            colour_shading_min: 0.9,
+            colour_shading_max: 1.6,
+            colour_white_quantile: 0.8,
             target_min_score: 0.5,
             max_actions: 60,
         }
@@ -621,6 +631,24 @@ pub struct RobotConfig {
     /// so a view one has seen is not rendered and perceived again for the next (about 0.6 MB
     /// each at 320×240; results do not depend on it). Default 2048.
     pub frame_cache_views: usize,
+    /// Simulator only: each room's light is a white of a colour temperature drawn uniformly
+    /// between `light_kelvin_min` and `light_kelvin_max`, kelvin (2700 K a warm bulb, 6500 K
+    /// daylight white). Default 2700.
+    pub light_kelvin_min: f32,
+    /// Simulator only: the coolest room light, kelvin. Default 6500.
+    pub light_kelvin_max: f32,
+    /// Simulator only: each room's light intensity is drawn uniformly between this and
+    /// `light_intensity_max` (1 = the light surfaces' colours are given for). Default 0.6.
+    pub light_intensity_min: f32,
+    /// Simulator only: the brightest room light. Default 1.3.
+    pub light_intensity_max: f32,
+    /// Simulator only: the seed of the room lights (hashed with the scene's name and the
+    /// room's id, so a scene always renders the same). Default 0.
+    pub light_seed: u64,
+    /// Simulator only: each frame's exposure gain is drawn uniformly from `1 ± this`, seeded
+    /// by the camera pose (as the perception noise), so a view renders the same every time.
+    /// Default 0.3.
+    pub exposure_spread: f32,
 }
 
 impl Default for RobotConfig {
@@ -636,6 +664,12 @@ impl Default for RobotConfig {
             image_width: 320,
             image_height: 240,
             frame_cache_views: 2048,
+            light_kelvin_min: 2700.0,
+            light_kelvin_max: 6500.0,
+            light_intensity_min: 0.6,
+            light_intensity_max: 1.3,
+            light_seed: 0,
+            exposure_spread: 0.3,
         }
     }
 }
@@ -913,6 +947,28 @@ impl Config {
                 "must be non-negative and below robot.depth_max_m",
             ));
         }
+        let r = &self.robot;
+        if !(1000.0 <= r.light_kelvin_min
+            && r.light_kelvin_min <= r.light_kelvin_max
+            && r.light_kelvin_max <= 40000.0)
+        {
+            return Err(bad(
+                "robot.light_kelvin_min",
+                "must be at most robot.light_kelvin_max, both in [1000, 40000] K",
+            ));
+        }
+        let intensities_ok = 0.0 < r.light_intensity_min
+            && r.light_intensity_min <= r.light_intensity_max
+            && r.light_intensity_max.is_finite();
+        if !intensities_ok {
+            return Err(bad(
+                "robot.light_intensity_min",
+                "must be positive and at most robot.light_intensity_max",
+            ));
+        }
+        if !(0.0..1.0).contains(&r.exposure_spread) {
+            return Err(bad("robot.exposure_spread", "must be in [0, 1)"));
+        }
         if self.crsg.wall_band_min_m >= self.crsg.wall_band_max_m {
             return Err(bad(
                 "crsg.wall_band_min_m",
@@ -995,8 +1051,17 @@ impl Config {
                 "the image needs at least one pixel",
             ));
         }
-        if !(self.nav.colour_shading_min > 0.0 && self.nav.colour_shading_min <= 1.0) {
-            return Err(bad("nav.colour_shading_min", "must be in (0, 1]"));
+        if !(self.nav.colour_shading_min > 0.0
+            && self.nav.colour_shading_min <= self.nav.colour_shading_max
+            && self.nav.colour_shading_max.is_finite())
+        {
+            return Err(bad(
+                "nav.colour_shading_min",
+                "must be positive and at most nav.colour_shading_max",
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.nav.colour_white_quantile) {
+            return Err(bad("nav.colour_white_quantile", "must be in [0, 1]"));
         }
         if !["prior", "local", "openai"].contains(&self.llm.backend.as_str()) {
             return Err(bad("llm.backend", "must be prior, local or openai"));

@@ -4,7 +4,9 @@
 //! - the text check: SBERT similarity of the object's captions to the target's reference;
 //! - an image check ([`ImageCheck`]) on the pixels the object was seen with. The offline one
 //!   is [`ColourCheck`]: the seen colour against the goal's (from the goal picture, or the
-//!   colour word of the goal or of the target's captions), allowing for shading. It sees what
+//!   colour word of the goal or of the target's captions), allowing for shading, and for the
+//!   colour and brightness of the light by white-balancing against the frame itself (the
+//!   frame's brightest surroundings, [`frame_white`], are taken to be white). It sees what
 //!   a wrong caption gets wrong ("a white mug" for the black one) and tells same-category
 //!   distractors apart by colour; it abstains when the goal names no colour. The paper's
 //!   is [`LlmImageCheck`]: a vision chat model compares the object's best view with the
@@ -50,6 +52,9 @@ pub struct GoalLook {
     pub description: String,
     /// Its colour, sRGB in [0, 1], when known.
     pub colour_rgb: Option<[f32; 3]>,
+    /// The white of the picture `colour_rgb` was read from ([`frame_white`]), which the
+    /// colour is balanced by; `None` when the colour is a surface's own (from a word).
+    pub white_rgb: Option<[f32; 3]>,
     /// The goal picture's crop of the target, for image goals.
     pub picture: Option<RgbImage>,
 }
@@ -64,15 +69,23 @@ impl GoalLook {
         Self {
             description: description.to_owned(),
             colour_rgb,
+            white_rgb: None,
             picture: None,
         }
     }
 
-    /// From a goal picture: the median colour of the target's `pixels` in it.
-    pub fn from_picture(description: &str, pixels: &[[u8; 3]], picture: RgbImage) -> Self {
+    /// From a goal picture: the median colour of the target's `pixels` in it, balanced by
+    /// `white_rgb`, the white of the whole picture ([`frame_white`]).
+    pub fn from_picture(
+        description: &str,
+        pixels: &[[u8; 3]],
+        white_rgb: Option<[f32; 3]>,
+        picture: RgbImage,
+    ) -> Self {
         Self {
             description: description.to_owned(),
             colour_rgb: median_rgb(pixels),
+            white_rgb,
             picture: Some(picture),
         }
     }
@@ -102,6 +115,50 @@ pub fn median_rgb(pixels: &[[u8; 3]]) -> Option<[f32; 3]> {
     Some(out)
 }
 
+/// The white of a picture: per channel, the `quantile` (in [0, 1]) of its `pixels` but
+/// those with `skip` set (an object's own), in [0, 1] — the brightest surroundings (walls,
+/// ceilings), which a camera's white balance takes to be white. `None` when no pixel counts
+/// or a channel is black.
+pub fn frame_white(
+    pixels: &[[u8; 3]],
+    skip: impl Fn(usize) -> bool,
+    quantile: f32,
+) -> Option<[f32; 3]> {
+    let mut hist = [[0u32; 256]; 3];
+    let mut n = 0u32;
+    for (i, p) in pixels.iter().enumerate() {
+        if skip(i) {
+            continue;
+        }
+        n += 1;
+        for ch in 0..3 {
+            hist[ch][usize::from(p[ch])] += 1;
+        }
+    }
+    if n == 0 {
+        return None;
+    }
+    let rank = ((quantile.clamp(0.0, 1.0) * (n - 1) as f32).round() as u32).min(n - 1);
+    let mut out = [0.0; 3];
+    for (o, h) in out.iter_mut().zip(&hist) {
+        let mut seen = 0u32;
+        let level = h.iter().position(|&c| {
+            seen += c;
+            seen > rank
+        })?;
+        if level == 0 {
+            return None;
+        }
+        *o = level as f32 / 255.0;
+    }
+    Some(out)
+}
+
+/// `rgb` divided by `white`, channel by channel.
+pub fn balanced(rgb: [f32; 3], white: [f32; 3]) -> [f32; 3] {
+    [0, 1, 2].map(|i| rgb[i] / white[i].max(1.0 / 255.0))
+}
+
 /// An object as one frame showed it: the frame and the object's mask in it.
 #[derive(Debug, Clone, Copy)]
 pub struct SeenView<'a> {
@@ -127,10 +184,17 @@ pub trait ImageCheck: Send + Sync {
     }
 }
 
-/// The offline image check: seen colour against the goal's colour.
+/// The offline image check: seen colour against the goal's colour, both white-balanced.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ColourCheck {
-    tolerance: f32,
-    shading_min: f32,
+    /// τ: the distance scored 1/e.
+    pub tolerance: f32,
+    /// The darkest and brightest a balanced surface looks relative to its colour.
+    pub shading_min: f32,
+    /// See `shading_min`.
+    pub shading_max: f32,
+    /// The quantile of a frame's pixels taken as its white ([`frame_white`]).
+    pub white_quantile: f32,
 }
 
 impl ColourCheck {
@@ -139,16 +203,46 @@ impl ColourCheck {
         Self {
             tolerance: cfg.colour_tolerance,
             shading_min: cfg.colour_shading_min,
+            shading_max: cfg.colour_shading_max,
+            white_quantile: cfg.colour_white_quantile,
         }
     }
 
-    /// `exp(−d²/τ²)` with `d` the distance from `seen` to the goal colour under the best
-    /// shading `s ∈ [shading_min, 1]`.
+    /// The seen colour of `seen`, white-balanced by the rest of its frame: the median of
+    /// its pixels over the frame's white ([`frame_white`] of the pixels outside the mask).
+    /// `None` for an empty mask or a frame with no white.
+    pub fn seen_colour(&self, seen: &SeenView<'_>) -> Option<[f32; 3]> {
+        let rgb = &seen.frame.rgb;
+        let pixels: Vec<[u8; 3]> = seen
+            .mask
+            .iter()
+            .filter_map(|&p| rgb.get(p as usize).copied())
+            .collect();
+        let median = median_rgb(&pixels)?;
+        let mut inside = vec![false; rgb.len()];
+        for &p in seen.mask {
+            if let Some(x) = inside.get_mut(p as usize) {
+                *x = true;
+            }
+        }
+        let white = frame_white(rgb, |i| inside[i], self.white_quantile)?;
+        Some(balanced(median, white))
+    }
+
+    /// The goal's colour as the check compares it: a word's colour as it is, a picture's
+    /// balanced by the picture's white.
+    pub fn goal_colour(goal: &GoalLook) -> Option<[f32; 3]> {
+        let c = goal.colour_rgb?;
+        Some(goal.white_rgb.map_or(c, |w| balanced(c, w)))
+    }
+
+    /// `exp(−d²/τ²)` with `d` the distance from `seen` (balanced) to the goal colour under
+    /// the best shading `s ∈ [shading_min, shading_max]`.
     pub fn score(&self, goal_rgb: [f32; 3], seen_rgb: [f32; 3]) -> f32 {
         let dot = |a: [f32; 3], b: [f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
         let gg = dot(goal_rgb, goal_rgb);
         let s = if gg > 0.0 {
-            (dot(goal_rgb, seen_rgb) / gg).clamp(self.shading_min, 1.0)
+            (dot(goal_rgb, seen_rgb) / gg).clamp(self.shading_min, self.shading_max)
         } else {
             1.0
         };
@@ -165,13 +259,8 @@ impl ImageCheck for ColourCheck {
     }
 
     fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32> {
-        let goal_rgb = goal.colour_rgb?;
-        let pixels: Vec<[u8; 3]> = seen
-            .mask
-            .iter()
-            .filter_map(|&p| seen.frame.rgb.get(p as usize).copied())
-            .collect();
-        Some(self.score(goal_rgb, median_rgb(&pixels)?))
+        let goal_rgb = Self::goal_colour(goal)?;
+        Some(self.score(goal_rgb, self.seen_colour(seen)?))
     }
 }
 
@@ -233,14 +322,55 @@ mod tests {
     #[test]
     fn colour_check_allows_for_shading_and_tells_colours_apart() {
         let check = ColourCheck::new(&NavConfig::default());
-        for s in [0.5, 0.75, 1.0] {
+        let (lo, hi) = (check.shading_min, check.shading_max);
+        for s in [lo, (lo + hi) / 2.0, hi] {
             assert!(check.score(rgb("red"), shaded(rgb("red"), s)) > 0.99);
         }
         for (goal, seen) in [("black", "red"), ("red", "orange"), ("blue", "green")] {
-            let v = check.score(rgb(goal), shaded(rgb(seen), 0.7));
+            let v = check.score(rgb(goal), shaded(rgb(seen), 1.2));
             assert!(v < 0.2, "{goal} vs {seen}: {v}");
         }
-        assert!(check.score(rgb("black"), shaded(rgb("black"), 0.6)) > 0.9);
+        assert!(check.score(rgb("black"), shaded(rgb("black"), lo)) > 0.9);
+    }
+
+    /// A frame of `n` pixels: the object's `object` pixels first, the rest walls of albedo
+    /// 0.86, all lit by `light` (linear, per channel).
+    fn lit_frame(object: [f32; 3], light: [f32; 3], n: usize) -> RgbdFrame {
+        let px = |c: [f32; 3]| {
+            [0, 1, 2].map(|i| ((c[i] * light[i]).clamp(0.0, 1.0) * 255.0).round() as u8)
+        };
+        let mut rgb = vec![px(object); n / 4];
+        rgb.resize(n, px([0.86; 3]));
+        RgbdFrame {
+            intrinsics: oon_geom::PinholeIntrinsics::from_hfov(n as u32, 1, 90.0),
+            world_from_camera: oon_geom::Pose::IDENTITY,
+            rgb: rgb.into(),
+            depth_m: vec![1.0; n].into(),
+            time_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn white_balance_tells_a_white_thing_under_a_warm_light_from_an_orange_one() {
+        let check = ColourCheck::new(&NavConfig::default());
+        let mask: Vec<u32> = (0..25).collect();
+        let white = GoalLook::from_words("the white mug", &[]);
+        let orange = GoalLook::from_words("the orange mug", &[]);
+        // 2700 K at intensity 0.7, and a cool bright light.
+        for light in [[0.7, 0.46, 0.25], [1.2, 1.2, 1.15]] {
+            let frame = lit_frame(rgb("white"), light, 100);
+            let seen = SeenView {
+                frame: &frame,
+                mask: &mask,
+            };
+            let w = check.forward(&white, &seen).expect("a colour");
+            let o = check.forward(&orange, &seen).expect("a colour");
+            assert!(w > 0.9 && o < 0.2, "{light:?}: white {w}, orange {o}");
+        }
+        // Unbalanced, the warm white is nearer orange than white.
+        let frame = lit_frame(rgb("white"), [0.7, 0.46, 0.25], 100);
+        let raw = median_rgb(&frame.rgb[..25]).expect("pixels");
+        assert!(check.score(rgb("orange"), raw) > check.score(rgb("white"), raw));
     }
 
     #[test]
@@ -267,10 +397,18 @@ mod tests {
     #[test]
     fn the_check_reads_the_masked_pixels_and_abstains_without_a_goal_colour() {
         let frame = RgbdFrame {
-            intrinsics: oon_geom::PinholeIntrinsics::from_hfov(4, 1, 90.0),
+            intrinsics: oon_geom::PinholeIntrinsics::from_hfov(6, 1, 90.0),
             world_from_camera: oon_geom::Pose::IDENTITY,
-            rgb: vec![[200, 20, 20], [200, 20, 20], [10, 10, 10], [10, 10, 10]].into(),
-            depth_m: vec![1.0; 4].into(),
+            rgb: vec![
+                [200, 20, 20],
+                [200, 20, 20],
+                [10, 10, 10],
+                [10, 10, 10],
+                [230, 230, 230],
+                [230, 230, 230],
+            ]
+            .into(),
+            depth_m: vec![1.0; 6].into(),
             time_s: 0.0,
         };
         let check = ColourCheck::new(&NavConfig::default());

@@ -29,7 +29,7 @@ fn fixture() -> &'static Fixture {
         )
         .unwrap_or_else(|e| panic!("{e}"));
         let robot = Config::default().robot;
-        let renderer = Renderer::new(&house, (robot.depth_min_m, robot.depth_max_m));
+        let renderer = Renderer::new(&house, &robot);
         Fixture { priors, renderer }
     })
 }

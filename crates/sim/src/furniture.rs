@@ -9,8 +9,8 @@
 //! | form | types | surfaces | rendered as |
 //! |---|---|---|---|
 //! | shelving | `ShelvingUnit`, `Shelf`, `TVStand` | top, and shelves every ~0.35 m | posts, shelf boards, top |
-//! | seat | `Bed`, `Sofa`, `ArmChair`, `Chair` | the seat (half the height) | solid to the seat, a backrest on the side nearest a wall |
-//! | basin | `Sink`, `GarbageCan`, `Bathtub` | top | solid to the basin floor, four thin sides |
+//! | seat | `Bed`, `Sofa`, `ArmChair`, `Chair` | the seat (half the height), clear of any backrest | solid to the seat, a backrest on the side nearest a wall |
+//! | basin | `Sink`, `GarbageCan`, `Bathtub` | the basin floor (half the height), inside its sides | solid to the basin floor, four thin sides |
 //! | solid | everything else (tables, a fridge, a dresser) | top | its box: what is inside is hidden |
 //!
 //! The levels of things already carried inside the box (imported ProcTHOR houses put them on
@@ -45,14 +45,17 @@ pub fn form(object_type: &str) -> Form {
     }
 }
 
-/// One surface things can be put on: its height (world z) and the height of the free space
-/// above it.
+/// One surface things can be put on: its height (world z), the height of the free space
+/// above it, and how far in from the edges of the piece's footprint things must stay.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Surface {
     /// World z of the surface.
     pub z_m: f32,
-    /// Free height above it (infinite on a top).
+    /// Free height above it (infinite on a top, a seat or a basin floor).
     pub clearance_m: f32,
+    /// Margins from the footprint's edges, metres, along the piece's own x and y axes: the
+    /// room a backrest or a basin's sides take (0 on tops and shelves).
+    pub inset_m: Vec2,
 }
 
 /// Board thickness of shelves, and wall thickness of basins, metres.
@@ -68,13 +71,16 @@ const BACKREST_WALL_M: f32 = 0.5;
 /// A basin's floor lies at this share of its height.
 const BASIN_FLOOR_SHARE: f32 = 0.5;
 
-/// The surfaces of `furniture`, lowest first; the top is always last.
+/// The surfaces of `furniture`, lowest first. Shelving and solid pieces carry on their top
+/// (last); a seat carries on its seat only (not on its backrest's top), in front of wherever
+/// its backrest may be; a basin carries on its floor only, inside its sides.
 pub fn surfaces(furniture: &SceneObject) -> Vec<Surface> {
     let (bottom, top) = furniture.bbox.z_interval();
     let height = top - bottom;
     let on_top = Surface {
         z_m: top,
         clearance_m: f32::INFINITY,
+        inset_m: Vec2::ZERO,
     };
     match form(&furniture.object_type) {
         Form::Shelving => {
@@ -84,20 +90,34 @@ pub fn surfaces(furniture: &SceneObject) -> Vec<Surface> {
                 .map(|w| Surface {
                     z_m: w[0],
                     clearance_m: w[1] - BOARD_M - w[0],
+                    inset_m: Vec2::ZERO,
                 })
                 .collect();
             out.push(on_top);
             out
         }
-        Form::Seat => vec![
-            Surface {
+        Form::Seat => {
+            // The backrest may stand on any side (the one nearest a wall): keep clear of
+            // its thickness on every side.
+            let h = furniture.bbox.half_extents;
+            vec![Surface {
                 z_m: bottom + SEAT_SHARE * height,
                 clearance_m: f32::INFINITY,
-            },
-            on_top,
-        ],
-        Form::Basin | Form::Solid => vec![on_top],
+                inset_m: Vec2::new(backrest_thickness(h.x), backrest_thickness(h.y)),
+            }]
+        }
+        Form::Basin => vec![Surface {
+            z_m: bottom + BASIN_FLOOR_SHARE * height,
+            clearance_m: f32::INFINITY,
+            inset_m: Vec2::splat(BOARD_M),
+        }],
+        Form::Solid => vec![on_top],
     }
+}
+
+/// The thickness of a backrest standing on a side `reach` (a half extent) from the centre.
+fn backrest_thickness(reach: f32) -> f32 {
+    2.0 * (0.25 * reach).min(BACKREST_M / 2.0)
 }
 
 /// Heights (world z) of the upper faces of a shelving unit's boards, the top included.
@@ -205,7 +225,7 @@ fn backrest(b: &Obb, seat: f32, top: f32, walls: &[Wall]) -> Option<Obb> {
     if gap > BACKREST_WALL_M {
         return None;
     }
-    let thick = (0.25 * reach).min(BACKREST_M / 2.0);
+    let thick = backrest_thickness(reach) / 2.0;
     let at = side * (reach - thick);
     let half = if side.x != 0.0 {
         Vec3::new(thick, along, 0.0)

@@ -587,25 +587,32 @@ impl<'a> HouseGenerator<'a> {
 }
 
 /// A free spot for an object of `size` on one of the surfaces of `carrier` (its top, a
-/// shelf, a seat: [`crate::furniture::surfaces`]) with room for its height, clear of `taken`
-/// footprints (2 cm apart, 3 cm from the edge): the object's centre and footprint.
+/// shelf, a seat, a basin's floor: [`crate::furniture::surfaces`]) with room for its height,
+/// clear of `taken` footprints (2 cm apart, 3 cm from the edge and the surface's inset): the
+/// object's centre and footprint.
 pub(crate) fn spot_on(
     carrier: &SceneObject,
     size: Vec3,
     taken: &[Rect],
     rng: &mut ChaCha8Rng,
 ) -> Option<(Vec3, Rect)> {
-    let fitting: Vec<f32> = crate::furniture::surfaces(carrier)
+    let fitting: Vec<crate::furniture::Surface> = crate::furniture::surfaces(carrier)
         .into_iter()
         .filter(|s| s.clearance_m >= size.z + 0.02)
-        .map(|s| s.z_m)
         .collect();
-    let &z = fitting.choose(rng)?;
+    let surface = *fitting.choose(rng)?;
+    let z = surface.z_m;
     let top = carrier.bbox.aabb();
+    // The inset along the piece's axes, as world x–y margins (exact for quarter turns).
+    let r = glam::Mat3::from_quat(carrier.bbox.rotation);
+    let inset = Vec2::new(
+        r.row(0).truncate().abs().dot(surface.inset_m),
+        r.row(1).truncate().abs().dot(surface.inset_m),
+    );
     let half = Vec2::new(size.x, size.y) * 0.5;
     let (lo, hi) = (
-        top.min.truncate() + half + 0.03,
-        top.max.truncate() - half - 0.03,
+        top.min.truncate() + half + inset + 0.03,
+        top.max.truncate() - half - inset - 0.03,
     );
     if lo.cmpgt(hi).any() {
         return None;
@@ -917,5 +924,76 @@ fn shuffle<T>(v: &mut [T], rng: &mut ChaCha8Rng) {
     for i in (1..v.len()).rev() {
         let j = rng.random_range(0..=i);
         v.swap(i, j);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn piece(t: &str, size: Vec3, yaw: f32) -> SceneObject {
+        SceneObject {
+            id: format!("{t}|1"),
+            object_type: t.to_owned(),
+            asset_id: None,
+            bbox: Obb::upright(Vec3::new(2.0, 3.0, size.z / 2.0), size, yaw),
+            parent: None,
+            room: None,
+            pickupable: false,
+            color_rgb: None,
+            materials: Vec::new(),
+            openness: None,
+        }
+    }
+
+    /// Bottoms and centres of `n` items of `size` put on `carrier` one after another.
+    fn put(carrier: &SceneObject, size: Vec3, n: usize) -> Vec<(f32, Vec2)> {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut taken = Vec::new();
+        let mut out = Vec::new();
+        for _ in 0..n {
+            if let Some((c, fp)) = spot_on(carrier, size, &taken, &mut rng) {
+                taken.push(fp);
+                out.push((c.z - size.z / 2.0, c.truncate()));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn an_item_on_a_sofa_lies_on_the_seat_not_on_top_of_the_backrest() {
+        for yaw in [0.0, std::f32::consts::FRAC_PI_2] {
+            let sofa = piece("Sofa", Vec3::new(2.0, 0.9, 0.85), yaw);
+            let seat = 0.5 * 0.85;
+            let items = put(&sofa, Vec3::new(0.1, 0.1, 0.2), 8);
+            assert!(items.len() >= 4, "{} placed", items.len());
+            for (bottom, at) in items {
+                assert!(
+                    (bottom - seat).abs() < 0.01,
+                    "bottom {bottom} vs seat {seat}"
+                );
+                assert!((bottom - 0.85).abs() > 0.2, "on the backrest's top");
+                // In front of any backrest: at least its thickness (0.2 m) in from the side.
+                let local = sofa.bbox.rotation.inverse() * (at.extend(0.0) - sofa.bbox.center);
+                assert!(local.y.abs() <= 0.45 - 0.2 - 0.05 + 1e-4, "{local}");
+            }
+        }
+    }
+
+    #[test]
+    fn an_item_in_a_sink_or_bathtub_lies_on_the_basin_floor() {
+        for (t, size) in [
+            ("Sink", Vec3::new(0.6, 0.5, 0.9)),
+            ("Bathtub", Vec3::new(1.7, 0.8, 0.6)),
+        ] {
+            let basin = piece(t, size, 0.0);
+            let floor = 0.5 * size.z;
+            let items = put(&basin, Vec3::new(0.08, 0.08, 0.15), 3);
+            assert!(!items.is_empty(), "{t}");
+            for (bottom, _) in items {
+                assert!((bottom - floor).abs() < 0.01, "{t}: {bottom} vs {floor}");
+                assert!(size.z - bottom > 0.2, "{t}: on the rim");
+            }
+        }
     }
 }

@@ -13,6 +13,7 @@ mod error;
 pub mod furniture;
 pub mod generate;
 mod gt_map;
+pub mod lighting;
 mod nav_grid;
 pub mod perception;
 pub mod priors;

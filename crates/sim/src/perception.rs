@@ -251,11 +251,12 @@ pub struct SimSegmenter<'a> {
 }
 
 impl<'a> SimSegmenter<'a> {
-    /// A segmenter for `scene` with this perception model and the camera's depth range.
-    pub fn new(scene: &'a Scene, cfg: &PerceptionConfig, depth_range_m: (f32, f32)) -> Self {
+    /// A segmenter for `scene` with this perception model and the robot's camera (its depth
+    /// range and lighting, [`crate::Renderer::new`]).
+    pub fn new(scene: &'a Scene, cfg: &PerceptionConfig, robot: &oon_config::RobotConfig) -> Self {
         Self {
             scene,
-            renderer: crate::Renderer::new(scene, depth_range_m),
+            renderer: crate::Renderer::new(scene, robot),
             perception: Perception::new(cfg),
         }
     }

@@ -8,12 +8,17 @@
 //! bounding volume hierarchy instead, slower, and kept as the independent reference the
 //! rasteriser is tested against. Objects inside a solid box (a closed fridge's contents) are
 //! hidden by it, as they would be.
+//!
+//! Light varies ([`crate::lighting`]): each face is lit by the light of the room it faces,
+//! and each frame has its own exposure gain, seeded by the camera pose. A face is still
+//! flat-shaded: its colour is decided once per face per frame, not per pixel.
 
 use glam::{Mat3, Mat3A, Vec2, Vec3, Vec3A};
-use oon_geom::grid::CellState;
-use oon_geom::{Obb, OccupancyGrid, PinholeIntrinsics, Pose};
+use oon_config::RobotConfig;
+use oon_geom::{Obb, PinholeIntrinsics, Pose};
 use oon_mapping::RgbdFrame;
 
+use crate::lighting::Lighting;
 use crate::raster::{DepthBuffer, Face, NO_FACE, box_faces, rasterize};
 use crate::{Scene, furniture};
 
@@ -87,28 +92,75 @@ struct Prim {
     instance: u32,
 }
 
-/// Room floor cells as a row-major mask.
+/// What no room's floor covers.
+const NO_ROOM: u16 = u16::MAX;
+
+/// A 2 cm grid over the house: which room's floor each cell lies on (row-major).
 struct FloorCells {
     origin: Vec2,
     per_m: f32,
     width: usize,
     height: usize,
-    inside: Vec<bool>,
+    room: Vec<u16>,
 }
 
 impl FloorCells {
-    fn new(g: &OccupancyGrid) -> Self {
-        let (width, height) = (g.width as usize, g.height as usize);
-        let inside = (0..height)
-            .flat_map(|y| (0..width).map(move |x| oon_geom::Cell::new(x as i32, y as i32)))
-            .map(|c| g.is_free(c))
-            .collect();
+    fn new(scene: &Scene) -> Self {
+        const CELL_M: f32 = 0.02;
+        let Some((lo, hi)) = scene.floor_bounds() else {
+            return Self {
+                origin: Vec2::ZERO,
+                per_m: 1.0,
+                width: 1,
+                height: 1,
+                room: vec![NO_ROOM],
+            };
+        };
+        let origin = lo - Vec2::splat(0.1);
+        let size = ((hi + Vec2::splat(0.1) - origin) / CELL_M).ceil();
+        let (width, height) = ((size.x as usize).max(1), (size.y as usize).max(1));
+        let mut room = vec![NO_ROOM; width * height];
+        for (ri, r) in scene.rooms.iter().enumerate().take(usize::from(NO_ROOM)) {
+            let poly = &r.floor_polygon;
+            if poly.len() < 3 {
+                continue;
+            }
+            let (plo, phi) = poly.iter().fold(
+                (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+                |(a, b), &p| (a.min(p), b.max(p)),
+            );
+            let cell = |p: Vec2, n: usize, axis: usize| {
+                (((p - origin)[axis] / CELL_M).floor().max(0.0) as usize).min(n - 1)
+            };
+            for y in cell(plo, height, 1)..=cell(phi, height, 1) {
+                for x in cell(plo, width, 0)..=cell(phi, width, 0) {
+                    let centre = origin + (Vec2::new(x as f32, y as f32) + 0.5) * CELL_M;
+                    if oon_geom::polygon::contains(poly, centre) {
+                        room[y * width + x] = ri as u16;
+                    }
+                }
+            }
+        }
         Self {
-            origin: g.origin_in_world,
-            per_m: 1.0 / g.cell_m,
+            origin,
+            per_m: 1.0 / CELL_M,
             width,
             height,
-            inside,
+            room,
+        }
+    }
+
+    /// The room whose floor is under `p` (x–y), or [`NO_ROOM`].
+    #[inline(always)]
+    fn room_at(&self, x: f32, y: f32) -> u16 {
+        let x = (x - self.origin.x) * self.per_m;
+        let y = (y - self.origin.y) * self.per_m;
+        // Also false for NaN.
+        let on_grid = x >= 0.0 && y >= 0.0 && x < self.width as f32 && y < self.height as f32;
+        if on_grid {
+            self.room[y as usize * self.width + x as usize]
+        } else {
+            NO_ROOM
         }
     }
 }
@@ -126,22 +178,42 @@ struct Node {
 pub struct Renderer {
     prims: Vec<Prim>,
     nodes: Vec<Node>,
-    /// Every box face, for the rasteriser, and the primitive each belongs to.
+    /// Every box face, for the rasteriser (six per primitive, in [`box_faces`] order, so
+    /// face `6·p + k` is face `k` of primitive `p`).
     faces: Vec<Face>,
-    face_prim: Vec<u32>,
-    /// Each face's shaded colour in sRGB (a face is flat-shaded: decided once, not per pixel)
-    /// and instance id.
-    face_look: Vec<([u8; 3], u32)>,
-    /// Which floor cells lie inside a room — the floor and ceiling exist only there.
+    /// Each face's shaded linear colour under its room's light, before exposure (a face is
+    /// flat-shaded: decided once, not per pixel), and instance id.
+    face_lit: Vec<(Vec3, u32)>,
+    /// Which room's floor each cell lies on — the floor and ceiling exist only there.
     floor_cells: FloorCells,
     ceiling_m: f32,
-    /// The shaded floor and ceiling colours, sRGB.
-    floor_srgb: [u8; 3],
-    ceiling_srgb: [u8; 3],
+    /// Each room's shaded floor and ceiling colours, linear, before exposure.
+    floor_lit: Vec<Vec3>,
+    ceiling_lit: Vec<Vec3>,
+    lighting: Lighting,
     depth_range: (f32, f32),
-    /// The z-buffer, kept between frames (one renderer draws one frame at a time; another
-    /// thread drawing with it waits).
-    scratch: std::sync::Mutex<DepthBuffer>,
+    /// The z-buffer and the exposed sRGB colours of the faces, floors and ceilings, kept
+    /// between frames (one renderer draws one frame at a time; another thread drawing with
+    /// it waits).
+    scratch: std::sync::Mutex<Scratch>,
+}
+
+/// A frame's working memory.
+#[derive(Default)]
+struct Scratch {
+    depth: DepthBuffer,
+    /// This frame's colour and instance of every face.
+    face_look: Vec<([u8; 3], u32)>,
+    /// This frame's floor and ceiling colours by room.
+    floor_srgb: Vec<[u8; 3]>,
+    ceiling_srgb: Vec<[u8; 3]>,
+}
+
+/// One frame's colours: exposed faces, floors and ceilings.
+struct Looks<'a> {
+    faces: &'a [([u8; 3], u32)],
+    floors: &'a [[u8; 3]],
+    ceilings: &'a [[u8; 3]],
 }
 
 const WALL_COLOUR: Vec3 = Vec3::new(0.86, 0.84, 0.80);
@@ -154,8 +226,11 @@ const NOTHING: (f32, [u8; 3], u32) = (f32::INFINITY, [0; 3], NO_INSTANCE);
 const NEAR_M: f32 = 1e-3;
 
 impl Renderer {
-    /// Prepares `scene`; depths outside `depth_range` (metres) read as 0.
-    pub fn new(scene: &Scene, depth_range: (f32, f32)) -> Self {
+    /// Prepares `scene` for the camera of `robot`: depths outside its depth range read as 0,
+    /// and its `light_*` and `exposure_spread` ranges light the rooms and expose the frames.
+    pub fn new(scene: &Scene, robot: &RobotConfig) -> Self {
+        let depth_range = (robot.depth_min_m, robot.depth_max_m);
+        let lighting = Lighting::new(robot);
         let mut prims = Vec::new();
         let wall_thickness = 0.04;
         let mut ceiling_m = 0.0f32;
@@ -215,30 +290,67 @@ impl Renderer {
                 prims.push(prim(&part, object_colour(o), instance));
             }
         }
-        let inside = inside_grid(scene);
+        let lights: Vec<Vec3> = scene
+            .rooms
+            .iter()
+            .map(|room| lighting.room_light(&scene.name, &room.id).rgb())
+            .collect();
         let mut r = Self {
             prims,
             nodes: Vec::new(),
             faces: Vec::new(),
-            face_prim: Vec::new(),
-            face_look: Vec::new(),
-            floor_cells: FloorCells::new(&inside),
+            face_lit: Vec::new(),
+            floor_cells: FloorCells::new(scene),
             ceiling_m: if ceiling_m > 0.0 { ceiling_m } else { 2.6 },
-            floor_srgb: to_srgb(shade(FLOOR_COLOUR, Vec3::Z)),
-            ceiling_srgb: to_srgb(shade(CEILING_COLOUR, -Vec3::Z)),
+            floor_lit: lights
+                .iter()
+                .map(|l| shade(FLOOR_COLOUR, Vec3::Z) * *l)
+                .collect(),
+            ceiling_lit: lights
+                .iter()
+                .map(|l| shade(CEILING_COLOUR, -Vec3::Z) * *l)
+                .collect(),
+            lighting,
             depth_range,
             scratch: std::sync::Mutex::default(),
         };
         r.build_bvh();
-        for (pi, p) in r.prims.iter().enumerate() {
+        // A face is lit by the room it faces: the one under a point just in front of it
+        // (else, for a wall's outer side, the first room's light).
+        let fallback = lights.first().copied().unwrap_or(Vec3::ONE);
+        for p in &r.prims {
             for f in box_faces(p.center, p.half, p.box_from_world.transpose()) {
-                r.face_look
-                    .push((to_srgb(shade(p.colour, f.normal_in_world)), p.instance));
+                let centre = f.corners_in_world.iter().copied().sum::<Vec3A>() * 0.25;
+                let front = centre + f.normal_in_world * 0.05;
+                let room = r.floor_cells.room_at(front.x, front.y);
+                let light = lights.get(usize::from(room)).copied().unwrap_or(fallback);
+                r.face_lit
+                    .push((shade(p.colour, f.normal_in_world) * light, p.instance));
                 r.faces.push(f);
-                r.face_prim.push(pi as u32);
             }
         }
         r
+    }
+
+    /// The exposure gain of a frame from `world_from_camera` (seeded by [`crate::view_seed`]).
+    pub fn exposure(&self, world_from_camera: &Pose) -> f32 {
+        self.lighting.exposure(crate::view_seed(world_from_camera))
+    }
+
+    /// Fills `scratch`'s colours for a frame of exposure `gain`.
+    fn expose(&self, gain: f32, scratch: &mut Scratch) {
+        scratch.face_look.clear();
+        scratch
+            .face_look
+            .extend(self.face_lit.iter().map(|&(c, id)| (to_srgb(c * gain), id)));
+        scratch.floor_srgb.clear();
+        scratch
+            .floor_srgb
+            .extend(self.floor_lit.iter().map(|&c| to_srgb(c * gain)));
+        scratch.ceiling_srgb.clear();
+        scratch
+            .ceiling_srgb
+            .extend(self.ceiling_lit.iter().map(|&c| to_srgb(c * gain)));
     }
 
     /// Renders a frame from `world_from_camera` (OpenCV camera frame: x right, y down, z
@@ -253,7 +365,19 @@ impl Renderer {
             .scratch
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let depth = &mut *scratch;
+        let scratch = &mut *scratch;
+        self.expose(self.exposure(world_from_camera), scratch);
+        let Scratch {
+            depth,
+            face_look,
+            floor_srgb,
+            ceiling_srgb,
+        } = scratch;
+        let looks = Looks {
+            faces: face_look,
+            floors: floor_srgb,
+            ceilings: ceiling_srgb,
+        };
         rasterize(
             &self.faces,
             k,
@@ -275,10 +399,10 @@ impl Renderer {
                 let hit = if texel.face == NO_FACE {
                     NOTHING
                 } else {
-                    let (colour, id) = self.face_look[texel.face as usize];
+                    let (colour, id) = looks.faces[texel.face as usize];
                     (1.0 / texel.inv_depth, colour, id)
                 };
-                *out = self.with_floor(camera_in_world, dir, hit);
+                *out = self.with_floor(&looks, camera_in_world, dir, hit);
             }
             frame.push_row(&row_hits);
         }
@@ -286,8 +410,8 @@ impl Renderer {
     }
 
     /// The parameter at which `origin + t·dir` meets the floor (going down) or the ceiling
-    /// (going up) inside a room, if that is nearer than `nearest`.
-    fn floor_or_ceiling(&self, origin: Vec3A, dir: Vec3A, nearest: f32) -> Option<f32> {
+    /// (going up) inside a room, if that is nearer than `nearest`, and that room.
+    fn floor_or_ceiling(&self, origin: Vec3A, dir: Vec3A, nearest: f32) -> Option<(f32, u16)> {
         if dir.z.abs() <= 1e-9 {
             return None;
         }
@@ -303,18 +427,23 @@ impl Renderer {
         if !(t > NEAR_M && t < nearest) {
             return None;
         }
-        let f = &self.floor_cells;
-        let x = (origin.x + dir.x * t - f.origin.x) * f.per_m;
-        let y = (origin.y + dir.y * t - f.origin.y) * f.per_m;
-        // Also false for NaN.
-        let on_grid = x >= 0.0 && y >= 0.0 && x < f.width as f32 && y < f.height as f32;
-        (on_grid && f.inside[y as usize * f.width + x as usize]).then_some(t)
+        let room = self
+            .floor_cells
+            .room_at(origin.x + dir.x * t, origin.y + dir.y * t);
+        (room != NO_ROOM).then_some((t, room))
     }
 
     /// The same frame by casting one ray per pixel through a bounding volume hierarchy: slower
     /// than [`Self::forward`], and the independent reference it is tested against.
     pub fn ray_cast(&self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
         let mut stack = Vec::with_capacity(64);
+        let mut scratch = Scratch::default();
+        self.expose(self.exposure(world_from_camera), &mut scratch);
+        let looks = Looks {
+            faces: &scratch.face_look,
+            floors: &scratch.floor_srgb,
+            ceilings: &scratch.ceiling_srgb,
+        };
         let camera_in_world = Vec3A::from(world_from_camera.translation);
         let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
         let mut frame = FrameWriter::new(intrinsics.pixel_count(), self.depth_range);
@@ -323,8 +452,13 @@ impl Renderer {
                 .map(|u| {
                     let ray_in_camera = Vec3A::from(intrinsics.pixel_ray(u as f32, v as f32));
                     let ray_in_world = world_from_camera_rot * ray_in_camera;
-                    let hit = self.cast(camera_in_world, ray_in_world, &mut stack);
-                    self.with_floor(camera_in_world, ray_in_world, hit.unwrap_or(NOTHING))
+                    let hit = self.cast(&looks, camera_in_world, ray_in_world, &mut stack);
+                    self.with_floor(
+                        &looks,
+                        camera_in_world,
+                        ray_in_world,
+                        hit.unwrap_or(NOTHING),
+                    )
                 })
                 .collect();
             frame.push_row(&row_hits);
@@ -337,13 +471,14 @@ impl Renderer {
     #[inline(always)]
     fn with_floor(
         &self,
+        looks: &Looks<'_>,
         origin: Vec3A,
         dir: Vec3A,
         hit: (f32, [u8; 3], u32),
     ) -> (f32, [u8; 3], u32) {
         match self.floor_or_ceiling(origin, dir, hit.0) {
-            Some(t) if dir.z < 0.0 => (t, self.floor_srgb, NO_INSTANCE),
-            Some(t) => (t, self.ceiling_srgb, NO_INSTANCE),
+            Some((t, room)) if dir.z < 0.0 => (t, looks.floors[usize::from(room)], NO_INSTANCE),
+            Some((t, room)) => (t, looks.ceilings[usize::from(room)], NO_INSTANCE),
             None => hit,
         }
     }
@@ -352,6 +487,7 @@ impl Renderer {
     /// Children are visited near first, so the bound tightens early.
     fn cast(
         &self,
+        looks: &Looks<'_>,
         origin: Vec3A,
         dir: Vec3A,
         stack: &mut Vec<(u32, f32)>,
@@ -400,8 +536,9 @@ impl Renderer {
         }
         best.map(|pi| {
             let p = &self.prims[pi];
-            let normal = box_normal(p, origin + dir * best_t);
-            (best_t, to_srgb(shade(p.colour, normal)), p.instance)
+            let face = 6 * pi + box_face(p, origin + dir * best_t);
+            let (colour, id) = looks.faces[face];
+            (best_t, colour, id)
         })
     }
 
@@ -527,18 +664,6 @@ impl Renderer {
     }
 }
 
-/// A 2 cm grid over the house: free where a room's floor is.
-fn inside_grid(scene: &Scene) -> OccupancyGrid {
-    let Some((lo, hi)) = scene.floor_bounds() else {
-        return OccupancyGrid::new(Vec2::ZERO, 1.0, 1, 1, CellState::Occupied);
-    };
-    let mut g = OccupancyGrid::covering(lo, hi, 0.1, 0.02, CellState::Occupied);
-    for r in &scene.rooms {
-        g.mark_polygon(&r.floor_polygon, CellState::Free);
-    }
-    g
-}
-
 fn prim(b: &Obb, colour: Vec3, instance: u32) -> Prim {
     Prim {
         center: b.center.into(),
@@ -580,15 +705,14 @@ fn hit_box(p: &Prim, origin: Vec3A, dir: Vec3A) -> Option<f32> {
     (tmin > NEAR_M && tmax >= tmin).then_some(tmin)
 }
 
-/// The world normal of the face of `p` nearest to `point_in_world` (a point on its surface).
-fn box_normal(p: &Prim, point_in_world: Vec3A) -> Vec3 {
+/// Which face of `p` ([`box_faces`] order: +x, −x, +y, −y, +z, −z of the box) is nearest
+/// to `point_in_world` (a point on its surface).
+fn box_face(p: &Prim, point_in_world: Vec3A) -> usize {
     let local = p.box_from_world * (point_in_world - p.center);
     // The face whose plane the point is closest to, relative to the box's size.
     let gap = p.half - local.abs();
     let axis = gap.min_position();
-    let mut n_local = Vec3A::ZERO;
-    n_local[axis] = local[axis].signum();
-    (p.box_from_world.transpose() * n_local).into()
+    2 * axis + usize::from(local[axis] < 0.0)
 }
 
 fn shade(colour: Vec3, normal: impl Into<Vec3>) -> Vec3 {

@@ -121,7 +121,7 @@ impl<'a> SimRobot<'a> {
         Ok(Self {
             scene,
             nav,
-            renderer: Renderer::new(scene, (robot.depth_min_m, robot.depth_max_m)),
+            renderer: Renderer::new(scene, robot),
             perception: Perception::new(perception),
             intrinsics: PinholeIntrinsics::from_hfov(
                 robot.image_width,

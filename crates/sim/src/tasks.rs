@@ -165,7 +165,7 @@ impl TaskSequence {
     /// The picture of image goal `i`, rendered in the scanned house with the robot's camera.
     pub fn goal_image(&self, i: usize, robot: &RobotConfig) -> Option<Frame> {
         let view = self.goals.get(i)?.image_view?;
-        let renderer = Renderer::new(&self.scanned, (robot.depth_min_m, robot.depth_max_m));
+        let renderer = Renderer::new(&self.scanned, robot);
         let k = PinholeIntrinsics::from_hfov(robot.image_width, robot.image_height, robot.hfov_deg);
         Some(renderer.forward(&k, &view.world_from_camera()))
     }
@@ -221,7 +221,7 @@ impl<'a> TaskGenerator<'a> {
             .take(n)
             .collect();
         kinds.shuffle(&mut rng);
-        let renderer = Renderer::new(scene, (self.robot.depth_min_m, self.robot.depth_max_m));
+        let renderer = Renderer::new(scene, self.robot);
         // The first candidates that can be named uniquely (or shown), in the kinds drawn.
         let mut goals: Vec<Goal> = Vec::with_capacity(n);
         for ti in candidates {

@@ -392,11 +392,7 @@ fn recordings_round_trip_through_their_loader() {
         assert_eq!(detections[..], obs.detections[..]);
     }
     // The perception model as a segmenter over the recorded frames gives what was recorded.
-    let mut segmenter = oon_sim::SimSegmenter::new(
-        &s,
-        &cfg.perception,
-        (cfg.robot.depth_min_m, cfg.robot.depth_max_m),
-    );
+    let mut segmenter = oon_sim::SimSegmenter::new(&s, &cfg.perception, &cfg.robot);
     let mut same = 0;
     for (i, obs) in taken.iter().enumerate() {
         let (frame, _) = rec.frame(i).expect("frame loads");

@@ -9,7 +9,7 @@ use oon_geom::PinholeIntrinsics;
 use oon_sim::{Perception, Renderer, camera_pose};
 
 fn frame_at(s: &oon_sim::Scene, x: f32) -> oon_sim::Frame {
-    let r = Renderer::new(s, (0.1, 5.0));
+    let r = Renderer::new(s, &depth_to(5.0));
     let k = PinholeIntrinsics::from_hfov(160, 120, 79.0);
     r.forward(&k, &camera_pose(Vec2::new(x, 3.0), 0.0, 0.88))
 }
@@ -107,4 +107,13 @@ fn same_seed_same_detections_and_false_positives_carry_no_id() {
     cfg.seed = 1;
     let other = Perception::new(&cfg);
     assert!((0..20).any(|i| other.forward(&s, &f, i) != p.forward(&s, &f, i)));
+}
+
+/// The default camera, seeing depths from 0.1 m to `max_m`.
+fn depth_to(max_m: f32) -> oon_config::RobotConfig {
+    oon_config::RobotConfig {
+        depth_min_m: 0.1,
+        depth_max_m: max_m,
+        ..Default::default()
+    }
 }
