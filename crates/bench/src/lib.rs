@@ -4,27 +4,32 @@
 //! This crate reads the method's outputs and the simulator's ground truth; it changes
 //! neither.
 
+pub mod cluster_bootstrap;
 mod commonsense_eval;
+pub mod compare;
 mod graph_eval;
 mod map_eval;
 mod mapping_run;
 mod nav_eval;
 mod nav_run;
+pub mod paired;
 pub mod paper;
 pub mod paper_report;
 mod query_eval;
 
+pub use cluster_bootstrap::{Cluster, RESAMPLES, cluster_estimate};
 pub use commonsense_eval::{CarrierQuestion, CommonsenseScore, load_questions, score_backend};
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
 pub use nav_eval::{
-    Estimate, MethodSummary, NavHouse, RunRecord, SequenceJob, estimate, make_sequences, run_all,
-    run_jobs, scan_house, summarize,
+    Estimate, HouseSummaries, MethodSummary, NavHouse, RunRecord, SequenceJob, estimate, houses_of,
+    make_sequences, run_all, run_jobs, scan_house, summaries, summaries_by_house, summarize,
 };
 pub use nav_run::{
     Backends, GoalResult, NavRunError, SequenceRun, goal_input, run_methods, run_sequence,
 };
+pub use paired::{PairedDifference, PairedMetric, paired};
 pub use query_eval::{
     FeatureGrid, QueryAnswer, QueryMethod, QueryRecord, answer_query, judge, run_queries,
 };

@@ -1,7 +1,7 @@
 //! The navigation evaluation: houses scanned and mapped with the default (noisy) perception,
 //! graphs built from those maps, seeded task sequences in each house, every method on the
-//! same sequences; SR and SPL per method, per goal index, with bootstrap confidence
-//! intervals. Runs are independent and seeded, so results do not depend on the number of
+//! same sequences; SR and SPL per method, per goal index, with cluster-bootstrap confidence
+//! intervals over sequences. Runs are independent and seeded, so results do not depend on the number of
 //! threads.
 
 use oon_config::Config;
@@ -15,6 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::cluster_bootstrap::{Cluster, cluster_estimate};
 use crate::{GoalResult, MappingRunError, NavRunError, SequenceRun, map_scene, run_methods};
 
 /// A house ready for navigation: the scene, its navigable grid, the graph from its scan.
@@ -192,7 +193,9 @@ pub struct Estimate {
     pub hi: f32,
 }
 
-/// The mean of `values` with a 95% percentile-bootstrap interval (1000 resamples, seeded).
+/// The mean of `values` with a 95% percentile-bootstrap interval (1000 resamples, seeded),
+/// the values taken as independent (Table I's queries; navigation numbers are clustered by
+/// sequence, [`crate::cluster_estimate`]).
 pub fn estimate(values: &[f32], seed: u64) -> Estimate {
     if values.is_empty() {
         return Estimate {
@@ -220,15 +223,20 @@ pub fn estimate(values: &[f32], seed: u64) -> Estimate {
     }
 }
 
-/// One method's numbers.
+/// One method's numbers. Intervals are 95% stratified cluster-bootstrap intervals over
+/// sequences ([`crate::cluster_estimate`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MethodSummary {
     /// The method.
     pub method: Method,
+    /// Sequences run.
+    pub sequences: usize,
     /// Goals run.
     pub goals: usize,
-    /// Success rate over all goals.
+    /// Success rate over all goals (stopped within the success radius of the target).
     pub sr: Estimate,
+    /// Instance success rate over all goals (that, and the accepted node is the target).
+    pub instance_sr: Estimate,
     /// SPL over all goals.
     pub spl: Estimate,
     /// SPL of goals 2–5 of each sequence.
@@ -239,13 +247,25 @@ pub struct MethodSummary {
     pub sr_by_goal: Vec<f32>,
     /// Tasks_SR(i): share of sequences whose first i goals all succeeded.
     pub tasks_sr: Vec<f32>,
+    /// Tasks_SR over all goals: share of sequences every goal of which succeeded.
+    pub tasks_sr_all: Estimate,
     /// Mean distance travelled per goal, metres.
     pub path_length_mean: f32,
     /// Mean Explore actions per goal.
     pub explorations_mean: f32,
 }
 
-/// Summarises the records of one method.
+/// 1 for a success, else 0.
+pub(crate) fn ok(g: &GoalResult) -> f32 {
+    f32::from(u8::from(g.success))
+}
+
+/// 1 for an instance success, else 0.
+pub(crate) fn instance_ok(g: &GoalResult) -> f32 {
+    f32::from(u8::from(g.instance_success))
+}
+
+/// Summarises the records of one method (intervals stratified by the records' houses).
 pub fn summarize(method: Method, records: &[&RunRecord]) -> MethodSummary {
     let all: Vec<&GoalResult> = records.iter().flat_map(|r| r.goals.iter()).collect();
     let longest = records.iter().map(|r| r.goals.len()).max().unwrap_or(0);
@@ -261,7 +281,6 @@ pub fn summarize(method: Method, records: &[&RunRecord]) -> MethodSummary {
             })
             .collect()
     };
-    let ok = |g: &GoalResult| if g.success { 1.0 } else { 0.0 };
     let tasks_sr = (1..=longest)
         .map(|i| {
             let with: Vec<&&RunRecord> = records.iter().filter(|r| r.goals.len() >= i).collect();
@@ -273,23 +292,91 @@ pub fn summarize(method: Method, records: &[&RunRecord]) -> MethodSummary {
         })
         .collect();
     let seed = method as u64;
-    let later: Vec<f32> = records
+    let clusters = |skip: usize, f: &dyn Fn(&GoalResult) -> f32| -> Vec<Cluster> {
+        records
+            .iter()
+            .map(|r| Cluster::of(&r.house, r.goals.iter().skip(skip).map(f)))
+            .collect()
+    };
+    let every: Vec<Cluster> = records
         .iter()
-        .flat_map(|r| r.goals.iter().skip(1).map(|g| g.spl))
+        .filter(|r| !r.goals.is_empty())
+        .map(|r| {
+            let done = r.goals.iter().all(|g| g.success);
+            Cluster::of(&r.house, [f32::from(u8::from(done))])
+        })
         .collect();
     let n = all.len().max(1) as f32;
     MethodSummary {
         method,
+        sequences: records.len(),
         goals: all.len(),
-        sr: estimate(&all.iter().map(|g| ok(g)).collect::<Vec<_>>(), seed),
-        spl: estimate(&all.iter().map(|g| g.spl).collect::<Vec<_>>(), seed + 100),
-        spl_later: estimate(&later, seed + 200),
+        sr: cluster_estimate(&clusters(0, &ok), seed),
+        instance_sr: cluster_estimate(&clusters(0, &instance_ok), seed + 300),
+        spl: cluster_estimate(&clusters(0, &|g| g.spl), seed + 100),
+        spl_later: cluster_estimate(&clusters(1, &|g| g.spl), seed + 200),
         spl_by_goal: by_goal(&|g| g.spl),
         sr_by_goal: by_goal(&ok),
         tasks_sr,
+        tasks_sr_all: cluster_estimate(&every, seed + 400),
         path_length_mean: all.iter().map(|g| g.path_length).sum::<f32>() / n,
         explorations_mean: all.iter().map(|g| g.explorations as f32).sum::<f32>() / n,
     }
+}
+
+/// The houses of `records`, in the order they first appear.
+pub fn houses_of<'r>(records: impl IntoIterator<Item = &'r RunRecord>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for r in records {
+        if !out.contains(&r.house) {
+            out.push(r.house.clone());
+        }
+    }
+    out
+}
+
+/// Per method (in `methods`' order, those that ran), its summary over `records`.
+pub fn summaries(methods: &[Method], records: &[&RunRecord]) -> Vec<MethodSummary> {
+    methods
+        .iter()
+        .filter_map(|m| {
+            let mine: Vec<&RunRecord> =
+                records.iter().filter(|r| r.method == *m).copied().collect();
+            (!mine.is_empty()).then(|| summarize(*m, &mine))
+        })
+        .collect()
+}
+
+/// The summaries of one house.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HouseSummaries {
+    /// The house.
+    pub house: String,
+    /// Per method that ran in it.
+    pub methods: Vec<MethodSummary>,
+}
+
+/// Every method's summary over all houses, and per house (houses in first-appearance order).
+pub fn summaries_by_house(
+    methods: &[Method],
+    records: &[&RunRecord],
+) -> (Vec<MethodSummary>, Vec<HouseSummaries>) {
+    let pooled = summaries(methods, records);
+    let houses = houses_of(records.iter().copied())
+        .into_iter()
+        .map(|house| {
+            let here: Vec<&RunRecord> = records
+                .iter()
+                .filter(|r| r.house == house)
+                .copied()
+                .collect();
+            HouseSummaries {
+                methods: summaries(methods, &here),
+                house,
+            }
+        })
+        .collect();
+    (pooled, houses)
 }
 
 #[cfg(test)]

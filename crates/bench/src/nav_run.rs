@@ -47,8 +47,13 @@ pub struct GoalResult {
     pub goal: String,
     /// Text, relational or image.
     pub kind: GoalKind,
-    /// Stopped, having found an object, within the success radius of the true target.
+    /// Stopped, having found an object, within the success radius of the true target (the
+    /// headline success, as Habitat's).
     pub success: bool,
+    /// [`success`](Self::success) and the graph node the robot accepted was made of the true
+    /// target (its ground-truth `source_id`, read for scoring only); the oracle's is its
+    /// `success`.
+    pub instance_success: bool,
     /// Distance travelled, metres.
     pub path_length: f32,
     /// Geodesic shortest path from the goal's start to within the success radius, metres.
@@ -334,6 +339,11 @@ impl MethodRun<'_> {
         let near = truth.is_some_and(|b| NavGrid::footprint_distance(&b, at) <= radius);
         let declared = method == Method::Oracle || found.is_some();
         let success = near && declared;
+        let accepted_truth = found
+            .and_then(|id| self.navigator.graph().object(id))
+            .and_then(|o| o.source_id.as_deref());
+        let instance_success =
+            success && (method == Method::Oracle || accepted_truth == Some(g.target_id.as_str()));
         let l = shortest.map_or(f32::INFINITY, |s| s.1);
         let spl = match (success && l.is_finite(), travelled.max(l)) {
             (false, _) => 0.0,
@@ -344,6 +354,7 @@ impl MethodRun<'_> {
             goal: description,
             kind: g.kind,
             success,
+            instance_success,
             path_length: travelled,
             shortest_path: l,
             spl,

@@ -11,7 +11,9 @@
 //!   the first goal of every sequence (a single object, on the scan's outdated map). The
 //!   methods only Table III has run that goal alone ([`goals_to_run`]).
 //!
-//! Every rate comes with a 95% bootstrap interval. The tables depend only on the records,
+//! Every rate comes with a 95% interval; navigation intervals are cluster-bootstrap intervals
+//! over sequences, stratified by scene ([`crate::cluster_bootstrap`]), and differences between
+//! methods are paired by sequence ([`crate::paired`]). The tables depend only on the records,
 //! not on the order they were produced in.
 
 use std::collections::BTreeSet;
@@ -19,7 +21,11 @@ use std::collections::BTreeSet;
 use oon_nav::Method;
 use serde::{Deserialize, Serialize};
 
-use crate::{Estimate, MethodSummary, QueryMethod, QueryRecord, RunRecord, estimate, summarize};
+use crate::cluster_bootstrap::{Cluster, cluster_estimate};
+use crate::{
+    Estimate, HouseSummaries, MethodSummary, PairedDifference, QueryMethod, QueryRecord, RunRecord,
+    estimate, paired, summarize,
+};
 
 /// The navigation methods a full run runs, in table order.
 pub const PAPER_METHODS: [Method; 8] = Method::ALL;
@@ -126,13 +132,16 @@ pub struct SequenceTable {
     pub rates: Vec<GoalRates>,
 }
 
-/// A method's rates by goal index, each with its 95% bootstrap interval.
+/// A method's rates by goal index, each with its 95% cluster-bootstrap interval over
+/// sequences (stratified by scene).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GoalRates {
     /// The method.
     pub method: Method,
     /// SR of the i-th goal.
     pub sr: Vec<Estimate>,
+    /// Instance SR of the i-th goal.
+    pub instance_sr: Vec<Estimate>,
     /// Tasks_SR(i): the first i goals all found.
     pub tasks_sr: Vec<Estimate>,
     /// SPL of the i-th goal.
@@ -145,21 +154,29 @@ impl GoalRates {
         let longest = runs.iter().map(|r| r.goals.len()).max().unwrap_or(0);
         let seed = 1000 + 10 * method as u64;
         let at = |i: usize, f: &dyn Fn(&crate::GoalResult) -> f32, seed: u64| {
-            let v: Vec<f32> = runs.iter().filter_map(|r| r.goals.get(i)).map(f).collect();
-            estimate(&v, seed + i as u64)
+            let c: Vec<Cluster> = runs
+                .iter()
+                .filter_map(|r| r.goals.get(i).map(|g| Cluster::of(&r.house, [f(g)])))
+                .collect();
+            cluster_estimate(&c, seed + i as u64)
         };
         let ok = |g: &crate::GoalResult| f32::from(u8::from(g.success));
+        let instance = |g: &crate::GoalResult| f32::from(u8::from(g.instance_success));
         Self {
             method,
             sr: (0..longest).map(|i| at(i, &ok, seed)).collect(),
+            instance_sr: (0..longest).map(|i| at(i, &instance, seed + 300)).collect(),
             tasks_sr: (1..=longest)
                 .map(|i| {
-                    let v: Vec<f32> = runs
+                    let c: Vec<Cluster> = runs
                         .iter()
                         .filter(|r| r.goals.len() >= i)
-                        .map(|r| f32::from(u8::from(r.goals[..i].iter().all(|g| g.success))))
+                        .map(|r| {
+                            let done = r.goals[..i].iter().all(|g| g.success);
+                            Cluster::of(&r.house, [f32::from(u8::from(done))])
+                        })
                         .collect();
-                    estimate(&v, seed + 100 + i as u64)
+                    cluster_estimate(&c, seed + 100 + i as u64)
                 })
                 .collect(),
             spl: (0..longest)
@@ -167,6 +184,15 @@ impl GoalRates {
                 .collect(),
         }
     }
+}
+
+/// A paired difference of the report: `ours − other` over all scenes, or one scene's.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PairedRow {
+    /// The scene; `None`: all scenes together (stratified by scene).
+    pub scene: Option<String>,
+    /// `b` is ours, `a` the other method.
+    pub difference: PairedDifference,
 }
 
 /// Everything the report shows.
@@ -180,8 +206,14 @@ pub struct PaperResults {
     pub table2: Vec<SequenceTable>,
     /// Every navigation method over all the goals it ran, all scenes together.
     pub pooled: Vec<MethodSummary>,
+    /// The same, per scene.
+    pub per_scene: Vec<HouseSummaries>,
     /// Table III: its methods over the first goal of every sequence, all scenes together.
     pub table3: Vec<MethodSummary>,
+    /// Table III per scene.
+    pub table3_per_scene: Vec<HouseSummaries>,
+    /// Ours minus every other method that ran, paired by sequence: all scenes, then per scene.
+    pub paired: Vec<PairedRow>,
     /// Fig. 5's methods over all scenes, by goal index with intervals.
     pub fig5: Vec<GoalRates>,
 }
@@ -190,6 +222,14 @@ impl PaperResults {
     /// The pooled summary of `method`, if it ran.
     pub fn pooled(&self, method: Method) -> Option<&MethodSummary> {
         self.pooled.iter().find(|s| s.method == method)
+    }
+
+    /// Ours minus `other` over all scenes, paired by sequence, if both ran.
+    pub fn paired(&self, other: Method) -> Option<&PairedDifference> {
+        self.paired
+            .iter()
+            .find(|p| p.scene.is_none() && p.difference.a == other)
+            .map(|p| &p.difference)
     }
 
     /// The Table III row of `method`, if it ran.
@@ -345,27 +385,66 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
         .iter()
         .filter_map(|m| summary(*m, None))
         .collect();
-    let table3 = TABLE3_METHODS
+    let per_scene = scenes
         .iter()
-        .filter_map(|&m| {
-            let first: Vec<RunRecord> = of(m, None)
-                .into_iter()
-                .filter(|r| !r.goals.is_empty())
-                .map(|r| RunRecord {
-                    goals: r.goals[..1].to_vec(),
-                    ..r.clone()
-                })
-                .collect();
-            let first: Vec<&RunRecord> = first.iter().collect();
-            (!first.is_empty()).then(|| summarize(m, &first))
+        .map(|scene| HouseSummaries {
+            house: scene.clone(),
+            methods: PAPER_METHODS
+                .iter()
+                .filter_map(|m| summary(*m, Some(scene)))
+                .collect(),
         })
         .collect();
+    let table3_of = |scene: Option<&str>| -> Vec<MethodSummary> {
+        TABLE3_METHODS
+            .iter()
+            .filter_map(|&m| {
+                let first: Vec<RunRecord> = of(m, scene)
+                    .into_iter()
+                    .filter(|r| !r.goals.is_empty())
+                    .map(|r| RunRecord {
+                        goals: r.goals[..1].to_vec(),
+                        ..r.clone()
+                    })
+                    .collect();
+                let first: Vec<&RunRecord> = first.iter().collect();
+                (!first.is_empty()).then(|| summarize(m, &first))
+            })
+            .collect()
+    };
+    let table3 = table3_of(None);
+    let table3_per_scene = scenes
+        .iter()
+        .map(|scene| HouseSummaries {
+            house: scene.clone(),
+            methods: table3_of(Some(scene)),
+        })
+        .collect();
+    let mut paired_rows = Vec::new();
+    for scene in std::iter::once(None).chain(scenes.iter().map(|s| Some(s.as_str()))) {
+        let here: Vec<&RunRecord> = runs
+            .iter()
+            .filter(|r| scene.is_none_or(|s| r.house == s))
+            .copied()
+            .collect();
+        for &other in PAPER_METHODS.iter().filter(|m| **m != Method::Ours) {
+            if let Some(difference) = paired(other, Method::Ours, &here, 3000 + 40 * other as u64) {
+                paired_rows.push(PairedRow {
+                    scene: scene.map(str::to_owned),
+                    difference,
+                });
+            }
+        }
+    }
     PaperResults {
         scenes: scenes.to_vec(),
         table1,
         table2,
         pooled,
+        per_scene,
         table3,
+        table3_per_scene,
+        paired: paired_rows,
         fig5: FIG5_METHODS
             .iter()
             .filter_map(|m| rates(*m, None))
@@ -389,6 +468,7 @@ mod tests {
             goal: "the mug".to_owned(),
             kind: GoalKind::Text,
             success,
+            instance_success: success,
             path_length: 1.0,
             shortest_path: 1.0,
             spl,

@@ -56,6 +56,19 @@ fn percent(v: f32) -> String {
     format!("{:.0}", 100.0 * v)
 }
 
+/// The rows of a table all scenes together ("all"), then per scene.
+fn scoped<'s>(
+    pooled: &'s [crate::MethodSummary],
+    per_scene: &'s [crate::HouseSummaries],
+) -> Vec<(String, &'s crate::MethodSummary)> {
+    let mut rows: Vec<(String, &crate::MethodSummary)> =
+        pooled.iter().map(|s| ("all".to_owned(), s)).collect();
+    for h in per_scene {
+        rows.extend(h.methods.iter().map(|s| (h.house.clone(), s)));
+    }
+    rows
+}
+
 fn tables(r: &PaperResults) -> Vec<Table> {
     let mut out = Vec::new();
     let mut header = vec!["method".to_owned()];
@@ -92,7 +105,7 @@ fn tables(r: &PaperResults) -> Vec<Table> {
             })
             .collect(),
         note: "Right answers per scene; success rate over all queries with its 95% bootstrap \
-               interval; success by query kind. The paper's are Gibson scenes, 50 queries."
+               interval (queries resampled independently); success by query kind. The paper's are Gibson scenes, 50 queries."
             .to_owned(),
     });
     let pct =
@@ -102,7 +115,7 @@ fn tables(r: &PaperResults) -> Vec<Table> {
         header.extend(
             t.rates
                 .iter()
-                .map(|s| format!("{} SR / Tasks_SR(i) %", s.method.name())),
+                .map(|s| format!("{} SR / instance SR / Tasks_SR(i) %", s.method.name())),
         );
         let longest = t.rates.iter().map(|s| s.sr.len()).max().unwrap_or(0);
         out.push(Table {
@@ -114,42 +127,47 @@ fn tables(r: &PaperResults) -> Vec<Table> {
             rows: (0..longest)
                 .map(|i| {
                     let mut cells = vec![(i + 1).to_string()];
-                    cells.extend(
-                        t.rates
-                            .iter()
-                            .map(|s| match (s.sr.get(i), s.tasks_sr.get(i)) {
-                                (Some(sr), Some(tsr)) => format!("{} / {}", pct(sr), pct(tsr)),
-                                _ => "–".to_owned(),
-                            }),
-                    );
+                    cells.extend(t.rates.iter().map(|s| {
+                        match (s.sr.get(i), s.instance_sr.get(i), s.tasks_sr.get(i)) {
+                            (Some(sr), Some(isr), Some(tsr)) => {
+                                format!("{} / {} / {}", pct(sr), pct(isr), pct(tsr))
+                            }
+                            _ => "–".to_owned(),
+                        }
+                    }));
                     cells
                 })
                 .collect(),
-            note: "SR of the i-th goal of the sequences, and Tasks_SR(i): the share of sequences \
-                   whose first i goals all succeeded; 95% bootstrap intervals in brackets."
+            note: "SR of the i-th goal of the sequences (stopped within the success radius of the \
+                   target), instance SR (that, and the accepted object is the target itself), and \
+                   Tasks_SR(i): the share of sequences whose first i goals all succeeded; 95% \
+                   bootstrap intervals over sequences in brackets."
                 .to_owned(),
         });
     }
     out.push(Table {
         title: "Table III — single-object navigation (SPL)".to_owned(),
         header: [
+            "scene",
             "method",
             "goals",
             "SPL [95% CI]",
             "SR [95% CI]",
+            "instance SR [95% CI]",
             "paper SPL",
         ]
         .map(str::to_owned)
         .to_vec(),
-        rows: r
-            .table3
-            .iter()
-            .map(|s| {
+        rows: scoped(&r.table3, &r.table3_per_scene)
+            .into_iter()
+            .map(|(scene, s)| {
                 vec![
+                    scene,
                     s.method.name().to_owned(),
                     s.goals.to_string(),
                     ci(&s.spl, 3),
                     ci(&s.sr, 3),
+                    ci(&s.instance_sr, 3),
                     PAPER_TABLE3
                         .iter()
                         .find(|(m, _)| *m == s.method)
@@ -157,8 +175,87 @@ fn tables(r: &PaperResults) -> Vec<Table> {
                 ]
             })
             .collect(),
-        note: "The first goal of every sequence in every scene: one object, moved since the \
-               scan. Nearest-unexplored is GOAT's rule; the oracle walks the shortest path."
+        note: "The first goal of every sequence: one object, moved since the scan; all scenes \
+               together, then per scene. Nearest-unexplored is GOAT's rule; the oracle walks the \
+               shortest path."
+            .to_owned(),
+    });
+    out.push(Table {
+        title: "Navigation — every method, all goals it ran".to_owned(),
+        header: [
+            "scene",
+            "method",
+            "sequences",
+            "goals",
+            "SR [95% CI]",
+            "instance SR [95% CI]",
+            "SPL [95% CI]",
+            "SPL goals 2–5 [95% CI]",
+            "Tasks_SR(all) [95% CI]",
+        ]
+        .map(str::to_owned)
+        .to_vec(),
+        rows: scoped(&r.pooled, &r.per_scene)
+            .into_iter()
+            .map(|(scene, s)| {
+                vec![
+                    scene,
+                    s.method.name().to_owned(),
+                    s.sequences.to_string(),
+                    s.goals.to_string(),
+                    ci(&s.sr, 3),
+                    ci(&s.instance_sr, 3),
+                    ci(&s.spl, 3),
+                    ci(&s.spl_later, 3),
+                    ci(&s.tasks_sr_all, 3),
+                ]
+            })
+            .collect(),
+        note: "All scenes together (intervals stratified by scene), then per scene. The three \
+               Table III-only methods ran the first goal alone."
+            .to_owned(),
+    });
+    out.push(Table {
+        title: "Paired differences — ours minus each method".to_owned(),
+        header: [
+            "scene",
+            "ours −",
+            "sequences",
+            "SR goal 1",
+            "instance SR goal 1",
+            "SPL goal 1",
+            "SR goals 2–5",
+            "SPL goals 2–5",
+            "SR all goals",
+            "Tasks_SR(all)",
+        ]
+        .map(str::to_owned)
+        .to_vec(),
+        rows: r
+            .paired
+            .iter()
+            .map(|p| {
+                let d = &p.difference;
+                let later =
+                    |e: &Option<crate::Estimate>| e.as_ref().map_or("–".to_owned(), |e| ci(e, 3));
+                vec![
+                    p.scene.clone().unwrap_or_else(|| "all".to_owned()),
+                    d.a.name().to_owned(),
+                    d.sequences.to_string(),
+                    ci(&d.sr.first, 3),
+                    ci(&d.instance_sr.first, 3),
+                    ci(&d.spl.first, 3),
+                    later(&d.sr.later),
+                    later(&d.spl.later),
+                    ci(&d.sr.all, 3),
+                    ci(&d.tasks_sr_all, 3),
+                ]
+            })
+            .collect(),
+        note: "Over the sequences both ran and the goals both ran of each. Goal 1 is the same \
+               episode for both methods and is paired per sequence; goals 2–5 start where each \
+               method stopped, so they are paired by the sequence's mean over them. Intervals: \
+               the cluster bootstrap of the per-sequence differences, stratified by scene."
             .to_owned(),
     });
     let longest = r.fig5.iter().map(|s| s.spl.len()).max().unwrap_or(0);
@@ -178,9 +275,10 @@ fn tables(r: &PaperResults) -> Vec<Table> {
                 cells
             })
             .collect(),
-        note: "Mean SPL of the i-th goal over all sequences with its 95% bootstrap interval; \
+        note:
+            "Mean SPL of the i-th goal over all sequences with its 95% cluster-bootstrap interval; \
                no-update restores the scan's graph at every goal."
-            .to_owned(),
+                .to_owned(),
     });
     out
 }
@@ -321,6 +419,8 @@ mod tests {
                 "Table I",
                 "Table II",
                 "Table III",
+                "Navigation — every method",
+                "Paired differences",
                 "Fig. 5",
                 "paths-ours.png",
             ] {

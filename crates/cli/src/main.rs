@@ -5,11 +5,13 @@
 
 mod annotate;
 mod commonsense_cmd;
+mod compare_cmd;
 mod crsg_pictures;
 mod demo_cmd;
 mod embed_cmd;
 mod export_cmd;
 mod graph_cmd;
+mod house_seeds;
 mod map_cmd;
 mod models;
 mod nav_cmd;
@@ -96,7 +98,8 @@ enum Command {
     /// Example: openobject-nav export ply --map out/demo/map.json --out cloud.ply
     #[command(subcommand)]
     Export(export_cmd::ExportCommand),
-    /// Reproduce the paper's experiments: `bench paper`.
+    /// Reproduce the paper's experiments (`bench paper`); compare two methods of a results
+    /// file (`bench compare`).
     ///
     /// Example: openobject-nav bench paper --quick --out paper-quick
     #[command(subcommand)]

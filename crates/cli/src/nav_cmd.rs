@@ -66,16 +66,21 @@ enum NavigateCommand {
     /// moved between goals; every method on the same sequences. Prints SR and SPL (with
     /// 95% bootstrap intervals) and SPL by goal index.
     ///
-    /// Example: openobject-nav navigate bench --houses 10 --sequences 5 --out runs.jsonl
+    /// Example: openobject-nav navigate bench --house-seeds 1001..1010 --sequences 5 --out runs.jsonl
     Bench(BenchArgs),
 }
 
 /// `navigate bench` options.
 #[derive(Args)]
 struct BenchArgs {
-    /// Generated houses (seeds 1..=N).
-    #[arg(long, default_value_t = 10)]
-    houses: u64,
+    /// Generated houses: seeds 1..=N (default 10; the development houses the defaults were
+    /// tuned on). Report on other seeds with --house-seeds.
+    #[arg(long, conflicts_with = "house_seeds")]
+    houses: Option<u64>,
+    /// Generated houses by seed: a range A..B (both ends included) or a comma list, e.g.
+    /// 1001..1010 or 3,7,42.
+    #[arg(long, value_name = "SEEDS")]
+    house_seeds: Option<String>,
     /// Sequences per house.
     #[arg(long, default_value_t = 5)]
     sequences: usize,
@@ -95,9 +100,21 @@ struct BenchArgs {
     /// Write each sequence run's decision trace to DIR/HOUSE-seqN-METHOD.jsonl.
     #[arg(long, value_name = "DIR")]
     traces: Option<PathBuf>,
-    /// Print the summaries as JSON.
+    /// Print the summaries as JSON: `{"pooled": [...], "houses": [{"house", "methods"}]}`.
     #[arg(long)]
     json: bool,
+}
+
+impl BenchArgs {
+    /// The house seeds to run.
+    fn seeds(&self) -> anyhow::Result<Vec<u64>> {
+        match (&self.house_seeds, self.houses) {
+            (Some(text), _) => {
+                crate::house_seeds::parse(text).map_err(|e| anyhow::anyhow!("--house-seeds: {e}"))
+            }
+            (None, n) => Ok((1..=n.unwrap_or(10)).collect()),
+        }
+    }
 }
 
 /// Runs `navigate`.
@@ -285,10 +302,13 @@ pub fn write_jsonl<T: serde::Serialize>(
 fn print_run(run: &SequenceRun, json: bool, quiet: bool) -> anyhow::Result<()> {
     let n = run.goals.len().max(1) as f32;
     let sr = run.goals.iter().filter(|g| g.success).count() as f32 / n;
+    let instance_sr = run.goals.iter().filter(|g| g.instance_success).count() as f32 / n;
     let spl = run.goals.iter().map(|g| g.spl).sum::<f32>() / n;
     if json {
-        let doc =
-            serde_json::json!({ "goals": run.goals, "sr": sr, "spl": spl, "method": run.method });
+        let doc = serde_json::json!({
+            "goals": run.goals, "sr": sr, "instance_sr": instance_sr, "spl": spl,
+            "method": run.method,
+        });
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
@@ -296,13 +316,14 @@ fn print_run(run: &SequenceRun, json: bool, quiet: bool) -> anyhow::Result<()> {
         "goal",
         "kind",
         "success",
+        "instance",
         "path (m)",
         "shortest (m)",
         "SPL",
         "explorations",
         "ended",
     ]);
-    for i in 3..7 {
+    for i in 4..8 {
         t = t.right(i);
     }
     for g in &run.goals {
@@ -310,7 +331,10 @@ fn print_run(run: &SequenceRun, json: bool, quiet: bool) -> anyhow::Result<()> {
     }
     print!("{}", t.render());
     if !quiet {
-        println!("{}: SR {sr:.3}, SPL {spl:.3}", run.method.name());
+        println!(
+            "{}: SR {sr:.3}, instance SR {instance_sr:.3}, SPL {spl:.3}",
+            run.method.name()
+        );
     }
     Ok(())
 }
@@ -320,6 +344,7 @@ fn goal_row(g: &GoalResult) -> Vec<String> {
         g.goal.clone(),
         format!("{:?}", g.kind).to_lowercase(),
         if g.success { "yes" } else { "no" }.to_owned(),
+        if g.instance_success { "yes" } else { "no" }.to_owned(),
         format!("{:.2}", g.path_length),
         format!("{:.2}", g.shortest_path),
         format!("{:.3}", g.spl),
@@ -337,8 +362,8 @@ fn goal_row(g: &GoalResult) -> Vec<String> {
 }
 
 fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
+    let house_seeds = args.seeds()?;
     let BenchArgs {
-        houses,
         sequences,
         ref methods,
         seed,
@@ -360,9 +385,9 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
     let encoder = models::text_encoder(ctx)?;
     let commonsense = models::commonsense(ctx, encoder.clone())?;
     let hidden = ctx.quiet || json;
-    let bar = progress(houses, "houses scanned", hidden);
+    let bar = progress(house_seeds.len() as u64, "houses scanned", hidden);
     let mut built: Vec<NavHouse> = Vec::new();
-    for h in 1..=houses {
+    for &h in &house_seeds {
         let scene = oon_sim::HouseGenerator::new(&cfg.house, &priors).forward(h, None)?;
         bar.set_message(scene.name.clone());
         built.push(oon_bench::scan_house(
@@ -406,24 +431,31 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
     if let Some(file) = out {
         write_jsonl(file, records.iter())?;
     }
-    let summaries: Vec<MethodSummary> = methods
-        .iter()
-        .map(|m| {
-            let mine: Vec<&RunRecord> = records.iter().filter(|r| r.method == *m).collect();
-            oon_bench::summarize(*m, &mine)
-        })
-        .collect();
+    let refs: Vec<&RunRecord> = records.iter().collect();
+    let (pooled, per_house) = oon_bench::summaries_by_house(&methods, &refs);
     if json {
-        println!("{}", serde_json::to_string_pretty(&summaries)?);
+        let doc = serde_json::json!({ "pooled": pooled, "houses": per_house });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
     println!(
-        "{} houses, {} sequences, {} goals per method",
+        "{} houses (seeds {}), {} sequences, {} goals per method; 95% cluster-bootstrap \
+         intervals over sequences, stratified by house",
         built.len(),
+        house_seeds
+            .iter()
+            .map(u64::to_string)
+            .collect::<Vec<_>>()
+            .join(","),
         seqs.len(),
-        summaries.first().map_or(0, |s| s.goals)
+        pooled.first().map_or(0, |s| s.goals)
     );
-    print!("{}", summary_table(&summaries));
+    println!("\nAll houses:");
+    print!("{}", summary_table(&pooled));
+    for h in &per_house {
+        println!("\n{}:", h.house);
+        print!("{}", summary_table(&h.methods));
+    }
     Ok(())
 }
 
@@ -432,25 +464,28 @@ fn progress(len: u64, what: &str, hidden: bool) -> indicatif::ProgressBar {
     crate::progress::bar(len, &template, hidden)
 }
 
-/// The evaluation table: SR and SPL with 95% intervals, SPL of goal 1 and of goals 2–5.
+/// The evaluation table: SR, instance SR and SPL with 95% intervals, SPL of goal 1 and of
+/// goals 2–5, Tasks_SR.
 pub fn summary_table(summaries: &[MethodSummary]) -> String {
     let ci = |e: &oon_bench::Estimate| format!("{:.3} [{:.3}, {:.3}]", e.mean, e.lo, e.hi);
     let mut t = Table::new(&[
         "method",
         "goals",
         "SR [95% CI]",
+        "instance SR [95% CI]",
         "SPL [95% CI]",
         "SPL goal 1",
         "SPL goals 2-5 [95% CI]",
         "SPL by goal",
         "Tasks_SR(1..5)",
+        "Tasks_SR(all) [95% CI]",
         "path (m)",
         "explorations",
     ])
     .right(1)
-    .right(4)
-    .right(8)
-    .right(9);
+    .right(5)
+    .right(10)
+    .right(11);
     for s in summaries {
         let list = |v: &[f32]| {
             v.iter()
@@ -462,11 +497,13 @@ pub fn summary_table(summaries: &[MethodSummary]) -> String {
             s.method.name().to_owned(),
             s.goals.to_string(),
             ci(&s.sr),
+            ci(&s.instance_sr),
             ci(&s.spl),
             format!("{:.3}", s.spl_by_goal.first().copied().unwrap_or(0.0)),
             ci(&s.spl_later),
             list(&s.spl_by_goal),
             list(&s.tasks_sr),
+            ci(&s.tasks_sr_all),
             format!("{:.1}", s.path_length_mean),
             format!("{:.1}", s.explorations_mean),
         ]);

@@ -30,6 +30,13 @@ pub enum BenchCommand {
     ///
     /// Example: openobject-nav bench paper --out paper-run --quick
     Paper(PaperArgs),
+    /// Two methods of a results file (`bench paper`'s results.jsonl or `navigate bench
+    /// --out`), per house and pooled: each method's SR, instance SR, SPL and Tasks_SR, and the
+    /// paired differences B − A over the sequences both ran, with 95% cluster-bootstrap
+    /// intervals.
+    ///
+    /// Example: openobject-nav bench compare runs.jsonl --a nearest-unexplored --b ours
+    Compare(crate::compare_cmd::CompareArgs),
 }
 
 /// `bench paper` options.
@@ -45,6 +52,11 @@ pub struct PaperArgs {
     /// Seed of the task sequences and the queries.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// The generated houses by seed, instead of paper.generated_houses (default [1, 2], the
+    /// development houses): a range A..B (both ends included) or a comma list, e.g.
+    /// 1001..1010 or 3,7,42. With --quick, the first of them.
+    #[arg(long, value_name = "SEEDS")]
+    house_seeds: Option<String>,
     #[command(flatten)]
     llm: LlmArgs,
     /// Print the headline numbers as JSON instead of the tables.
@@ -65,6 +77,7 @@ struct RunSettings {
 pub fn run(cmd: BenchCommand, ctx: &AppContext) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Paper(args) => paper(ctx, &args),
+        BenchCommand::Compare(args) => crate::compare_cmd::run(&args),
     }
 }
 
@@ -124,7 +137,13 @@ impl Appender {
 
 fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
     let started = Instant::now();
-    let cfg = &ctx.config;
+    let mut cfg = ctx.config.clone();
+    if let Some(text) = &args.house_seeds {
+        // In the config, so the run's settings (and a resume's check of them) carry it.
+        cfg.paper.generated_houses =
+            crate::house_seeds::parse(text).map_err(|e| anyhow::anyhow!("--house-seeds: {e}"))?;
+    }
+    let cfg = &cfg;
     let p = &cfg.paper;
     let hidden = ctx.quiet || args.json;
     std::fs::create_dir_all(&args.out)

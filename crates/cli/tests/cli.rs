@@ -1169,3 +1169,96 @@ fn every_command_has_an_example_in_its_help() {
     }
     assert!(checked >= 30, "{checked} commands");
 }
+
+/// A `navigate bench --out` file written by hand: house h1, sequences 1 and 2, ours and
+/// nearest-unexplored, and `extra` lines after them.
+fn small_runs(dir: &std::path::Path, extra: &[&str]) -> PathBuf {
+    let goal = |s: bool, spl: f32| {
+        format!(
+            r#"{{"goal":"the mug","kind":"text","success":{s},"instance_success":{s},"path_length":2.0,"shortest_path":1.0,"spl":{spl},"explorations":1,"actions":3,"stopped_at":[0.0,0.0],"target_true_id":"mug","target_found_id":null,"ended":null,"lookup":null}}"#
+        )
+    };
+    let line = |seq: u64, method: &str, a: (bool, f32), b: (bool, f32)| {
+        format!(
+            r#"{{"house":"h1","sequence":{seq},"method":"{method}","goals":[{},{}]}}"#,
+            goal(a.0, a.1),
+            goal(b.0, b.1)
+        )
+    };
+    let mut lines = vec![
+        line(1, "ours", (true, 0.5), (true, 0.5)),
+        line(1, "nearest-unexplored", (true, 0.25), (false, 0.0)),
+        line(2, "ours", (true, 1.0), (false, 0.0)),
+        line(2, "nearest-unexplored", (true, 0.5), (false, 0.0)),
+    ];
+    lines.extend(extra.iter().map(|s| (*s).to_owned()));
+    let file = dir.join("runs.jsonl");
+    std::fs::write(&file, lines.join("\n") + "\n").expect("write");
+    file
+}
+
+#[test]
+fn bench_compare_prints_the_paired_difference_and_refuses_bad_input() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = small_runs(dir.path(), &[]);
+    let compare = |file: &std::path::Path, a: &str, b: &str, json: bool| {
+        let mut cmd = bin();
+        cmd.args(["bench", "compare"])
+            .arg(file)
+            .args(["--a", a, "--b", b]);
+        if json {
+            cmd.arg("--json");
+        }
+        run(&mut cmd)
+    };
+    let o = compare(&file, "nearest-unexplored", "ours", true);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    assert_eq!(doc["difference"], "b - a");
+    let spl = doc["pooled"]["difference"]["spl"]["all"]["mean"]
+        .as_f64()
+        .expect("spl");
+    // SPL: ours 2.0 / 4 goals, nearest-unexplored 0.75 / 4.
+    assert!((spl - 0.3125).abs() < 1e-6, "{doc}");
+    assert_eq!(doc["houses"][0]["house"], "h1");
+    let o = compare(&file, "nearest-unexplored", "ours", false);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(
+        text.contains("Difference ours - nearest-unexplored"),
+        "{text}"
+    );
+    assert!(text.contains("+0.250"), "SR ours − n-u: {text}");
+    // Bad input: each says what and where, and exits non-zero.
+    let fails = |o: &Output, what: &str| {
+        assert!(!o.status.success(), "{what}: should fail");
+        assert!(stderr(o).contains(what), "{what}: {}", stderr(o));
+    };
+    let missing = dir.path().join("missing.jsonl");
+    fails(
+        &compare(&missing, "ours", "oracle", false),
+        "missing.jsonl: cannot read",
+    );
+    let broken = small_runs(dir.path(), &["{not json"]);
+    fails(
+        &compare(&broken, "nearest-unexplored", "ours", false),
+        "runs.jsonl:5: not JSON",
+    );
+    let file = small_runs(dir.path(), &[]);
+    fails(
+        &compare(&file, "bogus", "ours", false),
+        "unknown method \"bogus\"",
+    );
+    fails(
+        &compare(&file, "oracle", "ours", false),
+        "no sequence run by oracle",
+    );
+    let apart = small_runs(
+        dir.path(),
+        &[r#"{"house":"h2","sequence":9,"method":"oracle","goals":[]}"#],
+    );
+    fails(
+        &compare(&apart, "oracle", "ours", false),
+        "no sequence in common",
+    );
+}
