@@ -6,7 +6,9 @@
 
 #[cfg(test)]
 mod baseline_test_util;
+pub mod cluster_bootstrap;
 mod commonsense_eval;
+pub mod compare;
 pub mod concept_graph;
 mod goal_levels;
 mod graph_eval;
@@ -14,11 +16,13 @@ mod map_eval;
 mod mapping_run;
 mod nav_eval;
 mod nav_run;
+pub mod paired;
 pub mod paper;
 pub mod paper_report;
 mod query_eval;
 pub mod vlmap;
 
+pub use cluster_bootstrap::{Cluster, RESAMPLES, cluster_estimate};
 pub use commonsense_eval::{CarrierQuestion, CommonsenseScore, load_questions, score_backend};
 pub use concept_graph::ObjectListQuery;
 pub use goal_levels::{GroupRates, LevelRates, level_header, level_rows};
@@ -26,12 +30,13 @@ pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_room
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
 pub use nav_eval::{
-    Estimate, MethodSummary, NavHouse, RunRecord, SequenceJob, estimate, make_sequences, run_all,
-    run_jobs, scan_house, summarize,
+    Estimate, HouseSummaries, MethodSummary, NavHouse, RunRecord, SequenceJob, estimate, houses_of,
+    make_sequences, run_all, run_jobs, scan_house, summaries, summaries_by_house, summarize,
 };
 pub use nav_run::{
     Backends, GoalResult, NavRunError, SequenceRun, goal_input, goal_objects, reached_object,
     run_methods, run_sequence,
 };
+pub use paired::{PairedDifference, PairedMetric, paired};
 pub use query_eval::{QueryAnswer, QueryMethod, QueryMethods, QueryRecord, judge, run_queries};
 pub use vlmap::{FeatureGrid, VlmapQuery};

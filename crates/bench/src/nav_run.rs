@@ -52,8 +52,14 @@ pub struct GoalResult {
     /// Text, relational, image or category (its level: [`GoalKind::level`]).
     pub kind: GoalKind,
     /// Stopped, having found an object, within the success radius of the true target (of
-    /// any object of its category in the house, for a category goal).
+    /// any object of its category in the house, for a category goal): the headline success,
+    /// as Habitat's.
     pub success: bool,
+    /// [`success`](Self::success) and the graph node the robot accepted was made of the true
+    /// target, or of an object of its category for a category goal (its ground-truth
+    /// `source_id`, read for scoring only); the oracle's is its
+    /// `success`.
+    pub instance_success: bool,
     /// Distance travelled, metres.
     pub path_length: f32,
     /// Geodesic shortest path from the goal's start to within the success radius, metres.
@@ -390,6 +396,14 @@ impl MethodRun<'_> {
         let reached = reached_object(&counted, at, radius);
         let declared = method == Method::Oracle || found.is_some();
         let success = reached.is_some() && declared;
+        // The accepted node's ground truth, for scoring only: the target itself (any object
+        // of its category for a category goal).
+        let accepted_truth = found
+            .and_then(|id| self.navigator.seen_graph().object(id))
+            .and_then(|o| o.source_id.as_deref());
+        let instance_success = success
+            && (method == Method::Oracle
+                || counted.iter().any(|o| accepted_truth == Some(o.id.as_str())));
         let l = shortest.map_or(f32::INFINITY, |s| s.1);
         let spl = match (success && l.is_finite(), travelled.max(l)) {
             (false, _) => 0.0,
@@ -400,6 +414,7 @@ impl MethodRun<'_> {
             goal: description,
             kind: g.kind,
             success,
+            instance_success,
             path_length: travelled,
             shortest_path: l,
             spl,

@@ -831,8 +831,8 @@ impl<'a> Navigator<'a> {
     }
 
     /// The graph this visit's frames were matched into: the navigator's graph, or the visit's
-    /// view of it for a method that does not adapt.
-    fn seen_graph(&self) -> &Crsg {
+    /// view of it for a method that does not adapt (where a node it declared found lives).
+    pub fn seen_graph(&self) -> &Crsg {
         self.visit_view.as_ref().unwrap_or(&self.graph)
     }
 
