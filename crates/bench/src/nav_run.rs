@@ -403,7 +403,9 @@ impl MethodRun<'_> {
             .and_then(|o| o.source_id.as_deref());
         let instance_success = success
             && (method == Method::Oracle
-                || counted.iter().any(|o| accepted_truth == Some(o.id.as_str())));
+                || counted
+                    .iter()
+                    .any(|o| accepted_truth == Some(o.id.as_str())));
         let l = shortest.map_or(f32::INFINITY, |s| s.1);
         let spl = match (success && l.is_finite(), travelled.max(l)) {
             (false, _) => 0.0,

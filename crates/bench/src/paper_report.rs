@@ -275,10 +275,11 @@ fn tables(r: &PaperResults) -> Vec<Table> {
                 cells
             })
             .collect(),
-        note: "Mean SPL of the i-th goal over all sequences with its 95% cluster-bootstrap interval; \
+        note:
+            "Mean SPL of the i-th goal over all sequences with its 95% cluster-bootstrap interval; \
                no-update navigates on the scan's graph throughout (never adapted, within or \
                between goals; it still verifies what it sees on the carrier it explores)."
-            .to_owned(),
+                .to_owned(),
     });
     out.push(Table {
         title: "Goal levels — category vs instance goals".to_owned(),

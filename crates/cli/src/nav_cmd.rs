@@ -472,9 +472,7 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
         println!("\n{}:", h.house);
         print!("{}", summary_table(&h.methods));
     }
-    println!(
-        "\nBy goal level (category: any of the category counts; instance: only the target):"
-    );
+    println!("\nBy goal level (category: any of the category counts; instance: only the target):");
     print!("{}", level_table(&levels));
     Ok(())
 }
