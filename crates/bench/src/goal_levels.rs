@@ -130,6 +130,7 @@ mod tests {
             goal: "a mug".to_owned(),
             kind,
             success,
+            instance_success: success,
             path_length: 2.0,
             shortest_path: 1.0,
             spl: if success { 0.5 } else { 0.0 },

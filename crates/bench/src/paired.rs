@@ -159,6 +159,7 @@ pub(crate) mod tests {
             stopped_at: [0.0, 0.0],
             target_true_id: "mug".to_owned(),
             target_found_id: None,
+            reached_id: None,
             ended: None,
             lookup: None,
         }
