@@ -503,28 +503,9 @@ fn means(estimates: &[Estimate]) -> Vec<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{GoalResult, QueryAnswer};
-    use oon_sim::{GoalKind, QueryKind};
-
-    fn goal(success: bool, spl: f32) -> GoalResult {
-        GoalResult {
-            goal: "the mug".to_owned(),
-            kind: GoalKind::Text,
-            success,
-            instance_success: success,
-            path_length: 1.0,
-            shortest_path: 1.0,
-            spl,
-            explorations: 0,
-            actions: 1,
-            stopped_at: [0.0, 0.0],
-            target_true_id: "mug".to_owned(),
-            target_found_id: None,
-            reached_id: None,
-            ended: None,
-            lookup: None,
-        }
-    }
+    use crate::QueryAnswer;
+    use crate::paired::tests::goal;
+    use oon_sim::QueryKind;
 
     fn run(scene: &str, seq: u64, method: Method, goals: &[(bool, f32)]) -> PaperRecord {
         PaperRecord::Sequence(RunRecord {

@@ -70,7 +70,12 @@ fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
         assert!((0.0..=1.0).contains(&g.spl), "{g:?}");
         assert_eq!(g.target_true_id, truth.target_id);
         if g.success {
-            assert!(g.target_found_id.is_some() && g.spl > 0.0, "{g:?}");
+            // A category goal can be met where it starts (an object of the category within
+            // the radius): its shortest path is 0, and any step makes its SPL 0.
+            assert!(
+                g.target_found_id.is_some() && (g.spl > 0.0 || g.shortest_path == 0.0),
+                "{g:?}"
+            );
         } else {
             assert_eq!(g.spl, 0.0);
         }
@@ -297,7 +302,7 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
         house.graph.clone(),
         &house.scene,
         start,
-        "a purple giraffe",
+        "the saxophone",
     );
     assert_eq!(end.found, None);
     assert_eq!(end.reason, EndReason::ActionLimit);
@@ -599,7 +604,8 @@ fn object_queries_of_each_kind_are_answered_by_each_method_and_judged() {
         let q = queries.iter().find(|q| q.text == r.query).expect("asked");
         assert_eq!(r.success, judge(&r.answer, q, &house.scene, 0.1));
         match (r.method, &r.answer) {
-            (QueryMethod::Vlmap, QueryAnswer::Place(_))
+            // The VLMaps-style grid answers nothing when no cell's argmax is the category.
+            (QueryMethod::Vlmap, QueryAnswer::Place(_) | QueryAnswer::Nothing)
             | (QueryMethod::Ours | QueryMethod::ConceptGraph, QueryAnswer::Object { .. }) => {}
             other => panic!("{other:?}"),
         }

@@ -632,9 +632,9 @@ fn navigate_runs_text_and_image_goals_with_trace_and_picture() {
         .arg(&scene)
         .arg("--graph")
         .arg(&graph)
-        .args(["--goal", "a purple giraffe"]));
+        .args(["--goal", "the saxophone"]));
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("purple giraffe"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("saxophone"), "{}", stderr(&o));
     let o = run(bin()
         .args(["navigate", "--method", "best", "--scene"])
         .arg(&scene)
