@@ -360,7 +360,7 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
 
     // A target removed from the house: the robot checks where the graph has it, sees it is
     // gone, and the graph forgets it; the goal fails rather than "finding" it.
-    // (A text goal whose target the scan's graph holds: what perception made of the others
+    // (A text or relational goal whose target the scan's graph holds: what perception made of the others
     // under the house's lights may not name them.)
     let listed_in_scan = |id: &str| {
         house
@@ -373,11 +373,14 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
         .goals
         .iter()
         .find_map(|g| {
-            g.text
-                .as_ref()
-                .filter(|_| g.kind == oon_sim::GoalKind::Text && listed_in_scan(&g.target_id))
+            g.text.as_ref().filter(|_| {
+                matches!(
+                    g.kind,
+                    oon_sim::GoalKind::Text | oon_sim::GoalKind::Relational
+                ) && listed_in_scan(&g.target_id)
+            })
         })
-        .expect("a text goal whose target the graph holds")
+        .expect("a text or relational goal whose target the graph holds")
         .clone();
     let target_id = &seq
         .goals
