@@ -360,34 +360,22 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
 
     // A target removed from the house: the robot checks where the graph has it, sees it is
     // gone, and the graph forgets it; the goal fails rather than "finding" it.
-    // (A text or relational goal whose target the scan's graph holds: what perception made of the others
-    // under the house's lights may not name them.)
-    let listed_in_scan = |id: &str| {
-        house
-            .graph
-            .objects
-            .iter()
-            .any(|o| o.source_id.as_deref() == Some(id))
-    };
-    let text = seq
+    // (A goal's target the scan's graph holds, asked for by its node's own caption: what
+    // perception made of the targets under the house's lights may not match the goals' words.)
+    let (target_id, text) = seq
         .goals
         .iter()
         .find_map(|g| {
-            g.text.as_ref().filter(|_| {
-                matches!(
-                    g.kind,
-                    oon_sim::GoalKind::Text | oon_sim::GoalKind::Relational
-                ) && listed_in_scan(&g.target_id)
-            })
+            let node = house
+                .graph
+                .objects
+                .iter()
+                .find(|o| o.source_id.as_deref() == Some(g.target_id.as_str()))?;
+            let caption = node.captions.first()?;
+            Some((g.target_id.clone(), format!("the {}", caption.text)))
         })
-        .expect("a text or relational goal whose target the graph holds")
-        .clone();
-    let target_id = &seq
-        .goals
-        .iter()
-        .find(|g| g.text.as_ref() == Some(&text))
-        .expect("goal")
-        .target_id;
+        .expect("a goal whose target the graph holds");
+    let target_id = &target_id;
     let mut scene = house.scene.clone();
     let was = scene.object(target_id).expect("in the scan").bbox.center;
     Dynamics::new(&m.priors)
