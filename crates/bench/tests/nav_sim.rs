@@ -371,8 +371,16 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
                 .objects
                 .iter()
                 .find(|o| o.source_id.as_deref() == Some(g.target_id.as_str()))?;
-            let caption = node.captions.first()?;
-            Some((g.target_id.clone(), format!("the {}", caption.text)))
+            let caption = &node.captions.first()?.text;
+            // A caption no other object's top caption shares, so the node is the one asked for.
+            let unique = house
+                .graph
+                .objects
+                .iter()
+                .filter(|o| o.captions.first().is_some_and(|c| &c.text == caption))
+                .count()
+                == 1;
+            unique.then(|| (g.target_id.clone(), format!("the {caption}")))
         })
         .expect("a goal whose target the graph holds");
     let target_id = &target_id;
