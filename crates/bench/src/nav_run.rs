@@ -203,11 +203,7 @@ pub fn goal_input(
 /// goal; the target and every other object of its category in the house when the goal is
 /// given (its `distractor_ids`) for a category goal.
 pub fn goal_objects<'s>(scene: &'s Scene, g: &oon_sim::Goal) -> Vec<&'s SceneObject> {
-    let counts = |id: &str| {
-        id == g.target_id
-            || (g.kind.level() == GoalLevel::Category && g.distractor_ids.iter().any(|d| d == id))
-    };
-    scene.objects.iter().filter(|o| counts(&o.id)).collect()
+    scene.objects.iter().filter(|o| g.counts(&o.id)).collect()
 }
 
 /// The one of `objects` whose footprint is nearest to `at`, if within `radius_m`.

@@ -177,7 +177,30 @@ impl GoalPicture {
     }
 }
 
+impl Goal {
+    /// Whether standing by object `id` meets the goal: the target itself, or for a category
+    /// goal also any other object of its category in the house when the goal is given.
+    pub fn counts(&self, id: &str) -> bool {
+        id == self.target_id
+            || (self.kind.level() == GoalLevel::Category
+                && self.distractor_ids.iter().any(|d| d == id))
+    }
+}
+
 impl TaskSequence {
+    /// Whether goal `i` is met where the sequence starts: an object it counts
+    /// ([`Goal::counts`]) lies, in the house as that goal is given, within `radius_m` of the
+    /// start (the success test's footprint distance).
+    pub fn met_at_start(&self, i: usize, radius_m: f32) -> bool {
+        let (Some(goal), Some(scene)) = (self.goals.get(i), self.scenes.get(i)) else {
+            return false;
+        };
+        scene.objects.iter().any(|o| {
+            goal.counts(&o.id)
+                && NavGrid::footprint_distance(&o.bbox, self.start_in_world) <= radius_m
+        })
+    }
+
     /// The house as it was scanned (what descriptions and goal images show).
     pub fn scanned(&self) -> &Scene {
         &self.scanned
@@ -327,7 +350,32 @@ impl<'a> TaskGenerator<'a> {
             });
         }
         let start_yaw = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
-        Ok(self.sequence(scene, nav, seed, goals, (start_cell, start_yaw), &field))
+        // A first goal met where the robot stands (a category's other instance within the
+        // success radius of the start, say) asks nothing: the goals are rotated until the
+        // first one is not (the others start where a method stopped, so they stay).
+        let mut seq = self.sequence(
+            scene,
+            nav,
+            seed,
+            goals.clone(),
+            (start_cell, start_yaw),
+            &field,
+        );
+        for _ in 1..goals.len() {
+            if !seq.met_at_start(0, self.cfg.success_radius_m) {
+                break;
+            }
+            goals.rotate_left(1);
+            seq = self.sequence(
+                scene,
+                nav,
+                seed,
+                goals.clone(),
+                (start_cell, start_yaw),
+                &field,
+            );
+        }
+        Ok(seq)
     }
 
     /// A sequence of the given goals (their kinds, texts and targets as given; distractors

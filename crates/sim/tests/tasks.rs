@@ -173,3 +173,38 @@ fn the_imported_procthor_house_has_text_goals_and_goal_kinds_round_trip() {
     assert_eq!(GoalKind::Category.level(), oon_sim::GoalLevel::Category);
     assert_eq!(GoalKind::Relational.level(), oon_sim::GoalLevel::Instance);
 }
+
+#[test]
+fn no_sequence_starts_with_its_first_goal_already_met() {
+    let cfg = Config::default();
+    let radius = cfg.tasks.success_radius_m;
+    let mut checked = 0;
+    for house_seed in 0..6 {
+        let scene = house(house_seed, None);
+        for seed in 0..25 {
+            let seq = sequence(&scene, seed);
+            let g = &seq.goals[0];
+            let now = seq.scene_at(0).expect("scene at goal 1");
+            let target_type = &seq
+                .scanned()
+                .object(&g.target_id)
+                .expect("target")
+                .object_type;
+            // What the success test would accept, written out: the target, or for a category
+            // goal any object of the target's type.
+            let met = now.objects.iter().any(|o| {
+                let counted = o.id == g.target_id
+                    || (g.kind == GoalKind::Category && &o.object_type == target_type);
+                counted && NavGrid::footprint_distance(&o.bbox, seq.start_in_world) <= radius
+            });
+            assert!(
+                !met,
+                "house {house_seed} seed {seed}: {:?} is met at the start",
+                g.label
+            );
+            assert!(!seq.met_at_start(0, radius));
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 150);
+}
