@@ -37,6 +37,6 @@ pub use nav_run::{
     Backends, GoalResult, NavRunError, SequenceRun, goal_input, goal_objects, reached_object,
     run_methods, run_sequence,
 };
-pub use paired::{PairedDifference, PairedMetric, paired};
+pub use paired::{DIFFERENCE_COLUMNS, PairedDifference, PairedMetric, paired};
 pub use query_eval::{QueryAnswer, QueryMethod, QueryMethods, QueryRecord, judge, run_queries};
 pub use vlmap::{FeatureGrid, VlmapQuery};

@@ -15,8 +15,7 @@ use oon_nav::{
     NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal, run_goal,
 };
 use oon_sim::{
-    FrameCache, GoalKind, GoalLevel, NavGrid, Scene, SceneObject, SimRobot, SimRobotError,
-    TaskSequence,
+    FrameCache, GoalKind, NavGrid, Scene, SceneObject, SimRobot, SimRobotError, TaskSequence,
 };
 use serde::{Deserialize, Serialize};
 

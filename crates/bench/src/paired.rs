@@ -47,6 +47,38 @@ pub struct PairedDifference {
     pub tasks_sr_all: Estimate,
 }
 
+/// The columns of a table of paired differences, after the row's labels: what
+/// [`PairedDifference::cells`] fills.
+pub const DIFFERENCE_COLUMNS: [&str; 8] = [
+    "sequences",
+    "SR goal 1",
+    "instance SR goal 1",
+    "SPL goal 1",
+    "SR goals 2–5",
+    "SPL goals 2–5",
+    "SR all goals",
+    "Tasks_SR(all)",
+];
+
+impl PairedDifference {
+    /// The row's cells under [`DIFFERENCE_COLUMNS`]: each difference signed, with its 95%
+    /// interval, to three decimals ("–" where no sequence had a second goal both ran).
+    pub fn cells(&self) -> Vec<String> {
+        let ci = |e: &Estimate| format!("{:+.3} [{:+.3}, {:+.3}]", e.mean, e.lo, e.hi);
+        let later = |e: &Option<Estimate>| e.as_ref().map_or("–".to_owned(), ci);
+        vec![
+            self.sequences.to_string(),
+            ci(&self.sr.first),
+            ci(&self.instance_sr.first),
+            ci(&self.spl.first),
+            later(&self.sr.later),
+            later(&self.spl.later),
+            ci(&self.sr.all),
+            ci(&self.tasks_sr_all),
+        ]
+    }
+}
+
 /// The sequences both `a` and `b` ran in `records` (the first record of a job when there are
 /// duplicates), as (a's, b's) with their goals cut to those both ran, in the order of a's
 /// records.

@@ -217,39 +217,20 @@ fn tables(r: &PaperResults) -> Vec<Table> {
     });
     out.push(Table {
         title: "Paired differences — ours minus each method".to_owned(),
-        header: [
-            "scene",
-            "ours −",
-            "sequences",
-            "SR goal 1",
-            "instance SR goal 1",
-            "SPL goal 1",
-            "SR goals 2–5",
-            "SPL goals 2–5",
-            "SR all goals",
-            "Tasks_SR(all)",
-        ]
-        .map(str::to_owned)
-        .to_vec(),
+        header: ["scene", "ours −"]
+            .into_iter()
+            .chain(crate::DIFFERENCE_COLUMNS)
+            .map(str::to_owned)
+            .collect(),
         rows: r
             .paired
             .iter()
             .map(|p| {
-                let d = &p.difference;
-                let later =
-                    |e: &Option<crate::Estimate>| e.as_ref().map_or("–".to_owned(), |e| ci(e, 3));
-                vec![
+                let labels = [
                     p.scene.clone().unwrap_or_else(|| "all".to_owned()),
-                    d.a.name().to_owned(),
-                    d.sequences.to_string(),
-                    ci(&d.sr.first, 3),
-                    ci(&d.instance_sr.first, 3),
-                    ci(&d.spl.first, 3),
-                    later(&d.sr.later),
-                    later(&d.spl.later),
-                    ci(&d.sr.all, 3),
-                    ci(&d.tasks_sr_all, 3),
-                ]
+                    p.difference.a.name().to_owned(),
+                ];
+                labels.into_iter().chain(p.difference.cells()).collect()
             })
             .collect(),
         note: "Over the sequences both ran and the goals both ran of each. Goal 1 is the same \

@@ -43,20 +43,7 @@ fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
     let m = common::models();
     let (house, seq) = house();
     let run = |method| {
-        run_sequence(
-            seq,
-            &house.graph,
-            &house.nav,
-            &cfg,
-            method,
-            oon_bench::Backends {
-                text: m.encoder.as_ref(),
-                image: None,
-                commonsense: &m.prior,
-                image_check: None,
-            },
-        )
-        .expect("runs")
+        run_sequence(seq, &house.graph, &house.nav, &cfg, method, m.backends()).expect("runs")
     };
     let oracle = run(Method::Oracle);
     for g in &oracle.goals {
@@ -107,12 +94,7 @@ fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
 fn methods_run_together_run_as_they_do_alone() {
     let m = common::models();
     let (house, seq) = house();
-    let backends = oon_bench::Backends {
-        text: m.encoder.as_ref(),
-        image: None,
-        commonsense: &m.prior,
-        image_check: None,
-    };
+    let backends = m.backends();
     let cfg = Config::default();
     let mut uncached = Config::default();
     uncached.robot.frame_cache_views = 0;
@@ -143,12 +125,7 @@ fn methods_run_together_run_as_they_do_alone() {
 fn no_update_never_changes_its_graph_and_reset_each_goal_adapts_within_a_goal() {
     let m = common::models();
     let (house, seq) = house();
-    let backends = oon_bench::Backends {
-        text: m.encoder.as_ref(),
-        image: None,
-        commonsense: &m.prior,
-        image_check: None,
-    };
+    let backends = m.backends();
     let cfg = Config::default();
     let runs = oon_bench::run_methods(
         seq,

@@ -41,10 +41,6 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn ci(e: &oon_bench::Estimate) -> String {
-    format!("{:+.3} [{:+.3}, {:+.3}]", e.mean, e.lo, e.hi)
-}
-
 fn own(e: &oon_bench::Estimate) -> String {
     format!("{:.3} [{:.3}, {:.3}]", e.mean, e.lo, e.hi)
 }
@@ -73,17 +69,10 @@ fn render(c: &Comparison, a: &str, b: &str) -> String {
     ])
     .right(2)
     .right(3);
-    let mut diff = Table::new(&[
-        "house",
-        "sequences",
-        "SR",
-        "instance SR",
-        "SPL",
-        "Tasks_SR(all)",
-        "SPL goal 1",
-        "SPL goals 2-5",
-    ])
-    .right(1);
+    let header: Vec<&str> = std::iter::once("house")
+        .chain(oon_bench::DIFFERENCE_COLUMNS)
+        .collect();
+    let mut diff = Table::new(&header).right(1);
     for (house, r) in rows(c) {
         for s in [&r.a, &r.b] {
             own_table.row(vec![
@@ -97,17 +86,7 @@ fn render(c: &Comparison, a: &str, b: &str) -> String {
                 own(&s.tasks_sr_all),
             ]);
         }
-        let d = &r.difference;
-        diff.row(vec![
-            house,
-            d.sequences.to_string(),
-            ci(&d.sr.all),
-            ci(&d.instance_sr.all),
-            ci(&d.spl.all),
-            ci(&d.tasks_sr_all),
-            ci(&d.spl.first),
-            d.spl.later.as_ref().map_or("-".to_owned(), ci),
-        ]);
+        diff.row(std::iter::once(house).chain(r.difference.cells()).collect());
     }
     format!(
         "Over the sequences both methods ran (same house and sequence seed) and the goals both \

@@ -99,7 +99,8 @@ pub struct PaperConfig {
     /// Whether the ProcTHOR house (the shared data's `procthor_train_1.json`) is a scene too.
     /// Default true.
     pub procthor_house: bool,
-    /// Task sequences per scene (the paper ran 13–16). Default 100.
+    /// Task sequences per scene (the paper ran 13–16; 50 keeps the full run under 15 min on
+    /// 2 cores with every method searching). Default 50.
     pub sequences_per_scene: usize,
     /// Object queries of each kind per scene (Table I; the paper asked 50 in all).
     /// Default 6.
@@ -133,7 +134,7 @@ impl Default for PaperConfig {
         Self {
             generated_houses: vec![1, 2],
             procthor_house: true,
-            sequences_per_scene: 100,
+            sequences_per_scene: 50,
             queries_per_kind: 6,
             quick_sequences_per_scene: 1,
             quick_queries_per_kind: 2,

@@ -89,13 +89,7 @@ impl StepJudge {
         target: &Target,
         mode: Verification,
     ) -> Vec<(u32, f32)> {
-        checked
-            .iter()
-            .filter(|(id, _)| {
-                graph
-                    .object(*id)
-                    .is_some_and(|o| o.carrier == Some(explored))
-            })
+        carried_by(graph, explored, checked)
             .map(|&(id, image)| (id, mode.score(self.score(graph, id, target), image)))
             .collect()
     }
@@ -142,13 +136,7 @@ impl StepJudge {
         encoder: &dyn TextEncoder,
         top: usize,
     ) -> Result<Vec<(u32, f32)>, EmbedError> {
-        checked
-            .iter()
-            .filter(|(id, _)| {
-                graph
-                    .object(*id)
-                    .is_some_and(|o| o.carrier == Some(explored))
-            })
+        carried_by(graph, explored, checked)
             .map(|&(id, image)| {
                 let text = self.category_score(graph, id, category, encoder, top)?;
                 Ok((id, mode.score(text, image)))
@@ -164,6 +152,19 @@ impl StepJudge {
             .filter(|(_, s)| *s > self.cfg.success_score)
             .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
     }
+}
+
+/// The objects of `checked` (id, image score) that `explored` carries in `graph`.
+fn carried_by<'c>(
+    graph: &Crsg,
+    explored: u32,
+    checked: &'c [(u32, Option<f32>)],
+) -> impl Iterator<Item = &'c (u32, Option<f32>)> {
+    checked.iter().filter(move |(id, _)| {
+        graph
+            .object(*id)
+            .is_some_and(|o| o.carrier == Some(explored))
+    })
 }
 
 #[cfg(test)]

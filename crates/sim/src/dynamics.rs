@@ -223,7 +223,10 @@ impl<'a> Dynamics<'a> {
         for &c in carriers {
             let o = &scene.objects[c];
             kinds
-                .entry((room_type(scene, o), o.object_type.as_str()))
+                .entry((
+                    scene.room_of(o).map(|r| r.room_type.as_str()),
+                    o.object_type.as_str(),
+                ))
                 .or_default()
                 .push(c);
         }
@@ -277,15 +280,6 @@ impl<'a> Dynamics<'a> {
             })
             .collect()
     }
-}
-
-/// The type of the room `o` is in: its own field, else where its centre lies.
-fn room_type<'s>(scene: &'s Scene, o: &SceneObject) -> Option<&'s str> {
-    o.room
-        .as_deref()
-        .and_then(|id| scene.rooms.iter().find(|r| r.id == id))
-        .or_else(|| scene.room_at(o.bbox.center.truncate()))
-        .map(|r| r.room_type.as_str())
 }
 
 /// Footprints of the objects already on carrier `c` (except `skip`).

@@ -258,18 +258,7 @@ mod tests {
     use super::*;
 
     fn piece(t: &str, size: Vec3) -> SceneObject {
-        SceneObject {
-            id: t.to_owned(),
-            object_type: t.to_owned(),
-            asset_id: None,
-            bbox: Obb::upright(Vec3::new(1.0, 1.0, size.z / 2.0), size, 0.3),
-            parent: None,
-            room: None,
-            pickupable: false,
-            color_rgb: None,
-            materials: Vec::new(),
-            openness: None,
-        }
+        crate::scene::test_piece(t, 1.0, 1.0, size, 0.3)
     }
 
     fn inside(outer: &Obb, inner: &Obb) -> bool {

@@ -932,18 +932,7 @@ mod tests {
     use super::*;
 
     fn piece(t: &str, size: Vec3, yaw: f32) -> SceneObject {
-        SceneObject {
-            id: format!("{t}|1"),
-            object_type: t.to_owned(),
-            asset_id: None,
-            bbox: Obb::upright(Vec3::new(2.0, 3.0, size.z / 2.0), size, yaw),
-            parent: None,
-            room: None,
-            pickupable: false,
-            color_rgb: None,
-            materials: Vec::new(),
-            openness: None,
-        }
+        crate::scene::test_piece(t, 2.0, 3.0, size, yaw)
     }
 
     /// Bottoms and centres of `n` items of `size` put on `carrier` one after another.

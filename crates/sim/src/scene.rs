@@ -360,6 +360,14 @@ impl Scene {
         self.objects.iter().find(|o| o.id == id)
     }
 
+    /// The room object `o` is in: its own `room` field, else the room under its centre.
+    pub fn room_of(&self, o: &SceneObject) -> Option<&Room> {
+        o.room
+            .as_deref()
+            .and_then(|id| self.rooms.iter().find(|r| r.id == id))
+            .or_else(|| self.room_at(o.bbox.center.truncate()))
+    }
+
     /// The id of the room whose floor polygon holds the world x–y point, if any.
     pub fn room_at(&self, point_in_world: Vec2) -> Option<&Room> {
         self.rooms
@@ -417,5 +425,29 @@ impl Scene {
                 })
                 .collect(),
         }
+    }
+}
+
+/// A piece of furniture standing on the floor for unit tests: `object_type` (its id too),
+/// centred at `x`–`y` with its bottom at z = 0, `size` metres, turned by `yaw`.
+#[cfg(test)]
+pub(crate) fn test_piece(
+    object_type: &str,
+    x: f32,
+    y: f32,
+    size: glam::Vec3,
+    yaw: f32,
+) -> SceneObject {
+    SceneObject {
+        id: object_type.to_owned(),
+        object_type: object_type.to_owned(),
+        asset_id: None,
+        bbox: Obb::upright(glam::Vec3::new(x, y, size.z / 2.0), size, yaw),
+        parent: None,
+        room: None,
+        pickupable: false,
+        color_rgb: None,
+        materials: Vec::new(),
+        openness: None,
     }
 }

@@ -704,7 +704,7 @@ fn label(scene: &Scene, o: &SceneObject) -> String {
     if let Some(c) = o.parent.as_deref().and_then(|p| scene.object(p)) {
         s += &format!(" {} the {}", preposition(c), type_phrase(&c.object_type));
     }
-    if let Some(r) = room_of(scene, o) {
+    if let Some(r) = scene.room_of(o) {
         s += &format!(" in the {}", type_phrase(&r.room_type));
     }
     s
@@ -765,7 +765,7 @@ pub(crate) fn relational_goal(
             .and_then(|p| scene.object(p))
             .map(|c| c.object_type.clone())
     };
-    let room_type = |x: &SceneObject| room_of(scene, x).map(|r| r.room_type.clone());
+    let room_type = |x: &SceneObject| scene.room_of(x).map(|r| r.room_type.clone());
     let on = carrier_type(o)
         .filter(|t| !same_kind(scene, o).any(|x| carrier_type(x).as_ref() == Some(t)));
     let on = on.and_then(|_| {
@@ -797,12 +797,4 @@ fn preposition(carrier: &SceneObject) -> &'static str {
     } else {
         "on"
     }
-}
-
-/// The room an object is in: its own field, else where its centre lies.
-fn room_of<'s>(scene: &'s Scene, o: &SceneObject) -> Option<&'s crate::Room> {
-    o.room
-        .as_deref()
-        .and_then(|id| scene.rooms.iter().find(|r| r.id == id))
-        .or_else(|| scene.room_at(o.bbox.center.truncate()))
 }

@@ -18,6 +18,20 @@ pub struct Models {
     pub priors: HousePriors,
 }
 
+impl Models {
+    /// The backends of a run with these models: SBERT, no image encoder, the prior, and the
+    /// offline colour check (`image_check: None`).
+    #[allow(dead_code)] // not every test binary runs sequences
+    pub fn backends(&self) -> oon_bench::Backends<'_> {
+        oon_bench::Backends {
+            text: self.encoder.as_ref(),
+            image: None,
+            commonsense: &self.prior,
+            image_check: None,
+        }
+    }
+}
+
 /// Loads them on first use.
 pub fn models() -> &'static Models {
     static M: OnceLock<Models> = OnceLock::new();
