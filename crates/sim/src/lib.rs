@@ -26,6 +26,7 @@ pub mod render;
 mod robot;
 mod scene;
 mod seen;
+pub mod sightings;
 pub mod tasks;
 
 pub use dynamics::{Change, Dynamics, MovePolicy};
@@ -44,4 +45,5 @@ pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,
 };
 pub use seen::SeenLog;
+pub use sightings::{Sighting, Sightings};
 pub use tasks::{Goal, GoalKind, GoalLevel, GoalPicture, TaskError, TaskGenerator, TaskSequence};

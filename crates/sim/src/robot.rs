@@ -12,6 +12,7 @@ use oon_config::files::FileError;
 
 use crate::recording::RecordingWriter;
 use crate::render::camera_pose;
+use crate::sightings::{self, Sightings, Visible};
 use crate::{NavGrid, Perception, Renderer, Scene};
 
 /// Why the simulated robot cannot do what it was asked.
@@ -58,7 +59,8 @@ fn splitmix64(mut z: u64) -> u64 {
 /// no result. It keeps at most `capacity` views, the first ones taken.
 pub struct FrameCache<'s> {
     scene: &'s Scene,
-    views: RefCell<HashMap<[u32; 7], Observation>>,
+    /// Each view's observation, with what it showed when a robot logging sightings took it.
+    views: RefCell<HashMap<[u32; 7], (Observation, Option<Visible>)>>,
     capacity: usize,
 }
 
@@ -98,6 +100,7 @@ pub struct SimRobot<'a> {
     time_s: f64,
     recorder: Option<RecordingWriter>,
     seen: Option<crate::SeenLog>,
+    sightings: Option<Sightings>,
     cache: Option<&'a FrameCache<'a>>,
     camera_on: bool,
 }
@@ -134,6 +137,7 @@ impl<'a> SimRobot<'a> {
             time_s: 0.0,
             recorder: None,
             seen: None,
+            sightings: None,
             cache: None,
             camera_on: true,
         })
@@ -205,6 +209,18 @@ impl<'a> SimRobot<'a> {
         self.seen.as_ref()
     }
 
+    /// From now on, log what every frame shows and perception detects of the objects `ids`
+    /// ([`Sightings`]; ground truth for explaining failures, the method never reads it).
+    /// Works with a frame cache.
+    pub fn log_sightings(&mut self, ids: &[&str]) {
+        self.sightings = Some(Sightings::new(self.scene, ids));
+    }
+
+    /// The log started by [`SimRobot::log_sightings`].
+    pub fn sightings(&self) -> Option<&Sightings> {
+        self.sightings.as_ref()
+    }
+
     fn free(&self, p: Vec2) -> bool {
         self.nav
             .grid
@@ -223,9 +239,14 @@ impl<'a> SimRobot<'a> {
             .cache
             .filter(|_| self.seen.is_none() && self.recorder.is_none());
         let key = pose_bits(&pose);
-        if let Some(obs) = cache.and_then(|c| c.views.borrow().get(&key).cloned()) {
-            let mut obs = obs;
+        let wants_visible = self.sightings.is_some();
+        let cached = cache.and_then(|c| c.views.borrow().get(&key).cloned());
+        // A view cached without what it showed is rendered again for a sightings log.
+        if let Some((mut obs, visible)) = cached.filter(|(_, v)| v.is_some() || !wants_visible) {
             obs.frame.time_s = self.time_s;
+            if let (Some(log), Some(v)) = (self.sightings.as_mut(), visible) {
+                log.add(self.scene, &v, &obs.detections, pose.translation.truncate());
+            }
             return Ok(obs);
         }
         let mut frame = self.renderer.forward(&self.intrinsics, &pose);
@@ -239,11 +260,16 @@ impl<'a> SimRobot<'a> {
         if let Some(w) = self.recorder.as_mut() {
             w.push(&frame, &detections)?;
         }
+        let visible =
+            wants_visible.then(|| sightings::visible(&frame.instance, self.scene.objects.len()));
         let obs = Observation::new(frame.rgbd, detections);
+        if let (Some(log), Some(v)) = (self.sightings.as_mut(), &visible) {
+            log.add(self.scene, v, &obs.detections, pose.translation.truncate());
+        }
         if let Some(c) = cache {
             let mut views = c.views.borrow_mut();
-            if views.len() < c.capacity {
-                views.insert(key, obs.clone());
+            if views.len() < c.capacity || views.contains_key(&key) {
+                views.insert(key, (obs.clone(), visible));
             }
         }
         Ok(obs)

@@ -353,27 +353,23 @@ impl<'a> TaskGenerator<'a> {
         // A first goal met where the robot stands (a category's other instance within the
         // success radius of the start, say) asks nothing: the goals are rotated until the
         // first one is not (the others start where a method stopped, so they stay).
-        let mut seq = self.sequence(
-            scene,
-            nav,
-            seed,
-            goals.clone(),
-            (start_cell, start_yaw),
-            &field,
-        );
+        let make = |goals: &[Goal]| {
+            self.sequence(
+                scene,
+                nav,
+                seed,
+                goals.to_vec(),
+                (start_cell, start_yaw),
+                &field,
+            )
+        };
+        let mut seq = make(&goals);
         for _ in 1..goals.len() {
             if !seq.met_at_start(0, self.cfg.success_radius_m) {
                 break;
             }
             goals.rotate_left(1);
-            seq = self.sequence(
-                scene,
-                nav,
-                seed,
-                goals.clone(),
-                (start_cell, start_yaw),
-                &field,
-            );
+            seq = make(&goals);
         }
         Ok(seq)
     }
