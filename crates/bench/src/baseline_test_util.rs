@@ -1,4 +1,4 @@
-//! Hand-made map objects and a fake text encoder for the baselines' unit tests only.
+//! Hand-made map objects, scene objects and a fake text encoder for unit tests only.
 
 use glam::Vec3;
 use oon_crsg::{Layer, ObjectNode};
@@ -82,5 +82,21 @@ pub fn node(id: u32, caption: &str, center: Vec3, size: Vec3) -> ObjectNode {
         mean_depth_m: 1.5,
         last_seen_s: 0.0,
         source_id: None,
+    }
+}
+
+/// A carried 10 cm mug of the scene at `x` on the x axis, 0.8 m up, with no carrier.
+pub fn scene_mug(id: &str, x: f32) -> oon_sim::SceneObject {
+    oon_sim::SceneObject {
+        id: id.to_owned(),
+        object_type: "Mug".to_owned(),
+        asset_id: None,
+        bbox: Obb::upright(Vec3::new(x, 0.0, 0.8), Vec3::splat(0.1), 0.0),
+        parent: None,
+        room: None,
+        pickupable: true,
+        color_rgb: None,
+        materials: Vec::new(),
+        openness: None,
     }
 }

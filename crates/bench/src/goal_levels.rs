@@ -142,6 +142,7 @@ mod tests {
             reached_id: None,
             ended: None,
             lookup: None,
+            failure: None,
         }
     }
 

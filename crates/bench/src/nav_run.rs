@@ -11,12 +11,15 @@ use oon_geom::plan::FieldCache;
 use oon_llm::Commonsense;
 use oon_nav::episode::TraceRecord;
 use oon_nav::{
-    ColourCheck, EndReason, Goal, GoalInput, GoalLook, ImageCheck, LookupPath, Method, Models,
-    NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal, run_goal,
+    ColourCheck, Command, EndReason, Event, Goal, GoalEnd, GoalInput, GoalLook, ImageCheck,
+    LookupPath, Method, Models, NavError, Navigator, Observation, Robot, RobotPose, RunError,
+    Traversal,
 };
 use oon_sim::{
     FrameCache, GoalKind, NavGrid, Scene, SceneObject, SimRobot, SimRobotError, TaskSequence,
 };
+
+use crate::failure::{self, Failure, FailureStage, GoalCourse, VisitRecord};
 use serde::{Deserialize, Serialize};
 
 /// Why a run could not be made.
@@ -84,6 +87,10 @@ pub struct GoalResult {
     pub ended: Option<EndReason>,
     /// How the goal was looked up.
     pub lookup: Option<LookupPath>,
+    /// For a failed goal, the first stage that lost the target ([`failure::diagnose`];
+    /// from ground truth the method never sees); `None` for a success and the oracle.
+    #[serde(default)]
+    pub failure: Option<Failure>,
 }
 
 /// A sequence run by one method.
@@ -196,6 +203,71 @@ pub fn goal_input(
             picture,
         ),
     })
+}
+
+/// [`oon_nav::run_goal`], recording after each visit what it left ([`VisitRecord`]): the
+/// carrier it explored, how many of its frames one-frame fusion made an object of `counted`
+/// of (where it stands in `scene`), the nodes of the navigator's graph that are one, and
+/// their verification scores.
+fn run_watched(
+    navigator: &mut Navigator<'_>,
+    robot: &mut Tracked<'_, SimRobot<'_>>,
+    goal: Goal,
+    scene: &Scene,
+    counted: &[&str],
+    visits: &mut Vec<VisitRecord>,
+) -> Result<(GoalEnd, f32), NavRunError> {
+    navigator.forward(Event::Goal(goal))?;
+    let mut travelled = 0.0f32;
+    let mut visiting: Option<Option<u32>> = None;
+    let mut fused_frames = 0u32;
+    loop {
+        let before = navigator.trace().len();
+        let command = navigator
+            .forward(Event::Step(robot.pose()))?
+            .ok_or(NavError::NoGoal)?;
+        // The step concluded the visit before it (verification, crossing off).
+        if let Some(explored) = visiting.take() {
+            let object_nodes = failure::object_nodes(navigator.concluded_graph(), scene, counted);
+            let scores = navigator.trace()[before..]
+                .iter()
+                .filter_map(|r| match r {
+                    TraceRecord::Outcome { verified, .. } => Some(verified),
+                    _ => None,
+                })
+                .flatten()
+                .filter(|(id, _)| object_nodes.iter().any(|n| n.0 == *id))
+                .map(|(_, s)| *s)
+                .collect();
+            visits.push(VisitRecord {
+                explored,
+                fused_frames: std::mem::take(&mut fused_frames),
+                object_nodes,
+                scores,
+            });
+        }
+        match command {
+            Command::Finish(end) => return Ok((end, travelled)),
+            Command::Visit(v) => {
+                visiting = Some(v.action.explored_carrier());
+                let t = robot.move_along(&v.path_in_world)?;
+                travelled += t.distance_m;
+                let around = if v.look_steps > 0 {
+                    robot.look_around(v.look_steps)?
+                } else {
+                    Vec::new()
+                };
+                for obs in t.observations.into_iter().chain(around) {
+                    navigator.forward(Event::Observation(obs.clone()))?;
+                    // What the navigator's one-frame fusion made of it (shared with the clone).
+                    let made = obs.derived_objects().unwrap_or_default();
+                    if !failure::nodes_of(made, scene, counted).is_empty() {
+                        fused_frames += 1;
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// The objects of `scene` that goal `g` counts as reached: the target alone for an instance
@@ -351,8 +423,11 @@ impl MethodRun<'_> {
             });
         let mut sim = SimRobot::new(goal.scene, nav, &cfg.robot, &cfg.perception, pose)?
             .with_frame_cache(cache);
+        let counted_ids: Vec<&str> = counted.iter().map(|o| o.id.as_str()).collect();
         if method == Method::Oracle {
             sim = sim.without_camera_on_the_way();
+        } else {
+            sim.log_sightings(&counted_ids);
         }
         let mut robot = Tracked {
             inner: &mut sim,
@@ -361,6 +436,7 @@ impl MethodRun<'_> {
         let description = goal
             .given
             .map_or_else(|| g.label.clone(), |g| g.look.description.clone());
+        let mut visits = Vec::new();
         let (found, ended, lookup, actions, explorations, travelled) = if method == Method::Oracle {
             let path = shortest
                 .and_then(|(cell, _)| nav.path(pose.position_in_world, nav.grid.cell_center(cell)))
@@ -371,8 +447,14 @@ impl MethodRun<'_> {
         } else {
             match goal.given {
                 Some(given) => {
-                    let (end, travelled) =
-                        run_goal(&mut self.navigator, &mut robot, given.clone())?;
+                    let (end, travelled) = run_watched(
+                        &mut self.navigator,
+                        &mut robot,
+                        given.clone(),
+                        goal.scene,
+                        &counted_ids,
+                        &mut visits,
+                    )?;
                     (
                         end.found,
                         Some(end.reason),
@@ -401,6 +483,39 @@ impl MethodRun<'_> {
                 || counted
                     .iter()
                     .any(|o| accepted_truth == Some(o.id.as_str())));
+        let failure = match (method, goal.given, sim.sightings()) {
+            (Method::Oracle, ..) => None,
+            (_, None, _) if !success => Some(Failure {
+                stage: FailureStage::NotDetected,
+                detail: "the goal picture shows nothing recognisable".to_owned(),
+            }),
+            (_, _, Some(sightings)) => {
+                let accepted = found
+                    .and_then(|id| self.navigator.seen_graph().object(id))
+                    .map(|o| {
+                        let caption = o.top_captions(1).first().map_or("", |c| *c).to_owned();
+                        let counts = o
+                            .source_id
+                            .as_deref()
+                            .is_some_and(|s| counted_ids.contains(&s));
+                        (caption, counts)
+                    });
+                let stopped_from_m = counted
+                    .iter()
+                    .map(|o| NavGrid::footprint_distance(&o.bbox, at))
+                    .fold(f32::INFINITY, f32::min);
+                failure::diagnose(&GoalCourse {
+                    success,
+                    ended,
+                    accepted,
+                    stopped_from_m,
+                    sightings,
+                    visits: &visits,
+                    success_score: cfg.nav.success_score,
+                })
+            }
+            _ => None,
+        };
         let l = shortest.map_or(f32::INFINITY, |s| s.1);
         let spl = match (success && l.is_finite(), travelled.max(l)) {
             (false, _) => 0.0,
@@ -423,6 +538,7 @@ impl MethodRun<'_> {
             reached_id: reached.map(|o| o.id.clone()),
             ended,
             lookup,
+            failure,
         });
         Ok(())
     }
@@ -431,23 +547,8 @@ impl MethodRun<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec3;
-    use oon_geom::Obb;
 
-    fn mug(id: &str, x: f32) -> SceneObject {
-        SceneObject {
-            id: id.to_owned(),
-            object_type: "Mug".to_owned(),
-            asset_id: None,
-            bbox: Obb::upright(Vec3::new(x, 0.0, 0.8), Vec3::splat(0.1), 0.0),
-            parent: None,
-            room: None,
-            pickupable: true,
-            color_rgb: None,
-            materials: Vec::new(),
-            openness: None,
-        }
-    }
+    use crate::baseline_test_util::scene_mug as mug;
 
     #[test]
     fn a_category_goal_counts_a_distractor_of_its_category_an_instance_goal_does_not() {

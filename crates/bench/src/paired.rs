@@ -194,6 +194,7 @@ pub(crate) mod tests {
             reached_id: None,
             ended: None,
             lookup: None,
+            failure: None,
         }
     }
 

@@ -231,6 +231,8 @@ pub struct PaperResults {
     pub fig5: Vec<GoalRates>,
     /// Every navigation method over all the goals it ran, by goal level and kind.
     pub levels: Vec<LevelRates>,
+    /// Every navigation method's failed goals by the first stage that lost the target.
+    pub failures: Vec<crate::failure::FailureCounts>,
 }
 
 impl PaperResults {
@@ -492,6 +494,7 @@ pub fn aggregate(records: &[PaperRecord], scenes: &[String]) -> PaperResults {
             .filter_map(|m| rates(*m, None))
             .collect(),
         levels,
+        failures: crate::failure::failure_counts(&runs),
     }
 }
 

@@ -272,6 +272,19 @@ fn tables(r: &PaperResults) -> Vec<Table> {
                at the target."
             .to_owned(),
     });
+    out.push(Table {
+        title: "Why goals failed — the first stage that lost the target".to_owned(),
+        header: crate::failure::failure_header(),
+        rows: crate::failure::failure_rows(&r.failures),
+        note: "Every method over all the goals it ran; each failed goal counted once, at the \
+               first stage that lost its target, named from ground truth the method never \
+               sees: (a) never in the camera's view; (b) in view, never detected; (c) detected, \
+               no graph node of it where it stands; (d) a node on no carrier; (e) its carrier \
+               crossed off before any view showed it; (f) seen and scored below σ2, or never \
+               scored; (g) another object accepted first; (h) out of reach or the action \
+               budget spent. Shares are of the goals run."
+            .to_owned(),
+    });
     out
 }
 

@@ -66,11 +66,14 @@ fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
         } else {
             assert_eq!(g.spl, 0.0);
         }
+        // Every failure has its stage; a success has none.
+        assert_eq!(g.failure.is_some(), !g.success, "{g:?}");
         println!(
-            "{:<40} success {:<5} path {:6.2} shortest {:6.2} SPL {:.3} explorations {}",
-            g.goal, g.success, g.path_length, g.shortest_path, g.spl, g.explorations
+            "{:<40} success {:<5} path {:6.2} shortest {:6.2} SPL {:.3} explorations {} {:?}",
+            g.goal, g.success, g.path_length, g.shortest_path, g.spl, g.explorations, g.failure
         );
     }
+    assert!(oracle.goals.iter().all(|g| g.failure.is_none()));
     assert!(
         ours.goals.iter().any(|g| g.success),
         "ours finds at least one of the goals"

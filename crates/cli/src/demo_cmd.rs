@@ -300,10 +300,18 @@ struct Summary<'a> {
 }
 
 fn print_summary(s: &Summary<'_>) {
-    let mut t = Table::new(&["goal", "kind", "found", "path (m)", "shortest (m)", "SPL"])
-        .right(3)
-        .right(4)
-        .right(5);
+    let mut t = Table::new(&[
+        "goal",
+        "kind",
+        "found",
+        "path (m)",
+        "shortest (m)",
+        "SPL",
+        "why not (first stage that lost it)",
+    ])
+    .right(3)
+    .right(4)
+    .right(5);
     for (i, g) in s.run.goals.iter().enumerate() {
         t.row(vec![
             match g.kind {
@@ -315,6 +323,9 @@ fn print_summary(s: &Summary<'_>) {
             format!("{:.1}", g.path_length),
             format!("{:.1}", g.shortest_path),
             format!("{:.2}", g.spl),
+            g.failure.as_ref().map_or(String::new(), |f| {
+                format!("({}) {}: {}", f.stage.letter(), f.stage.name(), f.detail)
+            }),
         ]);
     }
     if s.quiet {

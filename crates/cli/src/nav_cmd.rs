@@ -103,7 +103,7 @@ struct BenchArgs {
     #[arg(long, value_name = "DIR")]
     traces: Option<PathBuf>,
     /// Print the summaries as JSON: `{"pooled": [...], "houses": [{"house", "methods"}],
-    /// "levels": [rates by goal level and kind]}`.
+    /// "levels": [rates by goal level and kind], "failures": [failed goals by stage]}`.
     #[arg(long)]
     json: bool,
 }
@@ -449,8 +449,11 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
             oon_bench::LevelRates::new(*m, &mine)
         })
         .collect();
+    let failures = oon_bench::failure::failure_counts(&refs);
     if json {
-        let doc = serde_json::json!({ "pooled": pooled, "houses": per_house, "levels": levels });
+        let doc = serde_json::json!({
+            "pooled": pooled, "houses": per_house, "levels": levels, "failures": failures,
+        });
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
@@ -474,7 +477,26 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
     }
     println!("\nBy goal level (category: any of the category counts; instance: only the target):");
     print!("{}", level_table(&levels));
+    println!(
+        "\nWhy goals failed (the first stage that lost the target, from ground truth; share of \
+         the goals run):"
+    );
+    print!("{}", failure_table(&failures));
     Ok(())
+}
+
+/// Failed goals per method by the first stage that lost the target.
+pub fn failure_table(counts: &[oon_bench::failure::FailureCounts]) -> String {
+    let header = oon_bench::failure::failure_header();
+    let names: Vec<&str> = header.iter().map(String::as_str).collect();
+    let mut t = Table::new(&names);
+    for i in 1..names.len() {
+        t = t.right(i);
+    }
+    for row in oon_bench::failure::failure_rows(counts) {
+        t.row(row);
+    }
+    t.render()
 }
 
 fn progress(len: u64, what: &str, hidden: bool) -> indicatif::ProgressBar {

@@ -874,11 +874,25 @@ fn bench_paper_quick_writes_the_report_resumes_and_refuses_other_settings() {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let md = std::fs::read_to_string(out.join("report.md")).expect("report");
-    for title in ["Table I", "Table II", "Table III", "Fig. 5"] {
+    for title in [
+        "Table I",
+        "Table II",
+        "Table III",
+        "Fig. 5",
+        "Why goals failed",
+    ] {
         assert!(md.contains(title), "{title} missing:\n{md}");
     }
     let first = std::fs::read_to_string(out.join("results.jsonl")).expect("results");
     assert!(first.lines().count() > 8, "{first}");
+    // Every goal's record says why it failed, and a success has no stage.
+    for line in first.lines() {
+        let r: serde_json::Value = serde_json::from_str(line).expect("JSON");
+        for g in r["goals"].as_array().into_iter().flatten() {
+            let failed = g["success"] == false && r["method"] != "oracle";
+            assert_eq!(g["failure"]["stage"].is_string(), failed, "{g}");
+        }
+    }
     // A run stopped while writing its last line: the line is dropped and its job run again,
     // and the results come out the same.
     let cut = &first[..first.len() - first.lines().last().map_or(0, |l| l.len() / 2 + 1)];

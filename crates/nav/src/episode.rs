@@ -358,6 +358,9 @@ pub struct Navigator<'a> {
     /// current visit's frames matched into it, to verify what the explored carrier holds
     /// (made afresh at every visit; the navigator's graph stays the scan's).
     visit_view: Option<Crsg>,
+    /// The view of the visit before the current one, kept for
+    /// [`Navigator::concluded_graph`].
+    concluded_view: Option<Crsg>,
     floor_z: f32,
     seed: u64,
     goals: usize,
@@ -429,6 +432,7 @@ impl<'a> Navigator<'a> {
             floor_z: floor_of(&graph),
             scanned: graph.clone(),
             visit_view: None,
+            concluded_view: None,
             graph,
             seed,
             goals: 0,
@@ -450,6 +454,11 @@ impl<'a> Navigator<'a> {
     /// The graph as it is now.
     pub fn graph(&self) -> &Crsg {
         &self.graph
+    }
+
+    /// The trace records written since the last [`Navigator::take_trace`].
+    pub fn trace(&self) -> &[TraceRecord] {
+        &self.trace
     }
 
     /// Takes the trace records written since the last call.
@@ -479,6 +488,7 @@ impl<'a> Navigator<'a> {
             self.graph = self.scanned.clone();
         }
         self.visit_view = None;
+        self.concluded_view = None;
         let lookup = TargetLookup::new(
             &self.graph,
             self.models.text,
@@ -820,7 +830,7 @@ impl<'a> Navigator<'a> {
         }
         run.pending = Some(decision.action);
         // A new visit: its frames are matched into a fresh view of the scan's graph.
-        self.visit_view = None;
+        self.concluded_view = self.visit_view.take();
         let visit = Visit {
             path_in_world: path,
             look_steps: self.cfg.nav.look_steps,
@@ -828,6 +838,16 @@ impl<'a> Navigator<'a> {
         };
         self.run = Some(run);
         Ok(Command::Visit(visit))
+    }
+
+    /// The graph the last visit the navigator concluded was matched into, as
+    /// [`Navigator::seen_graph`] was when it concluded it (between a `Step` and the next
+    /// visit's first frame; for evaluation, which reads what a visit left).
+    pub fn concluded_graph(&self) -> &Crsg {
+        self.visit_view
+            .as_ref()
+            .or(self.concluded_view.as_ref())
+            .unwrap_or(&self.graph)
     }
 
     /// The graph this visit's frames were matched into: the navigator's graph, or the visit's

@@ -38,6 +38,15 @@ impl Observation {
     }
 }
 
+impl Observation {
+    /// The objects one-frame fusion made of it, once a navigator has derived them (each with
+    /// the ground-truth `source_id` its detection carried, for evaluation: what fusion kept of
+    /// each detection); `None` before.
+    pub fn derived_objects(&self) -> Option<&[ObjectNode]> {
+        self.derived.0.get().map(|d| d.nodes.as_slice())
+    }
+}
+
 /// Equal frames and detections; what was derived from them is not compared.
 impl PartialEq for Observation {
     fn eq(&self, other: &Self) -> bool {
