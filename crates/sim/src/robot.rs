@@ -51,6 +51,9 @@ fn splitmix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// A view's observation, with what it showed when a robot logging sightings took it.
+type CachedView = (Observation, Option<Visible>);
+
 /// Observations of one unchanging scene by pose, shared by the robots of several methods
 /// walking through it (robots made with [`SimRobot::with_frame_cache`]): a view seen again is
 /// not rendered and perceived again, and what a navigator derived from it
@@ -59,8 +62,7 @@ fn splitmix64(mut z: u64) -> u64 {
 /// no result. It keeps at most `capacity` views, the first ones taken.
 pub struct FrameCache<'s> {
     scene: &'s Scene,
-    /// Each view's observation, with what it showed when a robot logging sightings took it.
-    views: RefCell<HashMap<[u32; 7], (Observation, Option<Visible>)>>,
+    views: RefCell<HashMap<[u32; 7], CachedView>>,
     capacity: usize,
 }
 
