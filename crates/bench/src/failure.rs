@@ -25,14 +25,17 @@ pub enum FailureStage {
     NeverInView,
     /// (b) In view, never detected by perception.
     NotDetected,
-    /// (c) Detected, but no graph node of it where it stands (too few points, merged into
-    /// another object).
+    /// (c) Detected, but no frame's one-frame fusion made an object of it where it stands
+    /// (too few points, merged into another object).
     LostInFusion,
-    /// (d) A node of it, on no carrier of the graph.
+    /// (d) Fused, but never a node of the graph where it stands (adaptation adds objects only
+    /// on a carrier of the graph), or a node on no carrier.
     NoCarrier,
-    /// (e) Its carrier was crossed off before any view that showed it.
+    /// (e) Every visit that explored its node's carrier ended with no node of it on that
+    /// carrier: crossed off unseen.
     CrossedOffUnseen,
-    /// (f) Seen on the explored carrier and scored, but below σ2 (or never scored).
+    /// (f) Scored below σ2 on a visit, or on the explored carrier but not in that visit's
+    /// frames (never scored).
     BelowThreshold,
     /// (g) Another object was accepted first.
     OtherAccepted,

@@ -279,9 +279,10 @@ fn tables(r: &PaperResults) -> Vec<Table> {
         note: "Every method over all the goals it ran; each failed goal counted once, at the \
                first stage that lost its target, named from ground truth the method never \
                sees: (a) never in the camera's view; (b) in view, never detected; (c) detected, \
-               no graph node of it where it stands; (d) a node on no carrier; (e) its carrier \
-               crossed off before any view showed it; (f) seen and scored below σ2, or never \
-               scored; (g) another object accepted first; (h) out of reach or the action \
+               fused into no object of it where it stands; (d) fused, but never a graph node \
+               of it, or a node on no carrier; (e) its carrier explored with no node of it on \
+               it; (f) scored below σ2, or on the explored carrier but not in that visit's \
+               frames; (g) another object accepted first; (h) out of reach or the action \
                budget spent. Shares are of the goals run."
             .to_owned(),
     });
