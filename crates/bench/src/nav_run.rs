@@ -11,9 +11,9 @@ use oon_geom::plan::FieldCache;
 use oon_llm::Commonsense;
 use oon_nav::episode::TraceRecord;
 use oon_nav::{
-    ColourCheck, Command, EndReason, Event, Goal, GoalEnd, GoalInput, GoalLook, ImageCheck,
-    LookupPath, Method, Models, NavError, Navigator, Observation, Robot, RobotPose, RunError,
-    Traversal,
+    Action, ColourCheck, EndReason, Goal, GoalInput, GoalLook, GoalWatch, ImageCheck, LookupPath,
+    Method, Models, NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal,
+    run_goal_watched,
 };
 use oon_sim::{
     FrameCache, GoalKind, NavGrid, Scene, SceneObject, SimRobot, SimRobotError, TaskSequence,
@@ -205,68 +205,44 @@ pub fn goal_input(
     })
 }
 
-/// [`oon_nav::run_goal`], recording after each visit what it left ([`VisitRecord`]): the
+/// Records, for [`failure::diagnose`], what each visit of a goal left ([`VisitRecord`]): the
 /// carrier it explored, how many of its frames one-frame fusion made an object of `counted`
 /// of (where it stands in `scene`), the nodes of the navigator's graph that are one, and
 /// their verification scores.
-fn run_watched(
-    navigator: &mut Navigator<'_>,
-    robot: &mut Tracked<'_, SimRobot<'_>>,
-    goal: Goal,
-    scene: &Scene,
-    counted: &[&str],
-    visits: &mut Vec<VisitRecord>,
-) -> Result<(GoalEnd, f32), NavRunError> {
-    navigator.forward(Event::Goal(goal))?;
-    let mut travelled = 0.0f32;
-    let mut visiting: Option<Option<u32>> = None;
-    let mut fused_frames = 0u32;
-    loop {
-        let before = navigator.trace().len();
-        let command = navigator
-            .forward(Event::Step(robot.pose()))?
-            .ok_or(NavError::NoGoal)?;
-        // The step concluded the visit before it (verification, crossing off).
-        if let Some(explored) = visiting.take() {
-            let object_nodes = failure::object_nodes(navigator.concluded_graph(), scene, counted);
-            let scores = navigator.trace()[before..]
-                .iter()
-                .filter_map(|r| match r {
-                    TraceRecord::Outcome { verified, .. } => Some(verified),
-                    _ => None,
-                })
-                .flatten()
-                .filter(|(id, _)| object_nodes.iter().any(|n| n.0 == *id))
-                .map(|(_, s)| *s)
-                .collect();
-            visits.push(VisitRecord {
-                explored,
-                fused_frames: std::mem::take(&mut fused_frames),
-                object_nodes,
-                scores,
-            });
+struct VisitWatch<'s> {
+    scene: &'s Scene,
+    counted: &'s [&'s str],
+    visits: Vec<VisitRecord>,
+    fused_frames: u32,
+}
+
+impl GoalWatch for VisitWatch<'_> {
+    fn observed(&mut self, observation: &Observation) {
+        let made = observation.derived_objects().unwrap_or_default();
+        if !failure::nodes_of(made, self.scene, self.counted).is_empty() {
+            self.fused_frames += 1;
         }
-        match command {
-            Command::Finish(end) => return Ok((end, travelled)),
-            Command::Visit(v) => {
-                visiting = Some(v.action.explored_carrier());
-                let t = robot.move_along(&v.path_in_world)?;
-                travelled += t.distance_m;
-                let around = if v.look_steps > 0 {
-                    robot.look_around(v.look_steps)?
-                } else {
-                    Vec::new()
-                };
-                for obs in t.observations.into_iter().chain(around) {
-                    navigator.forward(Event::Observation(obs.clone()))?;
-                    // What the navigator's one-frame fusion made of it (shared with the clone).
-                    let made = obs.derived_objects().unwrap_or_default();
-                    if !failure::nodes_of(made, scene, counted).is_empty() {
-                        fused_frames += 1;
-                    }
-                }
-            }
-        }
+    }
+
+    fn concluded(&mut self, navigator: &Navigator<'_>, action: Action, trace: &[TraceRecord]) {
+        let object_nodes =
+            failure::object_nodes(navigator.concluded_graph(), self.scene, self.counted);
+        let scores = trace
+            .iter()
+            .filter_map(|r| match r {
+                TraceRecord::Outcome { verified, .. } => Some(verified),
+                _ => None,
+            })
+            .flatten()
+            .filter(|(id, _)| object_nodes.iter().any(|n| n.0 == *id))
+            .map(|(_, s)| *s)
+            .collect();
+        self.visits.push(VisitRecord {
+            explored: action.explored_carrier(),
+            fused_frames: std::mem::take(&mut self.fused_frames),
+            object_nodes,
+            scores,
+        });
     }
 }
 
@@ -436,7 +412,12 @@ impl MethodRun<'_> {
         let description = goal
             .given
             .map_or_else(|| g.label.clone(), |g| g.look.description.clone());
-        let mut visits = Vec::new();
+        let mut watch = VisitWatch {
+            scene: goal.scene,
+            counted: &counted_ids,
+            visits: Vec::new(),
+            fused_frames: 0,
+        };
         let (found, ended, lookup, actions, explorations, travelled) = if method == Method::Oracle {
             let path = shortest
                 .and_then(|(cell, _)| nav.path(pose.position_in_world, nav.grid.cell_center(cell)))
@@ -447,13 +428,11 @@ impl MethodRun<'_> {
         } else {
             match goal.given {
                 Some(given) => {
-                    let (end, travelled) = run_watched(
+                    let (end, travelled) = run_goal_watched(
                         &mut self.navigator,
                         &mut robot,
                         given.clone(),
-                        goal.scene,
-                        &counted_ids,
-                        &mut visits,
+                        &mut watch,
                     )?;
                     (
                         end.found,
@@ -510,7 +489,7 @@ impl MethodRun<'_> {
                     accepted,
                     stopped_from_m,
                     sightings,
-                    visits: &visits,
+                    visits: &watch.visits,
                     success_score: cfg.nav.success_score,
                 })
             }

@@ -456,11 +456,6 @@ impl<'a> Navigator<'a> {
         &self.graph
     }
 
-    /// The trace records written since the last [`Navigator::take_trace`].
-    pub fn trace(&self) -> &[TraceRecord] {
-        &self.trace
-    }
-
     /// Takes the trace records written since the last call.
     pub fn take_trace(&mut self) -> Vec<TraceRecord> {
         std::mem::take(&mut self.trace)
@@ -1015,25 +1010,58 @@ pub fn run_goal<R: Robot>(
     robot: &mut R,
     goal: Goal,
 ) -> Result<(GoalEnd, f32), RunError<R::Error>> {
+    run_goal_watched(navigator, robot, goal, &mut ())
+}
+
+/// What [`run_goal_watched`] shows as a goal runs (for evaluation: a runner that knows the
+/// truth reads what each frame and visit left). Both calls do nothing by default.
+pub trait GoalWatch {
+    /// The navigator has just taken in `observation` (what it derived from it is readable
+    /// through [`Observation::derived_objects`]).
+    fn observed(&mut self, _observation: &Observation) {}
+    /// The navigator concluded the visit made for `action` (verified what it saw, crossed
+    /// off its carrier); `trace` holds the records that step wrote.
+    fn concluded(&mut self, _navigator: &Navigator<'_>, _action: Action, _trace: &[TraceRecord]) {}
+}
+
+/// Watches nothing.
+impl GoalWatch for () {}
+
+/// [`run_goal`], showing `watch` every frame and every concluded visit.
+pub fn run_goal_watched<R: Robot>(
+    navigator: &mut Navigator<'_>,
+    robot: &mut R,
+    goal: Goal,
+    watch: &mut impl GoalWatch,
+) -> Result<(GoalEnd, f32), RunError<R::Error>> {
     navigator.forward(Event::Goal(goal))?;
     let mut travelled = 0.0f32;
+    let mut visiting: Option<Action> = None;
     loop {
+        let written = navigator.trace.len();
         let command = navigator
             .forward(Event::Step(robot.pose()))?
             .ok_or(NavError::NoGoal)?;
+        // The step concluded the visit before it.
+        if let Some(action) = visiting.take() {
+            watch.concluded(navigator, action, &navigator.trace[written..]);
+        }
         match command {
             Command::Finish(end) => return Ok((end, travelled)),
             Command::Visit(v) => {
+                visiting = Some(v.action);
                 let t = robot
                     .move_along(&v.path_in_world)
                     .map_err(RunError::Robot)?;
                 travelled += t.distance_m;
                 for obs in t.observations {
-                    navigator.forward(Event::Observation(obs))?;
+                    navigator.forward(Event::Observation(obs.clone()))?;
+                    watch.observed(&obs);
                 }
                 if v.look_steps > 0 {
                     for obs in robot.look_around(v.look_steps).map_err(RunError::Robot)? {
-                        navigator.forward(Event::Observation(obs))?;
+                        navigator.forward(Event::Observation(obs.clone()))?;
+                        watch.observed(&obs);
                     }
                 }
             }

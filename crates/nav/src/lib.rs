@@ -19,8 +19,8 @@ mod test_nodes;
 pub mod verify;
 
 pub use episode::{
-    Command, EndReason, Event, Goal, GoalEnd, Method, Models, NavError, Navigator, RunError,
-    TraceRecord, Visit, run_goal,
+    Command, EndReason, Event, Goal, GoalEnd, GoalWatch, Method, Models, NavError, Navigator,
+    RunError, TraceRecord, Visit, run_goal, run_goal_watched,
 };
 pub use observe::StepJudge;
 pub use picker::{CommonsensePicker, NearestPicker, RandomPicker};

@@ -36,9 +36,7 @@ impl Observation {
             derived: Derived::default(),
         }
     }
-}
 
-impl Observation {
     /// The objects one-frame fusion made of it, once a navigator has derived them (each with
     /// the ground-truth `source_id` its detection carried, for evaluation: what fusion kept of
     /// each detection); `None` before.
