@@ -97,8 +97,9 @@ pub struct VisitRecord {
     /// The nodes of the graph (as the navigator sees it) that are an object the goal counts,
     /// where it stands now ([`NEAR_OBJECT_M`]), with their carrier.
     pub object_nodes: Vec<(u32, Option<u32>)>,
-    /// The verification scores of those nodes on this visit.
-    pub scores: Vec<f32>,
+    /// The verification scores of those nodes on this visit, each with the node's caption
+    /// and its carrier's, in words (`"red mug" on "table"`).
+    pub scores: Vec<(f32, String)>,
 }
 
 /// The nodes of `graph` made of one of `counted` (by their ground-truth `source_id`) whose
@@ -147,6 +148,8 @@ pub struct GoalCourse<'a> {
     pub visits: &'a [VisitRecord],
     /// σ2, the verification threshold.
     pub success_score: f32,
+    /// The caption of the node the lookup took for the target (`O_target`), if any.
+    pub looked_up: Option<String>,
 }
 
 /// The first stage that lost the target of a failed goal; `None` for a success.
@@ -261,12 +264,19 @@ pub fn diagnose(c: &GoalCourse<'_>) -> Option<Failure> {
     let best = c
         .visits
         .iter()
-        .flat_map(|v| v.scores.iter().copied())
-        .reduce(f32::max);
+        .flat_map(|v| v.scores.iter())
+        .reduce(|a, b| if b.0 > a.0 { b } else { a });
+    let looked_up = c
+        .looked_up
+        .as_ref()
+        .map_or_else(|| "nothing".to_owned(), |t| format!("{t:?}"));
     match best {
-        Some(s) if s <= c.success_score => fail(
+        Some((s, seen_as)) if *s <= c.success_score => fail(
             BelowThreshold,
-            format!("best score {s:.2} against σ2 {:.2}", c.success_score),
+            format!(
+                "best score {s:.2} against σ2 {:.2}: seen as {seen_as}, looked up as {looked_up}",
+                c.success_score
+            ),
         ),
         None if !exploring.is_empty() => fail(
             BelowThreshold,
@@ -418,7 +428,10 @@ mod tests {
             explored: Some(explored),
             fused_frames,
             object_nodes: nodes.to_vec(),
-            scores: scores.to_vec(),
+            scores: scores
+                .iter()
+                .map(|s| (*s, "\"mug\" on \"table\"".to_owned()))
+                .collect(),
         }
     }
 
@@ -436,6 +449,7 @@ mod tests {
             sightings: log,
             visits,
             success_score: 0.75,
+            looked_up: Some("red mug".to_owned()),
         })
         .map(|f| f.stage)
     }
@@ -467,6 +481,23 @@ mod tests {
         assert_eq!(stage(&seen, &early, left, None), Some(CrossedOffUnseen));
         let scored = [visit(7, 3, &[(5, Some(7))], &[0.6])];
         assert_eq!(stage(&seen, &scored, left, None), Some(BelowThreshold));
+        let detail = diagnose(&GoalCourse {
+            success: false,
+            ended: Some(left),
+            accepted: None,
+            stopped_from_m: 2.0,
+            sightings: &seen,
+            visits: &scored,
+            success_score: 0.75,
+            looked_up: Some("red mug".to_owned()),
+        })
+        .map(|f| f.detail);
+        assert_eq!(
+            detail.as_deref(),
+            Some(
+                "best score 0.60 against σ2 0.75: seen as \"mug\" on \"table\", looked up as \"red mug\""
+            )
+        );
         let unchecked = [visit(7, 3, &[(5, Some(7))], &[])];
         assert_eq!(stage(&seen, &unchecked, left, None), Some(BelowThreshold));
         assert_eq!(
@@ -503,6 +534,7 @@ mod tests {
             sightings: &log,
             visits: &[],
             success_score: 0.75,
+            looked_up: None,
         };
         assert_eq!(diagnose(&course), None);
         let letters: String = FailureStage::ALL.iter().map(|s| s.letter()).collect();

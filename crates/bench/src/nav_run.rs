@@ -214,6 +214,8 @@ struct VisitWatch<'s> {
     counted: &'s [&'s str],
     visits: Vec<VisitRecord>,
     fused_frames: u32,
+    /// The caption of the node the lookup took for the target.
+    looked_up: Option<String>,
 }
 
 impl GoalWatch for VisitWatch<'_> {
@@ -224,9 +226,16 @@ impl GoalWatch for VisitWatch<'_> {
         }
     }
 
+    fn started(&mut self, _navigator: &Navigator<'_>, trace: &[TraceRecord]) {
+        self.looked_up = trace.iter().find_map(|r| match r {
+            TraceRecord::Goal { target_caption, .. } => target_caption.clone(),
+            _ => None,
+        });
+    }
+
     fn concluded(&mut self, navigator: &Navigator<'_>, action: Action, trace: &[TraceRecord]) {
-        let object_nodes =
-            failure::object_nodes(navigator.concluded_graph(), self.scene, self.counted);
+        let graph = navigator.concluded_graph();
+        let object_nodes = failure::object_nodes(graph, self.scene, self.counted);
         let scores = trace
             .iter()
             .filter_map(|r| match r {
@@ -235,7 +244,18 @@ impl GoalWatch for VisitWatch<'_> {
             })
             .flatten()
             .filter(|(id, _)| object_nodes.iter().any(|n| n.0 == *id))
-            .map(|(_, s)| *s)
+            .map(|(id, s)| {
+                let first = |o: &oon_crsg::ObjectNode| {
+                    o.top_captions(1).first().map_or("", |c| *c).to_owned()
+                };
+                let node = graph.object(*id);
+                let caption = node.map(first).unwrap_or_default();
+                let on = node
+                    .and_then(|o| graph.object(o.carrier?))
+                    .map(first)
+                    .unwrap_or_default();
+                (*s, format!("{caption:?} on {on:?}"))
+            })
             .collect();
         self.visits.push(VisitRecord {
             explored: action.explored_carrier(),
@@ -417,6 +437,7 @@ impl MethodRun<'_> {
             counted: &counted_ids,
             visits: Vec::new(),
             fused_frames: 0,
+            looked_up: None,
         };
         let (found, ended, lookup, actions, explorations, travelled) = if method == Method::Oracle {
             let path = shortest
@@ -491,6 +512,7 @@ impl MethodRun<'_> {
                     sightings,
                     visits: &watch.visits,
                     success_score: cfg.nav.success_score,
+                    looked_up: watch.looked_up.clone(),
                 })
             }
             _ => None,

@@ -465,16 +465,15 @@ fn image_goals_go_by_clip_when_an_image_encoder_is_given_else_by_captions() {
     assert!(by_clip.look.picture.is_some() && by_clip.look.colour_rgb.is_some());
 }
 
-/// Counts its calls and answers as the colour check does, but asks to see each object once
-/// per visit, on its best view (as a check that costs a request does).
-struct CountingBestViewCheck {
+/// Counts its calls and answers as the colour check does.
+struct CountingCheck {
     inner: ColourCheck,
     calls: std::sync::atomic::AtomicUsize,
 }
 
-impl oon_nav::ImageCheck for CountingBestViewCheck {
+impl oon_nav::ImageCheck for CountingCheck {
     fn name(&self) -> &str {
-        "counting-best-view"
+        "counting"
     }
 
     fn forward(&self, goal: &GoalLook, seen: &oon_nav::SeenView<'_>) -> Option<f32> {
@@ -482,18 +481,14 @@ impl oon_nav::ImageCheck for CountingBestViewCheck {
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         self.inner.forward(goal, seen)
     }
-
-    fn best_view_only(&self) -> bool {
-        true
-    }
 }
 
 #[test]
-fn a_best_view_image_check_looks_once_per_object_and_visit() {
+fn the_image_check_looks_once_per_object_and_visit() {
     let cfg = Config::default();
     let m = common::models();
     let (house, seq) = house();
-    let check = CountingBestViewCheck {
+    let check = CountingCheck {
         inner: ColourCheck::new(&cfg.nav),
         calls: std::sync::atomic::AtomicUsize::new(0),
     };

@@ -250,6 +250,16 @@ pub struct NavConfig {
     /// Safety limit on actions per goal (every action explores a carrier, so a goal ends
     /// anyway when the carriers run out). Default 60.
     pub max_actions: usize,
+    /// Inspection: a carrier's point counts as seen only from a camera within this distance,
+    /// metres. Default 1.2 (a pen, 15 × 1.5 cm, covers about 60 pixels there with the default
+    /// 320 × 240, 79° camera: twice `perception.min_pixels`).
+    pub inspect_range_m: f32,
+    /// Inspection: a carrier is crossed off (explored, or observed on the way) only when this
+    /// share of its sample points (its top, and halfway up a tall one) was seen. Default 0.8.
+    pub inspect_coverage: f32,
+    /// Inspection: a carrier explored this many times is crossed off however much of it was
+    /// seen. Default 3.
+    pub inspect_visits: usize,
 }
 
 impl Default for NavConfig {
@@ -269,6 +279,9 @@ impl Default for NavConfig {
             colour_white_quantile: 0.8,
             target_min_score: 0.5,
             max_actions: 60,
+            inspect_range_m: 1.2,
+            inspect_coverage: 0.8,
+            inspect_visits: 3,
         }
     }
 }
@@ -950,6 +963,7 @@ impl Config {
             ("nav.omega1", self.nav.omega1),
             ("nav.observe_radius_m", self.nav.observe_radius_m),
             ("nav.reach_m", self.nav.reach_m),
+            ("nav.inspect_range_m", self.nav.inspect_range_m),
             ("llm.timeout_s", self.llm.timeout_s),
             ("nav.colour_tolerance", self.nav.colour_tolerance),
         ];
@@ -1133,6 +1147,12 @@ impl Config {
         }
         if self.nav.max_actions == 0 {
             return Err(bad("nav.max_actions", "must be at least 1"));
+        }
+        if self.nav.inspect_visits == 0 {
+            return Err(bad("nav.inspect_visits", "must be at least 1"));
+        }
+        if !(0.0..=1.0).contains(&self.nav.inspect_coverage) {
+            return Err(bad("nav.inspect_coverage", "must be in [0, 1]"));
         }
         if !(self.nav.alpha >= 0.0 && self.nav.omega2 >= 0.0) {
             return Err(bad("nav.alpha", "alpha and omega2 must not be negative"));

@@ -12,7 +12,7 @@
 //! moves on (Eq. 7–8) and the policy decides (Eq. 6). The graph persists across goals.
 //! Every decision and outcome is a [`TraceRecord`].
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use glam::Vec2;
 use oon_config::Config;
@@ -24,13 +24,14 @@ use oon_llm::Commonsense;
 use oon_mapping::{FeaturedDetection, Fusion, Mapper, RgbdFrame};
 use serde::Serialize;
 
+use crate::inspect::Inspection;
 use crate::observe::StepJudge;
 use crate::picker::{CommonsensePicker, NearestPicker, RandomPicker};
 use crate::planner::GridPlanner;
 use crate::policy::StepOutcome;
 use crate::policy::{Action, Candidate, CarrierPicker, Decision, MdpState, Policy, Reason};
 use crate::robot::{DerivedView, Observation, Robot, RobotPose};
-use crate::target::{GoalInput, LookupPath, Target, TargetLookup};
+use crate::target::{GoalInput, GoalWords, LookupPath, Target, TargetLookup};
 use crate::verify::{GoalLook, ImageCheck, SeenView, Verification};
 
 /// The methods the loop can run: the paper's and its baselines (same loop, same perception).
@@ -321,8 +322,6 @@ pub struct Models<'a> {
 struct GoalRun {
     index: usize,
     target: Target,
-    /// For a category goal ("a mug"): the category's SBERT feature, for verification.
-    category: Option<Vec<f32>>,
     look: GoalLook,
     /// What the commonsense backend is asked about.
     ask: String,
@@ -330,10 +329,16 @@ struct GoalRun {
     pending: Option<Action>,
     final_approach: bool,
     outcome: StepOutcome,
-    /// Image-check scores per object seen this step (carried objects only).
-    checked: BTreeMap<u32, Vec<Option<f32>>>,
-    /// For a best-view-only image check: each object's best view this step (the frame and
-    /// the object's pixels in it), checked when the visit ends.
+    /// The objects seen on carriers this step.
+    checked: BTreeSet<u32>,
+    /// How much of each carrier this goal's frames have seen.
+    inspection: Inspection,
+    /// Explore visits per carrier this goal.
+    visits: BTreeMap<u32, usize>,
+    /// What the goal says, for the text check of verification.
+    words: GoalWords,
+    /// Each object's best view this step (the frame and the object's pixels in it), for the
+    /// image check when the visit ends.
     best_views: BTreeMap<u32, (RgbdFrame, Vec<u32>)>,
     observations: usize,
     added: Vec<(u32, u32)>,
@@ -523,6 +528,12 @@ impl<'a> Navigator<'a> {
             .clone()
             .filter(|_| !any_of_category)
             .unwrap_or_else(|| look.description.clone());
+        let words = GoalWords::new(
+            &goal.input,
+            &look.description,
+            self.models.text,
+            &self.cfg.query.relation_words,
+        )?;
         let carriers: Vec<u32> = self.graph.carriers().map(|c| c.id).collect();
         let state = MdpState::initial(Vec2::ZERO, carriers.iter().copied(), candidates);
         let index = self.goals;
@@ -539,7 +550,6 @@ impl<'a> Navigator<'a> {
         });
         self.run = Some(GoalRun {
             index,
-            category: any_of_category.then(|| target.reference.clone()),
             target,
             look,
             ask,
@@ -547,7 +557,10 @@ impl<'a> Navigator<'a> {
             pending: None,
             final_approach: false,
             outcome: StepOutcome::default(),
-            checked: BTreeMap::new(),
+            checked: BTreeSet::new(),
+            words,
+            inspection: Inspection::new(&self.cfg.nav),
+            visits: BTreeMap::new(),
             best_views: BTreeMap::new(),
             observations: 0,
             added: Vec::new(),
@@ -652,6 +665,7 @@ impl<'a> Navigator<'a> {
         let Some(run) = self.run.as_mut() else {
             return Ok(());
         };
+        run.inspection.observe(seen_in, &view);
         run.observations += 1;
         if adapts {
             run.added.extend_from_slice(&report.added);
@@ -674,32 +688,23 @@ impl<'a> Navigator<'a> {
             run.outcome.seen.clear();
             run.outcome.gone.clear();
         }
+        // Each object seen is checked once, at the visit's end, on its best view: the frame
+        // that showed most of it (nearest, least hidden), where colours and shapes are
+        // clearest; a glimpse from afar does not drag an average down.
         let wants_image = self.method.verification() != Verification::TextOnly;
-        let best_view_only = self.models.image_check.best_view_only();
         for &(i, id) in &report.seen {
-            if wants_image && best_view_only {
-                let mask = &obs.detections[derived.origins[i]].mask;
-                let better = run
-                    .best_views
-                    .get(&id)
-                    .is_none_or(|(_, best)| mask.len() > best.len());
-                if better {
-                    run.best_views.insert(id, (obs.frame.clone(), mask.clone()));
-                }
-                run.checked.entry(id).or_default();
+            run.checked.insert(id);
+            if !wants_image {
                 continue;
             }
-            let score = if wants_image {
-                let mask = &obs.detections[derived.origins[i]].mask;
-                let view = SeenView {
-                    frame: &obs.frame,
-                    mask,
-                };
-                self.models.image_check.forward(&run.look, &view)
-            } else {
-                None
-            };
-            run.checked.entry(id).or_default().push(score);
+            let mask = &obs.detections[derived.origins[i]].mask;
+            let better = run
+                .best_views
+                .get(&id)
+                .is_none_or(|(_, best)| mask.len() > best.len());
+            if better {
+                run.best_views.insert(id, (obs.frame.clone(), mask.clone()));
+            }
         }
         Ok(())
     }
@@ -818,7 +823,15 @@ impl<'a> Navigator<'a> {
             Action::Explore(cr) => cr,
             Action::Goto(ct) => ct.object,
         };
-        let path = planner.path_to(target_of).unwrap_or_default();
+        // A carrier partly seen already is approached from the side of what is still unseen.
+        let toward = match decision.action {
+            Action::Explore(cr) => run.inspection.unseen_centre(cr),
+            _ => None,
+        };
+        let path = toward
+            .and_then(|p| planner.path_toward(target_of, p))
+            .or_else(|| planner.path_to(target_of))
+            .unwrap_or_default();
         run.actions += 1;
         if matches!(decision.action, Action::Explore(_)) {
             run.explorations += 1;
@@ -862,48 +875,55 @@ impl<'a> Navigator<'a> {
             return Ok(());
         };
         let seen_in = self.seen_graph();
-        // A best-view-only check looks once at each object on the explored carrier.
-        for (id, (frame, mask)) in std::mem::take(&mut run.best_views) {
-            if seen_in
-                .object(id)
-                .is_some_and(|o| o.carrier == Some(explored))
-            {
-                let view = SeenView {
-                    frame: &frame,
-                    mask: &mask,
-                };
-                let score = self.models.image_check.forward(&run.look, &view);
-                run.checked.entry(id).or_default().push(score);
-            }
-        }
+        // The image check looks once at each object on the explored carrier, on its best view.
+        let mut best_views = std::mem::take(&mut run.best_views);
         let checked: Vec<(u32, Option<f32>)> = run
             .checked
             .iter()
-            .map(|(id, scores)| {
-                let s: Vec<f32> = scores.iter().flatten().copied().collect();
-                let mean = (!s.is_empty()).then(|| s.iter().sum::<f32>() / s.len() as f32);
-                (*id, mean)
+            .filter(|id| {
+                seen_in
+                    .object(**id)
+                    .is_some_and(|o| o.carrier == Some(explored))
+            })
+            .map(|&id| {
+                let score = best_views.remove(&id).and_then(|(frame, mask)| {
+                    let view = SeenView {
+                        frame: &frame,
+                        mask: &mask,
+                    };
+                    self.models.image_check.forward(&run.look, &view)
+                });
+                (id, score)
             })
             .collect();
-        let mode = self.method.verification();
-        let verified = match &run.category {
-            None => self
-                .judge
-                .verification_scores(seen_in, explored, &checked, &run.target, mode),
-            Some(category) => self.judge.category_verification_scores(
-                seen_in,
-                explored,
-                &checked,
-                category,
-                mode,
-                self.models.text,
-                self.cfg.crsg.carrier_top_captions,
-            )?,
-        };
+        let verified = self.judge.verification_scores(
+            seen_in,
+            explored,
+            &checked,
+            &run.target,
+            &run.words,
+            self.method.verification(),
+            self.models.text,
+            self.cfg.crsg.carrier_top_captions,
+        )?;
         let found = self.judge.best(&verified).map(|f| f.0);
         let mut outcome = std::mem::take(&mut run.outcome);
         outcome.robot_in_world = robot_in_world;
         outcome.found = found;
+        // Crossed off only when inspected: carriers glimpsed on the way, and the explored
+        // one until its visits run out.
+        let inspection = &run.inspection;
+        outcome
+            .observed_without_candidates
+            .retain(|c| inspection.inspected(*c));
+        let visits = run.visits.entry(explored).or_default();
+        *visits += 1;
+        if found.is_none()
+            && !inspection.inspected(explored)
+            && *visits < self.cfg.nav.inspect_visits
+        {
+            outcome.revisit = Some(explored);
+        }
         self.trace.push(TraceRecord::Outcome {
             goal: run.index,
             step: run.actions.saturating_sub(1),
@@ -1014,8 +1034,12 @@ pub fn run_goal<R: Robot>(
 }
 
 /// What [`run_goal_watched`] shows as a goal runs (for evaluation: a runner that knows the
-/// truth reads what each frame and visit left). Both calls do nothing by default.
+/// truth reads what the lookup, each frame and each visit left). Every call does nothing by
+/// default.
 pub trait GoalWatch {
+    /// The navigator has just looked the goal up; `trace` holds the records that wrote (the
+    /// [`TraceRecord::Goal`]).
+    fn started(&mut self, _navigator: &Navigator<'_>, _trace: &[TraceRecord]) {}
     /// The navigator has just taken in `observation` (what it derived from it is readable
     /// through [`Observation::derived_objects`]).
     fn observed(&mut self, _observation: &Observation) {}
@@ -1034,7 +1058,9 @@ pub fn run_goal_watched<R: Robot>(
     goal: Goal,
     watch: &mut impl GoalWatch,
 ) -> Result<(GoalEnd, f32), RunError<R::Error>> {
+    let written = navigator.trace.len();
     navigator.forward(Event::Goal(goal))?;
+    watch.started(navigator, &navigator.trace[written..]);
     let mut travelled = 0.0f32;
     let mut visiting: Option<Action> = None;
     loop {
@@ -1144,7 +1170,10 @@ mod tests {
     #[test]
     fn a_goal_runs_goto_then_explore_to_the_end_and_every_step_is_traced() {
         let (grid, graph) = world();
-        let cfg = Config::default();
+        // No frames come in this test, so no carrier is ever inspected: one visit each (the
+        // paper's rule) keeps the run short.
+        let mut cfg = Config::default();
+        cfg.nav.inspect_visits = 1;
         let check = ColourCheck::new(&cfg.nav);
         let commonsense = FakeCommonsense(Ok(99)); // names no carrier: the nearest is taken
         let models = Models {
@@ -1224,6 +1253,35 @@ mod tests {
         assert!(
             line.contains("\"event\":\"decision\"") && line.contains("\"priority\""),
             "{line}"
+        );
+    }
+
+    #[test]
+    fn a_carrier_not_inspected_is_not_crossed_off_until_its_visits_run_out() {
+        let (grid, graph) = world();
+        let cfg = Config::default();
+        let check = ColourCheck::new(&cfg.nav);
+        let commonsense = FakeCommonsense(Ok(99));
+        let models = Models {
+            text: &FakeEncoder,
+            image: None,
+            commonsense: &commonsense,
+            image_check: &check,
+        };
+        let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
+        nav.forward(Event::Goal(goal("red mug"))).expect("starts");
+        // No frame ever shows table 1 (the mug's, nearest): it is explored again and again,
+        // `inspect_visits` times in all, before table 2.
+        let mut at = 0.5;
+        let mut explored = Vec::new();
+        while let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(at))).expect("steps") {
+            explored.push(v.action.explored_carrier());
+            at = v.path_in_world.last().copied().expect("a path").x;
+        }
+        assert_eq!(cfg.nav.inspect_visits, 3);
+        assert_eq!(
+            explored,
+            [Some(1), Some(1), Some(1), Some(2), Some(2), Some(2)]
         );
     }
 

@@ -8,6 +8,7 @@
 //! with the baselines ([`episode`]).
 
 pub mod episode;
+pub mod inspect;
 pub mod observe;
 pub mod picker;
 pub mod planner;

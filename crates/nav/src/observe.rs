@@ -13,7 +13,7 @@ use oon_crsg::{AdaptReport, Crsg};
 use oon_embed::{EmbedError, TextEncoder, cosine};
 
 use crate::policy::{Candidate, MdpState, StepOutcome};
-use crate::target::Target;
+use crate::target::{GoalWords, Target};
 use crate::verify::Verification;
 
 /// Builds [`StepOutcome`]s.
@@ -79,66 +79,63 @@ impl StepJudge {
         }
     }
 
-    /// The verification scores of the objects `checked` this step (id and mean image-check
-    /// score, if any) that are carried by `explored`.
-    pub fn verification_scores(
-        &self,
-        graph: &Crsg,
-        explored: u32,
-        checked: &[(u32, Option<f32>)],
-        target: &Target,
-        mode: Verification,
-    ) -> Vec<(u32, f32)> {
-        carried_by(graph, explored, checked)
-            .map(|&(id, image)| (id, mode.score(self.score(graph, id, target), image)))
-            .collect()
-    }
-
-    /// The text check of a carried object against a category goal ("a mug", whose
-    /// reference `category` is the SBERT feature of "mug"): the best similarity to it of the
-    /// object's feature and of its `top` most frequent captions, each encoded by `encoder`.
-    /// A captioner names an object's category beside its full description ("mug" beside
-    /// "white ceramic mug", which is only 0.67 from "mug" with MiniLM), and any object of the
-    /// category is the goal.
-    pub fn category_score(
+    /// The text check of verification: how well `object` fits the goal's own `words` — the
+    /// best SBERT similarity to them of the object's feature and of its `top` most frequent
+    /// captions, each encoded by `encoder` — or its similarity to the target's reference
+    /// when the goal has no words. A captioner names an object's category beside its full
+    /// description ("bottle" beside "black glass bottle", which is only 0.73 from "bottle"
+    /// with MiniLM), and a goal may name only the category ("the bottle in the bedroom", "a
+    /// bottle").
+    pub fn text_check(
         &self,
         graph: &Crsg,
         object: u32,
-        category: &[f32],
+        target: &Target,
+        words: &GoalWords,
         encoder: &dyn TextEncoder,
         top: usize,
     ) -> Result<f32, EmbedError> {
         let Some(o) = graph.object(object) else {
             return Ok(f32::NEG_INFINITY);
         };
+        if words.object.is_empty() {
+            return Ok(self.score(graph, object, target));
+        }
         let captions = o.top_captions(top);
         let features = if captions.is_empty() {
             Vec::new()
         } else {
             encoder.encode_batch(&captions)?
         };
-        Ok(features
+        Ok(words
+            .object
             .iter()
-            .map(|f| cosine(f, category))
-            .fold(cosine(&o.text_feature, category), f32::max))
+            .flat_map(|w| {
+                std::iter::once(&o.text_feature)
+                    .chain(&features)
+                    .map(move |f| cosine(f, w))
+            })
+            .fold(f32::NEG_INFINITY, f32::max))
     }
 
-    /// [`StepJudge::verification_scores`] for a category goal: the text check is
-    /// [`StepJudge::category_score`].
+    /// The verification scores of the objects `checked` this step (id and image-check
+    /// score, if any) that are carried by `explored`: [`StepJudge::text_check`] and the
+    /// image check combined by `mode`.
     #[allow(clippy::too_many_arguments)]
-    pub fn category_verification_scores(
+    pub fn verification_scores(
         &self,
         graph: &Crsg,
         explored: u32,
         checked: &[(u32, Option<f32>)],
-        category: &[f32],
+        target: &Target,
+        words: &GoalWords,
         mode: Verification,
         encoder: &dyn TextEncoder,
         top: usize,
     ) -> Result<Vec<(u32, f32)>, EmbedError> {
         carried_by(graph, explored, checked)
             .map(|&(id, image)| {
-                let text = self.category_score(graph, id, category, encoder, top)?;
+                let text = self.text_check(graph, id, target, words, encoder, top)?;
                 Ok((id, mode.score(text, image)))
             })
             .collect()
@@ -213,8 +210,13 @@ mod tests {
         };
         let judge = StepJudge::new(&NavConfig::default());
         // `F_{t+1}` as the navigator takes it: the best of the verification scores.
+        let no_words = GoalWords::default();
+        let enc = crate::test_nodes::FakeEncoder;
         let verify = |explored, checked: &[(u32, Option<f32>)], mode| {
-            judge.best(&judge.verification_scores(&g, explored, checked, &target, mode))
+            let scores = judge
+                .verification_scores(&g, explored, checked, &target, &no_words, mode, &enc, 3)
+                .expect("scores");
+            judge.best(&scores)
         };
         let mut o = StepOutcome::default();
         judge.observe(&g, &report, &state, &target, Vec2::ZERO, &mut o);
@@ -247,8 +249,9 @@ mod tests {
         let combined = Verification::Combined;
         assert_eq!(verify(3, &[(6, Some(0.1))], combined), None);
         assert_eq!(verify(3, &[(6, Some(0.9))], combined), Some((6, 0.9)));
-        // A category goal goes by the best of the object's captions: the thing on 2 (0.6 by
-        // its feature) was also captioned the category itself.
+        // The goal's words ("mug": "a mug", "the mug on the table") go by the best of the
+        // object's feature and captions: the thing on 2 (0.6 by its feature) was also
+        // captioned the category itself.
         let mut g2 = g.clone();
         let k = g2.objects.iter().position(|o| o.id == 5).expect("node 5");
         g2.objects[k].captions = vec![
@@ -261,16 +264,37 @@ mod tests {
                 count: 1,
             },
         ];
-        let enc = crate::test_nodes::FakeEncoder;
-        let mug = enc.encode("mug").expect("encodes");
-        let by_feature = judge.category_score(&g, 5, &mug, &enc, 3).expect("scores");
-        let by_captions = judge.category_score(&g2, 5, &mug, &enc, 3).expect("scores");
+        let mug = GoalWords::new(
+            &crate::target::GoalInput::Text("the mug on the table".into()),
+            "the mug on the table",
+            &enc,
+            &oon_config::QueryConfig::default().relation_words,
+        )
+        .expect("encodes");
+        assert_eq!(mug.object, [enc.encode("mug").expect("encodes")]);
+        let check = |g: &Crsg, words: &GoalWords| {
+            judge
+                .text_check(g, 5, &target, words, &enc, 3)
+                .expect("scores")
+        };
+        let (by_feature, by_captions) = (check(&g, &mug), check(&g2, &mug));
         assert!(
             by_feature < 0.75 && (by_captions - 1.0).abs() < 1e-5,
             "{by_feature} {by_captions}"
         );
+        // Without words, the target's reference (the mug on 3) decides.
+        assert!((check(&g2, &no_words) - 0.6).abs() < 1e-5);
         let scores = judge
-            .category_verification_scores(&g2, 2, &[(4, None), (5, None)], &mug, text, &enc, 3)
+            .verification_scores(
+                &g2,
+                2,
+                &[(4, None), (5, None)],
+                &target,
+                &mug,
+                text,
+                &enc,
+                3,
+            )
             .expect("scores");
         assert_eq!(judge.best(&scores).map(|f| f.0), Some(5));
         let mut far = StepOutcome::default();
@@ -279,5 +303,65 @@ mod tests {
             far.observed_without_candidates.is_empty(),
             "1 and 2 are far from x = 7.5; 3 holds the mug"
         );
+    }
+
+    #[test]
+    fn verification_goes_by_the_goals_words_not_by_a_wrong_lookup() {
+        // The scan's graph held no red mug, so "the red mug" was looked up as the red book
+        // (they share "red"); the red mug and the red book now both lie on table 1.
+        let enc = crate::test_nodes::FakeEncoder;
+        let f = |t: &str| enc.encode(t).expect("encodes");
+        let mut g = Crsg::new("test");
+        g.objects = vec![
+            node(1, 1.0, [0.0, 1.0], None),
+            crate::test_nodes::node(
+                2,
+                glam::Vec3::ZERO,
+                glam::Vec3::splat(0.1),
+                f("red mug"),
+                Some(1),
+            ),
+            crate::test_nodes::node(
+                3,
+                glam::Vec3::ZERO,
+                glam::Vec3::splat(0.1),
+                f("red book"),
+                Some(1),
+            ),
+        ];
+        g.objects[1].captions[0].text = "red mug".to_owned();
+        g.objects[2].captions[0].text = "red book".to_owned();
+        let target = Target {
+            object_id: Some(3),
+            reference: f("red book"),
+            path: LookupPath::Text,
+            hits: Vec::new(),
+        };
+        let words = GoalWords::new(
+            &crate::target::GoalInput::Text("the red mug".into()),
+            "the red mug",
+            &enc,
+            &oon_config::QueryConfig::default().relation_words,
+        )
+        .expect("encodes");
+        let judge = StepJudge::new(&NavConfig::default());
+        let found = |words: &GoalWords| {
+            let scores = judge
+                .verification_scores(
+                    &g,
+                    1,
+                    &[(2, None), (3, None)],
+                    &target,
+                    words,
+                    Verification::TextOnly,
+                    &enc,
+                    3,
+                )
+                .expect("scores");
+            judge.best(&scores).map(|b| b.0)
+        };
+        assert_eq!(found(&words), Some(2), "the mug the goal names");
+        // Measured against the lookup's node, the wrong object would pass and the target not.
+        assert_eq!(found(&GoalWords::default()), Some(3));
     }
 }

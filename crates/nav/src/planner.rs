@@ -63,6 +63,30 @@ impl<'a> GridPlanner<'a> {
     /// a cell behind the wall of the next room is near, but sees nothing of the object; a
     /// cell elsewhere is taken only when the room has none (or the graph has no rooms).
     pub fn approach(&self, object: u32) -> Option<(Cell, f32)> {
+        self.approach_by(object, |_, d| d)
+    }
+
+    /// The reachable free cell within `reach_m` of `object`'s footprint nearest to
+    /// `point_in_world` (ties: nearer along the grid), with its distance along the grid in
+    /// metres; cells in the object's room first, as in [`Self::approach`]. To look at one
+    /// side of a big carrier.
+    pub fn approach_toward(&self, object: u32, point_in_world: Vec2) -> Option<(Cell, f32)> {
+        let g = self.grid;
+        // Centimetres to the point first, then the path length (under a kilometre).
+        self.approach_by(object, |c, d| {
+            (f64::from(g.cell_center(c).distance(point_in_world)) * 100.0).round() * 1e5 + d
+        })
+    }
+
+    /// The planned path to the approach cell toward `point_in_world`
+    /// ([`Self::approach_toward`]), world x–y points.
+    pub fn path_toward(&self, object: u32, point_in_world: Vec2) -> Option<Vec<Vec2>> {
+        let (goal, _) = self.approach_toward(object, point_in_world)?;
+        astar(self.grid, self.from, goal).map(|p| p.points_in_world(self.grid))
+    }
+
+    /// The reachable approach cell of `object` of least `key(cell, distance along the grid)`.
+    fn approach_by(&self, object: u32, key: impl Fn(Cell, f64) -> f64) -> Option<(Cell, f32)> {
         let o = self.graph.object(object)?;
         let room = o
             .room
@@ -79,13 +103,17 @@ impl<'a> GridPlanner<'a> {
             clamp(hi, Cell::new(g.width as i32 - 1, g.height as i32 - 1)),
         );
         let z = o.bbox.center.z;
-        // (in the object's room, elsewhere)
-        let mut best: [Option<(Cell, f64)>; 2] = [None, None];
+        // (in the object's room, elsewhere), as (cell, key, distance)
+        let mut best: [Option<(Cell, f64, f64)>; 2] = [None, None];
         for y in lo.y.max(0)..=hi.y.min(g.height as i32 - 1) {
             for x in lo.x.max(0)..=hi.x.min(g.width as i32 - 1) {
                 let c = Cell::new(x, y);
                 let d = self.field.distance_m(c);
-                if !d.is_finite() || best.iter().all(|b| b.is_some_and(|b| b.1 <= d)) {
+                if !d.is_finite() {
+                    continue;
+                }
+                let k = key(c, d);
+                if best.iter().all(|b| b.is_some_and(|b| b.1 <= k)) {
                     continue;
                 }
                 let at = g.cell_center(c);
@@ -93,12 +121,12 @@ impl<'a> GridPlanner<'a> {
                     continue;
                 }
                 let slot = usize::from(!room.is_none_or(|p| polygon::contains(p, at)));
-                if best[slot].is_none_or(|b| d < b.1) {
-                    best[slot] = Some((c, d));
+                if best[slot].is_none_or(|b| k < b.1) {
+                    best[slot] = Some((c, k, d));
                 }
             }
         }
-        best[0].or(best[1]).map(|(c, d)| (c, d as f32))
+        best[0].or(best[1]).map(|(c, _, d)| (c, d as f32))
     }
 
     /// The planned path to `object`'s approach cell, world x–y points.

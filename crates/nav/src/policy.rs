@@ -161,6 +161,9 @@ pub struct StepOutcome {
     /// Objects the adaptation removed from the graph on the way (seen not to be where the
     /// graph had them): candidates among them leave `CT_t`.
     pub gone: BTreeSet<u32>,
+    /// The explored carrier when it stays unexplored: it was not inspected yet
+    /// ([`crate::inspect::Inspection`]), so the robot comes back to see the rest of it.
+    pub revisit: Option<u32>,
 }
 
 /// The policy π and the transitions.
@@ -264,7 +267,9 @@ impl Policy {
             return s.clone();
         };
         let mut unexplored = s.unexplored.clone();
-        unexplored.remove(&explored);
+        if outcome.revisit != Some(explored) {
+            unexplored.remove(&explored);
+        }
         for cr in &outcome.observed_without_candidates {
             unexplored.remove(cr);
         }
@@ -451,10 +456,18 @@ mod tests {
             ],
             found: None,
             gone: BTreeSet::new(),
+            revisit: None,
         };
         let next = policy().transition(&s, &Action::Explore(3), &outcome);
         // Eq. 7a: CR = {1, 2, 3} \\ ({3} ∪ {2}).
         assert_eq!(next.unexplored, BTreeSet::from([1]));
+        // Not inspected yet: 3 stays to be explored again.
+        let again = StepOutcome {
+            revisit: Some(3),
+            ..outcome.clone()
+        };
+        let next_again = policy().transition(&s, &Action::Explore(3), &again);
+        assert_eq!(next_again.unexplored, BTreeSet::from([1, 3]));
         // Eq. 7b: CT* drops 21 (on observed carrier 2); CT_new adds 12 (> σ1 on unexplored 1),
         // not 13 (below σ1) nor 31 (on the explored carrier).
         assert_eq!(next.candidates, vec![cand(12, 1, 0.8, 2.0)]);

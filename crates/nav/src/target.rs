@@ -12,6 +12,7 @@
 //! captions. [`LookupPath`] says which ran.
 
 use oon_config::QueryConfig;
+use oon_crsg::query::ParsedQuery;
 use oon_crsg::{Crsg, CrsgError, QueryEngine, QueryHit};
 use oon_embed::{Embedding, TextEncoder, cosine};
 
@@ -54,6 +55,72 @@ pub struct Target {
     pub hits: Vec<QueryHit>,
 }
 
+/// What the goal itself says, as verification checks a seen object against it: the object
+/// it names.
+///
+/// `O_target` is the lookup's guess at which node of the graph the goal means; the goal's
+/// own words are what the user asked. Verification measures a seen object against the
+/// words, so a lookup that took the wrong node ("the white mug" matched to a white pillow
+/// when the scan's graph holds no white mug) neither rejects the true target nor accepts the
+/// wrong node's look-alikes. Relations are not checked at the object's new place: they say
+/// where the object was when the house was scanned ("the mug on the tv stand" before it was
+/// moved), which is how the lookup picked `O_target`, whose look (its colour) the image check
+/// then compares.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GoalWords {
+    /// SBERT features of the object phrase: "white mug" of "the white mug", "mug" of "the
+    /// mug on the table" or "a mug", an image goal's caption. Empty when the goal has no
+    /// words (an image goal with no caption).
+    pub object: Vec<Embedding>,
+}
+
+impl GoalWords {
+    /// The words of `goal`: a text goal's object phrase (split at `relation_words`, its
+    /// article dropped), an image goal's `description` (the goal picture's caption).
+    pub fn new(
+        goal: &GoalInput,
+        description: &str,
+        encoder: &dyn TextEncoder,
+        relation_words: &[String],
+    ) -> Result<Self, oon_embed::EmbedError> {
+        let object = match goal {
+            GoalInput::Text(t) => object_phrase(t, relation_words),
+            GoalInput::ImageClip(_) | GoalInput::ImageCaptions(_) => strip_article(description),
+        };
+        Ok(Self {
+            object: if object.is_empty() {
+                Vec::new()
+            } else {
+                vec![encoder.encode(&object)?]
+            },
+        })
+    }
+}
+
+/// The object a text goal names, without its relations and article ("cell phone" of "the
+/// cell phone in the sink").
+pub fn object_phrase(text: &str, relation_words: &[String]) -> String {
+    let q = ParsedQuery::parse(text, relation_words);
+    if q.target.trim().is_empty() {
+        strip_article(text)
+    } else {
+        strip_article(&q.target)
+    }
+}
+
+/// `text` without a leading article ("the white mug" → "white mug").
+fn strip_article(text: &str) -> String {
+    let text = text.trim();
+    match text.split_once(char::is_whitespace) {
+        Some((first, rest))
+            if matches!(first.to_lowercase().as_str(), "the" | "a" | "an" | "any") =>
+        {
+            rest.trim().to_owned()
+        }
+        _ => text.to_owned(),
+    }
+}
+
 /// The category a text goal asks for when it asks for any object of one: the words after
 /// an indefinite article ("a mug" → "mug", "an apple" → "apple", "any mug" → "mug");
 /// `None` for a goal naming one instance ("the white mug", "the mug on the table").
@@ -94,7 +161,12 @@ impl<'a> TargetLookup<'a> {
     pub fn forward(&self, goal: &GoalInput) -> Result<Target, CrsgError> {
         let engine = QueryEngine::new(self.graph, self.encoder, &self.cfg);
         let (hits, path, fallback) = match goal {
-            GoalInput::Text(t) => (engine.text(t)?, LookupPath::Text, t.clone()),
+            GoalInput::Text(t) => {
+                // With no match, the reference is the object the goal names, without its
+                // relations ("cell phone" of "the cell phone in the sink").
+                let object = object_phrase(t, &self.cfg.relation_words);
+                (engine.text(t)?, LookupPath::Text, object)
+            }
             GoalInput::ImageClip(f) => (engine.image(f), LookupPath::Clip, String::new()),
             GoalInput::ImageCaptions(c) => {
                 let text = c.first().cloned().unwrap_or_default();

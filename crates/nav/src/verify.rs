@@ -74,17 +74,27 @@ impl GoalLook {
         }
     }
 
-    /// From a goal picture: the median colour of the target's `pixels` in it, balanced by
-    /// `white_rgb`, the white of the whole picture ([`frame_white`]).
+    /// From a goal picture described as `description` (its caption): the colour of the
+    /// caption's colour word, else the median colour of the target's `pixels` in it,
+    /// balanced by `white_rgb`, the white of the whole picture ([`frame_white`]).
+    ///
+    /// The word comes first because a goal picture is a close-up: the target fills it and
+    /// its carrier the rest, so the picture's brightest surroundings are rarely white (a
+    /// yellow pillow on a brown sofa balanced by the sofa reads as green, and the true
+    /// pillow then fails the check). The colour check is fitted to words.
     pub fn from_picture(
         description: &str,
         pixels: &[[u8; 3]],
         white_rgb: Option<[f32; 3]>,
         picture: RgbImage,
     ) -> Self {
+        let (colour_rgb, white_rgb) = match colour_word(description) {
+            Some(word) => (Some(word), None),
+            None => (median_rgb(pixels), white_rgb),
+        };
         Self {
             description: description.to_owned(),
-            colour_rgb: median_rgb(pixels),
+            colour_rgb,
             white_rgb,
             picture: Some(picture),
         }
@@ -169,19 +179,14 @@ pub struct SeenView<'a> {
 }
 
 /// An image comparison of a seen object with the goal: a score in [0, 1], or `None` when it
-/// cannot say. Shared by runs in parallel, so `Send + Sync`.
+/// cannot say. The navigator asks it once per object and visit, on the object's best view
+/// (the frame that showed most of it). Shared by runs in parallel, so `Send + Sync`.
 pub trait ImageCheck: Send + Sync {
     /// A short name for traces.
     fn name(&self) -> &str;
 
     /// How much `seen` looks like the goal.
     fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32>;
-
-    /// Whether to check each object once per visit, on its best view (the frame that
-    /// showed most of it), rather than on every frame: for checks that cost a request.
-    fn best_view_only(&self) -> bool {
-        false
-    }
 }
 
 /// The offline image check: seen colour against the goal's colour, both white-balanced.
@@ -260,7 +265,8 @@ impl ImageCheck for ColourCheck {
 
     fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32> {
         let goal_rgb = Self::goal_colour(goal)?;
-        Some(self.score(goal_rgb, self.seen_colour(seen)?))
+        let seen_rgb = self.seen_colour(seen)?;
+        Some(self.score(goal_rgb, seen_rgb))
     }
 }
 
@@ -296,10 +302,6 @@ impl ImageCheck for LlmImageCheck<'_> {
             oon_mapping::crop_rgb(k.width, k.height, &seen.frame.rgb, seen.mask, self.padding);
         self.backend
             .compare_images(&goal.description, goal.picture.as_ref(), &crop)
-    }
-
-    fn best_view_only(&self) -> bool {
-        true
     }
 }
 
@@ -382,6 +384,22 @@ mod tests {
         let look = GoalLook::from_words("the mug on the table", &["grey ceramic mug"]);
         assert_eq!(look.colour_rgb, Some(rgb("gray")));
         assert_eq!(GoalLook::from_words("a mug", &["mug"]).colour_rgb, None);
+    }
+
+    #[test]
+    fn a_goal_pictures_colour_is_its_captions_colour_word_first() {
+        let pixels = [[140u8, 130, 20]; 4];
+        let picture = RgbImage::filled(1, 1, [0; 3]);
+        // A dim brown surround as the picture's white would turn yellow into green.
+        let brown = Some([0.45, 0.28, 0.18]);
+        let look = GoalLook::from_picture("yellow pillow", &pixels, brown, picture.clone());
+        assert_eq!(
+            (look.colour_rgb, look.white_rgb),
+            (Some(rgb("yellow")), None)
+        );
+        let look = GoalLook::from_picture("pillow", &pixels, brown, picture);
+        assert_eq!(look.white_rgb, brown);
+        assert_eq!(look.colour_rgb, median_rgb(&pixels));
     }
 
     #[test]
