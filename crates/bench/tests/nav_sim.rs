@@ -401,7 +401,7 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
     assert_eq!(first.map(|a| (a.kind, a.id)), Some(("goto", Some(*listed))));
     assert!(
         graph.object(*listed).is_none(),
-        "seen gone, removed from the graph"
+        "seen gone, removed from the graph: {end:?}"
     );
     let found_source = end
         .found

@@ -781,6 +781,10 @@ pub struct CrsgConfig {
     /// there at least this far beyond its centre: what is behind it, not the object itself)
     /// without detecting it there is removed, metres. Default 0.03.
     pub adapt_visible_margin_m: f32,
+    /// Adaptation: furniture the graph does not know — an observed object passing Eq. 4's
+    /// size-and-floor test, away from every known carrier — becomes a carrier when something
+    /// else observed rests on it (Eq. 5), and what rests on it is added on it. Default true.
+    pub adapt_add_carriers: bool,
     /// Wall cells are grown by this many cells before flood fill, closing gaps between
     /// sparse wall points. Default 1.
     pub wall_dilate_cells: u32,
@@ -856,6 +860,7 @@ impl Default for CrsgConfig {
             adapt_min_similarity: 0.5,
             adapt_max_size_ratio: 2.5,
             adapt_visible_margin_m: 0.03,
+            adapt_add_carriers: true,
             wall_dilate_cells: 1,
             door_query: "door".to_owned(),
             door_sim_threshold: 0.6,

@@ -25,8 +25,12 @@ use oon_config::CrsgConfig;
 use oon_embed::cosine;
 use oon_geom::{PinholeIntrinsics, Pose};
 
+use crate::carriers::CarrierDetector;
 use crate::support::Support;
 use crate::{Crsg, Layer, ObjectNode};
+
+/// A new carrier's centre lies at least this far outside every known carrier's box, metres.
+const NEW_CARRIER_CLEARANCE_M: f32 = 0.05;
 
 /// The camera a set of observed objects was seen with: to tell whether a listed object's
 /// place was in view.
@@ -54,6 +58,8 @@ pub struct AdaptReport {
     pub added: Vec<(u32, u32)>,
     /// Removed nodes, as (object id, the carrier it was listed on).
     pub removed: Vec<(u32, u32)>,
+    /// Carriers added: furniture the graph did not know, seen holding something.
+    pub added_carriers: Vec<u32>,
     /// Every observed object seen on a matched carrier, as (index of the observed object,
     /// the graph node it was kept as or added as).
     pub seen: Vec<(usize, u32)>,
@@ -153,17 +159,12 @@ impl Adapter {
             .filter(|i| !as_carrier.contains(i))
             .collect();
         let refs: Vec<&ObjectNode> = others.iter().map(|&i| &observed[i]).collect();
-        let on: Vec<(usize, u32, crate::SupportKind)> = support
+        let mut on: Vec<(usize, u32, crate::SupportKind)> = support
             .forward(&carriers, &refs, floor_z)
             .into_iter()
             .zip(&others)
             .filter_map(|(m, &i)| m.map(|(ci, kind)| (i, carriers[ci].id, kind)))
             .collect();
-        for &(_, id, _) in &on {
-            if !report.seen_carriers.contains(&id) {
-                report.seen_carriers.push(id);
-            }
-        }
         let mut next_id = graph
             .objects
             .iter()
@@ -171,6 +172,82 @@ impl Adapter {
             .max()
             .unwrap_or(0)
             .max(graph.next_object_id);
+        // Furniture the graph does not know (the scan missed it, or it was brought in):
+        // an observed object that passes Eq. 4's size-and-floor test, clear of every known
+        // carrier's box, becomes a carrier when something else observed rests on it (Eq. 5).
+        let unplaced: Vec<usize> = others
+            .iter()
+            .copied()
+            .filter(|i| !on.iter().any(|m| m.0 == *i))
+            .collect();
+        let furniture: Vec<usize> = if c.adapt_add_carriers {
+            let detector = CarrierDetector::new(c);
+            unplaced
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    let o = &observed[i];
+                    // Its centre outside every known carrier's box: not a part of one seen
+                    // from an odd angle (which its own carrier did not match).
+                    detector.size_and_floor(o, floor_z)
+                        && carriers.iter().all(|cr| {
+                            cr.bbox.distance_to_point(o.bbox.center) > NEW_CARRIER_CLEARANCE_M
+                        })
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        drop(carriers);
+        if !furniture.is_empty() {
+            let rest: Vec<usize> = unplaced
+                .iter()
+                .copied()
+                .filter(|i| !furniture.contains(i))
+                .collect();
+            let new_refs: Vec<&ObjectNode> = furniture.iter().map(|&i| &observed[i]).collect();
+            let rest_refs: Vec<&ObjectNode> = rest.iter().map(|&i| &observed[i]).collect();
+            let placed: Vec<(usize, usize, crate::SupportKind)> = support
+                .forward(&new_refs, &rest_refs, floor_z)
+                .into_iter()
+                .zip(&rest)
+                .filter_map(|(m, &i)| m.map(|(k, kind)| (i, k, kind)))
+                .collect();
+            let mut ids: Vec<Option<u32>> = vec![None; furniture.len()];
+            for &(i, k, kind) in &placed {
+                let id = match ids[k] {
+                    Some(id) => id,
+                    None => {
+                        let mut node = observed[furniture[k]].clone();
+                        node.id = next_id;
+                        next_id += 1;
+                        node.layer = Layer::Carrier;
+                        node.carrier = None;
+                        node.support = None;
+                        node.room = room_of(graph, node.bbox.center.truncate());
+                        tracing::trace!(
+                            id = node.id,
+                            caption = node.caption(),
+                            center = ?node.bbox.center,
+                            size = ?node.bbox.size(),
+                            "adapt: added a carrier"
+                        );
+                        report.added_carriers.push(node.id);
+                        report.seen_carriers.push(node.id);
+                        ids[k] = Some(node.id);
+                        let at = graph.objects.partition_point(|o| o.id < node.id);
+                        graph.objects.insert(at, node);
+                        next_id - 1
+                    }
+                };
+                on.push((i, id, kind));
+            }
+        }
+        for &(_, id, _) in &on {
+            if !report.seen_carriers.contains(&id) {
+                report.seen_carriers.push(id);
+            }
+        }
         for &carrier_id in &report.seen_carriers.clone() {
             let Some(carrier) = graph.object(carrier_id).cloned() else {
                 continue;
@@ -254,6 +331,18 @@ impl Adapter {
         graph.next_object_id = next_id;
         report
     }
+}
+
+/// The room of `graph` whose polygon holds `point_in_world`, if any.
+fn room_of(graph: &Crsg, point_in_world: glam::Vec2) -> Option<u32> {
+    graph
+        .rooms
+        .iter()
+        .find(|r| {
+            r.polygon_in_world.len() >= 3
+                && oon_geom::polygon::contains(&r.polygon_in_world, point_in_world)
+        })
+        .map(|r| r.id)
 }
 
 #[cfg(test)]
@@ -362,6 +451,58 @@ mod tests {
         );
         assert_eq!((r.kept.as_slice(), r.added.len()), ([4].as_slice(), 0));
         assert_eq!(r.seen, [(1, 4)]);
+    }
+
+    #[test]
+    fn furniture_the_graph_did_not_know_becomes_a_carrier_with_what_it_holds() {
+        const SIDE_TABLE: [f32; 3] = [0.6, 0.0, 0.8];
+        // A side table at x = 3, which the scan missed, holds the mug.
+        let side_table = || {
+            captioned(
+                test_node(100, Vec3::new(3.0, 0.0, 0.3), Vec3::new(0.5, 0.5, 0.6)),
+                SIDE_TABLE.to_vec(),
+            )
+        };
+        let mug = || {
+            captioned(
+                test_node(101, Vec3::new(3.0, 0.0, 0.65), Vec3::new(0.1, 0.1, 0.1)),
+                MUG.to_vec(),
+            )
+        };
+        let mut depth = Vec::new();
+        let view = looking_at(3.0, &mut depth);
+        let mut g = graph();
+        let r = Adapter::new(&CrsgConfig::default()).forward(
+            &mut g,
+            &[side_table(), mug()],
+            &view,
+            0.0,
+        );
+        assert_eq!(r.added_carriers, [4]);
+        assert!(r.seen_carriers.contains(&4));
+        assert_eq!(g.object(4).map(|o| o.layer), Some(Layer::Carrier));
+        assert_eq!(r.added, [(5, 4)], "the mug on the new side table");
+        assert_eq!(g.carried_by(4).map(|o| o.id).collect::<Vec<_>>(), [5]);
+        // Without it, the mug is lost: on no carrier the graph knows.
+        let cfg = CrsgConfig {
+            adapt_add_carriers: false,
+            ..CrsgConfig::default()
+        };
+        let mut g = graph();
+        let r = Adapter::new(&cfg).forward(&mut g, &[side_table(), mug()], &view, 0.0);
+        assert!(r.added_carriers.is_empty() && r.added.is_empty());
+        // Alone (holding nothing seen), or standing within a known carrier's box (a part of
+        // table A seen oddly), furniture is not added.
+        let mut g = graph();
+        let r = Adapter::new(&CrsgConfig::default()).forward(&mut g, &[side_table()], &view, 0.0);
+        assert!(r.added_carriers.is_empty());
+        let mut part_of_a = side_table();
+        part_of_a.bbox.center = Vec3::new(0.3, 0.0, 0.3);
+        let mut on_part = mug();
+        on_part.bbox.center = Vec3::new(0.3, 0.0, 0.65);
+        let r =
+            Adapter::new(&CrsgConfig::default()).forward(&mut g, &[part_of_a, on_part], &view, 0.0);
+        assert!(r.added_carriers.is_empty());
     }
 
     #[test]

@@ -329,7 +329,7 @@ struct GoalRun {
     pending: Option<Action>,
     final_approach: bool,
     outcome: StepOutcome,
-    /// The objects seen on carriers this step.
+    /// The objects seen on carriers this goal (this visit, for a method that does not adapt).
     checked: BTreeSet<u32>,
     /// How much of each carrier this goal's frames have seen.
     inspection: Inspection,
@@ -337,8 +337,8 @@ struct GoalRun {
     visits: BTreeMap<u32, usize>,
     /// What the goal says, for the text check of verification.
     words: GoalWords,
-    /// Each object's best view this step (the frame and the object's pixels in it), for the
-    /// image check when the visit ends.
+    /// Each object of `checked`'s best view (the frame and the object's pixels in it), for
+    /// the image check when a visit ends.
     best_views: BTreeMap<u32, (RgbdFrame, Vec<u32>)>,
     observations: usize,
     added: Vec<(u32, u32)>,
@@ -670,6 +670,10 @@ impl<'a> Navigator<'a> {
         if adapts {
             run.added.extend_from_slice(&report.added);
             run.removed.extend_from_slice(&report.removed);
+            // Furniture the graph just learned is a carrier still to explore.
+            run.state
+                .unexplored
+                .extend(report.added_carriers.iter().copied());
         }
         let camera = obs.frame.world_from_camera.translation.truncate();
         self.judge.observe(
@@ -875,8 +879,9 @@ impl<'a> Navigator<'a> {
             return Ok(());
         };
         let seen_in = self.seen_graph();
-        // The image check looks once at each object on the explored carrier, on its best view.
-        let mut best_views = std::mem::take(&mut run.best_views);
+        // Every object seen on the explored carrier this goal (not only on this visit: a
+        // small thing seen on the way may be missed when the robot stands by it) is checked,
+        // the image check on its best view.
         let checked: Vec<(u32, Option<f32>)> = run
             .checked
             .iter()
@@ -886,11 +891,8 @@ impl<'a> Navigator<'a> {
                     .is_some_and(|o| o.carrier == Some(explored))
             })
             .map(|&id| {
-                let score = best_views.remove(&id).and_then(|(frame, mask)| {
-                    let view = SeenView {
-                        frame: &frame,
-                        mask: &mask,
-                    };
+                let score = run.best_views.get(&id).and_then(|(frame, mask)| {
+                    let view = SeenView { frame, mask };
                     self.models.image_check.forward(&run.look, &view)
                 });
                 (id, score)
@@ -939,7 +941,12 @@ impl<'a> Navigator<'a> {
             found,
         });
         run.state = self.policy.transition(&run.state, &action, &outcome);
-        run.checked.clear();
+        if !self.method.adapts() {
+            // The next visit's view of the scan's graph is made afresh: its new nodes reuse
+            // this one's ids.
+            run.checked.clear();
+            run.best_views.clear();
+        }
         run.observations = 0;
         Ok(())
     }

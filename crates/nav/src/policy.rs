@@ -44,6 +44,10 @@ pub struct MdpState {
     pub candidates: Vec<Candidate>,
     /// `F_t`: the object found to be the target, if any.
     pub found: Option<u32>,
+    /// Candidates already visited (Goto) and not found to be the target: they do not become
+    /// candidates again this goal (a carrier kept unexplored for inspection still lists
+    /// them, and seeing it again would bring them back).
+    pub visited: BTreeSet<u32>,
 }
 
 impl MdpState {
@@ -64,6 +68,7 @@ impl MdpState {
             unexplored,
             candidates,
             found: None,
+            visited: BTreeSet::new(),
         }
     }
 }
@@ -281,9 +286,14 @@ impl Policy {
             .filter(|c| !matches!(action, Action::Goto(ct) if ct.object == c.object))
             .filter(|c| !outcome.gone.contains(&c.object))
             .collect();
+        let mut visited = s.visited.clone();
+        if let Action::Goto(ct) = action {
+            visited.insert(ct.object);
+        }
         for c in &outcome.seen {
             if c.similarity > self.cfg.candidate_similarity
                 && unexplored.contains(&c.carrier)
+                && !visited.contains(&c.object)
                 && !candidates.iter().any(|k| k.object == c.object)
             {
                 candidates.push(*c);
@@ -294,6 +304,7 @@ impl Policy {
             unexplored,
             candidates,
             found: outcome.found,
+            visited,
         }
     }
 }
@@ -492,6 +503,20 @@ mod tests {
         assert_eq!(next.unexplored, BTreeSet::from([2, 3]));
         // Eq. 8b: 11 leaves CT, and so does 12 with its explored carrier; 21 is not added twice.
         assert_eq!(next.candidates, vec![cand(21, 2, 0.9, 1.0)]);
+        // Carrier 1 not inspected yet stays; seen again, it lists 11 and 12: 12 comes back
+        // as a candidate, 11 (visited, not the target) does not.
+        let kept = policy().transition(
+            &s,
+            &Action::Goto(cand(11, 1, 0.7, 1.0)),
+            &StepOutcome {
+                revisit: Some(1),
+                seen: vec![cand(11, 1, 0.7, 1.0), cand(12, 1, 0.6, 1.0)],
+                ..StepOutcome::default()
+            },
+        );
+        assert_eq!(kept.visited, BTreeSet::from([11]));
+        let objects: Vec<u32> = kept.candidates.iter().map(|c| c.object).collect();
+        assert_eq!(objects, [12, 21]);
         // Found: F = 1, and the policy stops.
         let done = policy().transition(
             &s,
