@@ -753,8 +753,18 @@ impl<'a> Navigator<'a> {
         };
         run.state.robot_in_world = from;
         if let Some(found) = run.state.found {
-            // Found on the explored carrier: go up to it, unless already there (for a method
-            // that does not adapt, the object is in the visit's view of the graph).
+            // Found on the explored carrier: go up to it — to the nearest free cell within
+            // reach of its centre as well as of its box (the box is perception's and may be
+            // too big: a cell within reach of the box can stand beyond the success radius of
+            // the object itself) — unless already there (for a method that does not adapt,
+            // the object is in the visit's view of the graph).
+            let seen_in = self.visit_view.as_ref().unwrap_or(&self.graph);
+            let centre = seen_in.object(found).map(|o| o.bbox.center.truncate());
+            let approach = |p: &GridPlanner<'_>| {
+                centre
+                    .and_then(|c| p.path_near(found, c))
+                    .or_else(|| p.path_to(found))
+            };
             let path = match &self.visit_view {
                 Some(view) => GridPlanner::with_fields(
                     self.grid,
@@ -763,8 +773,8 @@ impl<'a> Navigator<'a> {
                     self.cfg.nav.reach_m,
                     self.fields,
                 )
-                .and_then(|p| p.path_to(found)),
-                None => planner.path_to(found),
+                .and_then(|p| approach(&p)),
+                None => approach(&planner),
             }
             .unwrap_or_default();
             let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();

@@ -78,6 +78,24 @@ impl<'a> GridPlanner<'a> {
         })
     }
 
+    /// The reachable approach cell of `object` ([`Self::approach`]) nearest along the grid
+    /// among those within `reach_m` of `point_in_world` too (of the object's centre: its box
+    /// may be bigger than the object), else the approach cell; with its distance in metres.
+    pub fn approach_near(&self, object: u32, point_in_world: Vec2) -> Option<(Cell, f32)> {
+        let g = self.grid;
+        let reach = self.reach_m;
+        self.approach_by(object, |c, d| {
+            let far = g.cell_center(c).distance(point_in_world) > reach;
+            if far { d + 1e6 } else { d }
+        })
+    }
+
+    /// The planned path to [`Self::approach_near`]'s cell, world x–y points.
+    pub fn path_near(&self, object: u32, point_in_world: Vec2) -> Option<Vec<Vec2>> {
+        let (goal, _) = self.approach_near(object, point_in_world)?;
+        astar(self.grid, self.from, goal).map(|p| p.points_in_world(self.grid))
+    }
+
     /// The planned path to the approach cell toward `point_in_world`
     /// ([`Self::approach_toward`]), world x–y points.
     pub fn path_toward(&self, object: u32, point_in_world: Vec2) -> Option<Vec<Vec2>> {
@@ -220,6 +238,32 @@ mod tests {
             GridPlanner::new(&g, &graph, Vec2::new(5.0, 3.0), 1.0).is_none(),
             "in the wall"
         );
+    }
+
+    #[test]
+    fn an_approach_can_lean_toward_a_point_or_stay_near_it() {
+        let g = OccupancyGrid::new(Vec2::ZERO, 0.05, 200, 120, CellState::Free);
+        let mut graph = Crsg::new("test");
+        // A 3 m long box along x at (5, 3) (perception's box of a small thing at its east end).
+        graph.objects = vec![crate::test_nodes::node(
+            1,
+            glam::Vec3::new(5.0, 3.0, 0.4),
+            glam::Vec3::new(3.0, 0.4, 0.8),
+            Vec::new(),
+            None,
+        )];
+        let from = Vec2::new(2.0, 3.0);
+        let p = GridPlanner::new(&g, &graph, from, 0.8).expect("free start");
+        let cell = |c: Option<(Cell, f32)>| g.cell_center(c.expect("reachable").0);
+        // Nearest along the grid: the west end.
+        assert!(cell(p.approach(1)).x < 3.5);
+        // Toward the east end, and within reach of it.
+        let east = Vec2::new(6.4, 3.0);
+        assert!(cell(p.approach_toward(1, east)).distance(east) < 0.3);
+        let near = cell(p.approach_near(1, east));
+        assert!(near.distance(east) <= 0.8, "{near}");
+        // Near a point no approach cell is within reach of: the plain approach.
+        assert_eq!(p.approach_near(1, Vec2::new(5.0, 9.0)), p.approach(1));
     }
 
     #[test]
