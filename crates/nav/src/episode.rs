@@ -1279,12 +1279,7 @@ mod tests {
         let cfg = Config::default();
         let check = ColourCheck::new(&cfg.nav);
         let commonsense = FakeCommonsense(Ok(99));
-        let models = Models {
-            text: &FakeEncoder,
-            image: None,
-            commonsense: &commonsense,
-            image_check: &check,
-        };
+        let models = models_of(&FakeEncoder, &commonsense, &check);
         let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
         nav.forward(Event::Goal(goal("red mug"))).expect("starts");
         // No frame ever shows table 1 (the mug's, nearest): it is explored again and again,

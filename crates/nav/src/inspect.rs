@@ -254,24 +254,8 @@ mod tests {
             None,
         )];
         let mut inspection = Inspection::new(&cfg());
-        let (pose, depth) = view_of(Vec3::new(0.5, 0.0, 0.88), &table, &k);
-        inspection.observe(
-            &g,
-            &CameraView {
-                intrinsics: k,
-                world_from_camera: pose,
-                depth_m: &depth,
-            },
-        );
-        let near_end = inspection.share_seen(1);
-        assert!(near_end > 0.0 && near_end < 0.5, "{near_end}");
-        assert!(!inspection.inspected(1));
-        let next = inspection.unseen_centre(1).expect("part seen");
-        assert!(next.x > 2.5, "the far end: {next}");
-        // From the middle of its long side (looking along +x from x = 1.7 and again from
-        // x = 3.0), the rest comes into range.
-        for x in [1.7, 3.0] {
-            let (pose, depth) = view_of(Vec3::new(x, 0.0, 0.88), &table, &k);
+        let look_from = |inspection: &mut Inspection, eye: Vec3| {
+            let (pose, depth) = view_of(eye, &table, &k);
             inspection.observe(
                 &g,
                 &CameraView {
@@ -280,6 +264,17 @@ mod tests {
                     depth_m: &depth,
                 },
             );
+        };
+        look_from(&mut inspection, Vec3::new(0.5, 0.0, 0.88));
+        let near_end = inspection.share_seen(1);
+        assert!(near_end > 0.0 && near_end < 0.5, "{near_end}");
+        assert!(!inspection.inspected(1));
+        let next = inspection.unseen_centre(1).expect("part seen");
+        assert!(next.x > 2.5, "the far end: {next}");
+        // From the middle of its long side (looking along +x from x = 1.7 and again from
+        // x = 3.0), the rest comes into range.
+        for x in [1.7, 3.0] {
+            look_from(&mut inspection, Vec3::new(x, 0.0, 0.88));
         }
         assert!(
             inspection.share_seen(1) > near_end,
