@@ -245,15 +245,11 @@ impl GoalWatch for VisitWatch<'_> {
             .flatten()
             .filter(|(id, _)| object_nodes.iter().any(|n| n.0 == *id))
             .map(|(id, s)| {
-                let first = |o: &oon_crsg::ObjectNode| {
-                    o.top_captions(1).first().map_or("", |c| *c).to_owned()
-                };
                 let node = graph.object(*id);
-                let caption = node.map(first).unwrap_or_default();
+                let caption = node.map_or("", |o| o.caption());
                 let on = node
                     .and_then(|o| graph.object(o.carrier?))
-                    .map(first)
-                    .unwrap_or_default();
+                    .map_or("", |c| c.caption());
                 (*s, format!("{caption:?} on {on:?}"))
             })
             .collect();
@@ -493,7 +489,7 @@ impl MethodRun<'_> {
                 let accepted = found
                     .and_then(|id| self.navigator.seen_graph().object(id))
                     .map(|o| {
-                        let caption = o.top_captions(1).first().map_or("", |c| *c).to_owned();
+                        let caption = o.caption().to_owned();
                         let counts = o
                             .source_id
                             .as_deref()

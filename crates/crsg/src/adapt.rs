@@ -218,9 +218,10 @@ impl Adapter {
                 let id = match ids[k] {
                     Some(id) => id,
                     None => {
-                        let mut node = observed[furniture[k]].clone();
-                        node.id = next_id;
+                        let id = next_id;
                         next_id += 1;
+                        let mut node = observed[furniture[k]].clone();
+                        node.id = id;
                         node.layer = Layer::Carrier;
                         node.carrier = None;
                         node.support = None;
@@ -232,12 +233,12 @@ impl Adapter {
                             size = ?node.bbox.size(),
                             "adapt: added a carrier"
                         );
-                        report.added_carriers.push(node.id);
-                        report.seen_carriers.push(node.id);
-                        ids[k] = Some(node.id);
-                        let at = graph.objects.partition_point(|o| o.id < node.id);
-                        graph.objects.insert(at, node);
-                        next_id - 1
+                        report.added_carriers.push(id);
+                        report.seen_carriers.push(id);
+                        ids[k] = Some(id);
+                        // Above every id in the graph: the objects stay sorted by id.
+                        graph.objects.push(node);
+                        id
                     }
                 };
                 on.push((i, id, kind));

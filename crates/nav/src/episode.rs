@@ -758,12 +758,14 @@ impl<'a> Navigator<'a> {
             // too big: a cell within reach of the box can stand beyond the success radius of
             // the object itself) — unless already there (for a method that does not adapt,
             // the object is in the visit's view of the graph).
-            let seen_in = self.visit_view.as_ref().unwrap_or(&self.graph);
-            let centre = seen_in.object(found).map(|o| o.bbox.center.truncate());
-            let approach = |p: &GridPlanner<'_>| {
-                centre
-                    .and_then(|c| p.path_near(found, c))
-                    .or_else(|| p.path_to(found))
+            let centre = self
+                .seen_graph()
+                .object(found)
+                .map(|o| o.bbox.center.truncate());
+            // `path_near` falls back to the plain approach when no cell is near the centre.
+            let approach = |p: &GridPlanner<'_>| match centre {
+                Some(c) => p.path_near(found, c),
+                None => p.path_to(found),
             };
             let path = match &self.visit_view {
                 Some(view) => GridPlanner::with_fields(
@@ -842,10 +844,11 @@ impl<'a> Navigator<'a> {
             Action::Explore(cr) => run.inspection.unseen_centre(cr),
             _ => None,
         };
-        let path = toward
-            .and_then(|p| planner.path_toward(target_of, p))
-            .or_else(|| planner.path_to(target_of))
-            .unwrap_or_default();
+        let path = match toward {
+            Some(p) => planner.path_toward(target_of, p),
+            None => planner.path_to(target_of),
+        }
+        .unwrap_or_default();
         run.actions += 1;
         if matches!(decision.action, Action::Explore(_)) {
             run.explorations += 1;

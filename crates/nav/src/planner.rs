@@ -92,15 +92,13 @@ impl<'a> GridPlanner<'a> {
 
     /// The planned path to [`Self::approach_near`]'s cell, world x–y points.
     pub fn path_near(&self, object: u32, point_in_world: Vec2) -> Option<Vec<Vec2>> {
-        let (goal, _) = self.approach_near(object, point_in_world)?;
-        astar(self.grid, self.from, goal).map(|p| p.points_in_world(self.grid))
+        self.path_to_cell(self.approach_near(object, point_in_world)?.0)
     }
 
     /// The planned path to the approach cell toward `point_in_world`
     /// ([`Self::approach_toward`]), world x–y points.
     pub fn path_toward(&self, object: u32, point_in_world: Vec2) -> Option<Vec<Vec2>> {
-        let (goal, _) = self.approach_toward(object, point_in_world)?;
-        astar(self.grid, self.from, goal).map(|p| p.points_in_world(self.grid))
+        self.path_to_cell(self.approach_toward(object, point_in_world)?.0)
     }
 
     /// The reachable approach cell of `object` of least `key(cell, distance along the grid)`.
@@ -149,7 +147,11 @@ impl<'a> GridPlanner<'a> {
 
     /// The planned path to `object`'s approach cell, world x–y points.
     pub fn path_to(&self, object: u32) -> Option<Vec<Vec2>> {
-        let (goal, _) = self.approach(object)?;
+        self.path_to_cell(self.approach(object)?.0)
+    }
+
+    /// The planned path from the planner's origin to `goal`, world x–y points.
+    fn path_to_cell(&self, goal: Cell) -> Option<Vec<Vec2>> {
         astar(self.grid, self.from, goal).map(|p| p.points_in_world(self.grid))
     }
 }

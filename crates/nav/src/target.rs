@@ -108,28 +108,27 @@ pub fn object_phrase(text: &str, relation_words: &[String]) -> String {
     }
 }
 
+/// `text`'s leading article ("the", "a", "an" or "any", in lower case) and the words after
+/// it, when it starts with one followed by more.
+fn leading_article(text: &str) -> Option<(String, &str)> {
+    let (first, rest) = text.trim().split_once(char::is_whitespace)?;
+    let first = first.to_lowercase();
+    matches!(first.as_str(), "the" | "a" | "an" | "any").then(|| (first, rest.trim()))
+}
+
 /// `text` without a leading article ("the white mug" → "white mug").
 fn strip_article(text: &str) -> String {
-    let text = text.trim();
-    match text.split_once(char::is_whitespace) {
-        Some((first, rest))
-            if matches!(first.to_lowercase().as_str(), "the" | "a" | "an" | "any") =>
-        {
-            rest.trim().to_owned()
-        }
-        _ => text.to_owned(),
-    }
+    leading_article(text)
+        .map_or(text.trim(), |(_, rest)| rest)
+        .to_owned()
 }
 
 /// The category a text goal asks for when it asks for any object of one: the words after
 /// an indefinite article ("a mug" → "mug", "an apple" → "apple", "any mug" → "mug");
 /// `None` for a goal naming one instance ("the white mug", "the mug on the table").
 pub fn category_of(text: &str) -> Option<&str> {
-    let text = text.trim();
-    let (first, rest) = text.split_once(char::is_whitespace)?;
-    let rest = rest.trim();
-    (matches!(first.to_lowercase().as_str(), "a" | "an" | "any") && !rest.is_empty())
-        .then_some(rest)
+    let (article, rest) = leading_article(text)?;
+    (article != "the" && !rest.is_empty()).then_some(rest)
 }
 
 /// Looks goals up in a graph.
