@@ -260,6 +260,15 @@ pub struct NavConfig {
     /// Inspection: a carrier explored this many times is crossed off however much of it was
     /// seen. Default 3.
     pub inspect_visits: usize,
+    /// A relational goal ("the pen on the coffee table") names its target by where the scan
+    /// saw it. An object of the goal's kind that the scan saw where the relation does not
+    /// hold is another one, and one seen again at its place is not accepted. The relation
+    /// holds when the object's carrier (or, for "in", its room) matches the goal's anchor
+    /// within this SBERT margin of the best match in the graph. Default 0.1.
+    pub relation_margin: f32,
+    /// Such another object is "at its place" when seen within this distance of where the
+    /// scan saw it, metres. Default 0.3.
+    pub known_place_m: f32,
 }
 
 impl Default for NavConfig {
@@ -282,6 +291,8 @@ impl Default for NavConfig {
             inspect_range_m: 1.2,
             inspect_coverage: 0.8,
             inspect_visits: 3,
+            relation_margin: 0.1,
+            known_place_m: 0.3,
         }
     }
 }
@@ -1158,6 +1169,15 @@ impl Config {
         }
         if !(0.0..=1.0).contains(&self.nav.inspect_coverage) {
             return Err(bad("nav.inspect_coverage", "must be in [0, 1]"));
+        }
+        if !(0.0..=2.0).contains(&self.nav.relation_margin) {
+            return Err(bad("nav.relation_margin", "must be in [0, 2]"));
+        }
+        if !(self.nav.known_place_m >= 0.0 && self.nav.known_place_m.is_finite()) {
+            return Err(bad(
+                "nav.known_place_m",
+                "must be a finite distance, not negative",
+            ));
         }
         if !(self.nav.alpha >= 0.0 && self.nav.omega2 >= 0.0) {
             return Err(bad("nav.alpha", "alpha and omega2 must not be negative"));

@@ -31,8 +31,10 @@ use crate::planner::GridPlanner;
 use crate::policy::StepOutcome;
 use crate::policy::{Action, Candidate, CarrierPicker, Decision, MdpState, Policy, Reason};
 use crate::robot::{DerivedView, Observation, Robot, RobotPose};
-use crate::target::{GoalInput, GoalWords, LookupPath, Target, TargetLookup};
-use crate::verify::{GoalLook, ImageCheck, SeenView, Verification};
+use crate::target::{
+    GoalInput, GoalWords, LookupPath, OthersOfKind, Target, TargetLookup, is_relational,
+};
+use crate::verify::{ColourCheck, GoalLook, ImageCheck, SeenView, Verification};
 
 /// The methods the loop can run: the paper's and its baselines (same loop, same perception).
 #[derive(
@@ -236,10 +238,15 @@ pub enum TraceRecord {
         target: Option<u32>,
         /// Its caption.
         target_caption: Option<String>,
+        /// The lookup's best matches (up to three), `O_target` first when it was taken.
+        hits: Vec<oon_crsg::QueryHit>,
         /// `|CR_0|`.
         carriers: usize,
         /// `CT_0`.
         candidates: Vec<u32>,
+        /// For a relational goal, the scan's other objects of its kind ([`OthersOfKind`]),
+        /// by id in the scan's graph.
+        others: Vec<u32>,
         /// The method.
         method: Method,
     },
@@ -337,6 +344,8 @@ struct GoalRun {
     visits: BTreeMap<u32, usize>,
     /// What the goal says, for the text check of verification.
     words: GoalWords,
+    /// For a relational goal, the other objects of its kind, where the scan saw them.
+    others: OthersOfKind,
     /// Each object of `checked`'s best view (the frame and the object's pixels in it), for
     /// the image check when a visit ends.
     best_views: BTreeMap<u32, (RgbdFrame, Vec<u32>)>,
@@ -495,7 +504,34 @@ impl<'a> Navigator<'a> {
             &self.cfg.query,
             self.cfg.nav.target_min_score,
         );
-        let target = lookup.forward(&goal.input)?;
+        let mut target = lookup.forward(&goal.input)?;
+        // A relational goal names its target by where the scan saw it ("the book on the side
+        // table", since moved): it is looked up in the scan's graph, and is that node now if
+        // the graph still holds it.
+        let mut remembered = None;
+        if is_relational(&goal.input, &self.cfg.query.relation_words) {
+            let memory = TargetLookup::new(
+                &self.scanned,
+                self.models.text,
+                &self.cfg.query,
+                self.cfg.nav.target_min_score,
+            )
+            .forward(&goal.input)?;
+            if let Some(o) = memory.object_id.and_then(|id| self.scanned.object(id)) {
+                match self.graph.object(o.id) {
+                    Some(now) => {
+                        target.object_id = Some(o.id);
+                        target.reference = now.text_feature.clone();
+                    }
+                    None => {
+                        target.object_id = None;
+                        target.reference = o.text_feature.clone();
+                        remembered = Some(o);
+                    }
+                }
+                target.hits = memory.hits;
+            }
+        }
         let sigma1 = self.cfg.nav.candidate_similarity;
         let candidates = match self.method {
             m if !m.uses_candidates() => Vec::new(),
@@ -506,7 +542,10 @@ impl<'a> Navigator<'a> {
                 .collect(),
             _ => lookup.candidates(&target, sigma1),
         };
-        let target_node = target.object_id.and_then(|id| self.graph.object(id));
+        let target_node = target
+            .object_id
+            .and_then(|id| self.graph.object(id))
+            .or(remembered);
         let target_caption = target_node.map(|o| o.caption().to_owned());
         // "a mug": any mug will do, so the looks of the one ranked first are not the goal's.
         let any_of_category = match &goal.input {
@@ -534,6 +573,27 @@ impl<'a> Navigator<'a> {
             self.models.text,
             &self.cfg.query.relation_words,
         )?;
+        let others = OthersOfKind::new(
+            &goal.input,
+            &words,
+            target_node.map(|o| (o.id, o.bbox.center)),
+            &self.scanned,
+            self.models.text,
+            &self.cfg.query,
+            &self.cfg.nav,
+            self.cfg.crsg.carrier_top_captions,
+        )?;
+        // Another object of the kind still where the scan saw it is not the target.
+        let candidates: Vec<_> = candidates
+            .into_iter()
+            .filter(|c| {
+                Some(c.object) == target.object_id
+                    || !self
+                        .graph
+                        .object(c.object)
+                        .is_some_and(|o| others.at_other_place(o.bbox.center))
+            })
+            .collect();
         let carriers: Vec<u32> = self.graph.carriers().map(|c| c.id).collect();
         let state = MdpState::initial(Vec2::ZERO, carriers.iter().copied(), candidates);
         let index = self.goals;
@@ -544,8 +604,10 @@ impl<'a> Navigator<'a> {
             lookup: target.path,
             target: target.object_id,
             target_caption,
+            hits: target.hits.iter().take(3).cloned().collect(),
             carriers: state.unexplored.len(),
             candidates: state.candidates.iter().map(|c| c.object).collect(),
+            others: others.others.iter().map(|o| o.0).collect(),
             method: self.method,
         });
         self.run = Some(GoalRun {
@@ -559,6 +621,7 @@ impl<'a> Navigator<'a> {
             outcome: StepOutcome::default(),
             checked: BTreeSet::new(),
             words,
+            others,
             inspection: Inspection::new(&self.cfg.nav),
             visits: BTreeMap::new(),
             best_views: BTreeMap::new(),
@@ -684,6 +747,15 @@ impl<'a> Navigator<'a> {
             camera,
             &mut run.outcome,
         );
+        // Another object of the kind at its scan place is no candidate.
+        let others = &run.others;
+        let target_id = run.target.object_id;
+        run.outcome.seen.retain(|k| {
+            Some(k.object) == target_id
+                || !seen_in
+                    .object(k.object)
+                    .is_some_and(|o| others.at_other_place(o.bbox.center))
+        });
         if !self.method.uses_candidates() {
             run.outcome.seen.clear();
         }
@@ -881,6 +953,25 @@ impl<'a> Navigator<'a> {
         self.visit_view.as_ref().unwrap_or(&self.graph)
     }
 
+    /// Whether object `id`, seen this goal, has the colour of one of the goal's other
+    /// objects of its kind ([`OthersOfKind`]) when the target's own colour is unknown.
+    fn looks_like_another(&self, run: &GoalRun, id: u32) -> bool {
+        if run.look.colour_rgb.is_some() || run.others.colours.is_empty() {
+            return false;
+        }
+        let Some((frame, mask)) = run.best_views.get(&id) else {
+            return false;
+        };
+        let check = ColourCheck::new(&self.cfg.nav);
+        let Some(seen) = check.seen_colour(&SeenView { frame, mask }) else {
+            return false;
+        };
+        run.others
+            .colours
+            .iter()
+            .any(|c| check.score(*c, seen) > self.cfg.nav.success_score)
+    }
+
     /// Verification and the transition after a visit.
     fn conclude(
         &mut self,
@@ -899,9 +990,9 @@ impl<'a> Navigator<'a> {
             .checked
             .iter()
             .filter(|id| {
-                seen_in
-                    .object(**id)
-                    .is_some_and(|o| o.carrier == Some(explored))
+                seen_in.object(**id).is_some_and(|o| {
+                    o.carrier == Some(explored) && !run.others.at_other_place(o.bbox.center)
+                })
             })
             .map(|&id| {
                 let score = run.best_views.get(&id).and_then(|(frame, mask)| {
@@ -910,6 +1001,7 @@ impl<'a> Navigator<'a> {
                 });
                 (id, score)
             })
+            .filter(|(id, _)| !self.looks_like_another(run, *id))
             .collect();
         let verified = self.judge.verification_scores(
             seen_in,
@@ -1297,6 +1389,65 @@ mod tests {
         assert_eq!(
             explored,
             [Some(1), Some(1), Some(1), Some(2), Some(2), Some(2)]
+        );
+    }
+
+    #[test]
+    fn another_object_of_a_relational_goals_kind_at_its_scan_place_is_no_candidate() {
+        let (grid, mut graph) = world();
+        // Carrier 2 is a "book" shelf: "the red mug on the book" is not the mug on table 1.
+        for (o, caption) in graph
+            .objects
+            .iter_mut()
+            .zip(["table", "book", "red mug", "table"])
+        {
+            o.captions[0].text = caption.to_owned();
+            o.text_feature = FakeEncoder.encode(caption).expect("encodes");
+        }
+        let cfg = Config::default();
+        let check = ColourCheck::new(&cfg.nav);
+        let commonsense = FakeCommonsense(Ok(99));
+        let models = models_of(&FakeEncoder, &commonsense, &check);
+        let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
+        nav.forward(Event::Goal(goal("the red mug on the book")))
+            .expect("starts");
+        let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(0.5))).expect("steps") else {
+            panic!("expected a visit");
+        };
+        assert!(
+            matches!(v.action, Action::Explore(_)),
+            "the mug on the table is another: {:?}",
+            v.action
+        );
+        let trace = nav.take_trace();
+        let TraceRecord::Goal {
+            others, candidates, ..
+        } = &trace[0]
+        else {
+            panic!("a goal record");
+        };
+        assert_eq!((others.as_slice(), candidates.is_empty()), (&[3][..], true));
+        // The same mug asked for by its own relation is the candidate.
+        let (_, mut graph) = world();
+        for (o, caption) in graph
+            .objects
+            .iter_mut()
+            .zip(["table", "book", "red mug", "table"])
+        {
+            o.captions[0].text = caption.to_owned();
+            o.text_feature = FakeEncoder.encode(caption).expect("encodes");
+        }
+        let models = models_of(&FakeEncoder, &commonsense, &check);
+        let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
+        nav.forward(Event::Goal(goal("the red mug on the table")))
+            .expect("starts");
+        let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(0.5))).expect("steps") else {
+            panic!("expected a visit");
+        };
+        assert!(
+            matches!(v.action, Action::Goto(c) if c.object == 3),
+            "{:?}",
+            v.action
         );
     }
 

@@ -13,10 +13,12 @@
 
 use oon_config::QueryConfig;
 use oon_crsg::query::ParsedQuery;
-use oon_crsg::{Crsg, CrsgError, QueryEngine, QueryHit};
+use oon_crsg::{Crsg, CrsgError, ObjectNode, QueryEngine, QueryHit};
 use oon_embed::{Embedding, TextEncoder, cosine};
+use oon_llm::names::type_phrase;
 
 use crate::policy::Candidate;
+use crate::verify::GoalLook;
 
 /// A navigation goal as the lookup takes it.
 #[derive(Debug, Clone, PartialEq)]
@@ -94,6 +96,198 @@ impl GoalWords {
                 vec![encoder.encode(&object)?]
             },
         })
+    }
+}
+
+/// For a relational goal ("the pen on the coffee table"): where the scan saw the *other*
+/// objects of the goal's kind — those it saw where the relation does not hold (a pen on the
+/// desk). The relation is what names the target, and it names it by the scan: the target has
+/// moved since. A pen seen again where the scan saw the desk's pen is that pen, not the
+/// target, so verification does not accept it and the robot does not go to it as a
+/// candidate; a pen anywhere else may be the target.
+///
+/// An object's relation holds when, for every anchor of the goal, its carrier's caption
+/// feature — or for "in", "inside", "at" and "from" also its room's type — is within
+/// `nav.relation_margin` of the best match any carrier (or room) of the graph has with the
+/// anchor. An object of the kind is one whose feature or top captions are within σ2 of the
+/// goal's words. An uncarried object says nothing of "on" and is never another. `O_target`
+/// is never another. Empty for every other goal.
+///
+/// When the graph holds no `O_target` and the goal names no colour, the target's looks are
+/// unknown but the others' are not: an object of the kind that has the colour of one of them
+/// is taken for it, wherever it is now ([`OthersOfKind::colours`]; a twin of the same colour
+/// is then missed, as it would be accepted wrongly otherwise).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct OthersOfKind {
+    /// The others, by id, with their box centres as scanned (world frame).
+    pub others: Vec<(u32, glam::Vec3)>,
+    /// The colours (sRGB in [0, 1]) the others' top captions name, each once.
+    pub colours: Vec<[f32; 3]>,
+    /// How close to such a centre an object is at that other's place, metres.
+    pub radius_m: f32,
+}
+
+impl OthersOfKind {
+    /// The others of `goal` in `scanned` (the graph as the scan built it); `target` is the
+    /// lookup's `O_target` (its id and box centre in the current graph), which no node at
+    /// its place is.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        goal: &GoalInput,
+        words: &GoalWords,
+        target: Option<(u32, glam::Vec3)>,
+        scanned: &Crsg,
+        encoder: &dyn TextEncoder,
+        query: &QueryConfig,
+        nav: &oon_config::NavConfig,
+        top_captions: usize,
+    ) -> Result<Self, oon_embed::EmbedError> {
+        let mut out = Self {
+            others: Vec::new(),
+            colours: Vec::new(),
+            radius_m: nav.known_place_m,
+        };
+        let GoalInput::Text(text) = goal else {
+            return Ok(out);
+        };
+        if !is_relational(goal, &query.relation_words) || words.object.is_empty() {
+            return Ok(out);
+        }
+        let q = ParsedQuery::parse(text, &query.relation_words);
+        // Objects of the kind: a cheap first cut by feature at σ1, then σ2 by the best of the
+        // feature and the top captions (as the text check of verification goes).
+        let mut kind = Vec::new();
+        for o in scanned.objects.iter().filter(|o| o.carrier.is_some()) {
+            let is_target = target.is_some_and(|(id, c)| {
+                id == o.id || c.distance(o.bbox.center) <= nav.known_place_m
+            });
+            if is_target || o.layer == oon_crsg::Layer::Door {
+                continue;
+            }
+            let best_feature = words
+                .object
+                .iter()
+                .map(|w| cosine(&o.text_feature, w))
+                .fold(f32::NEG_INFINITY, f32::max);
+            if best_feature <= nav.candidate_similarity {
+                continue;
+            }
+            let captions = o.top_captions(top_captions);
+            let features = if captions.is_empty() {
+                Vec::new()
+            } else {
+                encoder.encode_batch(&captions)?
+            };
+            let best = features
+                .iter()
+                .flat_map(|f| words.object.iter().map(move |w| cosine(f, w)))
+                .fold(best_feature, f32::max);
+            if best > nav.success_score {
+                kind.push(o);
+            }
+        }
+        if kind.is_empty() {
+            return Ok(out);
+        }
+        let phrases: Vec<String> = scanned
+            .rooms
+            .iter()
+            .map(|r| type_phrase(&r.room_type))
+            .collect();
+        let refs: Vec<&str> = phrases.iter().map(String::as_str).collect();
+        let room_features = if refs.is_empty() {
+            Vec::new()
+        } else {
+            encoder.encode_batch(&refs)?
+        };
+        let room_feature = |room: Option<u32>| {
+            let i = scanned.rooms.iter().position(|r| Some(r.id) == room)?;
+            room_features.get(i)
+        };
+        // A carrier by its feature and its top captions ("side table" beside "glass side
+        // table", which is only 0.75 from "the side table").
+        let mut carrier_features: Vec<(u32, Vec<Embedding>)> = Vec::new();
+        for c in scanned.carriers() {
+            let captions = c.top_captions(top_captions);
+            let mut f = vec![c.text_feature.clone()];
+            if !captions.is_empty() {
+                f.extend(encoder.encode_batch(&captions)?);
+            }
+            carrier_features.push((c.id, f));
+        }
+        let carrier_score = |a: &Embedding, id: u32| {
+            carrier_features
+                .iter()
+                .find(|(c, _)| *c == id)
+                .map_or(f32::NEG_INFINITY, |(_, f)| {
+                    f.iter()
+                        .map(|f| cosine(a, f))
+                        .fold(f32::NEG_INFINITY, f32::max)
+                })
+        };
+        let mut holds = vec![true; kind.len()];
+        for (relation, anchor) in &q.anchors {
+            let a = encoder.encode(anchor)?;
+            let by_room = !matches!(relation.as_str(), "on" | "on top of");
+            let best_carrier = carrier_features
+                .iter()
+                .map(|(id, _)| carrier_score(&a, *id))
+                .fold(f32::NEG_INFINITY, f32::max);
+            let best_room = if by_room {
+                room_features
+                    .iter()
+                    .map(|f| cosine(&a, f))
+                    .fold(f32::NEG_INFINITY, f32::max)
+            } else {
+                f32::NEG_INFINITY
+            };
+            let bar = best_carrier.max(best_room) - nav.relation_margin;
+            for (h, o) in holds.iter_mut().zip(&kind) {
+                let via_carrier = o
+                    .carrier
+                    .map_or(f32::NEG_INFINITY, |c| carrier_score(&a, c));
+                let via_room = if by_room {
+                    room_feature(o.room).map_or(f32::NEG_INFINITY, |f| cosine(&a, f))
+                } else {
+                    f32::NEG_INFINITY
+                };
+                *h &= via_carrier.max(via_room) >= bar;
+            }
+        }
+        let others: Vec<&&ObjectNode> = kind
+            .iter()
+            .zip(&holds)
+            .filter(|(_, h)| !**h)
+            .map(|(o, _)| o)
+            .collect();
+        out.others = others.iter().map(|o| (o.id, o.bbox.center)).collect();
+        for o in &others {
+            let captions = o.top_captions(top_captions);
+            if let Some(c) = GoalLook::from_words("", &captions).colour_rgb
+                && !out.colours.contains(&c)
+            {
+                out.colours.push(c);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Whether an object whose box centre is `center_in_world` is at another's place.
+    pub fn at_other_place(&self, center_in_world: glam::Vec3) -> bool {
+        self.others
+            .iter()
+            .any(|(_, c)| c.distance(center_in_world) <= self.radius_m)
+    }
+}
+
+/// Whether `goal` names one instance by a relation: a text goal with an anchor ("the mug on
+/// the table", "the mug in the kitchen"), not a category goal ("a mug in the kitchen").
+pub fn is_relational(goal: &GoalInput, relation_words: &[String]) -> bool {
+    match goal {
+        GoalInput::Text(t) => {
+            category_of(t).is_none() && !ParsedQuery::parse(t, relation_words).anchors.is_empty()
+        }
+        _ => false,
     }
 }
 
@@ -341,5 +535,82 @@ mod tests {
         assert!(!t.hits.is_empty(), "the query still ranks everything");
         assert_eq!(t.object_id, None);
         assert!(lookup.candidates(&t, 0.5).is_empty());
+    }
+
+    /// A scan's graph: table 0 holds a red mug (1), the "book" shelf 5 another red mug (6).
+    fn two_mugs() -> Crsg {
+        let mut g = Crsg::new("test");
+        let mug = |id: u32, carrier: u32, x: f32| {
+            let mut n = node(id, "red mug", Some(carrier), None);
+            n.bbox =
+                oon_geom::Obb::upright(glam::Vec3::new(x, 0.0, 0.8), glam::Vec3::splat(0.1), 0.0);
+            n.captions.push(oon_mapping::CaptionCount {
+                text: "mug".to_owned(),
+                count: 2,
+            });
+            n
+        };
+        g.objects = vec![
+            node(0, "table", None, None),
+            node(5, "book", None, None),
+            mug(1, 0, 0.0),
+            mug(6, 5, 5.0),
+        ];
+        g
+    }
+
+    fn others(g: &Crsg, goal: &str, target: Option<(u32, glam::Vec3)>) -> OthersOfKind {
+        let input = GoalInput::Text(goal.to_owned());
+        let q = QueryConfig::default();
+        let words = GoalWords::new(&input, goal, &FakeEncoder, &q.relation_words).expect("words");
+        OthersOfKind::new(
+            &input,
+            &words,
+            target,
+            g,
+            &FakeEncoder,
+            &q,
+            &oon_config::NavConfig::default(),
+            3,
+        )
+        .expect("others")
+    }
+
+    #[test]
+    fn a_relational_goal_knows_the_other_objects_of_its_kind_by_their_scan_places() {
+        let g = two_mugs();
+        // "the mug on the table": the mug on the shelf is another one; the table's is not.
+        let o = others(&g, "the mug on the table", None);
+        let ids: Vec<u32> = o.others.iter().map(|x| x.0).collect();
+        assert_eq!(ids, [6]);
+        assert!(o.at_other_place(glam::Vec3::new(5.1, 0.1, 0.8)));
+        assert!(!o.at_other_place(glam::Vec3::new(0.0, 0.0, 0.8)));
+        assert!(!o.at_other_place(glam::Vec3::new(5.5, 0.0, 0.8)));
+        assert_eq!(o.colours.len(), 1, "its colour word, red");
+        // The lookup's O_target (at the shelf's place) is never another.
+        assert!(
+            others(&g, "the mug on the book", None)
+                .others
+                .iter()
+                .any(|x| x.0 == 1)
+        );
+        let at_shelf = Some((6, glam::Vec3::new(5.0, 0.0, 0.8)));
+        assert!(
+            others(&g, "the mug on the table", at_shelf)
+                .others
+                .is_empty()
+        );
+        // Not relational: a category goal, a goal without a relation.
+        for goal in ["a mug on the table", "the red mug", "mug"] {
+            assert!(others(&g, goal, None).others.is_empty(), "{goal}");
+            assert!(!is_relational(
+                &GoalInput::Text(goal.into()),
+                &QueryConfig::default().relation_words
+            ));
+        }
+        assert!(is_relational(
+            &GoalInput::Text("the mug on the table".into()),
+            &QueryConfig::default().relation_words
+        ));
     }
 }
