@@ -84,6 +84,28 @@ fn appearance(a: &ObjectNode, b: &ObjectNode) -> f32 {
     }
 }
 
+/// Folds an observation `o` of node `g` into it: its captions are counted in, and the node
+/// takes the observation's features (and its ground-truth id, for evaluation) when the
+/// observation saw it closer than any view before — a node follows its clearest view, not
+/// its first, farthest one.
+fn follow_best_view(g: &mut ObjectNode, o: &ObjectNode) {
+    for c in &o.captions {
+        match g.captions.iter_mut().find(|x| x.text == c.text) {
+            Some(x) => x.count += c.count,
+            None => g.captions.push(c.clone()),
+        }
+    }
+    g.captions.sort_by_key(|c| std::cmp::Reverse(c.count));
+    if o.mean_depth_m < g.mean_depth_m {
+        g.text_feature = o.text_feature.clone();
+        if o.clip_feature.is_some() {
+            g.clip_feature = o.clip_feature.clone();
+        }
+        g.mean_depth_m = o.mean_depth_m;
+        g.source_id = o.source_id.clone();
+    }
+}
+
 impl Adapter {
     /// An adapter with the `adapt_*` and object-layer parameters of `cfg`.
     pub fn new(cfg: &CrsgConfig) -> Self {
@@ -270,11 +292,18 @@ impl Adapter {
                         size_ratio(o, g) <= c.adapt_max_size_ratio
                             && appearance(o, g) >= c.adapt_min_similarity
                     })
-                    .map(|(id, g)| (id, g.bbox.center.distance(o.bbox.center)))
-                    .filter(|(_, d)| *d <= c.adapt_object_distance_m)
-                    .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+                    .map(|(id, g)| (id, appearance(o, g), g.bbox.center.distance(o.bbox.center)))
+                    .filter(|(_, _, d)| *d <= c.adapt_object_distance_m)
+                    // The listed object that looks most like it (two pillows side by side on a
+                    // sofa: the black one is the black pillow's node, though the red one's
+                    // centre is nearer), then the nearest.
+                    .max_by(|a, b| {
+                        a.1.total_cmp(&b.1)
+                            .then(b.2.total_cmp(&a.2))
+                            .then(b.0.cmp(&a.0))
+                    });
                 match pair {
-                    Some((id, _)) => {
+                    Some((id, _, _)) => {
                         paired_listed.push(id);
                         if let Ok(k) = graph.objects.binary_search_by_key(&id, |n| n.id) {
                             let g = &mut graph.objects[k];
@@ -282,6 +311,7 @@ impl Adapter {
                             g.points_in_world = o.points_in_world.clone();
                             g.last_seen_s = g.last_seen_s.max(o.last_seen_s);
                             g.detections += o.detections;
+                            follow_best_view(g, o);
                         }
                         report.kept.push(id);
                         report.seen.push((i, id));
@@ -504,6 +534,60 @@ mod tests {
         let r =
             Adapter::new(&CrsgConfig::default()).forward(&mut g, &[part_of_a, on_part], &view, 0.0);
         assert!(r.added_carriers.is_empty());
+    }
+
+    #[test]
+    fn a_seen_object_is_the_listed_one_it_looks_like_and_its_node_follows_its_closest_view() {
+        // Table A holds a red pillow (3, at x = 0.1) and a black one (4, at x = 0.3); the seen
+        // one looks like both (0.75 and 1.0), most like the black one.
+        const BLACK: [f32; 3] = [0.0, 0.8, -0.6];
+        let mut g = graph();
+        let mut black = captioned(
+            test_node(4, Vec3::new(0.3, 0.0, 0.8), Vec3::new(0.1, 0.1, 0.1)),
+            BLACK.to_vec(),
+        );
+        black.carrier = Some(1);
+        black.mean_depth_m = 3.0;
+        black.captions = vec![oon_mapping::CaptionCount {
+            text: "pillow".into(),
+            count: 2,
+        }];
+        g.objects.push(black);
+        // The black pillow seen from 1 m, at x = 0.15: nearer the red one's centre.
+        let mut seen = captioned(
+            test_node(101, Vec3::new(0.15, 0.0, 0.8), Vec3::new(0.1, 0.1, 0.1)),
+            [0.0, 0.75, -0.66].to_vec(),
+        );
+        seen.mean_depth_m = 1.0;
+        seen.captions = vec![oon_mapping::CaptionCount {
+            text: "black pillow".into(),
+            count: 3,
+        }];
+        seen.source_id = Some("Pillow|black".into());
+        let mut depth = Vec::new();
+        let r = Adapter::new(&CrsgConfig::default()).forward(
+            &mut g,
+            &[seen_table(0.0), seen],
+            &looking_at(0.0, &mut depth),
+            0.0,
+        );
+        assert_eq!(
+            r.seen,
+            [(1, 4)],
+            "the black pillow's node, not the nearer red one"
+        );
+        let node = g.object(4).expect("kept");
+        assert_eq!(node.caption(), "black pillow", "its captions counted in");
+        assert_eq!(node.top_captions(2), ["black pillow", "pillow"]);
+        assert_eq!(
+            (
+                node.mean_depth_m,
+                node.text_feature.as_slice(),
+                node.source_id.as_deref()
+            ),
+            (1.0, [0.0, 0.75, -0.66].as_slice(), Some("Pillow|black")),
+            "the closer view's features"
+        );
     }
 
     #[test]

@@ -4,7 +4,8 @@
 //! table in the kitchen" → target "the cup", anchors "the dining table" and "the kitchen".
 //! Each object scores the SBERT cosine of the target against its caption feature T_F; each
 //! anchor multiplies that by its best match among the object's carrier (caption feature) and
-//! the object's room (its type as words). The CRSG is what makes the anchors answerable.
+//! the object's room (its type as words) — an "on" anchor by the carrier's alone: "the
+//! statue on the bed" is not the one on the bedroom's dresser. The CRSG is what makes the anchors answerable.
 //! Image goals rank objects by the cosine of a CLIP feature against their V_F.
 
 use oon_config::QueryConfig;
@@ -66,6 +67,12 @@ impl ParsedQuery {
     }
 }
 
+/// Whether relation word `r` puts the object on a carrier ("on", "on top of"), which a room
+/// cannot be.
+pub fn is_on(r: &str) -> bool {
+    matches!(r, "on" | "on top of")
+}
+
 /// One ranked answer.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct QueryHit {
@@ -108,11 +115,12 @@ impl<'a> QueryEngine<'a> {
         let target = self
             .encoder
             .encode(if q.target.is_empty() { goal } else { &q.target })?;
-        let anchors: Vec<_> = q
+        // An "on" anchor is a carrier; any other ("in", "at", …) a carrier or a room.
+        let anchors: Vec<(bool, Vec<f32>)> = q
             .anchors
             .iter()
-            .map(|(_, a)| self.encoder.encode(a))
-            .collect::<Result<_, _>>()?;
+            .map(|(r, a)| Ok((!is_on(r), self.encoder.encode(a)?)))
+            .collect::<Result<_, CrsgError>>()?;
         let room_features: Vec<(u32, Vec<f32>)> = if anchors.is_empty() {
             Vec::new()
         } else {
@@ -128,13 +136,14 @@ impl<'a> QueryEngine<'a> {
         };
         let scored = self.candidates().map(|o| {
             let mut score = cosine(&target, &o.text_feature);
-            for a in &anchors {
+            for (by_room, a) in &anchors {
                 let via_carrier = o
                     .carrier
                     .and_then(|c| self.graph.object(c))
                     .map_or(0.0, |c| cosine(a, &c.text_feature));
                 let via_room = o
                     .room
+                    .filter(|_| *by_room)
                     .and_then(|r| room_features.iter().find(|(id, _)| *id == r))
                     .map_or(0.0, |(_, f)| cosine(a, f));
                 score *= via_carrier.max(via_room).max(0.0);
@@ -246,5 +255,77 @@ mod tests {
         assert!(q.anchors.is_empty());
         let q = ParsedQuery::parse("black cup", &words());
         assert_eq!((q.target.as_str(), q.anchors.len()), ("black cup", 0));
+    }
+
+    /// A fake text encoder for this unit test only: an axis per word of "statue", "bed",
+    /// "dresser", "gray" and one for every other word; "bedroom" is mostly "bed".
+    struct FakeWordEncoder;
+
+    impl TextEncoder for FakeWordEncoder {
+        fn dim(&self) -> usize {
+            6
+        }
+        fn encode_batch(
+            &self,
+            texts: &[&str],
+        ) -> Result<Vec<oon_embed::Embedding>, oon_embed::EmbedError> {
+            Ok(texts
+                .iter()
+                .map(|t| {
+                    let mut v = vec![0.0f32; 6];
+                    for w in t.split_whitespace() {
+                        match w {
+                            "statue" => v[0] += 1.0,
+                            "bed" => v[1] += 1.0,
+                            "bedroom" => {
+                                v[1] += 0.9;
+                                v[4] += 0.44;
+                            }
+                            "dresser" => v[2] += 1.0,
+                            "gray" => v[3] += 1.0,
+                            _ => v[5] += 1.0,
+                        }
+                    }
+                    oon_embed::normalize(&mut v);
+                    v
+                })
+                .collect())
+        }
+    }
+
+    #[test]
+    fn an_on_anchor_is_the_carrier_not_the_room() {
+        use crate::graph::test_node;
+        use glam::Vec3;
+        let f = |t: &str| FakeWordEncoder.encode(t).expect("encodes");
+        let mut g = Crsg::new("test");
+        g.rooms.push(crate::RoomNode {
+            id: 0,
+            room_type: "Bedroom".to_owned(),
+            polygon_in_world: Vec::new(),
+            area_m2: 12.0,
+        });
+        for (id, caption, carrier) in [
+            (1, "bed", None),
+            (2, "dresser", None),
+            (3, "gray statue", Some(1)),
+            (4, "statue", Some(2)),
+        ] {
+            let mut n = test_node(id, Vec3::new(id as f32, 0.0, 0.5), Vec3::splat(0.2));
+            n.captions = vec![oon_mapping::CaptionCount {
+                text: caption.to_owned(),
+                count: 1,
+            }];
+            n.text_feature = f(caption);
+            n.carrier = carrier;
+            n.room = Some(0);
+            g.objects.push(n);
+        }
+        let engine = QueryEngine::new(&g, &FakeWordEncoder, &QueryConfig::default());
+        // The dresser's statue is in the bedroom, and "bedroom" is close to "bed": by the
+        // room it would outrank the bed's, whose caption is further from "the statue".
+        let best = |goal: &str| engine.text(goal).expect("answers")[0].object_id;
+        assert_eq!(best("the statue on the bed"), 3);
+        assert_eq!(best("the statue in the bed"), 4, "\"in\" may be the room");
     }
 }

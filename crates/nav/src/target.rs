@@ -228,7 +228,7 @@ impl OthersOfKind {
         let mut holds = vec![true; kind.len()];
         for (relation, anchor) in &q.anchors {
             let a = encoder.encode(anchor)?;
-            let by_room = !matches!(relation.as_str(), "on" | "on top of");
+            let by_room = !oon_crsg::query::is_on(relation);
             let best_carrier = carrier_features
                 .iter()
                 .map(|(id, _)| carrier_score(&a, *id))
