@@ -349,8 +349,14 @@ pub struct MappingConfig {
     pub dbscan_eps_m: f32,
     /// DBSCAN density (neighbours including the point). Default 10.
     pub dbscan_min_points: usize,
-    /// Detections with fewer points after denoising are dropped. Default 16.
+    /// A detection with fewer points after denoising does not start an object alone.
+    /// Default 16.
     pub min_points: usize,
+    /// Evidence over frames: a detection too small to start an object alone is pooled with
+    /// the small detections like it (overlapping, alike) of other frames — over the scan, and
+    /// over each visit of a navigation — and they become an object once their points, summed,
+    /// reach `min_points` (a pen seen in five frames). Default true; false drops them.
+    pub pool_small: bool,
     /// Detections whose mask covers more of the image are dropped. Default 0.5.
     pub max_mask_fraction: f32,
     /// A detection joins the object with the highest `spatial + appearance` similarity when
@@ -417,6 +423,7 @@ impl Default for MappingConfig {
             dbscan_eps_m: 0.1,
             dbscan_min_points: 10,
             min_points: 16,
+            pool_small: true,
             max_mask_fraction: 0.5,
             association_threshold: 1.2,
             max_points_per_object: 5000,

@@ -294,6 +294,10 @@ pub struct Fusion {
     deferred_walls: Option<(RgbdFrame, Vec<bool>)>,
     /// Whether [`Fusion::forward`] defers the structure points so.
     defer_walls: bool,
+    /// Detections too small to be objects alone (fewer than `min_points` points), pooled
+    /// with the ones like them (overlapping, alike) over frames, each with its evidence (the
+    /// points of its detections, summed) and the frame it last grew in.
+    fragments: Vec<(Track, usize, usize)>,
 }
 
 impl Fusion {
@@ -313,6 +317,7 @@ impl Fusion {
             keep_floor: true,
             deferred_walls: None,
             defer_walls: false,
+            fragments: Vec::new(),
         }
     }
 
@@ -410,15 +415,14 @@ impl Fusion {
             }
             let (points, depth, invalid) = self.detection_points(frame, mask);
             stats.invalid_depth_pixels += invalid;
-            let Some(aabb) =
-                Aabb::from_points(&points).filter(|_| points.len() >= self.cfg.min_points)
-            else {
+            let Some(aabb) = Aabb::from_points(&points) else {
                 stats.too_small += 1;
                 continue;
             };
             let centre = points.iter().copied().sum::<Vec3>() / points.len() as f32;
             let to_object = centre - frame.world_from_camera.translation;
             let view = (to_object - self.up * to_object.dot(self.up)).normalize_or_zero();
+            let small = points.len() < self.cfg.min_points;
             let best = self.tracks[..existing]
                 .iter()
                 .enumerate()
@@ -436,6 +440,16 @@ impl Fusion {
                 Some((i, _)) => {
                     self.tracks[i].absorb(&points, d, (depth, view), frame.time_s);
                     stats.associated += 1;
+                }
+                // Too small to start an object alone: pooled with others like it.
+                None if small => {
+                    stats.too_small += 1;
+                    if let Some(t) =
+                        self.pool_fragment(points, aabb, d, (depth, view), frame.time_s, di)
+                    {
+                        self.tracks.push(t);
+                        stats.created += 1;
+                    }
                 }
                 None => {
                     self.tracks.push(Track::new(
@@ -502,7 +516,54 @@ impl Fusion {
     }
 
     /// Denoises the objects that changed, then merges pairs that overlap and look alike.
+    /// Pools a detection too small to be an object alone with the fragments like it — whose
+    /// points it overlaps within a voxel and whose captions' SBERT feature is within
+    /// `merge_text_similarity` of its own — and returns the pooled fragment as an object
+    /// once the points of its detections, summed, reach `min_points` over two frames or more:
+    /// a pen seen in five frames is as much evidence as a mug seen in one, though its own
+    /// voxels never reach the mug's.
+    fn pool_fragment(
+        &mut self,
+        points: Vec<Vec3>,
+        aabb: Aabb,
+        d: &FeaturedDetection,
+        seen: (f32, Vec3),
+        t: f64,
+        di: usize,
+    ) -> Option<Track> {
+        if !self.cfg.pool_small {
+            return None;
+        }
+        let voxel = self.cfg.voxel_m;
+        let n = points.len();
+        let frame = self.frames;
+        let alike = self.fragments.iter().position(|(f, _, last)| {
+            *last != frame
+                && aabb_touch(&f.aabb, &aabb, voxel)
+                && spatial(f, &points) > 0.0
+                && f.appearance(&d.text_feature, d.clip_feature.as_deref())
+                    > self.cfg.merge_text_similarity
+        });
+        match alike {
+            Some(i) => {
+                let (f, evidence, last) = &mut self.fragments[i];
+                f.absorb(&points, d, seen, t);
+                *evidence += n;
+                *last = frame;
+                (*evidence >= self.cfg.min_points).then(|| self.fragments.swap_remove(i).0)
+            }
+            None => {
+                self.fragments
+                    .push((Track::new(points, aabb, d, seen, t, voxel, di), n, frame));
+                None
+            }
+        }
+    }
+
     fn denoise_and_merge(&mut self) {
+        // Fragments that did not grow since the last merge are let go.
+        let horizon = self.frames.saturating_sub(self.cfg.merge_every_frames);
+        self.fragments.retain(|f| f.2 >= horizon);
         for t in self.tracks.iter_mut().filter(|t| t.dirty) {
             let kept = self.dbscan.largest_cluster(&t.points_in_world);
             if !kept.is_empty() && kept.len() < t.points_in_world.len() {
@@ -595,6 +656,60 @@ impl Fusion {
         // Each detection's points were denoised as it came in: only merging is left.
         let (map, origins) = fusion.finish_with_origins("one frame", false);
         Ok(origins.into_iter().zip(map.objects).collect())
+    }
+
+    /// Pools the detections of one more frame that are too small to be objects alone (see
+    /// [`Fusion::forward`]) with the earlier frames' — one visit's, for a robot looking at a
+    /// carrier from several headings — and returns the pooled fragments that became objects
+    /// in this frame, each with the index of this frame's detection that completed it.
+    /// Detections big enough alone, or with a mask outside the frame, are left out.
+    pub fn pool(
+        &mut self,
+        frame: &RgbdFrame,
+        detections: &[FeaturedDetection],
+    ) -> Vec<(usize, MapObject)> {
+        let n = frame.intrinsics.pixel_count();
+        let mut promoted = Vec::new();
+        for (di, d) in detections.iter().enumerate() {
+            let mask = &d.detection.mask;
+            if frame.depth_m.len() != n
+                || mask.iter().any(|&p| p as usize >= n)
+                || mask.len() as f32 > self.cfg.max_mask_fraction * n as f32
+            {
+                continue;
+            }
+            let (points, depth, _) = self.detection_points(frame, mask);
+            if points.len() >= self.cfg.min_points {
+                continue;
+            }
+            let Some(aabb) = Aabb::from_points(&points) else {
+                continue;
+            };
+            let centre = points.iter().copied().sum::<Vec3>() / points.len() as f32;
+            let to_object = centre - frame.world_from_camera.translation;
+            let view = (to_object - self.up * to_object.dot(self.up)).normalize_or_zero();
+            if let Some(mut t) =
+                self.pool_fragment(points, aabb, d, (depth, view), frame.time_s, di)
+            {
+                t.first_detection = di;
+                promoted.push(t);
+            }
+        }
+        self.frames += 1;
+        if self.frames.is_multiple_of(self.cfg.merge_every_frames) {
+            let horizon = self.frames.saturating_sub(self.cfg.merge_every_frames);
+            self.fragments.retain(|f| f.2 >= horizon);
+        }
+        if promoted.is_empty() {
+            return Vec::new();
+        }
+        let mut one = self.cfg.clone();
+        one.min_detections = 1;
+        let mut objects = Fusion::new(&one);
+        objects.keep_floor = false;
+        objects.tracks = promoted;
+        let (map, origins) = objects.finish_with_origins("pooled fragments", true);
+        origins.into_iter().zip(map.objects).collect()
     }
 
     /// [`Fusion::finish`], with the first detection (index in its frame) of each object;
@@ -1137,6 +1252,64 @@ mod tests {
             let before = b;
             fusion.extrude_to_wall(&mut b, view, &index);
             assert_eq!(b, before);
+        }
+    }
+
+    /// A 6 cm cube 1.5 m ahead: a handful of voxels in any one frame, short of `min_points`.
+    fn small_cube() -> Vec<Aabb> {
+        vec![Aabb {
+            min: Vec3::new(1.5, -0.03, 0.2),
+            max: Vec3::new(1.56, 0.03, 0.26),
+        }]
+    }
+
+    #[test]
+    fn a_small_thing_seen_in_several_frames_is_an_object_though_no_frame_alone_makes_one() {
+        let cfg = MappingConfig::default();
+        let frames: Vec<(RgbdFrame, Vec<u32>)> = (0..6)
+            .map(|k| view(Vec3::new(0.0, 0.01 * k as f32, 0.5), &small_cube()))
+            .collect();
+        let dets = |ids: &[u32]| detections(ids, &[("pen", 0)]);
+        let (points, _, _) =
+            Fusion::new(&cfg).detection_points(&frames[0].0, &dets(&frames[0].1)[0].detection.mask);
+        assert!(
+            !points.is_empty() && points.len() < cfg.min_points,
+            "{} points",
+            points.len()
+        );
+        // One frame alone: nothing.
+        let one = Fusion::observe(&cfg, &frames[0].0, &dets(&frames[0].1)).expect("fuses");
+        assert!(one.is_empty());
+        // A scan of six frames: one object, with every detection.
+        let mut scan = Fusion::new(&cfg);
+        for (f, ids) in &frames {
+            scan.forward(f, &dets(ids)).expect("fuses");
+        }
+        let map = scan.finish("scan");
+        assert_eq!(map.objects.len(), 1);
+        assert_eq!(map.objects[0].detections, 6);
+        assert_eq!(map.objects[0].captions[0].text, "pen");
+        // A visit's pool: an object in the frame that completes the evidence, not before.
+        let mut pool = Fusion::new(&cfg);
+        let mut made = Vec::new();
+        for (k, (f, ids)) in frames.iter().enumerate() {
+            for (i, o) in pool.pool(f, &dets(ids)) {
+                made.push((k, i, o.detections));
+            }
+        }
+        let needed = cfg.min_points.div_ceil(points.len());
+        assert_eq!(
+            made.first().map(|m| (m.0 + 1, m.1)),
+            Some((needed.max(2), 0)),
+            "{made:?}"
+        );
+        // Things unlike each other are not pooled: a pen and a spoon seen by turns in as
+        // many frames do not add up.
+        assert!(needed >= 2 && needed <= frames.len());
+        let mut pool = Fusion::new(&cfg);
+        for (k, (f, ids)) in frames.iter().take(needed).enumerate() {
+            let d = detections(ids, &[(if k % 2 == 0 { "pen" } else { "spoon" }, k % 2)]);
+            assert!(pool.pool(f, &d).is_empty(), "frame {k}");
         }
     }
 }

@@ -375,6 +375,8 @@ pub struct Navigator<'a> {
     /// The view of the visit before the current one, kept for
     /// [`Navigator::concluded_graph`].
     concluded_view: Option<Crsg>,
+    /// This visit's detections too small to be objects alone, pooled over its frames.
+    visit_pool: Fusion,
     floor_z: f32,
     seed: u64,
     goals: usize,
@@ -447,6 +449,7 @@ impl<'a> Navigator<'a> {
             scanned: graph.clone(),
             visit_view: None,
             concluded_view: None,
+            visit_pool: Fusion::new(&cfg.mapping),
             graph,
             seed,
             goals: 0,
@@ -498,6 +501,7 @@ impl<'a> Navigator<'a> {
         }
         self.visit_view = None;
         self.concluded_view = None;
+        self.visit_pool = Fusion::new(&self.cfg.mapping);
         let lookup = TargetLookup::new(
             &self.graph,
             self.models.text,
@@ -653,18 +657,26 @@ impl<'a> Navigator<'a> {
                 return Ok(None);
             }
         };
-        let (origins, nodes) = seen
+        let (origins, nodes): (Vec<usize>, Vec<ObjectNode>) = seen
             .iter()
             .map(|(i, m)| {
                 let node = ObjectNode::from_map_object(m, self.cfg.crsg.graph_voxel_m);
                 (captioned[*i], node)
             })
             .unzip();
+        let made: BTreeSet<usize> = seen.iter().map(|(i, _)| *i).collect();
+        let unfused = detections
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| !made.contains(i))
+            .map(|(i, d)| (captioned[i], d))
+            .collect();
         Ok(Some(DerivedView {
             made_by: self.fingerprint,
             time_s: obs.frame.time_s,
             origins,
             nodes,
+            unfused,
         }))
     }
 
@@ -710,6 +722,27 @@ impl<'a> Navigator<'a> {
                 })
                 .collect();
             &retimed
+        };
+        // Evidence over a visit: detections too small to be objects in one frame (a pen)
+        // are pooled over the visit's frames, and join this frame's objects once they are
+        // as much evidence as one big enough alone.
+        let unfused: Vec<oon_mapping::FeaturedDetection> =
+            derived.unfused.iter().map(|(_, d)| d.clone()).collect();
+        let pooled = self.visit_pool.pool(&obs.frame, &unfused);
+        let mut origins = derived.origins.clone();
+        let with_pooled: Vec<ObjectNode>;
+        let nodes: &[ObjectNode] = if pooled.is_empty() {
+            nodes
+        } else {
+            let mut all = nodes.to_vec();
+            for (k, m) in &pooled {
+                let mut node = ObjectNode::from_map_object(m, self.cfg.crsg.graph_voxel_m);
+                node.last_seen_s = obs.frame.time_s;
+                all.push(node);
+                origins.push(derived.unfused[*k].0);
+            }
+            with_pooled = all;
+            &with_pooled
         };
         let view = CameraView {
             intrinsics: obs.frame.intrinsics,
@@ -773,7 +806,7 @@ impl<'a> Navigator<'a> {
             if !wants_image {
                 continue;
             }
-            let mask = &obs.detections[derived.origins[i]].mask;
+            let mask = &obs.detections[origins[i]].mask;
             let better = run
                 .best_views
                 .get(&id)
@@ -928,6 +961,7 @@ impl<'a> Navigator<'a> {
         run.pending = Some(decision.action);
         // A new visit: its frames are matched into a fresh view of the scan's graph.
         self.concluded_view = self.visit_view.take();
+        self.visit_pool = Fusion::new(&self.cfg.mapping);
         let visit = Visit {
             path_in_world: path,
             look_steps: self.cfg.nav.look_steps,

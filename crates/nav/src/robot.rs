@@ -82,6 +82,9 @@ pub(crate) struct DerivedView {
     pub(crate) origins: Vec<usize>,
     /// The objects one-frame fusion made, as graph nodes.
     pub(crate) nodes: Vec<ObjectNode>,
+    /// The featurised detections that made no node of their own, with their indices in the
+    /// observation's detections: pooled over a visit ([`oon_mapping::Fusion::pool`]).
+    pub(crate) unfused: Vec<(usize, oon_mapping::FeaturedDetection)>,
 }
 
 /// The result of following a path.
