@@ -165,6 +165,7 @@ pub fn goal_input(
         return Some(Goal {
             input: GoalInput::Text(text.clone()),
             look: GoalLook::from_words(text, &[]),
+            resting_on: None,
         });
     }
     let p = seq.goal_picture(i, &cfg.robot, &cfg.perception)?;
@@ -194,8 +195,12 @@ pub fn goal_input(
         Some(f) => GoalInput::ImageClip(f),
         None => GoalInput::ImageCaptions(d.captions.clone()),
     };
+    let resting_on = p
+        .support_detection()
+        .and_then(|s| s.captions.first().cloned());
     Some(Goal {
         input,
+        resting_on,
         look: GoalLook::from_picture(
             &description,
             &pixels,

@@ -211,6 +211,7 @@ fn text_goal(text: &str) -> Goal {
     Goal {
         input: GoalInput::Text(text.to_owned()),
         look: GoalLook::from_words(text, &[]),
+        resting_on: None,
     }
 }
 

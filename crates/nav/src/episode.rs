@@ -33,6 +33,7 @@ use crate::policy::{Action, Candidate, CarrierPicker, Decision, MdpState, Policy
 use crate::robot::{DerivedView, Observation, Robot, RobotPose};
 use crate::target::{
     GoalInput, GoalWords, LookupPath, OthersOfKind, Target, TargetLookup, is_relational,
+    strip_article,
 };
 use crate::verify::{ColourCheck, GoalLook, ImageCheck, SeenView, Verification};
 
@@ -127,6 +128,11 @@ pub struct Goal {
     /// What it looks like, for the image check (its description is also what the
     /// commonsense backend is asked about when the graph holds nothing like the goal).
     pub look: GoalLook,
+    /// For an image goal: the caption of what the picture shows the object resting on. The
+    /// picture was taken when the house was scanned, so this names the target by where the
+    /// scan saw it, as a relational goal does ("the black pillow on the bed" among two
+    /// black pillows).
+    pub resting_on: Option<String>,
 }
 
 /// What the driver tells the navigator.
@@ -512,15 +518,33 @@ impl<'a> Navigator<'a> {
         // A relational goal names its target by where the scan saw it ("the book on the side
         // table", since moved): it is looked up in the scan's graph, and is that node now if
         // the graph still holds it.
+        // An image goal's picture was taken at the scan too: what it shows the object resting
+        // on names it the same way ("the black pillow on the bed").
+        let relation = match &goal.input {
+            GoalInput::Text(_) => Some(goal.input.clone())
+                .filter(|g| is_relational(g, &self.cfg.query.relation_words)),
+            GoalInput::ImageClip(_) | GoalInput::ImageCaptions(_) => goal
+                .resting_on
+                .as_deref()
+                .filter(|_| !goal.look.description.is_empty())
+                .map(|on| {
+                    GoalInput::Text(format!(
+                        "the {} on the {}",
+                        strip_article(&goal.look.description),
+                        strip_article(on)
+                    ))
+                })
+                .filter(|g| is_relational(g, &self.cfg.query.relation_words)),
+        };
         let mut remembered = None;
-        if is_relational(&goal.input, &self.cfg.query.relation_words) {
+        if let Some(relation) = &relation {
             let memory = TargetLookup::new(
                 &self.scanned,
                 self.models.text,
                 &self.cfg.query,
                 self.cfg.nav.target_min_score,
             )
-            .forward(&goal.input)?;
+            .forward(relation)?;
             if let Some(o) = memory.object_id.and_then(|id| self.scanned.object(id)) {
                 match self.graph.object(o.id) {
                     Some(now) => {
@@ -578,7 +602,7 @@ impl<'a> Navigator<'a> {
             &self.cfg.query.relation_words,
         )?;
         let others = OthersOfKind::new(
-            &goal.input,
+            relation.as_ref().unwrap_or(&goal.input),
             &words,
             target_node.map(|o| (o.id, o.bbox.center)),
             &self.scanned,
@@ -1310,6 +1334,7 @@ mod tests {
         Goal {
             input: GoalInput::Text(text.to_owned()),
             look: GoalLook::from_words(text, &[]),
+            resting_on: None,
         }
     }
 
@@ -1483,6 +1508,47 @@ mod tests {
             "{:?}",
             v.action
         );
+    }
+
+    #[test]
+    fn an_image_goal_names_its_target_by_what_the_picture_shows_it_on() {
+        // Two red mugs alike: 3 on table 1 (near the start), 5 on the "book" shelf 2.
+        let (grid, mut graph) = world();
+        for (o, caption) in graph
+            .objects
+            .iter_mut()
+            .zip(["table", "book", "red mug", "table"])
+        {
+            o.captions[0].text = caption.to_owned();
+            o.text_feature = FakeEncoder.encode(caption).expect("encodes");
+        }
+        let mut mug = graph.objects[2].clone();
+        mug.id = 5;
+        mug.carrier = Some(2);
+        mug.bbox = oon_geom::Obb::upright(Vec3::new(8.0, 2.0, 0.85), Vec3::splat(0.1), 0.0);
+        graph.objects.push(mug);
+        let cfg = Config::default();
+        let check = ColourCheck::new(&cfg.nav);
+        let commonsense = FakeCommonsense(Ok(99));
+        let first_goto = |resting_on: Option<&str>| {
+            let models = models_of(&FakeEncoder, &commonsense, &check);
+            let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph.clone(), 0);
+            let goal = Goal {
+                input: GoalInput::ImageCaptions(vec!["red mug".to_owned()]),
+                look: GoalLook::from_words("red mug", &[]),
+                resting_on: resting_on.map(str::to_owned),
+            };
+            nav.forward(Event::Goal(goal)).expect("starts");
+            match nav.forward(Event::Step(pose(0.5))).expect("steps") {
+                Some(Command::Visit(v)) => match v.action {
+                    Action::Goto(c) => Some(c.object),
+                    _ => None,
+                },
+                _ => None,
+            }
+        };
+        assert_eq!(first_goto(None), Some(3), "the nearer lookalike");
+        assert_eq!(first_goto(Some("book")), Some(5), "the one on the book");
     }
 
     #[test]

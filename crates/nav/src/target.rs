@@ -311,7 +311,7 @@ fn leading_article(text: &str) -> Option<(String, &str)> {
 }
 
 /// `text` without a leading article ("the white mug" → "white mug").
-fn strip_article(text: &str) -> String {
+pub(crate) fn strip_article(text: &str) -> String {
     leading_article(text)
         .map_or(text.trim(), |(_, rest)| rest)
         .to_owned()

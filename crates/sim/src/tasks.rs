@@ -175,6 +175,42 @@ impl GoalPicture {
             .find(|d| d.mask.binary_search(&centre).is_ok())
             .or_else(|| self.detections.iter().max_by_key(|d| d.mask.len()))
     }
+
+    /// What the goal's object rests on in the picture: of the other detections, the one
+    /// that covers most of the pixels just below the target's (within 3 rows of the lowest
+    /// target pixel of each column); `None` when nothing is there.
+    pub fn support_detection(&self) -> Option<&oon_mapping::Detection> {
+        let target = self.target_detection()?;
+        let w = self.width.max(1);
+        let mut lowest: BTreeMap<u32, u32> = BTreeMap::new();
+        for &p in &target.mask {
+            let (u, v) = (p % w, p / w);
+            let e = lowest.entry(u).or_insert(v);
+            *e = (*e).max(v);
+        }
+        let mut votes = vec![0usize; self.detections.len()];
+        for (&u, &v) in &lowest {
+            for dv in 1..=3 {
+                let p = (v + dv) * w + u;
+                if v + dv >= self.height {
+                    break;
+                }
+                if let Some(k) = self
+                    .detections
+                    .iter()
+                    .position(|d| !std::ptr::eq(d, target) && d.mask.binary_search(&p).is_ok())
+                {
+                    votes[k] += 1;
+                    break;
+                }
+            }
+        }
+        let (k, &n) = votes
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(&a.0)))?;
+        (n > 0).then(|| &self.detections[k])
+    }
 }
 
 impl Goal {

@@ -208,3 +208,70 @@ fn no_sequence_starts_with_its_first_goal_already_met() {
     }
     assert_eq!(checked, 150);
 }
+
+#[test]
+fn a_goal_picture_shows_what_its_target_rests_on() {
+    // A synthetic 4 × 5 picture: the target in rows 0–1 of columns 1–2, a table under it in
+    // rows 3–4 (a gap row between), something else beside it.
+    let det = |mask: Vec<u32>, caption: &str| oon_mapping::Detection {
+        mask,
+        captions: vec![caption.to_owned()],
+        confidence: 1.0,
+        source_id: None,
+    };
+    let picture = oon_sim::GoalPicture {
+        width: 4,
+        height: 5,
+        rgb: vec![[0, 0, 0]; 20],
+        detections: vec![
+            det(vec![12, 13, 16, 17], "table"),
+            det(vec![5, 6, 9, 10], "mug"),
+            det(vec![3, 7, 11], "vase"),
+        ],
+    };
+    assert_eq!(
+        picture.target_detection().map(|d| d.captions[0].as_str()),
+        Some("mug")
+    );
+    assert_eq!(
+        picture.support_detection().map(|d| d.captions[0].as_str()),
+        Some("table")
+    );
+    let floating = oon_sim::GoalPicture {
+        detections: picture.detections[1..].to_vec(),
+        ..picture.clone()
+    };
+    assert!(
+        floating.support_detection().is_none(),
+        "nothing below the mug"
+    );
+    // In a generated house, with perfect perception, the picture's support is the target's
+    // carrier as scanned whenever there is one (a close-up may show too little of a big
+    // carrier for a detection: then there is none, and no wrong one).
+    let scene = house(1, None);
+    let mut cfg = Config::default();
+    cfg.perception.perfect = true;
+    let (mut hits, mut total) = (0, 0);
+    for seed in 1..=8 {
+        let seq = sequence(&scene, seed);
+        for (i, g) in seq.goals.iter().enumerate() {
+            if g.kind != GoalKind::Image {
+                continue;
+            }
+            let p = seq
+                .goal_picture(i, &cfg.robot, &cfg.perception)
+                .expect("a picture");
+            let carrier = seq
+                .scanned()
+                .object(&g.target_id)
+                .and_then(|o| o.parent.clone());
+            if let Some(support) = p.support_detection() {
+                total += 1;
+                if support.source_id == carrier {
+                    hits += 1;
+                }
+            }
+        }
+    }
+    assert!(total >= 3 && hits == total, "{hits} of {total}");
+}
