@@ -1451,10 +1451,9 @@ mod tests {
         );
     }
 
-    #[test]
-    fn another_object_of_a_relational_goals_kind_at_its_scan_place_is_no_candidate() {
+    /// [`world`] with captions that say what each node is, carrier 2 a "book" shelf.
+    fn world_with_a_shelf() -> (OccupancyGrid, Crsg) {
         let (grid, mut graph) = world();
-        // Carrier 2 is a "book" shelf: "the red mug on the book" is not the mug on table 1.
         for (o, caption) in graph
             .objects
             .iter_mut()
@@ -1463,6 +1462,13 @@ mod tests {
             o.captions[0].text = caption.to_owned();
             o.text_feature = FakeEncoder.encode(caption).expect("encodes");
         }
+        (grid, graph)
+    }
+
+    #[test]
+    fn another_object_of_a_relational_goals_kind_at_its_scan_place_is_no_candidate() {
+        // Carrier 2 is a "book" shelf: "the red mug on the book" is not the mug on table 1.
+        let (grid, graph) = world_with_a_shelf();
         let cfg = Config::default();
         let check = ColourCheck::new(&cfg.nav);
         let commonsense = FakeCommonsense(Ok(99));
@@ -1487,15 +1493,7 @@ mod tests {
         };
         assert_eq!((others.as_slice(), candidates.is_empty()), (&[3][..], true));
         // The same mug asked for by its own relation is the candidate.
-        let (_, mut graph) = world();
-        for (o, caption) in graph
-            .objects
-            .iter_mut()
-            .zip(["table", "book", "red mug", "table"])
-        {
-            o.captions[0].text = caption.to_owned();
-            o.text_feature = FakeEncoder.encode(caption).expect("encodes");
-        }
+        let (_, graph) = world_with_a_shelf();
         let models = models_of(&FakeEncoder, &commonsense, &check);
         let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
         nav.forward(Event::Goal(goal("the red mug on the table")))
@@ -1513,15 +1511,7 @@ mod tests {
     #[test]
     fn an_image_goal_names_its_target_by_what_the_picture_shows_it_on() {
         // Two red mugs alike: 3 on table 1 (near the start), 5 on the "book" shelf 2.
-        let (grid, mut graph) = world();
-        for (o, caption) in graph
-            .objects
-            .iter_mut()
-            .zip(["table", "book", "red mug", "table"])
-        {
-            o.captions[0].text = caption.to_owned();
-            o.text_feature = FakeEncoder.encode(caption).expect("encodes");
-        }
+        let (grid, mut graph) = world_with_a_shelf();
         let mut mug = graph.objects[2].clone();
         mug.id = 5;
         mug.carrier = Some(2);
