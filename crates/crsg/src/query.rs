@@ -73,6 +73,24 @@ pub fn is_on(r: &str) -> bool {
     matches!(r, "on" | "on top of")
 }
 
+/// Each room of `graph` with the SBERT feature of its type as words ("living room").
+pub fn room_features(
+    graph: &Crsg,
+    encoder: &dyn TextEncoder,
+) -> Result<Vec<(u32, Vec<f32>)>, oon_embed::EmbedError> {
+    if graph.rooms.is_empty() {
+        return Ok(Vec::new());
+    }
+    let phrases: Vec<String> = graph
+        .rooms
+        .iter()
+        .map(|r| type_phrase(&r.room_type))
+        .collect();
+    let refs: Vec<&str> = phrases.iter().map(String::as_str).collect();
+    let f = encoder.encode_batch(&refs)?;
+    Ok(graph.rooms.iter().map(|r| r.id).zip(f).collect())
+}
+
 /// One ranked answer.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct QueryHit {
@@ -121,18 +139,10 @@ impl<'a> QueryEngine<'a> {
             .iter()
             .map(|(r, a)| Ok((!is_on(r), self.encoder.encode(a)?)))
             .collect::<Result<_, CrsgError>>()?;
-        let room_features: Vec<(u32, Vec<f32>)> = if anchors.is_empty() {
+        let room_features = if anchors.is_empty() {
             Vec::new()
         } else {
-            let phrases: Vec<String> = self
-                .graph
-                .rooms
-                .iter()
-                .map(|r| type_phrase(&r.room_type))
-                .collect();
-            let refs: Vec<&str> = phrases.iter().map(String::as_str).collect();
-            let f = self.encoder.encode_batch(&refs)?;
-            self.graph.rooms.iter().map(|r| r.id).zip(f).collect()
+            room_features(self.graph, self.encoder)?
         };
         let scored = self.candidates().map(|o| {
             let mut score = cosine(&target, &o.text_feature);

@@ -419,9 +419,7 @@ impl Fusion {
                 stats.too_small += 1;
                 continue;
             };
-            let centre = points.iter().copied().sum::<Vec3>() / points.len() as f32;
-            let to_object = centre - frame.world_from_camera.translation;
-            let view = (to_object - self.up * to_object.dot(self.up)).normalize_or_zero();
+            let view = self.view_direction(frame, &points);
             let small = points.len() < self.cfg.min_points;
             let best = self.tracks[..existing]
                 .iter()
@@ -515,7 +513,6 @@ impl Fusion {
         std::borrow::Cow::Owned(points)
     }
 
-    /// Denoises the objects that changed, then merges pairs that overlap and look alike.
     /// Pools a detection too small to be an object alone with the fragments like it — whose
     /// points it overlaps within a voxel and whose captions' SBERT feature is within
     /// `merge_text_similarity` of its own — and returns the pooled fragment as an object
@@ -560,10 +557,23 @@ impl Fusion {
         }
     }
 
-    fn denoise_and_merge(&mut self) {
-        // Fragments that did not grow since the last merge are let go.
+    /// Lets go of the fragments that did not grow in the last `merge_every_frames` frames.
+    fn forget_stale_fragments(&mut self) {
         let horizon = self.frames.saturating_sub(self.cfg.merge_every_frames);
         self.fragments.retain(|f| f.2 >= horizon);
+    }
+
+    /// The horizontal unit direction from the camera of `frame` to the centre of `points`
+    /// (not empty): where an object was seen from.
+    fn view_direction(&self, frame: &RgbdFrame, points: &[Vec3]) -> Vec3 {
+        let centre = points.iter().copied().sum::<Vec3>() / points.len() as f32;
+        let to_object = centre - frame.world_from_camera.translation;
+        (to_object - self.up * to_object.dot(self.up)).normalize_or_zero()
+    }
+
+    /// Denoises the objects that changed, then merges pairs that overlap and look alike.
+    fn denoise_and_merge(&mut self) {
+        self.forget_stale_fragments();
         for t in self.tracks.iter_mut().filter(|t| t.dirty) {
             let kept = self.dbscan.largest_cluster(&t.points_in_world);
             if !kept.is_empty() && kept.len() < t.points_in_world.len() {
@@ -685,9 +695,7 @@ impl Fusion {
             let Some(aabb) = Aabb::from_points(&points) else {
                 continue;
             };
-            let centre = points.iter().copied().sum::<Vec3>() / points.len() as f32;
-            let to_object = centre - frame.world_from_camera.translation;
-            let view = (to_object - self.up * to_object.dot(self.up)).normalize_or_zero();
+            let view = self.view_direction(frame, &points);
             if let Some(mut t) =
                 self.pool_fragment(points, aabb, d, (depth, view), frame.time_s, di)
             {
@@ -697,8 +705,7 @@ impl Fusion {
         }
         self.frames += 1;
         if self.frames.is_multiple_of(self.cfg.merge_every_frames) {
-            let horizon = self.frames.saturating_sub(self.cfg.merge_every_frames);
-            self.fragments.retain(|f| f.2 >= horizon);
+            self.forget_stale_fragments();
         }
         if promoted.is_empty() {
             return Vec::new();

@@ -614,13 +614,7 @@ impl<'a> Navigator<'a> {
         // Another object of the kind still where the scan saw it is not the target.
         let candidates: Vec<_> = candidates
             .into_iter()
-            .filter(|c| {
-                Some(c.object) == target.object_id
-                    || !self
-                        .graph
-                        .object(c.object)
-                        .is_some_and(|o| others.at_other_place(o.bbox.center))
-            })
+            .filter(|c| !others.rules_out(&self.graph, c.object, target.object_id))
             .collect();
         let carriers: Vec<u32> = self.graph.carriers().map(|c| c.id).collect();
         let state = MdpState::initial(Vec2::ZERO, carriers.iter().copied(), candidates);
@@ -689,18 +683,19 @@ impl<'a> Navigator<'a> {
             })
             .unzip();
         let made: BTreeSet<usize> = seen.iter().map(|(i, _)| *i).collect();
-        let unfused = detections
+        let (unfused_origins, unfused) = detections
             .into_iter()
             .enumerate()
             .filter(|(i, _)| !made.contains(i))
             .map(|(i, d)| (captioned[i], d))
-            .collect();
+            .unzip();
         Ok(Some(DerivedView {
             made_by: self.fingerprint,
             time_s: obs.frame.time_s,
             origins,
             nodes,
             unfused,
+            unfused_origins,
         }))
     }
 
@@ -750,21 +745,23 @@ impl<'a> Navigator<'a> {
         // Evidence over a visit: detections too small to be objects in one frame (a pen)
         // are pooled over the visit's frames, and join this frame's objects once they are
         // as much evidence as one big enough alone.
-        let unfused: Vec<oon_mapping::FeaturedDetection> =
-            derived.unfused.iter().map(|(_, d)| d.clone()).collect();
-        let pooled = self.visit_pool.pool(&obs.frame, &unfused);
-        let mut origins = derived.origins.clone();
+        let pooled = self.visit_pool.pool(&obs.frame, &derived.unfused);
+        // The observation's detection of each node: the frame's own, then the pooled ones'.
+        let origins: Vec<usize> = derived
+            .origins
+            .iter()
+            .copied()
+            .chain(pooled.iter().map(|(k, _)| derived.unfused_origins[*k]))
+            .collect();
         let with_pooled: Vec<ObjectNode>;
         let nodes: &[ObjectNode] = if pooled.is_empty() {
             nodes
         } else {
             let mut all = nodes.to_vec();
-            for (k, m) in &pooled {
-                let mut node = ObjectNode::from_map_object(m, self.cfg.crsg.graph_voxel_m);
-                node.last_seen_s = obs.frame.time_s;
-                all.push(node);
-                origins.push(derived.unfused[*k].0);
-            }
+            all.extend(pooled.iter().map(|(_, m)| ObjectNode {
+                last_seen_s: obs.frame.time_s,
+                ..ObjectNode::from_map_object(m, self.cfg.crsg.graph_voxel_m)
+            }));
             with_pooled = all;
             &with_pooled
         };
@@ -805,14 +802,10 @@ impl<'a> Navigator<'a> {
             &mut run.outcome,
         );
         // Another object of the kind at its scan place is no candidate.
-        let others = &run.others;
-        let target_id = run.target.object_id;
-        run.outcome.seen.retain(|k| {
-            Some(k.object) == target_id
-                || !seen_in
-                    .object(k.object)
-                    .is_some_and(|o| others.at_other_place(o.bbox.center))
-        });
+        let (others, target_id) = (&run.others, run.target.object_id);
+        run.outcome
+            .seen
+            .retain(|k| !others.rules_out(seen_in, k.object, target_id));
         if !self.method.uses_candidates() {
             run.outcome.seen.clear();
         }

@@ -101,21 +101,7 @@ impl StepJudge {
         if words.object.is_empty() {
             return Ok(self.score(graph, object, target));
         }
-        let captions = o.top_captions(top);
-        let features = if captions.is_empty() {
-            Vec::new()
-        } else {
-            encoder.encode_batch(&captions)?
-        };
-        Ok(words
-            .object
-            .iter()
-            .flat_map(|w| {
-                std::iter::once(&o.text_feature)
-                    .chain(&features)
-                    .map(move |f| cosine(f, w))
-            })
-            .fold(f32::NEG_INFINITY, f32::max))
+        words.similarity(o, encoder, top)
     }
 
     /// The verification scores of the objects `checked` this step (id and image-check

@@ -82,9 +82,11 @@ pub(crate) struct DerivedView {
     pub(crate) origins: Vec<usize>,
     /// The objects one-frame fusion made, as graph nodes.
     pub(crate) nodes: Vec<ObjectNode>,
-    /// The featurised detections that made no node of their own, with their indices in the
-    /// observation's detections: pooled over a visit ([`oon_mapping::Fusion::pool`]).
-    pub(crate) unfused: Vec<(usize, oon_mapping::FeaturedDetection)>,
+    /// The featurised detections that made no node of their own: pooled over a visit
+    /// ([`oon_mapping::Fusion::pool`]).
+    pub(crate) unfused: Vec<oon_mapping::FeaturedDetection>,
+    /// Per detection of `unfused`, its index in the observation's detections.
+    pub(crate) unfused_origins: Vec<usize>,
 }
 
 /// The result of following a path.

@@ -15,7 +15,6 @@ use oon_config::QueryConfig;
 use oon_crsg::query::ParsedQuery;
 use oon_crsg::{Crsg, CrsgError, ObjectNode, QueryEngine, QueryHit};
 use oon_embed::{Embedding, TextEncoder, cosine};
-use oon_llm::names::type_phrase;
 
 use crate::policy::Candidate;
 use crate::verify::GoalLook;
@@ -97,6 +96,31 @@ impl GoalWords {
             },
         })
     }
+
+    /// How well `o` fits the words: the best SBERT similarity to them of its feature and of
+    /// its `top` most frequent captions, each encoded by `encoder` (−∞ without words).
+    pub fn similarity(
+        &self,
+        o: &ObjectNode,
+        encoder: &dyn TextEncoder,
+        top: usize,
+    ) -> Result<f32, oon_embed::EmbedError> {
+        let captions = o.top_captions(top);
+        let features = if captions.is_empty() {
+            Vec::new()
+        } else {
+            encoder.encode_batch(&captions)?
+        };
+        Ok(self
+            .object
+            .iter()
+            .flat_map(|w| {
+                std::iter::once(&o.text_feature)
+                    .chain(&features)
+                    .map(move |f| cosine(f, w))
+            })
+            .fold(f32::NEG_INFINITY, f32::max))
+    }
 }
 
 /// For a relational goal ("the pen on the coffee table"): where the scan saw the *other*
@@ -172,37 +196,19 @@ impl OthersOfKind {
             if best_feature <= nav.candidate_similarity {
                 continue;
             }
-            let captions = o.top_captions(top_captions);
-            let features = if captions.is_empty() {
-                Vec::new()
-            } else {
-                encoder.encode_batch(&captions)?
-            };
-            let best = features
-                .iter()
-                .flat_map(|f| words.object.iter().map(move |w| cosine(f, w)))
-                .fold(best_feature, f32::max);
-            if best > nav.success_score {
+            if words.similarity(o, encoder, top_captions)? > nav.success_score {
                 kind.push(o);
             }
         }
         if kind.is_empty() {
             return Ok(out);
         }
-        let phrases: Vec<String> = scanned
-            .rooms
-            .iter()
-            .map(|r| type_phrase(&r.room_type))
-            .collect();
-        let refs: Vec<&str> = phrases.iter().map(String::as_str).collect();
-        let room_features = if refs.is_empty() {
-            Vec::new()
-        } else {
-            encoder.encode_batch(&refs)?
-        };
+        let room_features = oon_crsg::query::room_features(scanned, encoder)?;
         let room_feature = |room: Option<u32>| {
-            let i = scanned.rooms.iter().position(|r| Some(r.id) == room)?;
-            room_features.get(i)
+            room_features
+                .iter()
+                .find(|(id, _)| Some(*id) == room)
+                .map(|(_, f)| f)
         };
         // A carrier by its feature and its top captions ("side table" beside "glass side
         // table", which is only 0.75 from "the side table").
@@ -236,7 +242,7 @@ impl OthersOfKind {
             let best_room = if by_room {
                 room_features
                     .iter()
-                    .map(|f| cosine(&a, f))
+                    .map(|(_, f)| cosine(&a, f))
                     .fold(f32::NEG_INFINITY, f32::max)
             } else {
                 f32::NEG_INFINITY
@@ -277,6 +283,15 @@ impl OthersOfKind {
         self.others
             .iter()
             .any(|(_, c)| c.distance(center_in_world) <= self.radius_m)
+    }
+
+    /// Whether node `id` of `graph` is another object at its place, and so no candidate;
+    /// `target` (`O_target`) never is.
+    pub fn rules_out(&self, graph: &Crsg, id: u32, target: Option<u32>) -> bool {
+        Some(id) != target
+            && graph
+                .object(id)
+                .is_some_and(|o| self.at_other_place(o.bbox.center))
     }
 }
 
