@@ -150,6 +150,9 @@ pub struct GoalCourse<'a> {
     pub success_score: f32,
     /// The caption of the node the lookup took for the target (`O_target`), if any.
     pub looked_up: Option<String>,
+    /// Where the target rests, from ground truth, in words (`on a Dresser, carrier 12 of
+    /// the graph`), added to the details of the stages before a wrong accept.
+    pub resting_on: Option<String>,
 }
 
 /// The first stage that lost the target of a failed goal; `None` for a success.
@@ -169,7 +172,19 @@ pub fn diagnose(c: &GoalCourse<'_>) -> Option<Failure> {
     if c.success {
         return None;
     }
-    let fail = |stage, detail: String| Some(Failure { stage, detail });
+    let fail = |stage, detail: String| {
+        let detail = match (&c.resting_on, stage) {
+            (
+                Some(on),
+                NeverInView | NotDetected | LostInFusion | NoCarrier | CrossedOffUnseen
+                | BelowThreshold,
+            ) => {
+                format!("{detail}; {on}")
+            }
+            _ => detail,
+        };
+        Some(Failure { stage, detail })
+    };
     if let Some((caption, counted)) = &c.accepted {
         return if *counted {
             fail(
@@ -450,6 +465,7 @@ mod tests {
             visits,
             success_score: 0.75,
             looked_up: Some("red mug".to_owned()),
+            resting_on: None,
         })
         .map(|f| f.stage)
     }
@@ -490,6 +506,7 @@ mod tests {
             visits: &scored,
             success_score: 0.75,
             looked_up: Some("red mug".to_owned()),
+            resting_on: None,
         })
         .map(|f| f.detail);
         assert_eq!(
@@ -535,10 +552,37 @@ mod tests {
             visits: &[],
             success_score: 0.75,
             looked_up: None,
+            resting_on: None,
         };
         assert_eq!(diagnose(&course), None);
         let letters: String = FailureStage::ALL.iter().map(|s| s.letter()).collect();
         assert_eq!(letters, "abcdefgh");
+    }
+
+    #[test]
+    fn a_lost_targets_detail_says_where_it_rests_a_wrong_accepts_does_not() {
+        let log = log(0, None, None);
+        let mut course = GoalCourse {
+            success: false,
+            ended: Some(EndReason::NothingLeft),
+            accepted: None,
+            stopped_from_m: 3.0,
+            sightings: &log,
+            visits: &[],
+            success_score: 0.75,
+            looked_up: None,
+            resting_on: Some("on a Sink, carrier 4 of the graph".to_owned()),
+        };
+        let f = diagnose(&course).expect("a failure");
+        assert_eq!(f.stage, FailureStage::NeverInView);
+        assert!(
+            f.detail.ends_with("; on a Sink, carrier 4 of the graph"),
+            "{}",
+            f.detail
+        );
+        course.accepted = Some(("vase".to_owned(), false));
+        let f = diagnose(&course).expect("a failure");
+        assert_eq!(f.detail, "accepted \"vase\"");
     }
 
     #[test]

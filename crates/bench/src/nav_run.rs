@@ -5,7 +5,7 @@
 
 use glam::Vec2;
 use oon_config::Config;
-use oon_crsg::Crsg;
+use oon_crsg::{Crsg, Layer};
 use oon_embed::{ImageEncoder, TextEncoder};
 use oon_geom::plan::FieldCache;
 use oon_llm::Commonsense;
@@ -505,6 +505,9 @@ impl MethodRun<'_> {
                     .iter()
                     .map(|o| NavGrid::footprint_distance(&o.bbox, at))
                     .fold(f32::INFINITY, f32::min);
+                let resting_on = counted
+                    .first()
+                    .map(|o| resting_on(goal.scene, o, self.navigator.seen_graph()));
                 failure::diagnose(&GoalCourse {
                     success,
                     ended,
@@ -514,6 +517,7 @@ impl MethodRun<'_> {
                     visits: &watch.visits,
                     success_score: cfg.nav.success_score,
                     looked_up: watch.looked_up.clone(),
+                    resting_on,
                 })
             }
             _ => None,
@@ -543,6 +547,33 @@ impl MethodRun<'_> {
             failure,
         });
         Ok(())
+    }
+}
+
+/// Where `object` rests, from ground truth, in words for a failure's detail: its carrier's
+/// type and whether the graph has a carrier node made of it (`on a Dresser, carrier 12 of
+/// the graph`; `on a Dresser, no carrier of the graph`; `on the floor`).
+fn resting_on(scene: &Scene, object: &oon_sim::SceneObject, graph: &Crsg) -> String {
+    let Some(parent) = object
+        .parent
+        .as_deref()
+        .and_then(|p| scene.objects.iter().find(|o| o.id == p))
+    else {
+        return "on the floor".to_owned();
+    };
+    let node = graph
+        .objects
+        .iter()
+        .find(|n| n.source_id.as_deref() == Some(parent.id.as_str()));
+    match node {
+        Some(n) if n.layer == Layer::Carrier => {
+            format!("on a {}, carrier {} of the graph", parent.object_type, n.id)
+        }
+        Some(n) => format!(
+            "on a {}, node {} of the graph but no carrier",
+            parent.object_type, n.id
+        ),
+        None => format!("on a {}, no node of the graph", parent.object_type),
     }
 }
 

@@ -181,7 +181,11 @@ fn true_target(
 
 /// An image goal read from `goal.png` and its detections in `goal/000000.{png,json}`: the
 /// goal (its target is the scene object of the picture's target detection) and the picture.
-fn image_goal(file: &Path, scene: &Scene) -> anyhow::Result<(Goal, oon_sim::GoalPicture)> {
+fn image_goal(
+    file: &Path,
+    scene: &Scene,
+    max_mask_fraction: f32,
+) -> anyhow::Result<(Goal, oon_sim::GoalPicture)> {
     let img = image::open(file)
         .with_context(|| format!("{}: cannot read the goal picture", file.display()))?
         .to_rgb8();
@@ -196,11 +200,17 @@ fn image_goal(file: &Path, scene: &Scene) -> anyhow::Result<(Goal, oon_sim::Goal
                 dir.display()
             )
         })?;
+    // Masks mapping would drop as too big are no target, but may be what it rests on.
+    let limit = max_mask_fraction * (img.width() * img.height()) as f32;
+    let (detections, background) = detections
+        .into_iter()
+        .partition(|d| d.mask.len() as f32 <= limit);
     let picture = oon_sim::GoalPicture {
         width: img.width(),
         height: img.height(),
         rgb: img.pixels().map(|p| p.0).collect(),
         detections,
+        background,
     };
     let d = picture
         .target_detection()
@@ -265,7 +275,7 @@ fn navigate(
     }
     let mut pictures = Vec::new();
     for file in &args.image_goals {
-        let (goal, picture) = image_goal(file, &scene)?;
+        let (goal, picture) = image_goal(file, &scene, cfg.mapping.max_mask_fraction)?;
         pictures.push((goals.len(), picture));
         goals.push(goal);
     }

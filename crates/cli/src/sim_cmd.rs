@@ -211,6 +211,7 @@ fn tasks(
                     crate::pictures::save_rgb(&frame, &file)?;
                 }
                 // What the perception model makes of it, for `navigate --image-goal`.
+                // All its masks, big ones included (what the target rests on).
                 if let Some(p) = seq.goal_picture(i, &cfg.robot, &cfg.perception) {
                     let detections = dir.join(format!("goal-{}-{}", seq.seed, i));
                     std::fs::create_dir_all(&detections).map_err(|e| {
@@ -220,7 +221,7 @@ fn tasks(
                         0,
                         p.width,
                         p.height,
-                        &p.detections,
+                        &[p.detections, p.background].concat(),
                     )?;
                 }
             }

@@ -57,7 +57,14 @@ pub struct Target {
 }
 
 /// What the goal itself says, as verification checks a seen object against it: the object
-/// it names.
+/// it names, and its kind (the phrase without colour words).
+///
+/// A shared colour word makes different things look alike to SBERT ("black soap bottle" is
+/// 0.79 from "black spray bottle", over σ2; "soap bottle" is 0.64 from "spray bottle"), and
+/// one colour word apart makes the same thing look different ("cell phone" is 0.70 from
+/// "purple cell phone"). So an object fits the words when it fits both the whole phrase
+/// and, by its captions without their colour words, the kind ([`GoalWords::similarity`]);
+/// the colour itself is the image check's to judge.
 ///
 /// `O_target` is the lookup's guess at which node of the graph the goal means; the goal's
 /// own words are what the user asked. Verification measures a seen object against the
@@ -73,6 +80,21 @@ pub struct GoalWords {
     /// mug on the table" or "a mug", an image goal's caption. Empty when the goal has no
     /// words (an image goal with no caption).
     pub object: Vec<Embedding>,
+    /// SBERT features of the object phrase without its colour words ("soap bottle" of "the
+    /// black soap bottle"); empty when that leaves nothing.
+    pub kind: Vec<Embedding>,
+}
+
+/// `text` without colour words ("black glass bottle" → "glass bottle"); words split at
+/// white space, compared in lower case.
+pub fn without_colours(text: &str) -> String {
+    text.split_whitespace()
+        .filter(|w| {
+            let w = w.to_lowercase();
+            !oon_llm::names::COLOURS.iter().any(|(c, _)| *c == w)
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 impl GoalWords {
@@ -88,17 +110,25 @@ impl GoalWords {
             GoalInput::Text(t) => object_phrase(t, relation_words),
             GoalInput::ImageClip(_) | GoalInput::ImageCaptions(_) => strip_article(description),
         };
+        let kind = without_colours(&object);
         Ok(Self {
             object: if object.is_empty() {
                 Vec::new()
             } else {
                 vec![encoder.encode(&object)?]
             },
+            kind: if kind.is_empty() {
+                Vec::new()
+            } else {
+                vec![encoder.encode(&kind)?]
+            },
         })
     }
 
-    /// How well `o` fits the words: the best SBERT similarity to them of its feature and of
-    /// its `top` most frequent captions, each encoded by `encoder` (−∞ without words).
+    /// How well `o` fits the words: the best SBERT similarity to the phrase of its feature
+    /// and of its `top` most frequent captions, each encoded by `encoder` — but no more than
+    /// the best similarity to the kind of those captions without their colour words (−∞
+    /// without words).
     pub fn similarity(
         &self,
         o: &ObjectNode,
@@ -111,7 +141,7 @@ impl GoalWords {
         } else {
             encoder.encode_batch(&captions)?
         };
-        Ok(self
+        let whole = self
             .object
             .iter()
             .flat_map(|w| {
@@ -119,7 +149,23 @@ impl GoalWords {
                     .chain(&features)
                     .map(move |f| cosine(f, w))
             })
-            .fold(f32::NEG_INFINITY, f32::max))
+            .fold(f32::NEG_INFINITY, f32::max);
+        let kinds: Vec<String> = captions
+            .iter()
+            .map(|c| without_colours(c))
+            .filter(|c| !c.is_empty())
+            .collect();
+        if self.kind.is_empty() || kinds.is_empty() {
+            return Ok(whole);
+        }
+        let kind_features =
+            encoder.encode_batch(&kinds.iter().map(String::as_str).collect::<Vec<_>>())?;
+        let kind = self
+            .kind
+            .iter()
+            .flat_map(|w| kind_features.iter().map(move |f| cosine(f, w)))
+            .fold(f32::NEG_INFINITY, f32::max);
+        Ok(whole.min(kind))
     }
 }
 
@@ -473,6 +519,29 @@ mod tests {
         assert!((c.similarity - 1.0).abs() < 1e-5 && c.carrier == 0 && c.mean_depth_m == 1.5);
         // Even above every threshold, the target itself stays a candidate.
         assert_eq!(lookup.candidates(&t, 0.999_999).len(), 1);
+    }
+
+    #[test]
+    fn a_shared_colour_word_does_not_make_another_kind_fit_the_goal() {
+        let words = GoalWords::new(
+            &GoalInput::Text("the red mug".into()),
+            "",
+            &FakeEncoder,
+            &QueryConfig::default().relation_words,
+        )
+        .expect("encodes");
+        let fit = |caption: &str| {
+            words
+                .similarity(&node(1, caption, Some(0), None), &FakeEncoder, 3)
+                .expect("encodes")
+        };
+        // "red book" is 0.5 from "red mug" by the shared "red" alone; its kind is no mug.
+        assert!(fit("red book").abs() < 1e-6, "{}", fit("red book"));
+        assert!((fit("red mug") - 1.0).abs() < 1e-6);
+        // An uncoloured caption of the kind fits as the whole phrase does (the colour is the
+        // image check's).
+        assert!((fit("mug") - 0.5f32.sqrt()).abs() < 1e-5, "{}", fit("mug"));
+        assert_eq!(without_colours("Black glass bottle"), "glass bottle");
     }
 
     #[test]

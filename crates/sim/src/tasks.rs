@@ -163,6 +163,10 @@ pub struct GoalPicture {
     pub rgb: Vec<[u8; 3]>,
     /// The detections in it.
     pub detections: Vec<oon_mapping::Detection>,
+    /// What the segmenter found too big to be the goal's object (more than the perception's
+    /// `max_mask_fraction` of the picture: a close-up's sofa, a bed's cover): never the
+    /// target, but what it may rest on.
+    pub background: Vec<oon_mapping::Detection>,
 }
 
 impl GoalPicture {
@@ -176,9 +180,9 @@ impl GoalPicture {
             .or_else(|| self.detections.iter().max_by_key(|d| d.mask.len()))
     }
 
-    /// What the goal's object rests on in the picture: of the other detections, the one
-    /// that covers most of the pixels just below the target's (within 3 rows of the lowest
-    /// target pixel of each column); `None` when nothing is there.
+    /// What the goal's object rests on in the picture: of the other detections and the
+    /// background, the one that covers most of the pixels just below the target's (within 3
+    /// rows of the lowest target pixel of each column); `None` when nothing is there.
     pub fn support_detection(&self) -> Option<&oon_mapping::Detection> {
         let target = self.target_detection()?;
         let w = self.width.max(1);
@@ -188,18 +192,20 @@ impl GoalPicture {
             let e = lowest.entry(u).or_insert(v);
             *e = (*e).max(v);
         }
-        let mut votes = vec![0usize; self.detections.len()];
+        let others: Vec<&oon_mapping::Detection> = self
+            .detections
+            .iter()
+            .filter(|d| !std::ptr::eq(*d, target))
+            .chain(&self.background)
+            .collect();
+        let mut votes = vec![0usize; others.len()];
         for (&u, &v) in &lowest {
             for dv in 1..=3 {
                 let p = (v + dv) * w + u;
                 if v + dv >= self.height {
                     break;
                 }
-                if let Some(k) = self
-                    .detections
-                    .iter()
-                    .position(|d| !std::ptr::eq(d, target) && d.mask.binary_search(&p).is_ok())
-                {
+                if let Some(k) = others.iter().position(|d| d.mask.binary_search(&p).is_ok()) {
                     votes[k] += 1;
                     break;
                 }
@@ -209,7 +215,7 @@ impl GoalPicture {
             .iter()
             .enumerate()
             .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(&a.0)))?;
-        (n > 0).then(|| &self.detections[k])
+        (n > 0).then(|| others[k])
     }
 }
 
@@ -270,11 +276,24 @@ impl TaskSequence {
         let frame = self.goal_image(i, robot)?;
         let detections =
             crate::Perception::new(perception).forward(&self.scanned, &frame, frame_index);
+        // The segmenter's big masks, which mapping drops, kept apart for what the target
+        // rests on (perceived in a second pass, so the detections' noise stays as it was).
+        let all = oon_config::PerceptionConfig {
+            max_mask_fraction: 1.0,
+            ..perception.clone()
+        };
+        let n_pixels = frame.instance.len() as f32;
+        let background = crate::Perception::new(&all)
+            .forward(&self.scanned, &frame, frame_index)
+            .into_iter()
+            .filter(|d| d.mask.len() as f32 > perception.max_mask_fraction * n_pixels)
+            .collect();
         Some(GoalPicture {
             width: frame.rgbd.intrinsics.width,
             height: frame.rgbd.intrinsics.height,
             rgb: frame.rgbd.rgb.to_vec(),
             detections,
+            background,
         })
     }
 

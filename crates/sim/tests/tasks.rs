@@ -228,6 +228,7 @@ fn a_goal_picture_shows_what_its_target_rests_on() {
             det(vec![5, 6, 9, 10], "mug"),
             det(vec![3, 7, 11], "vase"),
         ],
+        background: Vec::new(),
     };
     assert_eq!(
         picture.target_detection().map(|d| d.captions[0].as_str()),
@@ -245,13 +246,28 @@ fn a_goal_picture_shows_what_its_target_rests_on() {
         floating.support_detection().is_none(),
         "nothing below the mug"
     );
+    // A close-up's table covers too much of the picture to be the target (the segmenter's
+    // background): it is still what the mug rests on, and never the target.
+    let close_up = oon_sim::GoalPicture {
+        detections: picture.detections[1..].to_vec(),
+        background: picture.detections[..1].to_vec(),
+        ..picture.clone()
+    };
+    assert_eq!(
+        close_up.support_detection().map(|d| d.captions[0].as_str()),
+        Some("table")
+    );
+    let only_background = oon_sim::GoalPicture {
+        detections: Vec::new(),
+        ..close_up.clone()
+    };
+    assert!(only_background.target_detection().is_none());
     // In a generated house, with perfect perception, the picture's support is the target's
-    // carrier as scanned whenever there is one (a close-up may show too little of a big
-    // carrier for a detection: then there is none, and no wrong one).
+    // carrier as scanned whenever there is one.
     let scene = house(1, None);
     let mut cfg = Config::default();
     cfg.perception.perfect = true;
-    let (mut hits, mut total) = (0, 0);
+    let (mut hits, mut total, mut with_carrier) = (0, 0, 0);
     for seed in 1..=8 {
         let seq = sequence(&scene, seed);
         for (i, g) in seq.goals.iter().enumerate() {
@@ -265,6 +281,9 @@ fn a_goal_picture_shows_what_its_target_rests_on() {
                 .scanned()
                 .object(&g.target_id)
                 .and_then(|o| o.parent.clone());
+            if carrier.is_some() {
+                with_carrier += 1;
+            }
             if let Some(support) = p.support_detection() {
                 total += 1;
                 if support.source_id == carrier {
@@ -273,5 +292,10 @@ fn a_goal_picture_shows_what_its_target_rests_on() {
             }
         }
     }
+    // Every picture of a carried target shows its carrier (from close up, as background).
     assert!(total >= 3 && hits == total, "{hits} of {total}");
+    assert!(
+        with_carrier > 0 && total == with_carrier,
+        "{total} of {with_carrier}"
+    );
 }
