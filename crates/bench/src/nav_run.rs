@@ -134,6 +134,9 @@ impl<R: Robot> Robot for Tracked<'_, R> {
     fn look_around(&mut self, steps: usize) -> Result<Vec<Observation>, Self::Error> {
         self.inner.look_around(steps)
     }
+    fn look_at(&mut self, point_in_world: glam::Vec3) -> Result<Observation, Self::Error> {
+        self.inner.look_at(point_in_world)
+    }
 }
 
 /// The models and backends a run uses.

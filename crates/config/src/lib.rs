@@ -228,6 +228,10 @@ pub struct NavConfig {
     pub reach_m: f32,
     /// Headings of the look-around at each place the robot goes to. Default 8.
     pub look_steps: usize,
+    /// After the look-around by a carrier it explores, the robot looks down at up to this
+    /// many of the carrier's levels a level camera does not see from there (a low table's
+    /// top from close by, a lower shelf), one frame each. Default 2; 0 never looks down.
+    pub look_down_views: usize,
     /// The colour check of verification: how far (RGB in [0, 1]) a seen colour may be from
     /// the goal's, after white balance and the best shading, for a score of 1/e. Default
     /// 0.375 (fitted: `cargo run -p oon-sim --example fit_colour`, docs/navigation.md).
@@ -260,6 +264,10 @@ pub struct NavConfig {
     /// Inspection: a carrier explored this many times is crossed off however much of it was
     /// seen. Default 3.
     pub inspect_visits: usize,
+    /// When every carrier is crossed off and the target was not found, explore each carrier
+    /// not fully seen once more, from the side still unseen, before giving up (within
+    /// `max_actions`). Default true.
+    pub second_look: bool,
     /// A relational goal ("the pen on the coffee table") names its target by where the scan
     /// saw it. An object of the goal's kind that the scan saw where the relation does not
     /// hold is another one, and one seen again at its place is not accepted. The relation
@@ -282,6 +290,7 @@ impl Default for NavConfig {
             observe_radius_m: 1.5,
             reach_m: 0.8,
             look_steps: 8,
+            look_down_views: 2,
             colour_tolerance: 0.375,
             colour_shading_min: 0.9,
             colour_shading_max: 1.6,
@@ -291,6 +300,7 @@ impl Default for NavConfig {
             inspect_range_m: 1.2,
             inspect_coverage: 0.8,
             inspect_visits: 3,
+            second_look: true,
             relation_margin: 0.1,
             known_place_m: 0.3,
         }
@@ -662,10 +672,15 @@ impl Default for EmbedConfig {
 pub struct RobotConfig {
     /// Radius of the robot's footprint, metres; obstacles are inflated by it. Default 0.18.
     pub radius_m: f32,
-    /// Height of the camera above the floor, metres. Default 0.88.
+    /// Height of the camera above the floor, metres: a mobile manipulator's head camera
+    /// (Fetch, TIAGo), above kitchen counters (0.9–0.95 m), so what lies flat on one is in
+    /// view; Habitat's default agent has 0.88, below them. Default 1.1.
     pub camera_height_m: f32,
     /// Horizontal field of view of the camera, degrees. Default 79.
     pub hfov_deg: f32,
+    /// How far the camera tilts down (or up) to look at a point, degrees (a pan-tilt head;
+    /// 0: it cannot). Default 60.
+    pub tilt_max_deg: f32,
     /// Nearest valid depth, metres. Default 0.1.
     pub depth_min_m: f32,
     /// Farthest valid depth, metres. Default 5.0.
@@ -706,8 +721,9 @@ impl Default for RobotConfig {
     fn default() -> Self {
         Self {
             radius_m: 0.18,
-            camera_height_m: 0.88,
+            camera_height_m: 1.1,
             hfov_deg: 79.0,
+            tilt_max_deg: 60.0,
             depth_min_m: 0.1,
             depth_max_m: 5.0,
             observe_every_m: 0.25,

@@ -14,7 +14,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use oon_config::Config;
 use oon_crsg::{Adapter, CameraView, Crsg, ObjectNode};
 use oon_embed::{EmbedError, ImageEncoder, TextEncoder};
@@ -153,6 +153,9 @@ pub struct Visit {
     pub path_in_world: Vec<Vec2>,
     /// Headings of the look-around at the end (0: none).
     pub look_steps: usize,
+    /// Points to look at after the look-around, one frame each ([`Robot::look_at`]): the
+    /// explored carrier's surfaces below a level camera's view from the path's end.
+    pub look_at_in_world: Vec<Vec3>,
     /// What the visit is for: the Explore or Goto it carries out, or `Stop` for the final
     /// approach to a found object.
     pub action: Action,
@@ -348,6 +351,8 @@ struct GoalRun {
     inspection: Inspection,
     /// Explore visits per carrier this goal.
     visits: BTreeMap<u32, usize>,
+    /// The second look at the carriers not fully seen has begun ([`oon_config::NavConfig::second_look`]).
+    second_look: bool,
     /// What the goal says, for the text check of verification.
     words: GoalWords,
     /// For a relational goal, the other objects of its kind, where the scan saw them.
@@ -646,6 +651,7 @@ impl<'a> Navigator<'a> {
             others,
             inspection: Inspection::new(&self.cfg.nav),
             visits: BTreeMap::new(),
+            second_look: false,
             best_views: BTreeMap::new(),
             observations: 0,
             added: Vec::new(),
@@ -884,10 +890,14 @@ impl<'a> Navigator<'a> {
                 .seen_graph()
                 .object(found)
                 .map(|o| o.bbox.center.truncate());
-            // `path_near` falls back to the plain approach when no cell is near the centre.
-            let approach = |p: &GridPlanner<'_>| match centre {
-                Some(c) => p.path_near(found, c),
-                None => p.path_to(found),
+            // `path_near` falls back to the plain approach when no cell is near the centre;
+            // with no cell within reach, the robot goes as close as it can.
+            let approach = |p: &GridPlanner<'_>| {
+                match centre {
+                    Some(c) => p.path_near(found, c),
+                    None => p.path_to(found),
+                }
+                .or_else(|| p.path_closest(found, CLOSEST_WITHIN_M))
             };
             let path = match &self.visit_view {
                 Some(view) => GridPlanner::with_fields(
@@ -910,41 +920,42 @@ impl<'a> Navigator<'a> {
             return Ok(Command::Visit(Visit {
                 path_in_world: path,
                 look_steps: 0,
+                look_at_in_world: Vec::new(),
                 action: Action::Stop,
             }));
         }
         if run.actions >= self.cfg.nav.max_actions {
             return Ok(self.end(run, None, EndReason::ActionLimit));
         }
-        let policy = &self.policy;
-        let (decision, picker_name, picker_failure) = match self.method {
-            Method::OnlyCarriersRandom => {
-                let seed = self.seed
-                    ^ (run.index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-                    ^ run.actions as u64;
-                let d = policy.forward(&run.state, &planner, &mut RandomPicker::new(seed));
-                (d, Some("random".to_owned()), None)
+        let (decision, picker_name, picker_failure) = loop {
+            let made = self.decide(&run, &planner);
+            // Nothing left (or nothing reachable) and the target not found: before giving up,
+            // a second look at each carrier not fully seen (from the side still unseen),
+            // once a goal.
+            if matches!(made.0.action, Action::Stop)
+                && made.0.reason != Reason::Found
+                && self.cfg.nav.second_look
+                && !run.second_look
+            {
+                run.second_look = true;
+                let again: Vec<u32> = self
+                    .seen_graph()
+                    .carriers()
+                    .map(|c| c.id)
+                    .filter(|&c| run.inspection.share_seen(c) < 1.0)
+                    .filter(|c| !run.state.unexplored.contains(c))
+                    .collect();
+                tracing::debug!(goal = run.index, carriers = again.len(), "a second look");
+                if !again.is_empty() {
+                    for &c in &again {
+                        let v = run.visits.entry(c).or_default();
+                        *v = (*v).min(self.cfg.nav.inspect_visits.saturating_sub(1));
+                    }
+                    run.state.unexplored.extend(again);
+                    continue;
+                }
             }
-            Method::NearestUnexplored => (
-                policy.forward(&run.state, &planner, &mut NearestPicker),
-                None,
-                None,
-            ),
-            _ => {
-                let mut picker = CommonsensePicker::new(
-                    self.models.commonsense,
-                    &self.graph,
-                    run.ask.clone(),
-                    self.cfg.crsg.carrier_top_captions,
-                );
-                let d = policy.forward(&run.state, &planner, &mut picker as &mut dyn CarrierPicker);
-                let asked = matches!(d.reason, Reason::Commonsense | Reason::NearestFallback);
-                (
-                    d,
-                    asked.then(|| self.models.commonsense.name().to_owned()),
-                    picker.last_failure.take(),
-                )
-            }
+            break made;
         };
         self.trace
             .push(self.decision_record(&run, &decision, picker_name, picker_failure));
@@ -979,13 +990,77 @@ impl<'a> Navigator<'a> {
         // A new visit: its frames are matched into a fresh view of the scan's graph.
         self.concluded_view = self.visit_view.take();
         self.visit_pool = Fusion::new(&self.cfg.mapping);
+        let look_at_in_world = match decision.action {
+            Action::Explore(cr) => self.look_down_points(&run, cr, &path, from),
+            _ => Vec::new(),
+        };
         let visit = Visit {
             path_in_world: path,
             look_steps: self.cfg.nav.look_steps,
+            look_at_in_world,
             action: decision.action,
         };
         self.run = Some(run);
         Ok(Command::Visit(visit))
+    }
+
+    /// The policy's decision for `run` now, with the picker that named a carrier (if one
+    /// was asked) and why it failed (if it did).
+    fn decide(
+        &self,
+        run: &GoalRun,
+        planner: &GridPlanner<'_>,
+    ) -> (Decision, Option<String>, Option<String>) {
+        let policy = &self.policy;
+        match self.method {
+            Method::OnlyCarriersRandom => {
+                let seed = self.seed
+                    ^ (run.index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                    ^ run.actions as u64;
+                let d = policy.forward(&run.state, planner, &mut RandomPicker::new(seed));
+                (d, Some("random".to_owned()), None)
+            }
+            Method::NearestUnexplored => (
+                policy.forward(&run.state, planner, &mut NearestPicker),
+                None,
+                None,
+            ),
+            _ => {
+                let mut picker = CommonsensePicker::new(
+                    self.models.commonsense,
+                    &self.graph,
+                    run.ask.clone(),
+                    self.cfg.crsg.carrier_top_captions,
+                );
+                let d = policy.forward(&run.state, planner, &mut picker as &mut dyn CarrierPicker);
+                let asked = matches!(d.reason, Reason::Commonsense | Reason::NearestFallback);
+                (
+                    d,
+                    asked.then(|| self.models.commonsense.name().to_owned()),
+                    picker.last_failure.take(),
+                )
+            }
+        }
+    }
+
+    /// Where to look down at by carrier `cr` from the end of `path` (or `from`): its levels a
+    /// level camera does not see from there ([`Inspection::look_down_points`]).
+    fn look_down_points(&self, run: &GoalRun, cr: u32, path: &[Vec2], from: Vec2) -> Vec<Vec3> {
+        let Some(carrier) = self.graph.object(cr) else {
+            return Vec::new();
+        };
+        let r = &self.cfg.robot;
+        let half_vfov = ((r.hfov_deg.to_radians() / 2.0).tan() * r.image_height as f32
+            / r.image_width.max(1) as f32)
+            .atan();
+        run.inspection.look_down_points(
+            cr,
+            &carrier.bbox,
+            path.last().copied().unwrap_or(from),
+            r.camera_height_m,
+            half_vfov,
+            self.cfg.nav.look_down_views,
+        )
     }
 
     /// The graph the last visit the navigator concluded was matched into, as
@@ -1164,6 +1239,10 @@ impl<'a> Navigator<'a> {
 
 /// The free cell nearest to `p` within a few cells (a robot may stand a little off the
 /// grid's free cells after a move), as its centre.
+/// The final approach to a found object with no free cell within `nav.reach_m` of it goes
+/// to the nearest free cell within this distance, metres.
+const CLOSEST_WITHIN_M: f32 = 2.0;
+
 fn snap(grid: &OccupancyGrid, p: Vec2) -> Option<Vec2> {
     let c = grid.cell_at(p)?;
     if grid.is_free(c) {
@@ -1253,6 +1332,11 @@ pub fn run_goal_watched<R: Robot>(
                         watch.observed(&obs);
                     }
                 }
+                for &p in &v.look_at_in_world {
+                    let obs = robot.look_at(p).map_err(RunError::Robot)?;
+                    navigator.forward(Event::Observation(obs.clone()))?;
+                    watch.observed(&obs);
+                }
             }
         }
     }
@@ -1335,9 +1419,10 @@ mod tests {
     fn a_goal_runs_goto_then_explore_to_the_end_and_every_step_is_traced() {
         let (grid, graph) = world();
         // No frames come in this test, so no carrier is ever inspected: one visit each (the
-        // paper's rule) keeps the run short.
+        // paper's rule) and no second look keep the run short.
         let mut cfg = Config::default();
         cfg.nav.inspect_visits = 1;
+        cfg.nav.second_look = false;
         let check = ColourCheck::new(&cfg.nav);
         let commonsense = FakeCommonsense(Ok(99)); // names no carrier: the nearest is taken
         let models = Models {
@@ -1438,6 +1523,39 @@ mod tests {
             at = v.path_in_world.last().copied().expect("a path").x;
         }
         assert_eq!(cfg.nav.inspect_visits, 3);
+        // Then, before giving up (the table left, 4, is out of reach), a second look at each
+        // one not fully seen.
+        assert_eq!(
+            explored,
+            [
+                Some(1),
+                Some(1),
+                Some(1),
+                Some(2),
+                Some(2),
+                Some(2),
+                Some(2),
+                Some(1)
+            ]
+        );
+    }
+
+    #[test]
+    fn without_a_second_look_the_search_ends_when_every_carrier_is_crossed_off() {
+        let (grid, graph) = world();
+        let mut cfg = Config::default();
+        cfg.nav.second_look = false;
+        let check = ColourCheck::new(&cfg.nav);
+        let commonsense = FakeCommonsense(Ok(99));
+        let models = models_of(&FakeEncoder, &commonsense, &check);
+        let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
+        nav.forward(Event::Goal(goal("red mug"))).expect("starts");
+        let mut at = 0.5;
+        let mut explored = Vec::new();
+        while let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(at))).expect("steps") {
+            explored.push(v.action.explored_carrier());
+            at = v.path_in_world.last().copied().expect("a path").x;
+        }
         assert_eq!(
             explored,
             [Some(1), Some(1), Some(1), Some(2), Some(2), Some(2)]

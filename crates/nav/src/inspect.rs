@@ -8,8 +8,11 @@
 //! a grid over its top, and over the level halfway up (a seat, a basin's floor, a shelf) —
 //! and a point counts as **seen** when a frame looked at it from within
 //! `nav.inspect_range_m` and its depth reading either reached the point (nothing in front
-//! of it) or stopped on the carrier itself (the point is inside solid furniture, where no
-//! camera sees anything). A carrier is **inspected** when `nav.inspect_coverage` of its
+//! of it) or, for a point halfway up, stopped on the carrier itself (the point is inside
+//! solid furniture, where no camera sees anything). A point over the top is seen only when
+//! reached: the top's own edge in front of it (a counter above the camera) hides what lies
+//! there. Points below a level camera's view from where the robot stands are looked down at
+//! ([`Inspection::look_down_points`]). A carrier is **inspected** when `nav.inspect_coverage` of its
 //! points are seen; only then is it crossed off, or after `nav.inspect_visits` visits.
 //! Until then the robot comes back to it from the side facing its unseen points
 //! ([`Inspection::unseen_centre`]).
@@ -30,6 +33,8 @@ const LIFT_M: f32 = 0.03;
 /// A depth reading this close to a point's depth reaches it; a reading stopping this close to
 /// the carrier's box stops on the carrier, metres.
 const DEPTH_TOLERANCE_M: f32 = 0.08;
+/// A point this close to the edge of a level camera's view is looked down at too, radians.
+const LOOK_MARGIN_RAD: f32 = 0.1;
 /// Carriers lower than this have one level (their top).
 const TWO_LEVELS_MIN_HEIGHT_M: f32 = 0.5;
 
@@ -40,16 +45,22 @@ struct Coverage {
     bbox: Obb,
     points_in_world: Vec<Vec3>,
     seen: Vec<bool>,
+    /// Per point, whether it lies over the carrier's top (where the carrier's own body in
+    /// front of it hides it, rather than holding it).
+    on_top: Vec<bool>,
 }
 
 impl Coverage {
     fn new(bbox: Obb) -> Self {
         let points_in_world = sample_points(&bbox);
         let seen = vec![false; points_in_world.len()];
+        let top = bbox.center.z + bbox.half_extents.z;
+        let on_top = points_in_world.iter().map(|p| p.z > top).collect();
         Self {
             bbox,
             points_in_world,
             seen,
+            on_top,
         }
     }
 
@@ -129,7 +140,12 @@ impl Inspection {
                 half_extents: c.bbox.half_extents + Vec3::splat(DEPTH_TOLERANCE_M),
                 ..c.bbox
             };
-            for (p, seen) in c.points_in_world.iter().zip(c.seen.iter_mut()) {
+            for ((p, seen), &on_top) in c
+                .points_in_world
+                .iter()
+                .zip(c.seen.iter_mut())
+                .zip(&c.on_top)
+            {
                 if *seen || p.distance(camera_in_world) > self.range_m {
                     continue;
                 }
@@ -154,7 +170,9 @@ impl Inspection {
                     let hit_in_world = view.world_from_camera.transform_point(k.unproject(u, v, d));
                     inflated.contains(hit_in_world)
                 };
-                if reached || on_carrier() {
+                // A point over the top hidden by the carrier's own edge (a counter above
+                // the camera) is not seen: a thing lying there would be hidden too.
+                if reached || (!on_top && on_carrier()) {
                     *seen = true;
                 }
             }
@@ -171,6 +189,48 @@ impl Inspection {
     /// Whether `carrier` was inspected: at least `nav.inspect_coverage` of it seen.
     pub fn inspected(&self, carrier: u32) -> bool {
         self.share_seen(carrier) >= self.coverage_needed
+    }
+
+    /// Where to look down at from `stand_in_world` to see what of `carrier` (box `bbox`) a
+    /// level camera `eye_height_m` above the floor, seeing `half_vfov` radians below its
+    /// axis, would not: of the carrier's points not seen yet, those below that view (a low
+    /// table's top from close by, a lower shelf), each level's middle, the levels with most
+    /// such points first, at most `n`.
+    pub fn look_down_points(
+        &self,
+        carrier: u32,
+        bbox: &Obb,
+        stand_in_world: Vec2,
+        eye_height_m: f32,
+        half_vfov: f32,
+        n: usize,
+    ) -> Vec<Vec3> {
+        let fresh;
+        let c = match self.carriers.get(&carrier).filter(|c| c.bbox == *bbox) {
+            Some(c) => c,
+            None => {
+                fresh = Coverage::new(*bbox);
+                &fresh
+            }
+        };
+        // Levels by height, in millimetres; per level, the points below the view.
+        let mut levels: BTreeMap<i32, (Vec3, usize)> = BTreeMap::new();
+        for (p, _) in c.points_in_world.iter().zip(&c.seen).filter(|(_, s)| !**s) {
+            let below = (eye_height_m - p.z).atan2(p.truncate().distance(stand_in_world));
+            if below > half_vfov - LOOK_MARGIN_RAD {
+                let e = levels
+                    .entry((p.z * 1000.0).round() as i32)
+                    .or_insert((Vec3::ZERO, 0));
+                e.0 += *p;
+                e.1 += 1;
+            }
+        }
+        let mut out: Vec<(Vec3, usize)> = levels
+            .into_values()
+            .map(|(sum, k)| (sum / k as f32, k))
+            .collect();
+        out.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.z.total_cmp(&b.0.z)));
+        out.into_iter().take(n).map(|(p, _)| p).collect()
     }
 
     /// The middle (x–y) of `carrier`'s unseen points, when some of it was seen and some not:
@@ -297,6 +357,60 @@ mod tests {
             p.iter()
                 .all(|q| sofa.distance_to_point(*q) <= LIFT_M + 1e-4)
         );
+    }
+
+    #[test]
+    fn a_counter_above_the_camera_hides_its_top_from_it() {
+        let k = PinholeIntrinsics::from_hfov(160, 120, 79.0);
+        // A 0.95 m counter, 0.6 m deep, its front 0.5 m ahead of the camera.
+        let counter = Obb::upright(Vec3::new(1.3, 0.0, 0.475), Vec3::new(0.6, 1.0, 0.95), 0.0);
+        let mut g = Crsg::new("test");
+        g.objects = vec![node(
+            1,
+            counter.center,
+            Vec3::new(0.6, 1.0, 0.95),
+            vec![1.0],
+            None,
+        )];
+        let seen_from = |eye: Vec3| {
+            let mut inspection = Inspection::new(&cfg());
+            let (pose, depth) = view_of(eye, &counter, &k);
+            let view = CameraView {
+                intrinsics: k,
+                world_from_camera: pose,
+                depth_m: &depth,
+            };
+            inspection.observe(&g, &view);
+            let c = &inspection.carriers[&1];
+            let top: Vec<bool> = c
+                .seen
+                .iter()
+                .zip(&c.on_top)
+                .filter(|(_, t)| **t)
+                .map(|(s, _)| *s)
+                .collect();
+            top.iter().filter(|s| **s).count() as f32 / top.len() as f32
+        };
+        // From 0.88 m the counter's front edge hides its top; from 1.1 m it is in view.
+        assert_eq!(seen_from(Vec3::new(0.5, 0.0, 0.88)), 0.0);
+        assert!(seen_from(Vec3::new(0.5, 0.0, 1.1)) > 0.5);
+    }
+
+    #[test]
+    fn a_low_table_by_the_robot_is_looked_down_at_not_a_far_one() {
+        // A coffee table 0.45 m high, 1 m × 0.6 m; a camera 1.1 m up seeing 0.41 rad below
+        // its axis (79° × 4:3).
+        let table = Obb::upright(Vec3::new(1.0, 0.0, 0.225), Vec3::new(1.0, 0.6, 0.45), 0.0);
+        let inspection = Inspection::new(&cfg());
+        let half_vfov = ((79.0f32.to_radians() / 2.0).tan() * 0.75).atan();
+        let near = inspection.look_down_points(1, &table, Vec2::new(0.2, 0.0), 1.1, half_vfov, 2);
+        assert_eq!(near.len(), 1, "its top: {near:?}");
+        assert!((near[0].z - (0.45 + LIFT_M)).abs() < 1e-4);
+        assert!(table.distance_to_point(near[0]) <= LIFT_M + 1e-4);
+        let far = inspection.look_down_points(1, &table, Vec2::new(-2.5, 0.0), 1.1, half_vfov, 2);
+        assert!(far.is_empty(), "{far:?}");
+        let none = inspection.look_down_points(1, &table, Vec2::new(0.2, 0.0), 1.1, half_vfov, 0);
+        assert!(none.is_empty());
     }
 
     #[test]

@@ -145,6 +145,40 @@ impl<'a> GridPlanner<'a> {
         best[0].or(best[1]).map(|(c, _, d)| (c, d as f32))
     }
 
+    /// The planned path to the reachable cell nearest to `object`'s box within `within_m`
+    /// of it (ties to the shorter way), for the final approach to an object no cell within
+    /// reach of stands by (in the middle of a bed): as close as the robot can get.
+    pub fn path_closest(&self, object: u32, within_m: f32) -> Option<Vec<Vec2>> {
+        let o = self.graph.object(object)?;
+        let b = o.bbox.aabb();
+        let g = self.grid;
+        let lo = g
+            .cell_at(b.min.truncate() - Vec2::splat(within_m))
+            .unwrap_or(Cell::new(0, 0));
+        let hi = g
+            .cell_at(b.max.truncate() + Vec2::splat(within_m))
+            .unwrap_or(Cell::new(g.width as i32 - 1, g.height as i32 - 1));
+        let z = o.bbox.center.z;
+        let mut best: Option<(Cell, f32, f64)> = None;
+        for y in lo.y.max(0)..=hi.y.min(g.height as i32 - 1) {
+            for x in lo.x.max(0)..=hi.x.min(g.width as i32 - 1) {
+                let c = Cell::new(x, y);
+                let d = self.field.distance_m(c);
+                if !d.is_finite() {
+                    continue;
+                }
+                let gap = o.bbox.distance_to_point(g.cell_center(c).extend(z));
+                if gap > within_m {
+                    continue;
+                }
+                if best.is_none_or(|(_, bg, bd)| (gap, d) < (bg, bd)) {
+                    best = Some((c, gap, d));
+                }
+            }
+        }
+        self.path_to_cell(best?.0)
+    }
+
     /// The planned path to `object`'s approach cell, world x–y points.
     pub fn path_to(&self, object: u32) -> Option<Vec<Vec2>> {
         self.path_to_cell(self.approach(object)?.0)
@@ -240,6 +274,32 @@ mod tests {
             GridPlanner::new(&g, &graph, Vec2::new(5.0, 3.0), 1.0).is_none(),
             "in the wall"
         );
+    }
+
+    #[test]
+    fn an_object_no_cell_is_within_reach_of_is_approached_as_close_as_can_be() {
+        // The object stands 1.2 m inside an occupied block (a bed's middle): no free cell is
+        // within the 0.8 m reach, the nearest free one is 1.2 m from it.
+        let mut g = OccupancyGrid::new(Vec2::ZERO, 0.05, 200, 120, CellState::Free);
+        for y in 0..120 {
+            for x in 120..200 {
+                g.set(oon_geom::grid::Cell::new(x, y), CellState::Occupied);
+            }
+        }
+        let mut graph = Crsg::new("test");
+        graph.objects = vec![node(1, 7.4, 3.0)];
+        let p = GridPlanner::new(&g, &graph, Vec2::new(1.0, 3.0), 0.8).expect("free start");
+        assert_eq!(p.path_to(1), None);
+        let end = *p
+            .path_closest(1, 2.0)
+            .expect("a path")
+            .last()
+            .expect("a point");
+        assert!(
+            (end.x - 5.975).abs() < 0.06 && (end.y - 3.0).abs() < 0.06,
+            "{end}"
+        );
+        assert_eq!(p.path_closest(1, 1.0), None, "nothing within 1 m");
     }
 
     #[test]

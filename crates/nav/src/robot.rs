@@ -2,7 +2,7 @@
 
 use std::sync::{Arc, OnceLock};
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use oon_crsg::ObjectNode;
 use oon_mapping::{Detection, RgbdFrame};
 
@@ -120,4 +120,9 @@ pub trait Robot {
     /// Turns on the spot through a full circle, observing at `steps` evenly spaced headings,
     /// and ends facing as it started.
     fn look_around(&mut self, steps: usize) -> Result<Vec<Observation>, Self::Error>;
+
+    /// Turns (and tilts the camera, if it can) to look at `point_in_world` from where the
+    /// robot stands, observes once, and ends facing as it started with the camera level:
+    /// how a robot looks down at a low table or into a lower shelf.
+    fn look_at(&mut self, point_in_world: Vec3) -> Result<Observation, Self::Error>;
 }

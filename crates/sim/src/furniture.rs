@@ -10,7 +10,7 @@
 //! |---|---|---|---|
 //! | shelving | `ShelvingUnit`, `Shelf`, `TVStand` | top, and shelves every ~0.35 m | posts, shelf boards, top |
 //! | seat | `Bed`, `Sofa`, `ArmChair`, `Chair` | the seat (half the height), clear of any backrest | solid to the seat, a backrest on the side nearest a wall |
-//! | basin | `Sink`, `GarbageCan`, `Bathtub` | the basin floor (half the height), inside its sides | solid to the basin floor, four thin sides |
+//! | basin | `Sink`, `GarbageCan`, `Bathtub` | the basin floor (half the height; a sink's at most 0.2 m below its rim), inside its sides | solid to the basin floor, four thin sides |
 //! | solid | everything else (tables, a fridge, a dresser) | top | its box: what is inside is hidden |
 //!
 //! The levels of things already carried inside the box (imported ProcTHOR houses put them on
@@ -68,8 +68,19 @@ const SEAT_SHARE: f32 = 0.5;
 const BACKREST_M: f32 = 0.2;
 /// A backrest is drawn on a side at most this far from a wall.
 const BACKREST_WALL_M: f32 = 0.5;
-/// A basin's floor lies at this share of its height.
+/// A basin's floor lies at this share of its height…
 const BASIN_FLOOR_SHARE: f32 = 0.5;
+/// …but a sink's basin is no deeper than this, metres (a washbasin's or kitchen sink's).
+const SINK_DEPTH_M: f32 = 0.2;
+
+/// The height of the floor of basin `furniture` standing from `bottom` to `top`.
+fn basin_floor(furniture: &SceneObject, bottom: f32, top: f32) -> f32 {
+    let floor = bottom + BASIN_FLOOR_SHARE * (top - bottom);
+    match furniture.object_type.as_str() {
+        "Sink" | "SinkBasin" => floor.max(top - SINK_DEPTH_M),
+        _ => floor,
+    }
+}
 
 /// The surfaces of `furniture`, lowest first. Shelving and solid pieces carry on their top
 /// (last); a seat carries on its seat only (not on its backrest's top), in front of wherever
@@ -107,7 +118,7 @@ pub fn surfaces(furniture: &SceneObject) -> Vec<Surface> {
             }]
         }
         Form::Basin => vec![Surface {
-            z_m: bottom + BASIN_FLOOR_SHARE * height,
+            z_m: basin_floor(furniture, bottom, top),
             clearance_m: f32::INFINITY,
             inset_m: Vec2::splat(BOARD_M),
         }],
@@ -184,7 +195,7 @@ pub fn parts(furniture: &SceneObject, carried_bottoms_m: &[f32], walls: &[Wall])
             let floor = inner
                 .first()
                 .copied()
-                .unwrap_or(bottom + BASIN_FLOOR_SHARE * (top - bottom));
+                .unwrap_or_else(|| basin_floor(furniture, bottom, top));
             let h = b.half_extents;
             let t = BOARD_M / 2.0;
             let mut out = vec![slab(bottom, floor)];

@@ -976,12 +976,17 @@ mod tests {
             ("Bathtub", Vec3::new(1.7, 0.8, 0.6)),
         ] {
             let basin = piece(t, size, 0.0);
-            let floor = 0.5 * size.z;
+            // A sink's basin is 0.2 m deep; a bathtub's floor is halfway up.
+            let floor = if t == "Sink" {
+                size.z - 0.2
+            } else {
+                0.5 * size.z
+            };
             let items = put(&basin, Vec3::new(0.08, 0.08, 0.15), 3);
             assert!(!items.is_empty(), "{t}");
             for (bottom, _) in items {
                 assert!((bottom - floor).abs() < 0.01, "{t}: {bottom} vs {floor}");
-                assert!(size.z - bottom > 0.2, "{t}: on the rim");
+                assert!(size.z - bottom > 0.15, "{t}: on the rim");
             }
         }
     }

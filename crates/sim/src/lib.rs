@@ -39,7 +39,7 @@ pub use perception::{Perception, SimSegmenter};
 pub use priors::HousePriors;
 pub use queries::{ObjectQuery, QueryKind, object_queries};
 pub use recording::{Recording, RecordingWriter, Scan, scan, scan_start};
-pub use render::{Frame, Renderer, camera_pose, look_at_pose};
+pub use render::{Frame, Renderer, camera_pose, look_at_pose, tilted_camera_pose};
 pub use robot::{FrameCache, SimRobot, SimRobotError, view_seed};
 pub use scene::{
     Opening, Room, SCENE_FORMAT, SCENE_VERSION, Scene, SceneObject, SceneSummary, Wall,

@@ -784,9 +784,15 @@ fn wall_pieces(len: f32, height: f32, holes: &[(f32, f32, f32, f32)]) -> Vec<(f3
 /// The camera pose of a robot standing at `position_in_world` (x–y) facing `yaw` (radians,
 /// counter-clockwise from +x), its camera `height_m` above the floor, looking level.
 pub fn camera_pose(position_in_world: Vec2, yaw: f32, height_m: f32) -> Pose {
-    let forward = Vec3::new(yaw.cos(), yaw.sin(), 0.0);
+    tilted_camera_pose(position_in_world, yaw, 0.0, height_m)
+}
+
+/// [`camera_pose`] with the camera tilted down by `tilt` radians (a pan-tilt head turning
+/// about its own centre; negative tilts up).
+pub fn tilted_camera_pose(position_in_world: Vec2, yaw: f32, tilt: f32, height_m: f32) -> Pose {
+    let forward = Vec3::new(yaw.cos() * tilt.cos(), yaw.sin() * tilt.cos(), -tilt.sin());
     let right = Vec3::new(yaw.sin(), -yaw.cos(), 0.0);
-    let down = -Vec3::Z;
+    let down = forward.cross(right);
     Pose::new(
         glam::Quat::from_mat3(&Mat3::from_cols(right, down, forward)).normalize(),
         position_in_world.extend(height_m),

@@ -3,7 +3,7 @@
 use std::cell::RefCell;
 use std::collections::HashMap;
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use oon_config::{PerceptionConfig, RobotConfig};
 use oon_geom::{PinholeIntrinsics, Pose};
 use oon_nav::{Observation, Robot, RobotPose, Traversal};
@@ -11,7 +11,7 @@ use oon_nav::{Observation, Robot, RobotPose, Traversal};
 use oon_config::files::FileError;
 
 use crate::recording::RecordingWriter;
-use crate::render::camera_pose;
+use crate::render::tilted_camera_pose;
 use crate::sightings::{self, Sightings, Visible};
 use crate::{NavGrid, Perception, Renderer, Scene};
 
@@ -98,6 +98,8 @@ pub struct SimRobot<'a> {
     intrinsics: PinholeIntrinsics,
     cfg: RobotConfig,
     pose: RobotPose,
+    /// The camera's tilt down, radians (0 but while [`Robot::look_at`] observes).
+    tilt: f32,
     frames: u64,
     time_s: f64,
     recorder: Option<RecordingWriter>,
@@ -135,6 +137,7 @@ impl<'a> SimRobot<'a> {
             ),
             cfg: robot.clone(),
             pose: start,
+            tilt: 0.0,
             frames: 0,
             time_s: 0.0,
             recorder: None,
@@ -231,9 +234,10 @@ impl<'a> SimRobot<'a> {
     }
 
     fn take(&mut self) -> Result<Observation, FileError> {
-        let pose = camera_pose(
+        let pose = tilted_camera_pose(
             self.pose.position_in_world,
             self.pose.yaw,
+            self.tilt,
             self.cfg.camera_height_m,
         );
         self.frames += 1;
@@ -331,6 +335,21 @@ impl Robot for SimRobot<'_> {
 
     fn observe(&mut self) -> Result<Observation, Self::Error> {
         self.take()
+    }
+
+    fn look_at(&mut self, point_in_world: Vec3) -> Result<Observation, Self::Error> {
+        let to = point_in_world.truncate() - self.pose.position_in_world;
+        let (yaw, tilt) = (self.pose.yaw, self.tilt);
+        if to.length() > 1e-6 {
+            self.pose.yaw = to.y.atan2(to.x);
+        }
+        let max = self.cfg.tilt_max_deg.to_radians();
+        self.tilt = (self.cfg.camera_height_m - point_in_world.z)
+            .atan2(to.length())
+            .clamp(-max, max);
+        let obs = self.take();
+        (self.pose.yaw, self.tilt) = (yaw, tilt);
+        obs
     }
 
     fn look_around(&mut self, steps: usize) -> Result<Vec<Observation>, Self::Error> {

@@ -323,6 +323,26 @@ fn the_simulated_robot_walks_planned_paths_and_sees_things() {
             .windows(2)
             .all(|w| w[0].frame.time_s <= w[1].frame.time_s)
     );
+    // Looking at a point on the floor 1 m ahead turns and tilts the camera at it, and the
+    // robot ends as it was: level, facing where it faced.
+    let before = robot.pose();
+    let ahead = Vec2::new(before.yaw.sin(), -before.yaw.cos()) + before.position_in_world;
+    let look = robot.look_at(ahead.extend(0.0)).expect("looks");
+    let pose = look.frame.world_from_camera;
+    let forward = pose.rotation * glam::Vec3::Z;
+    let to = (ahead.extend(0.0) - pose.translation).normalize();
+    assert!(forward.dot(to) > 0.999, "{forward} vs {to}");
+    let tilt = (cfg.robot.camera_height_m).atan2(1.0);
+    assert!(
+        (forward.z + tilt.sin()).abs() < 1e-4,
+        "tilted down {forward}"
+    );
+    assert_eq!(robot.pose(), before);
+    let level = robot.observe().expect("observes").frame.world_from_camera;
+    assert!(
+        (level.rotation * glam::Vec3::Z).z.abs() < 1e-5,
+        "level again"
+    );
     // A path into a wall stops short, and the start must be free floor.
     let into_wall = [start + Vec2::new(0.0, 50.0)];
     let stopped = robot.move_along(&into_wall).expect("moves");
