@@ -57,13 +57,13 @@ pub struct Target {
 }
 
 /// What the goal itself says, as verification checks a seen object against it: the object
-/// it names, and its kind (the phrase without colour words).
+/// it names, and its kind (the phrase without colour and material words).
 ///
 /// A shared colour word makes different things look alike to SBERT ("black soap bottle" is
 /// 0.79 from "black spray bottle", over σ2; "soap bottle" is 0.64 from "spray bottle"), and
 /// one colour word apart makes the same thing look different ("cell phone" is 0.70 from
 /// "purple cell phone"). So an object fits the words when it fits both the whole phrase
-/// and, by its captions without their colour words, the kind ([`GoalWords::similarity`]);
+/// and, by its captions without their colour and material words, the kind ([`GoalWords::similarity`]);
 /// the colour itself is the image check's to judge.
 ///
 /// `O_target` is the lookup's guess at which node of the graph the goal means; the goal's
@@ -80,19 +80,33 @@ pub struct GoalWords {
     /// mug on the table" or "a mug", an image goal's caption. Empty when the goal has no
     /// words (an image goal with no caption).
     pub object: Vec<Embedding>,
-    /// SBERT features of the object phrase without its colour words ("soap bottle" of "the
-    /// black soap bottle"); empty when that leaves nothing.
+    /// SBERT features of the kind the object phrase names ([`kind_words`]: "soap bottle" of
+    /// "the black soap bottle", "sofa" of "fabric sofa").
     pub kind: Vec<Embedding>,
 }
 
-/// `text` without colour words ("black glass bottle" → "glass bottle"); words split at
-/// white space, compared in lower case.
-pub fn without_colours(text: &str) -> String {
-    text.split_whitespace()
-        .filter(|w| {
+/// Material adjectives, as a captioner puts them before a noun ("wooden chair").
+const MATERIALS: [&str; 12] = [
+    "wooden", "wood", "metal", "metallic", "plastic", "glass", "fabric", "leather", "ceramic",
+    "stone", "steel", "paper",
+];
+
+/// The kind `text` names: its words without the colour and material adjectives before the
+/// last ("black glass bottle" → "bottle"; "toilet paper" and "orange" keep their nouns);
+/// words split at white space, compared in lower case.
+pub fn kind_words(text: &str) -> String {
+    let words: Vec<&str> = text.split_whitespace().collect();
+    let last = words.len().saturating_sub(1);
+    words
+        .iter()
+        .enumerate()
+        .filter(|(i, w)| {
             let w = w.to_lowercase();
-            !oon_llm::names::COLOURS.iter().any(|(c, _)| *c == w)
+            *i == last
+                || !(oon_llm::names::COLOURS.iter().any(|(c, _)| *c == w)
+                    || MATERIALS.contains(&w.as_str()))
         })
+        .map(|(_, w)| *w)
         .collect::<Vec<_>>()
         .join(" ")
 }
@@ -110,7 +124,7 @@ impl GoalWords {
             GoalInput::Text(t) => object_phrase(t, relation_words),
             GoalInput::ImageClip(_) | GoalInput::ImageCaptions(_) => strip_article(description),
         };
-        let kind = without_colours(&object);
+        let kind = kind_words(&object);
         Ok(Self {
             object: if object.is_empty() {
                 Vec::new()
@@ -127,7 +141,7 @@ impl GoalWords {
 
     /// How well `o` fits the words: the best SBERT similarity to the phrase of its feature
     /// and of its `top` most frequent captions, each encoded by `encoder` — but no more than
-    /// the best similarity to the kind of those captions without their colour words (−∞
+    /// the best similarity to the kind of those captions without their colour and material words (−∞
     /// without words).
     pub fn similarity(
         &self,
@@ -152,7 +166,7 @@ impl GoalWords {
             .fold(f32::NEG_INFINITY, f32::max);
         let kinds: Vec<String> = captions
             .iter()
-            .map(|c| without_colours(c))
+            .map(|c| kind_words(c))
             .filter(|c| !c.is_empty())
             .collect();
         if self.kind.is_empty() || kinds.is_empty() {
@@ -167,6 +181,34 @@ impl GoalWords {
             .fold(f32::NEG_INFINITY, f32::max);
         Ok(whole.min(kind))
     }
+
+    /// Whether `o` is of the goal's kind, whatever its colour: the best SBERT similarity of
+    /// the kind (the phrase without colour and material words) to its `top` captions without theirs
+    /// ("black cell phone" is 0.70 from "cell phone", but of its kind); [`Self::similarity`]
+    /// when either has no words left.
+    pub fn kind_similarity(
+        &self,
+        o: &ObjectNode,
+        encoder: &dyn TextEncoder,
+        top: usize,
+    ) -> Result<f32, oon_embed::EmbedError> {
+        let kinds: Vec<String> = o
+            .top_captions(top)
+            .iter()
+            .map(|c| kind_words(c))
+            .filter(|c| !c.is_empty())
+            .collect();
+        if self.kind.is_empty() || kinds.is_empty() {
+            return self.similarity(o, encoder, top);
+        }
+        let features =
+            encoder.encode_batch(&kinds.iter().map(String::as_str).collect::<Vec<_>>())?;
+        Ok(self
+            .kind
+            .iter()
+            .flat_map(|w| features.iter().map(move |f| cosine(f, w)))
+            .fold(f32::NEG_INFINITY, f32::max))
+    }
 }
 
 /// For a relational goal ("the pen on the coffee table"): where the scan saw the *other*
@@ -179,8 +221,8 @@ impl GoalWords {
 /// An object's relation holds when, for every anchor of the goal, its carrier's caption
 /// feature — or for "in", "inside", "at" and "from" also its room's type — is within
 /// `nav.relation_margin` of the best match any carrier (or room) of the graph has with the
-/// anchor. An object of the kind is one whose feature or top captions are within σ2 of the
-/// goal's words. An uncarried object says nothing of "on" and is never another. `O_target`
+/// anchor. An object of the kind is one whose top captions without colour and material words are within
+/// σ2 of the goal's words without theirs ([`GoalWords::kind_similarity`]). An uncarried object says nothing of "on" and is never another. `O_target`
 /// is never another. Empty for every other goal.
 ///
 /// When the graph holds no `O_target` and the goal names no colour, the target's looks are
@@ -224,8 +266,8 @@ impl OthersOfKind {
             return Ok(out);
         }
         let q = ParsedQuery::parse(text, &query.relation_words);
-        // Objects of the kind: a cheap first cut by feature at σ1, then σ2 by the best of the
-        // feature and the top captions (as the text check of verification goes).
+        // Objects of the kind: a cheap first cut by feature at σ1, then σ2 by the kind of the
+        // top captions (colour aside: another pen of any colour is another pen).
         let mut kind = Vec::new();
         for o in scanned.objects.iter().filter(|o| o.carrier.is_some()) {
             let is_target = target.is_some_and(|(id, c)| {
@@ -242,7 +284,7 @@ impl OthersOfKind {
             if best_feature <= nav.candidate_similarity {
                 continue;
             }
-            if words.similarity(o, encoder, top_captions)? > nav.success_score {
+            if words.kind_similarity(o, encoder, top_captions)? > nav.success_score {
                 kind.push(o);
             }
         }
@@ -541,7 +583,9 @@ mod tests {
         // An uncoloured caption of the kind fits as the whole phrase does (the colour is the
         // image check's).
         assert!((fit("mug") - 0.5f32.sqrt()).abs() < 1e-5, "{}", fit("mug"));
-        assert_eq!(without_colours("Black glass bottle"), "glass bottle");
+        assert_eq!(kind_words("Black glass bottle"), "bottle");
+        assert_eq!(kind_words("white toilet paper"), "toilet paper");
+        assert_eq!(kind_words("the orange"), "the orange");
     }
 
     #[test]
@@ -684,6 +728,18 @@ mod tests {
                 .others
                 .is_empty()
         );
+        // A mug captioned only with its colour ("red mug" is 0.71 from "mug") is of the kind.
+        let mut g3 = g.clone();
+        let mut red = node(7, "red mug", Some(5), None);
+        red.bbox =
+            oon_geom::Obb::upright(glam::Vec3::new(6.0, 0.0, 0.8), glam::Vec3::splat(0.1), 0.0);
+        g3.objects.push(red);
+        let ids: Vec<u32> = others(&g3, "the mug on the table", None)
+            .others
+            .iter()
+            .map(|x| x.0)
+            .collect();
+        assert_eq!(ids, [6, 7]);
         // Not relational: a category goal, a goal without a relation.
         for goal in ["a mug on the table", "the red mug", "mug"] {
             assert!(others(&g, goal, None).others.is_empty(), "{goal}");
