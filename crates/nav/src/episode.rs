@@ -1505,23 +1505,30 @@ mod tests {
         );
     }
 
-    #[test]
-    fn a_carrier_not_inspected_is_not_crossed_off_until_its_visits_run_out() {
+    /// The carriers a "red mug" goal in [`world`] explores, visit by visit, when no frame
+    /// ever comes in (so no carrier is ever inspected).
+    fn explored_without_frames(cfg: &Config) -> Vec<Option<u32>> {
         let (grid, graph) = world();
-        let cfg = Config::default();
         let check = ColourCheck::new(&cfg.nav);
         let commonsense = FakeCommonsense(Ok(99));
         let models = models_of(&FakeEncoder, &commonsense, &check);
-        let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
+        let mut nav = Navigator::new(cfg, Method::Ours, models, &grid, graph, 0);
         nav.forward(Event::Goal(goal("red mug"))).expect("starts");
-        // No frame ever shows table 1 (the mug's, nearest): it is explored again and again,
-        // `inspect_visits` times in all, before table 2.
         let mut at = 0.5;
         let mut explored = Vec::new();
         while let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(at))).expect("steps") {
             explored.push(v.action.explored_carrier());
             at = v.path_in_world.last().copied().expect("a path").x;
         }
+        explored
+    }
+
+    #[test]
+    fn a_carrier_not_inspected_is_not_crossed_off_until_its_visits_run_out() {
+        let cfg = Config::default();
+        // No frame ever shows table 1 (the mug's, nearest): it is explored again and again,
+        // `inspect_visits` times in all, before table 2.
+        let explored = explored_without_frames(&cfg);
         assert_eq!(cfg.nav.inspect_visits, 3);
         // Then, before giving up (the table left, 4, is out of reach), a second look at each
         // one not fully seen.
@@ -1542,22 +1549,10 @@ mod tests {
 
     #[test]
     fn without_a_second_look_the_search_ends_when_every_carrier_is_crossed_off() {
-        let (grid, graph) = world();
         let mut cfg = Config::default();
         cfg.nav.second_look = false;
-        let check = ColourCheck::new(&cfg.nav);
-        let commonsense = FakeCommonsense(Ok(99));
-        let models = models_of(&FakeEncoder, &commonsense, &check);
-        let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
-        nav.forward(Event::Goal(goal("red mug"))).expect("starts");
-        let mut at = 0.5;
-        let mut explored = Vec::new();
-        while let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(at))).expect("steps") {
-            explored.push(v.action.explored_carrier());
-            at = v.path_in_world.last().copied().expect("a path").x;
-        }
         assert_eq!(
-            explored,
+            explored_without_frames(&cfg),
             [Some(1), Some(1), Some(1), Some(2), Some(2), Some(2)]
         );
     }

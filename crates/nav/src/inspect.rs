@@ -300,32 +300,41 @@ mod tests {
         NavConfig::default()
     }
 
-    #[test]
-    fn a_glimpse_of_one_end_does_not_inspect_a_long_table_and_the_far_end_is_next() {
-        let k = PinholeIntrinsics::from_hfov(160, 120, 79.0);
-        // A 3 m table, 0.75 m high, from x = 1 to x = 4; the camera 0.5 m before it.
-        let table = Obb::upright(Vec3::new(2.5, 0.0, 0.375), Vec3::new(3.0, 0.8, 0.75), 0.0);
+    /// A graph of one carrier, id 1, with box `solid`.
+    fn one_carrier(solid: &Obb) -> Crsg {
         let mut g = Crsg::new("test");
         g.objects = vec![node(
             1,
-            table.center,
-            Vec3::new(3.0, 0.8, 0.75),
+            solid.center,
+            2.0 * solid.half_extents,
             vec![1.0],
             None,
         )];
+        g
+    }
+
+    /// `inspection` of `g` takes in a 160 × 120 frame from a level camera at `eye` looking
+    /// along +x at the box `solid` ([`view_of`]).
+    fn look_from(inspection: &mut Inspection, g: &Crsg, solid: &Obb, eye: Vec3) {
+        let k = PinholeIntrinsics::from_hfov(160, 120, 79.0);
+        let (pose, depth) = view_of(eye, solid, &k);
+        inspection.observe(
+            g,
+            &CameraView {
+                intrinsics: k,
+                world_from_camera: pose,
+                depth_m: &depth,
+            },
+        );
+    }
+
+    #[test]
+    fn a_glimpse_of_one_end_does_not_inspect_a_long_table_and_the_far_end_is_next() {
+        // A 3 m table, 0.75 m high, from x = 1 to x = 4; the camera 0.5 m before it.
+        let table = Obb::upright(Vec3::new(2.5, 0.0, 0.375), Vec3::new(3.0, 0.8, 0.75), 0.0);
+        let g = one_carrier(&table);
         let mut inspection = Inspection::new(&cfg());
-        let look_from = |inspection: &mut Inspection, eye: Vec3| {
-            let (pose, depth) = view_of(eye, &table, &k);
-            inspection.observe(
-                &g,
-                &CameraView {
-                    intrinsics: k,
-                    world_from_camera: pose,
-                    depth_m: &depth,
-                },
-            );
-        };
-        look_from(&mut inspection, Vec3::new(0.5, 0.0, 0.88));
+        look_from(&mut inspection, &g, &table, Vec3::new(0.5, 0.0, 0.88));
         let near_end = inspection.share_seen(1);
         assert!(near_end > 0.0 && near_end < 0.5, "{near_end}");
         assert!(!inspection.inspected(1));
@@ -334,7 +343,7 @@ mod tests {
         // From the middle of its long side (looking along +x from x = 1.7 and again from
         // x = 3.0), the rest comes into range.
         for x in [1.7, 3.0] {
-            look_from(&mut inspection, Vec3::new(x, 0.0, 0.88));
+            look_from(&mut inspection, &g, &table, Vec3::new(x, 0.0, 0.88));
         }
         assert!(
             inspection.share_seen(1) > near_end,
@@ -361,26 +370,12 @@ mod tests {
 
     #[test]
     fn a_counter_above_the_camera_hides_its_top_from_it() {
-        let k = PinholeIntrinsics::from_hfov(160, 120, 79.0);
         // A 0.95 m counter, 0.6 m deep, its front 0.5 m ahead of the camera.
         let counter = Obb::upright(Vec3::new(1.3, 0.0, 0.475), Vec3::new(0.6, 1.0, 0.95), 0.0);
-        let mut g = Crsg::new("test");
-        g.objects = vec![node(
-            1,
-            counter.center,
-            Vec3::new(0.6, 1.0, 0.95),
-            vec![1.0],
-            None,
-        )];
+        let g = one_carrier(&counter);
         let seen_from = |eye: Vec3| {
             let mut inspection = Inspection::new(&cfg());
-            let (pose, depth) = view_of(eye, &counter, &k);
-            let view = CameraView {
-                intrinsics: k,
-                world_from_camera: pose,
-                depth_m: &depth,
-            };
-            inspection.observe(&g, &view);
+            look_from(&mut inspection, &g, &counter, eye);
             let c = &inspection.carriers[&1];
             let top: Vec<bool> = c
                 .seen

@@ -109,40 +109,50 @@ impl<'a> GridPlanner<'a> {
             .and_then(|r| self.graph.room(r))
             .map(|r| r.polygon_in_world.as_slice())
             .filter(|p| p.len() >= 3);
-        let b = o.bbox.aabb();
         let g = self.grid;
-        let lo = g.cell_at(b.min.truncate() - Vec2::splat(self.reach_m));
-        let hi = g.cell_at(b.max.truncate() + Vec2::splat(self.reach_m));
-        let clamp = |c: Option<Cell>, edge: Cell| c.unwrap_or(edge);
-        let (lo, hi) = (
-            clamp(lo, Cell::new(0, 0)),
-            clamp(hi, Cell::new(g.width as i32 - 1, g.height as i32 - 1)),
-        );
         let z = o.bbox.center.z;
         // (in the object's room, elsewhere), as (cell, key, distance)
         let mut best: [Option<(Cell, f64, f64)>; 2] = [None, None];
-        for y in lo.y.max(0)..=hi.y.min(g.height as i32 - 1) {
-            for x in lo.x.max(0)..=hi.x.min(g.width as i32 - 1) {
-                let c = Cell::new(x, y);
-                let d = self.field.distance_m(c);
-                if !d.is_finite() {
-                    continue;
-                }
-                let k = key(c, d);
-                if best.iter().all(|b| b.is_some_and(|b| b.1 <= k)) {
-                    continue;
-                }
-                let at = g.cell_center(c);
-                if o.bbox.distance_to_point(at.extend(z)) > self.reach_m {
-                    continue;
-                }
-                let slot = usize::from(!room.is_none_or(|p| polygon::contains(p, at)));
-                if best[slot].is_none_or(|b| k < b.1) {
-                    best[slot] = Some((c, k, d));
-                }
+        for (c, d) in self.reachable_cells_around(o, self.reach_m) {
+            let k = key(c, d);
+            if best.iter().all(|b| b.is_some_and(|b| b.1 <= k)) {
+                continue;
+            }
+            let at = g.cell_center(c);
+            if o.bbox.distance_to_point(at.extend(z)) > self.reach_m {
+                continue;
+            }
+            let slot = usize::from(!room.is_none_or(|p| polygon::contains(p, at)));
+            if best[slot].is_none_or(|b| k < b.1) {
+                best[slot] = Some((c, k, d));
             }
         }
         best[0].or(best[1]).map(|(c, _, d)| (c, d as f32))
+    }
+
+    /// The cells within `margin_m` of `o`'s box in x–y (row by row) that the robot can
+    /// reach, with their distance along the grid.
+    fn reachable_cells_around(
+        &self,
+        o: &oon_crsg::ObjectNode,
+        margin_m: f32,
+    ) -> impl Iterator<Item = (Cell, f64)> + '_ {
+        let b = o.bbox.aabb();
+        let g = self.grid;
+        let lo = g
+            .cell_at(b.min.truncate() - Vec2::splat(margin_m))
+            .unwrap_or(Cell::new(0, 0));
+        let hi = g
+            .cell_at(b.max.truncate() + Vec2::splat(margin_m))
+            .unwrap_or(Cell::new(g.width as i32 - 1, g.height as i32 - 1));
+        (lo.y.max(0)..=hi.y.min(g.height as i32 - 1))
+            .flat_map(move |y| {
+                (lo.x.max(0)..=hi.x.min(g.width as i32 - 1)).map(move |x| Cell::new(x, y))
+            })
+            .filter_map(|c| {
+                let d = self.field.distance_m(c);
+                d.is_finite().then_some((c, d))
+            })
     }
 
     /// The planned path to the reachable cell nearest to `object`'s box within `within_m`
@@ -150,30 +160,12 @@ impl<'a> GridPlanner<'a> {
     /// reach of stands by (in the middle of a bed): as close as the robot can get.
     pub fn path_closest(&self, object: u32, within_m: f32) -> Option<Vec<Vec2>> {
         let o = self.graph.object(object)?;
-        let b = o.bbox.aabb();
-        let g = self.grid;
-        let lo = g
-            .cell_at(b.min.truncate() - Vec2::splat(within_m))
-            .unwrap_or(Cell::new(0, 0));
-        let hi = g
-            .cell_at(b.max.truncate() + Vec2::splat(within_m))
-            .unwrap_or(Cell::new(g.width as i32 - 1, g.height as i32 - 1));
         let z = o.bbox.center.z;
         let mut best: Option<(Cell, f32, f64)> = None;
-        for y in lo.y.max(0)..=hi.y.min(g.height as i32 - 1) {
-            for x in lo.x.max(0)..=hi.x.min(g.width as i32 - 1) {
-                let c = Cell::new(x, y);
-                let d = self.field.distance_m(c);
-                if !d.is_finite() {
-                    continue;
-                }
-                let gap = o.bbox.distance_to_point(g.cell_center(c).extend(z));
-                if gap > within_m {
-                    continue;
-                }
-                if best.is_none_or(|(_, bg, bd)| (gap, d) < (bg, bd)) {
-                    best = Some((c, gap, d));
-                }
+        for (c, d) in self.reachable_cells_around(o, within_m) {
+            let gap = o.bbox.distance_to_point(self.grid.cell_center(c).extend(z));
+            if gap <= within_m && best.is_none_or(|(_, bg, bd)| (gap, d) < (bg, bd)) {
+                best = Some((c, gap, d));
             }
         }
         self.path_to_cell(best?.0)
