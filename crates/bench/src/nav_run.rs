@@ -557,11 +557,7 @@ impl MethodRun<'_> {
 /// type and whether the graph has a carrier node made of it (`on a Dresser, carrier 12 of
 /// the graph`; `on a Dresser, no carrier of the graph`; `on the floor`).
 fn resting_on(scene: &Scene, object: &oon_sim::SceneObject, graph: &Crsg) -> String {
-    let Some(parent) = object
-        .parent
-        .as_deref()
-        .and_then(|p| scene.objects.iter().find(|o| o.id == p))
-    else {
+    let Some(parent) = object.parent.as_deref().and_then(|p| scene.object(p)) else {
         return "on the floor".to_owned();
     };
     let node = graph

@@ -45,22 +45,16 @@ struct Coverage {
     bbox: Obb,
     points_in_world: Vec<Vec3>,
     seen: Vec<bool>,
-    /// Per point, whether it lies over the carrier's top (where the carrier's own body in
-    /// front of it hides it, rather than holding it).
-    on_top: Vec<bool>,
 }
 
 impl Coverage {
     fn new(bbox: Obb) -> Self {
         let points_in_world = sample_points(&bbox);
         let seen = vec![false; points_in_world.len()];
-        let top = bbox.center.z + bbox.half_extents.z;
-        let on_top = points_in_world.iter().map(|p| p.z > top).collect();
         Self {
             bbox,
             points_in_world,
             seen,
-            on_top,
         }
     }
 
@@ -70,6 +64,12 @@ impl Coverage {
         }
         self.seen.iter().filter(|s| **s).count() as f32 / self.seen.len() as f32
     }
+}
+
+/// Whether `point` lies over the top of box `bbox` (where the carrier's own body in front of
+/// it hides it, rather than holding it).
+fn over_top(bbox: &Obb, point: Vec3) -> bool {
+    point.z > bbox.center.z + bbox.half_extents.z
 }
 
 /// The points where things would lie on a carrier with box `bbox`: a grid [`SPACING_M`]
@@ -140,12 +140,8 @@ impl Inspection {
                 half_extents: c.bbox.half_extents + Vec3::splat(DEPTH_TOLERANCE_M),
                 ..c.bbox
             };
-            for ((p, seen), &on_top) in c
-                .points_in_world
-                .iter()
-                .zip(c.seen.iter_mut())
-                .zip(&c.on_top)
-            {
+            let bbox = c.bbox;
+            for (p, seen) in c.points_in_world.iter().zip(c.seen.iter_mut()) {
                 if *seen || p.distance(camera_in_world) > self.range_m {
                     continue;
                 }
@@ -172,7 +168,7 @@ impl Inspection {
                 };
                 // A point over the top hidden by the carrier's own edge (a counter above
                 // the camera) is not seen: a thing lying there would be hidden too.
-                if reached || (!on_top && on_carrier()) {
+                if reached || (!over_top(&bbox, *p) && on_carrier()) {
                     *seen = true;
                 }
             }
@@ -380,8 +376,8 @@ mod tests {
             let top: Vec<bool> = c
                 .seen
                 .iter()
-                .zip(&c.on_top)
-                .filter(|(_, t)| **t)
+                .zip(&c.points_in_world)
+                .filter(|(_, p)| over_top(&c.bbox, **p))
                 .map(|(s, _)| *s)
                 .collect();
             top.iter().filter(|s| **s).count() as f32 / top.len() as f32

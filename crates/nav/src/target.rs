@@ -63,8 +63,8 @@ pub struct Target {
 /// 0.79 from "black spray bottle", over σ2; "soap bottle" is 0.64 from "spray bottle"), and
 /// one colour word apart makes the same thing look different ("cell phone" is 0.70 from
 /// "purple cell phone"). So an object fits the words when it fits both the whole phrase
-/// and, by its captions without their colour and material words, the kind ([`GoalWords::similarity`]);
-/// the colour itself is the image check's to judge.
+/// and, by its captions without their colour and material words, the kind
+/// ([`GoalWords::similarity`]); the colour itself is the image check's to judge.
 ///
 /// `O_target` is the lookup's guess at which node of the graph the goal means; the goal's
 /// own words are what the user asked. Verification measures a seen object against the
@@ -141,8 +141,8 @@ impl GoalWords {
 
     /// How well `o` fits the words: the best SBERT similarity to the phrase of its feature
     /// and of its `top` most frequent captions, each encoded by `encoder` — but no more than
-    /// the best similarity to the kind of those captions without their colour and material words (−∞
-    /// without words).
+    /// the best similarity of the kind to those captions without their colour and material
+    /// words (−∞ without words).
     pub fn similarity(
         &self,
         o: &ObjectNode,
@@ -164,50 +164,51 @@ impl GoalWords {
                     .map(move |f| cosine(f, w))
             })
             .fold(f32::NEG_INFINITY, f32::max);
+        Ok(match self.kind_fit(&captions, encoder)? {
+            Some(kind) => whole.min(kind),
+            None => whole,
+        })
+    }
+
+    /// The best SBERT similarity of the goal's kind to those of `captions` ([`kind_words`]);
+    /// `None` when either has no words left.
+    fn kind_fit(
+        &self,
+        captions: &[&str],
+        encoder: &dyn TextEncoder,
+    ) -> Result<Option<f32>, oon_embed::EmbedError> {
         let kinds: Vec<String> = captions
             .iter()
             .map(|c| kind_words(c))
             .filter(|c| !c.is_empty())
             .collect();
         if self.kind.is_empty() || kinds.is_empty() {
-            return Ok(whole);
+            return Ok(None);
         }
-        let kind_features =
+        let features =
             encoder.encode_batch(&kinds.iter().map(String::as_str).collect::<Vec<_>>())?;
-        let kind = self
-            .kind
-            .iter()
-            .flat_map(|w| kind_features.iter().map(move |f| cosine(f, w)))
-            .fold(f32::NEG_INFINITY, f32::max);
-        Ok(whole.min(kind))
+        Ok(Some(
+            self.kind
+                .iter()
+                .flat_map(|w| features.iter().map(move |f| cosine(f, w)))
+                .fold(f32::NEG_INFINITY, f32::max),
+        ))
     }
 
     /// Whether `o` is of the goal's kind, whatever its colour: the best SBERT similarity of
-    /// the kind (the phrase without colour and material words) to its `top` captions without theirs
-    /// ("black cell phone" is 0.70 from "cell phone", but of its kind); [`Self::similarity`]
-    /// when either has no words left.
+    /// the kind (the phrase without colour and material words) to its `top` captions
+    /// without theirs ("black cell phone" is 0.70 from "cell phone", but of its kind);
+    /// [`Self::similarity`] when either has no words left.
     pub fn kind_similarity(
         &self,
         o: &ObjectNode,
         encoder: &dyn TextEncoder,
         top: usize,
     ) -> Result<f32, oon_embed::EmbedError> {
-        let kinds: Vec<String> = o
-            .top_captions(top)
-            .iter()
-            .map(|c| kind_words(c))
-            .filter(|c| !c.is_empty())
-            .collect();
-        if self.kind.is_empty() || kinds.is_empty() {
-            return self.similarity(o, encoder, top);
+        match self.kind_fit(&o.top_captions(top), encoder)? {
+            Some(kind) => Ok(kind),
+            None => self.similarity(o, encoder, top),
         }
-        let features =
-            encoder.encode_batch(&kinds.iter().map(String::as_str).collect::<Vec<_>>())?;
-        Ok(self
-            .kind
-            .iter()
-            .flat_map(|w| features.iter().map(move |f| cosine(f, w)))
-            .fold(f32::NEG_INFINITY, f32::max))
     }
 }
 
@@ -221,9 +222,10 @@ impl GoalWords {
 /// An object's relation holds when, for every anchor of the goal, its carrier's caption
 /// feature — or for "in", "inside", "at" and "from" also its room's type — is within
 /// `nav.relation_margin` of the best match any carrier (or room) of the graph has with the
-/// anchor. An object of the kind is one whose top captions without colour and material words are within
-/// σ2 of the goal's words without theirs ([`GoalWords::kind_similarity`]). An uncarried object says nothing of "on" and is never another. `O_target`
-/// is never another. Empty for every other goal.
+/// anchor. An object of the kind is one whose top captions without colour and material
+/// words are within σ2 of the goal's words without theirs ([`GoalWords::kind_similarity`]).
+/// An uncarried object says nothing of "on" and is never another. `O_target` is never
+/// another. Empty for every other goal.
 ///
 /// When the graph holds no `O_target` and the goal names no colour, the target's looks are
 /// unknown but the others' are not: an object of the kind that has the colour of one of them
