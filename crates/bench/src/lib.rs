@@ -13,6 +13,7 @@ pub mod concept_graph;
 pub mod failure;
 mod goal_levels;
 mod graph_eval;
+pub mod knowledge_eval;
 mod map_eval;
 mod mapping_run;
 mod nav_eval;
@@ -29,6 +30,10 @@ pub use concept_graph::ObjectListQuery;
 pub use failure::{Failure, FailureStage};
 pub use goal_levels::{GroupRates, LevelRates, level_header, level_rows};
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
+pub use knowledge_eval::{
+    FiveWayScore, HeldOut, PairQuestion, PairedScore, held_out_questions, score_five_way,
+    score_pairs,
+};
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
 pub use nav_eval::{

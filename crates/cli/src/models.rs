@@ -34,6 +34,30 @@ pub fn commonsense(
     )?)
 }
 
+/// The knowledge base of where things are kept, from the sources in the asset home.
+pub fn knowledge_base(ctx: &AppContext) -> anyhow::Result<oon_kb::KnowledgeBase> {
+    Ok(oon_kb::KnowledgeBase::load(
+        ctx.home.root(),
+        f64::from(ctx.config.commonsense.kb_prior_weight),
+    )?)
+}
+
+/// The knowledge-base backend over `kb`, the ProcTHOR prior answering carrier and room
+/// questions.
+pub fn knowledge_backend(
+    ctx: &AppContext,
+    kb: oon_kb::KnowledgeBase,
+    prior: Arc<ProcthorPrior>,
+    encoder: Arc<dyn TextEncoder>,
+) -> anyhow::Result<oon_llm::KnowledgeBackend> {
+    Ok(oon_llm::KnowledgeBackend::new(
+        kb,
+        prior,
+        encoder,
+        &ctx.config.commonsense,
+    )?)
+}
+
 /// The commonsense backend options shared by the commands that ask it.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct LlmArgs {
@@ -59,6 +83,8 @@ pub struct LlmBackend {
     pub commonsense: Arc<dyn oon_llm::Commonsense>,
     /// The image comparisons of verification.
     pub images: Option<Arc<oon_llm::OpenAiBackend>>,
+    /// The knowledge-base backend, when it is the one chosen (for `--explain`).
+    pub knowledge: Option<Arc<oon_llm::KnowledgeBackend>>,
 }
 
 impl LlmBackend {
@@ -103,14 +129,30 @@ pub fn commonsense_backend(
         return Ok(LlmBackend {
             commonsense: Arc::new(oon_llm::LocalLlm::new(&file, cache)?),
             images: None,
+            knowledge: None,
         });
     }
-    let prior: Arc<dyn oon_llm::Commonsense> = Arc::new(commonsense(ctx, encoder)?);
+    let procthor = Arc::new(commonsense(ctx, encoder.clone())?);
+    let prior: Arc<dyn oon_llm::Commonsense> = procthor.clone();
     match cfg.backend.as_str() {
         "prior" => Ok(LlmBackend {
             commonsense: prior,
             images: None,
+            knowledge: None,
         }),
+        "kb" => {
+            let kb = Arc::new(knowledge_backend(
+                ctx,
+                knowledge_base(ctx)?,
+                procthor,
+                encoder,
+            )?);
+            Ok(LlmBackend {
+                commonsense: kb.clone(),
+                images: None,
+                knowledge: Some(kb),
+            })
+        }
         "openai" => {
             let base_url =
                 std::env::var("OPENAI_BASE_URL").unwrap_or_else(|_| cfg.base_url.clone());
@@ -123,8 +165,9 @@ pub fn commonsense_backend(
             Ok(LlmBackend {
                 commonsense: backend.clone(),
                 images: Some(backend),
+                knowledge: None,
             })
         }
-        other => anyhow::bail!("--llm {other:?}: use prior, local or openai"),
+        other => anyhow::bail!("--llm {other:?}: use kb, prior, local or openai"),
     }
 }

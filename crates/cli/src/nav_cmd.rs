@@ -402,7 +402,10 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
     };
     let priors = crate::sim_cmd::load_priors(ctx)?;
     let encoder = models::text_encoder(ctx)?;
-    let commonsense = models::commonsense(ctx, encoder.clone())?;
+    // The configured backend (llm.backend) answers every commonsense question of the scan
+    // and the navigation.
+    let backend = models::commonsense_backend(ctx, &models::LlmArgs::default(), encoder.clone())?;
+    let commonsense = backend.commonsense.as_ref();
     let hidden = ctx.quiet || json;
     let bar = progress(house_seeds.len() as u64, "houses scanned", hidden);
     let mut built: Vec<NavHouse> = Vec::new();
@@ -413,7 +416,7 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
             scene,
             cfg,
             encoder.as_ref(),
-            &commonsense,
+            commonsense,
         )?);
         bar.inc(1);
     }
@@ -426,7 +429,7 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
         &methods,
         cfg,
         encoder.as_ref(),
-        &commonsense,
+        commonsense,
         &|r: &RunRecord| {
             bar.set_message(format!(
                 "{} seq {} {}",

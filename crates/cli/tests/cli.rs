@@ -697,13 +697,75 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
         "the prior's answer"
     );
 
-    let o = run(bin().args(["commonsense", "eval", "--limit", "200", "--json"]));
+    let o = run(bin().args([
+        "commonsense",
+        "eval",
+        "--limit",
+        "200",
+        "--held-out",
+        "20",
+        "--json",
+    ]));
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
-    let s = &v[0];
-    assert_eq!(s["questions"], 200);
-    assert!(s["top1"].as_f64() > s["chance_top1"].as_f64(), "{s}");
-    assert!(s["top3"].as_f64() >= s["top1"].as_f64());
+    let ai2thor = v["ai2thor"].as_array().expect("ai2thor scores");
+    assert_eq!(ai2thor.len(), 2, "kb and prior");
+    for s in ai2thor {
+        assert_eq!(s["questions"], 200);
+        assert!(s["top1"].as_f64() > s["chance_top1"].as_f64(), "{s}");
+        assert!(s["top3"].as_f64() >= s["top1"].as_f64());
+    }
+    // Each backend on each of the four sources' held-out questions.
+    let held = v["held_out"].as_array().expect("held-out scores");
+    assert_eq!(held.len(), 2 * 4);
+    for h in held {
+        let f = &h["five_way"];
+        assert!(
+            f["questions"].as_u64().is_some_and(|n| n > 0 && n <= 20),
+            "{h}"
+        );
+        assert!((f["chance_top1"].as_f64().expect("chance") - 0.2).abs() < 1e-6);
+        let a = &h["paired"]["accuracy"];
+        assert!(a["lo"].as_f64() <= a["mean"].as_f64() && a["mean"].as_f64() <= a["hi"].as_f64());
+    }
+    // The kb backend explains its ranking.
+    let o = run(bin().args([
+        "commonsense",
+        "rank",
+        "--llm",
+        "kb",
+        "--explain",
+        "--json",
+        "--object",
+        "a glass of milk",
+        "--carrier",
+        "sofa",
+        "--carrier",
+        "electric refrigerator",
+    ]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    assert_eq!(v["backend"], "kb");
+    let first = &v["ranking"][0];
+    assert_eq!(first["carrier"], "electric refrigerator");
+    let e = &first["explanation"];
+    assert_eq!(e["carrier"]["kind"], "fridge", "a synonym: {e}");
+    assert!(e["row_count"].as_u64() > Some(0), "{e}");
+    assert!(!e["rows"].as_array().expect("rows").is_empty());
+    // Only the kb backend explains.
+    let o = run(bin().args([
+        "commonsense",
+        "rank",
+        "--llm",
+        "prior",
+        "--explain",
+        "--object",
+        "mug",
+        "--carrier",
+        "sink",
+    ]));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--llm kb"), "{}", stderr(&o));
     let o = run(bin().args([
         "commonsense",
         "rank",
@@ -716,7 +778,7 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
     ]));
     assert!(!o.status.success());
     assert!(
-        stderr(&o).contains("prior, local or openai"),
+        stderr(&o).contains("kb, prior, local or openai"),
         "{}",
         stderr(&o)
     );

@@ -635,6 +635,17 @@ pub struct CommonsenseConfig {
     /// Add-α smoothing of receptacle counts, so that a pairing never seen is unlikely, not
     /// impossible. Default 0.5.
     pub smoothing: f32,
+    /// The knowledge base: weight `β` of the furniture prior against an object's evidence
+    /// (`P(r | o) = (Σ_s P_s(r | o) + β π(r)) / (K(o) + β)`, `K(o)` the sources knowing the
+    /// object). Default 1 (the prior counts as one more source).
+    pub kb_prior_weight: f32,
+    /// The knowledge base: a caption matches a kind of the table with its SBERT cosine as
+    /// confidence, and not at all below this. Default 0.5.
+    pub kb_min_similarity: f32,
+    /// The knowledge base: an object named by no kind of the table takes the evidence of this
+    /// many nearest kinds (SBERT, at or above `kb_min_similarity`), weighted by cosine.
+    /// Default 5.
+    pub kb_neighbours: usize,
 }
 
 impl Default for CommonsenseConfig {
@@ -642,6 +653,9 @@ impl Default for CommonsenseConfig {
         Self {
             backoff_min_similarity: 0.45,
             smoothing: 0.5,
+            kb_prior_weight: 1.0,
+            kb_min_similarity: 0.5,
+            kb_neighbours: 5,
         }
     }
 }
@@ -1143,8 +1157,18 @@ impl Config {
         if !(0.0..=1.0).contains(&self.nav.colour_white_quantile) {
             return Err(bad("nav.colour_white_quantile", "must be in [0, 1]"));
         }
-        if !["prior", "local", "openai"].contains(&self.llm.backend.as_str()) {
-            return Err(bad("llm.backend", "must be prior, local or openai"));
+        let c = &self.commonsense;
+        if !(c.kb_prior_weight.is_finite() && c.kb_prior_weight >= 0.0) {
+            return Err(bad(
+                "commonsense.kb_prior_weight",
+                &format!("must be a non-negative number, got {}", c.kb_prior_weight),
+            ));
+        }
+        if !(0.0..=1.0).contains(&c.kb_min_similarity) {
+            return Err(bad("commonsense.kb_min_similarity", "must be in [0, 1]"));
+        }
+        if !["kb", "prior", "local", "openai"].contains(&self.llm.backend.as_str()) {
+            return Err(bad("llm.backend", "must be kb, prior, local or openai"));
         }
         if !["off", "read", "write"].contains(&self.llm.cache.as_str()) {
             return Err(bad("llm.cache", "must be off, read or write"));

@@ -13,6 +13,7 @@
 //! This crate takes captions and returns choices; it knows nothing of the graph's internals.
 
 pub mod cache;
+mod knowledge;
 pub mod llama;
 pub mod local;
 pub mod names;
@@ -21,6 +22,7 @@ mod prior;
 pub mod procthor_data;
 
 pub use cache::{CacheMode, ResponseCache};
+pub use knowledge::{Explanation, KnowledgeBackend, Resolved, ResolvedKind};
 pub use local::{LocalLlm, LocalModelError};
 pub use openai::{HttpError, LlmStats, OpenAiBackend};
 pub use prior::ProcthorPrior;

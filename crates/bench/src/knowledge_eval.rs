@@ -1,0 +1,377 @@
+//! Object knowledge, measured on questions the knowledge base was not built from
+//! (leave-one-source-out): for each source, the objects only it knows are asked of a table
+//! built from the other sources.
+//!
+//! - **Five-way**: which of five receptacles holds the object — the one the source puts it
+//!   on most, among four the source never puts it on (drawn from the source's receptacles
+//!   with a seeded generator, options shuffled). Chance 0.2.
+//! - **Paired**: two objects and two receptacles, each the source's first for one object and
+//!   never used for the other; each object is asked to rank the two (in shuffled order). A
+//!   ranking that ignores the object ranks the pair alike for both, so gets exactly one of the
+//!   two right: chance 0.5, and only object knowledge passes.
+//!
+//! The simulator's people-moves data is not used here.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use oon_kb::{KnowledgeBase, Source};
+use oon_llm::{Commonsense, CommonsenseError};
+use rand::SeedableRng;
+use rand::seq::{IndexedRandom, SliceRandom};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::{CarrierQuestion, Cluster, Estimate, cluster_estimate};
+
+/// Two objects, each with the receptacle right for it and wrong for the other.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PairQuestion {
+    /// The source asked about.
+    pub source: String,
+    /// The objects.
+    pub objects: [String; 2],
+    /// `receptacles[i]` is right for `objects[i]`, wrong for the other.
+    pub receptacles: [String; 2],
+    /// Per object, whether its receptacle is shown first.
+    pub own_first: [bool; 2],
+}
+
+/// The held-out questions of one source.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeldOut {
+    /// The source.
+    pub source: Source,
+    /// Five-way questions (`scene` is the source's name).
+    pub five_way: Vec<CarrierQuestion>,
+    /// Paired questions.
+    pub paired: Vec<PairQuestion>,
+}
+
+/// Per object of `source`, its receptacles with their counts.
+fn placements(kb: &KnowledgeBase, source: Source) -> BTreeMap<&str, BTreeMap<&str, f64>> {
+    let mut out: BTreeMap<&str, BTreeMap<&str, f64>> = BTreeMap::new();
+    for r in kb.rows().iter().filter(|r| r.source == source) {
+        *out.entry(r.object.as_str())
+            .or_default()
+            .entry(r.receptacle.as_str())
+            .or_default() += r.count;
+    }
+    out
+}
+
+/// The questions on the objects only `source` knows (by name), at most `limit` of each kind,
+/// drawn with a generator seeded by `seed`.
+pub fn held_out_questions(kb: &KnowledgeBase, source: Source, limit: usize, seed: u64) -> HeldOut {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ source as u64);
+    let own = placements(kb, source);
+    let receptacles: Vec<&str> = {
+        let mut r: Vec<&str> = own.values().flat_map(|m| m.keys().copied()).collect();
+        r.sort_unstable();
+        r.dedup();
+        r
+    };
+    // Objects no other source names, with their first receptacle (most placements; ties to
+    // the name first in order).
+    let mut firsts: Vec<(&str, &str)> = own
+        .iter()
+        .filter(|(o, _)| kb.sources_of(o) == [source])
+        .filter_map(|(o, m)| {
+            m.iter()
+                .fold(None, |b: Option<(&str, f64)>, (r, c)| match b {
+                    Some((_, bc)) if bc >= *c => b,
+                    _ => Some((r, *c)),
+                })
+                .map(|(r, _)| (*o, r))
+        })
+        .collect();
+    firsts.shuffle(&mut rng);
+    let mut five_way = Vec::new();
+    for &(o, right) in &firsts {
+        if five_way.len() == limit {
+            break;
+        }
+        let wrong: Vec<&str> = receptacles
+            .iter()
+            .copied()
+            .filter(|r| !own[o].contains_key(r))
+            .collect();
+        if wrong.len() < 4 {
+            continue;
+        }
+        let mut options: Vec<String> = wrong
+            .choose_multiple(&mut rng, 4)
+            .map(|r| (*r).to_owned())
+            .collect();
+        options.push(right.to_owned());
+        options.shuffle(&mut rng);
+        let answer = options.iter().position(|r| r == right).unwrap_or(0);
+        five_way.push(CarrierQuestion {
+            scene: source.name().to_owned(),
+            object: o.to_owned(),
+            options,
+            answer,
+        });
+    }
+    let mut paired = Vec::new();
+    let mut used = vec![false; firsts.len()];
+    for i in 0..firsts.len() {
+        if paired.len() == limit {
+            break;
+        }
+        if used[i] {
+            continue;
+        }
+        let (o1, r1) = firsts[i];
+        let partner = (i + 1..firsts.len()).find(|&j| {
+            let (o2, r2) = firsts[j];
+            !used[j] && r1 != r2 && !own[o2].contains_key(r1) && !own[o1].contains_key(r2)
+        });
+        if let Some(j) = partner {
+            used[i] = true;
+            used[j] = true;
+            let (o2, r2) = firsts[j];
+            paired.push(PairQuestion {
+                source: source.name().to_owned(),
+                objects: [o1.to_owned(), o2.to_owned()],
+                receptacles: [r1.to_owned(), r2.to_owned()],
+                own_first: [rand::Rng::random(&mut rng), rand::Rng::random(&mut rng)],
+            });
+        }
+    }
+    HeldOut {
+        source,
+        five_way,
+        paired,
+    }
+}
+
+/// How a backend did on the paired questions.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PairedScore {
+    /// The backend.
+    pub backend: String,
+    /// Pairs asked.
+    pub pairs: usize,
+    /// Share of the objects whose own receptacle ranked first (a tie counts half), with a
+    /// 95% bootstrap interval over pairs.
+    pub accuracy: Estimate,
+    /// Mean latency per ranking, milliseconds.
+    pub latency_ms_mean: f32,
+}
+
+/// Asks each pair of `questions` of `backend`.
+pub fn score_pairs(
+    backend: &dyn Commonsense,
+    questions: &[PairQuestion],
+    seed: u64,
+) -> Result<PairedScore, CommonsenseError> {
+    let mut clusters = Vec::with_capacity(questions.len());
+    let mut latency = 0.0f64;
+    for q in questions {
+        let mut right = 0.0f32;
+        for i in 0..2 {
+            let own = vec![q.receptacles[i].clone()];
+            let other = vec![q.receptacles[1 - i].clone()];
+            let options = if q.own_first[i] {
+                vec![own, other]
+            } else {
+                vec![other, own]
+            };
+            let t0 = Instant::now();
+            let s = backend.rank_carriers(&q.objects[i], &options)?;
+            latency += t0.elapsed().as_secs_f64() * 1000.0;
+            let (own_s, other_s) = if q.own_first[i] {
+                (s[0], s[1])
+            } else {
+                (s[1], s[0])
+            };
+            right += if own_s > other_s {
+                1.0
+            } else if own_s == other_s {
+                0.5
+            } else {
+                0.0
+            };
+        }
+        clusters.push(Cluster {
+            house: q.source.clone(),
+            sum: f64::from(right),
+            count: 2.0,
+        });
+    }
+    Ok(PairedScore {
+        backend: backend.name().to_owned(),
+        pairs: questions.len(),
+        accuracy: cluster_estimate(&clusters, seed),
+        latency_ms_mean: (latency / (2 * questions.len()).max(1) as f64) as f32,
+    })
+}
+
+/// How a backend did on five-way questions, with intervals.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FiveWayScore {
+    /// The backend.
+    pub backend: String,
+    /// Questions asked.
+    pub questions: usize,
+    /// Share right at rank 1 (ties to the option shown first), 95% bootstrap interval.
+    pub top1: Estimate,
+    /// Share with the right one in the top 3.
+    pub top3: Estimate,
+    /// Chance level of top-1 (mean of 1 / options).
+    pub chance_top1: f32,
+    /// Mean latency per question, milliseconds.
+    pub latency_ms_mean: f32,
+}
+
+/// Asks each of `questions` of `backend`.
+pub fn score_five_way(
+    backend: &dyn Commonsense,
+    questions: &[CarrierQuestion],
+    seed: u64,
+) -> Result<FiveWayScore, CommonsenseError> {
+    let (mut top1, mut top3) = (Vec::new(), Vec::new());
+    let (mut chance, mut latency) = (0.0f64, 0.0f64);
+    for q in questions {
+        let options: Vec<Vec<String>> = q.options.iter().map(|o| vec![o.clone()]).collect();
+        let t0 = Instant::now();
+        let scores = backend.rank_carriers(&q.object, &options)?;
+        latency += t0.elapsed().as_secs_f64() * 1000.0;
+        let own = scores.get(q.answer).copied().unwrap_or(f32::NEG_INFINITY);
+        // Options ranked above the right one: higher, or equal and shown before it.
+        let above = scores
+            .iter()
+            .enumerate()
+            .filter(|&(i, s)| *s > own || (*s == own && i < q.answer))
+            .count();
+        let cluster = |hit: bool| Cluster {
+            house: q.scene.clone(),
+            sum: f64::from(u8::from(hit)),
+            count: 1.0,
+        };
+        top1.push(cluster(above == 0));
+        top3.push(cluster(above < 3));
+        chance += 1.0 / q.options.len().max(1) as f64;
+    }
+    let n = questions.len().max(1) as f64;
+    Ok(FiveWayScore {
+        backend: backend.name().to_owned(),
+        questions: questions.len(),
+        top1: cluster_estimate(&top1, seed),
+        top3: cluster_estimate(&top3, seed ^ 1),
+        chance_top1: (chance / n) as f32,
+        latency_ms_mean: (latency / n) as f32,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oon_kb::{Relation, Row};
+
+    fn row(object: &str, receptacle: &str, source: Source) -> Row {
+        Row {
+            object: object.into(),
+            relation: Relation::On,
+            receptacle: receptacle.into(),
+            count: 1.0,
+            source,
+            origin: "test".into(),
+        }
+    }
+
+    /// Source twc alone knows six objects, each on its own receptacle; procthor knows a mug.
+    fn kb() -> KnowledgeBase {
+        let mut rows: Vec<Row> = (0..6)
+            .map(|i| row(&format!("thing {i}"), &format!("place {i}"), Source::Twc))
+            .collect();
+        rows.push(row("mug", "place 0", Source::Twc));
+        rows.push(row("mug", "shelf", Source::Procthor));
+        KnowledgeBase::from_rows(rows, 1.0)
+    }
+
+    /// A fake backend for these unit tests: knows nothing of objects, ranks receptacles by
+    /// name (object-blind).
+    struct ObjectBlind;
+    impl Commonsense for ObjectBlind {
+        fn name(&self) -> &str {
+            "blind"
+        }
+        fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
+            Ok(true)
+        }
+        fn rank_carriers_in_room(
+            &self,
+            _: &str,
+            carriers: &[Vec<String>],
+            _: Option<&str>,
+        ) -> Result<Vec<f32>, CommonsenseError> {
+            Ok(carriers
+                .iter()
+                .map(|c| f32::from(c[0].as_bytes().last().copied().unwrap_or(0)))
+                .collect())
+        }
+        fn room_type(&self, _: &[&str], _: &[String]) -> Result<usize, CommonsenseError> {
+            Ok(0)
+        }
+    }
+
+    /// A fake backend for these unit tests: knows each thing's place from its number.
+    struct Knows;
+    impl Commonsense for Knows {
+        fn name(&self) -> &str {
+            "knows"
+        }
+        fn is_carrier(&self, _: &[&str]) -> Result<bool, CommonsenseError> {
+            Ok(true)
+        }
+        fn rank_carriers_in_room(
+            &self,
+            target: &str,
+            carriers: &[Vec<String>],
+            _: Option<&str>,
+        ) -> Result<Vec<f32>, CommonsenseError> {
+            let n = target.rsplit(' ').next().unwrap_or("");
+            Ok(carriers
+                .iter()
+                .map(|c| f32::from(u8::from(c[0].ends_with(n))))
+                .collect())
+        }
+        fn room_type(&self, _: &[&str], _: &[String]) -> Result<usize, CommonsenseError> {
+            Ok(0)
+        }
+    }
+
+    #[test]
+    fn held_out_objects_only_with_wrong_options_the_source_never_uses() {
+        let kb = kb();
+        let q = held_out_questions(&kb, Source::Twc, 10, 7);
+        // The mug is known to procthor too: not held out.
+        assert_eq!(q.five_way.len(), 6);
+        for f in &q.five_way {
+            assert!(f.object.starts_with("thing"));
+            assert_eq!(f.options.len(), 5);
+            let n = f.object.rsplit(' ').next().expect("a number");
+            assert!(f.options[f.answer].ends_with(n));
+            assert_eq!(f.options.iter().filter(|o| o.ends_with(n)).count(), 1);
+        }
+        assert_eq!(q.paired.len(), 3);
+        assert_eq!(q, held_out_questions(&kb, Source::Twc, 10, 7), "seeded");
+    }
+
+    #[test]
+    fn an_object_blind_ranking_gets_half_the_pairs_and_knowledge_all() {
+        let kb = kb();
+        let q = held_out_questions(&kb, Source::Twc, 10, 7);
+        let blind = score_pairs(&ObjectBlind, &q.paired, 1).expect("scores");
+        assert_eq!(blind.accuracy.mean, 0.5);
+        let knows = score_pairs(&Knows, &q.paired, 1).expect("scores");
+        assert_eq!(knows.accuracy.mean, 1.0);
+        let five = score_five_way(&Knows, &q.five_way, 1).expect("scores");
+        assert_eq!((five.top1.mean, five.top3.mean), (1.0, 1.0));
+        assert!((five.chance_top1 - 0.2).abs() < 1e-6);
+        let blind = score_five_way(&ObjectBlind, &q.five_way, 1).expect("scores");
+        assert!(blind.top1.mean < 1.0);
+    }
+}

@@ -1,0 +1,515 @@
+//! Where things are kept: one table of object kind → receptacle kind → evidence, built from
+//! real sources — BEHAVIOR-1K's and BEHAVIOR-100's activity definitions ([`bddl`]),
+//! TextWorld Commonsense's object locations ([`twc`]) and ProcTHOR's receptacle counts
+//! ([`procthor`]) — each row saying where it came from.
+//!
+//! Two parts of an answer are kept apart ([`KnowledgeBase::p_receptacle`]):
+//! - the **evidence** for an object: each source that knows the object spreads one vote over
+//!   the receptacles it puts the object on or in, `P_s(r | o) = n_s(o, r) / n_s(o)`;
+//! - the **furniture prior** `π(r)`: the mean of `P_s(r | o)` over every (source, object)
+//!   pair, how likely any small thing is on `r`.
+//!
+//! Combined as `P(r | o) = (Σ_s P_s(r | o) + β π(r)) / (K(o) + β)`, `K(o)` the number of
+//! sources knowing `o`, `β` = `kb.prior_weight`: an object no source knows gets the prior,
+//! a well-known one its own evidence. Pure: files in, numbers out; name matching (which
+//! needs a text encoder) is the backend's.
+
+pub mod bddl;
+pub mod procthor;
+pub mod sexpr;
+pub mod twc;
+pub mod words;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use oon_config::files::FileError;
+
+/// How an object relates to its receptacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Relation {
+    /// On top of it.
+    On,
+    /// Inside it.
+    In,
+    /// Under it.
+    Under,
+    /// At it, the source does not say how (TextWorld's locations).
+    At,
+}
+
+impl Relation {
+    /// The relation a BDDL predicate names, if it says where a thing is kept.
+    pub fn from_bddl(predicate: &str) -> Option<Self> {
+        match predicate {
+            "ontop" | "onfloor" => Some(Self::On),
+            "inside" => Some(Self::In),
+            "under" => Some(Self::Under),
+            _ => None,
+        }
+    }
+}
+
+/// A source of the table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Source {
+    /// BEHAVIOR-1K's activity definitions (`bddl==3.6.0`, MIT).
+    Behavior1k,
+    /// BEHAVIOR-100's activity definitions (`bddl==1.0.1`, MIT).
+    Behavior100,
+    /// TextWorld Commonsense's object locations (`textworld-express==1.1.0`, Apache-2.0).
+    Twc,
+    /// ProcTHOR's receptacle counts (`procthor==0.0.1.dev2`, Apache-2.0).
+    Procthor,
+}
+
+impl Source {
+    /// Every source, in order.
+    pub const ALL: [Source; 4] = [
+        Source::Behavior1k,
+        Source::Behavior100,
+        Source::Twc,
+        Source::Procthor,
+    ];
+
+    /// Its name on the command line and in reports: `behavior-1k`, `behavior-100`, `twc`,
+    /// `procthor`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::Behavior1k => "behavior-1k",
+            Source::Behavior100 => "behavior-100",
+            Source::Twc => "twc",
+            Source::Procthor => "procthor",
+        }
+    }
+
+    /// The source named `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
+/// One row: `object` is `relation` `receptacle`, `count` times, per `source` at `origin` (an
+/// activity, a fold, a file).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Row {
+    /// The object kind, in words.
+    pub object: String,
+    /// How.
+    pub relation: Relation,
+    /// The receptacle kind, in words.
+    pub receptacle: String,
+    /// How many times the origin says so.
+    pub count: f64,
+    /// Which source.
+    pub source: Source,
+    /// Where in it: a BEHAVIOR activity (`putting_shopping_away`, with `:init` or `:goal`),
+    /// a TextWorld fold, ProcTHOR's file.
+    pub origin: String,
+}
+
+/// What can go wrong building the table.
+#[derive(Debug, thiserror::Error)]
+pub enum KbError {
+    /// A JSON source file.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// A BDDL file that is not an activity definition.
+    #[error("{file}: {error}")]
+    Syntax {
+        /// The file.
+        file: PathBuf,
+        /// Where and why.
+        error: sexpr::SyntaxError,
+    },
+    /// A source folder missing or empty.
+    #[error("{dir}: {reason} (run scripts/fetch-assets.sh)")]
+    Missing {
+        /// The folder.
+        dir: PathBuf,
+        /// What is missing.
+        reason: String,
+    },
+}
+
+/// Per source, per object, how its vote spreads over receptacles (`P_s(r | o)`).
+type Votes = BTreeMap<Source, BTreeMap<String, BTreeMap<String, f64>>>;
+
+/// The table, with its votes and prior.
+#[derive(Debug, Clone)]
+pub struct KnowledgeBase {
+    rows: Vec<Row>,
+    votes: Votes,
+    prior: BTreeMap<String, f64>,
+    prior_floor: f64,
+    prior_weight: f64,
+}
+
+impl KnowledgeBase {
+    /// The table of `rows`, with prior weight `β` = `prior_weight`. Kinds are named as the
+    /// table names them: [`words::SYNONYMS`] by their canonical name, and kinds spelled alike
+    /// but for spaces ("counter top", "countertop") by the spelling most rows use.
+    pub fn from_rows(mut rows: Vec<Row>, prior_weight: f64) -> Self {
+        canonicalize(&mut rows);
+        let mut counts: Votes = BTreeMap::new();
+        for r in &rows {
+            *counts
+                .entry(r.source)
+                .or_default()
+                .entry(r.object.clone())
+                .or_default()
+                .entry(r.receptacle.clone())
+                .or_default() += r.count;
+        }
+        let mut votes = counts;
+        let mut prior: BTreeMap<String, f64> = BTreeMap::new();
+        let mut pairs = 0usize;
+        for objects in votes.values_mut() {
+            for receptacles in objects.values_mut() {
+                let total: f64 = receptacles.values().sum();
+                for (r, v) in receptacles.iter_mut() {
+                    *v /= total.max(f64::MIN_POSITIVE);
+                    *prior.entry(r.clone()).or_default() += *v;
+                }
+                pairs += 1;
+            }
+        }
+        for v in prior.values_mut() {
+            *v /= pairs.max(1) as f64;
+        }
+        // A receptacle no source names: half the least-named one's share.
+        let prior_floor = prior.values().copied().fold(f64::INFINITY, f64::min);
+        let prior_floor = if prior_floor.is_finite() {
+            prior_floor / 2.0
+        } else {
+            1.0
+        };
+        Self {
+            rows,
+            votes,
+            prior,
+            prior_floor,
+            prior_weight,
+        }
+    }
+
+    /// Every source found under the asset home `home`.
+    pub fn load(home: &Path, prior_weight: f64) -> Result<Self, KbError> {
+        let mut rows = Vec::new();
+        for s in Source::ALL {
+            rows.extend(load_source(home, s)?);
+        }
+        Ok(Self::from_rows(rows, prior_weight))
+    }
+
+    /// The same table without `source`'s rows (to ask about what it alone knows).
+    pub fn without(&self, source: Source) -> Self {
+        let rows = self
+            .rows
+            .iter()
+            .filter(|r| r.source != source)
+            .cloned()
+            .collect();
+        Self::from_rows(rows, self.prior_weight)
+    }
+
+    /// Every row.
+    pub fn rows(&self) -> &[Row] {
+        &self.rows
+    }
+
+    /// The object kinds some source knows, sorted.
+    pub fn objects(&self) -> BTreeSet<&str> {
+        self.votes
+            .values()
+            .flat_map(|o| o.keys().map(String::as_str))
+            .collect()
+    }
+
+    /// The receptacle kinds some source names, sorted.
+    pub fn receptacles(&self) -> BTreeSet<&str> {
+        self.prior.keys().map(String::as_str).collect()
+    }
+
+    /// The sources that know `object`.
+    pub fn sources_of(&self, object: &str) -> Vec<Source> {
+        self.votes
+            .iter()
+            .filter(|(_, o)| o.contains_key(object))
+            .map(|(s, _)| *s)
+            .collect()
+    }
+
+    /// `P_s(r | o)` for each source knowing `object` that puts it on `receptacle`.
+    pub fn votes(&self, object: &str, receptacle: &str) -> Vec<(Source, f64)> {
+        self.votes
+            .iter()
+            .filter_map(|(s, o)| {
+                o.get(object)
+                    .map(|r| (*s, r.get(receptacle).copied().unwrap_or(0.0)))
+            })
+            .collect()
+    }
+
+    /// `π(r)`: how likely any small thing is on `receptacle`.
+    pub fn prior(&self, receptacle: &str) -> f64 {
+        self.prior
+            .get(receptacle)
+            .copied()
+            .unwrap_or(self.prior_floor)
+    }
+
+    /// `P(r | o) = (Σ_s P_s(r | o) + β π(r)) / (K(o) + β)`.
+    pub fn p_receptacle(&self, object: &str, receptacle: &str) -> f64 {
+        let votes = self.votes(object, receptacle);
+        let k = votes.len() as f64;
+        let evidence: f64 = votes.iter().map(|v| v.1).sum();
+        (evidence + self.prior_weight * self.prior(receptacle)) / (k + self.prior_weight)
+    }
+
+    /// The rows saying `object` is on `receptacle`.
+    pub fn rows_for(&self, object: &str, receptacle: &str) -> Vec<&Row> {
+        self.rows
+            .iter()
+            .filter(|r| r.object == object && r.receptacle == receptacle)
+            .collect()
+    }
+}
+
+/// Renames `rows`' kinds as [`KnowledgeBase::from_rows`] says.
+fn canonicalize(rows: &mut [Row]) {
+    let mut uses: BTreeMap<String, BTreeMap<String, usize>> = BTreeMap::new();
+    for r in rows.iter_mut() {
+        r.object = words::canonical(&r.object).to_owned();
+        r.receptacle = words::canonical(&r.receptacle).to_owned();
+        for k in [&r.object, &r.receptacle] {
+            *uses
+                .entry(words::spelling_key(k))
+                .or_default()
+                .entry(k.clone())
+                .or_default() += 1;
+        }
+    }
+    // Per spelling key, the form most used (ties to the first in name order).
+    let spelled: BTreeMap<String, String> = uses
+        .into_iter()
+        .map(|(key, forms)| {
+            let best = forms
+                .iter()
+                .fold(None, |b: Option<(&String, usize)>, (f, n)| match b {
+                    Some((_, bn)) if bn >= *n => b,
+                    _ => Some((f, *n)),
+                })
+                .map(|b| b.0.clone())
+                .unwrap_or_default();
+            (key, best)
+        })
+        .collect();
+    for r in rows.iter_mut() {
+        for k in [&mut r.object, &mut r.receptacle] {
+            if let Some(c) = spelled.get(&words::spelling_key(k)) {
+                k.clone_from(c);
+            }
+        }
+    }
+}
+
+/// The rows of one source under `home`.
+pub fn load_source(home: &Path, source: Source) -> Result<Vec<Row>, KbError> {
+    let knowledge = home.join("knowledge");
+    match source {
+        Source::Behavior1k => load_bddl(&knowledge.join("behavior-1k"), source),
+        Source::Behavior100 => load_bddl(&knowledge.join("behavior-100"), source),
+        Source::Twc => {
+            let file = knowledge.join("twc/twc_objects.folds.json");
+            let mut rows = Vec::new();
+            for l in twc::load(&file)? {
+                for r in &l.locations {
+                    rows.push(Row {
+                        object: l.object.clone(),
+                        relation: Relation::At,
+                        receptacle: r.clone(),
+                        count: 1.0,
+                        source,
+                        origin: l.fold.clone(),
+                    });
+                }
+            }
+            Ok(rows)
+        }
+        Source::Procthor => {
+            let file = home.join("procthor/receptacles.json");
+            Ok(procthor::load(&file)?
+                .into_iter()
+                .map(|p| Row {
+                    object: p.object,
+                    relation: Relation::On,
+                    receptacle: p.receptacle,
+                    count: p.count,
+                    source,
+                    origin: "receptacles.json".into(),
+                })
+                .collect())
+        }
+    }
+}
+
+/// One row per distinct placement per activity of the folder `dir`
+/// (`<activity>/problem0.bddl`), activities in name order.
+fn load_bddl(dir: &Path, source: Source) -> Result<Vec<Row>, KbError> {
+    let missing = |reason: &str| KbError::Missing {
+        dir: dir.to_owned(),
+        reason: reason.into(),
+    };
+    let entries = std::fs::read_dir(dir).map_err(|e| missing(&e.to_string()))?;
+    let mut activities: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path().join("problem0.bddl"))
+        .filter(|p| p.is_file())
+        .collect();
+    activities.sort();
+    if activities.is_empty() {
+        return Err(missing("no <activity>/problem0.bddl in it"));
+    }
+    let mut rows = Vec::new();
+    for file in activities {
+        let text = std::fs::read_to_string(&file).map_err(|cause| FileError::Read {
+            file: file.clone(),
+            cause,
+        })?;
+        let placements = bddl::placements(&text).map_err(|error| KbError::Syntax {
+            file: file.clone(),
+            error,
+        })?;
+        let activity = file
+            .parent()
+            .and_then(|p| p.file_name())
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let distinct: BTreeSet<bddl::Placement> = placements.into_iter().collect();
+        for p in distinct {
+            let part = match p.part {
+                bddl::Part::Init => "init",
+                bddl::Part::Goal => "goal",
+            };
+            rows.push(Row {
+                object: p.object,
+                relation: p.relation,
+                receptacle: p.receptacle,
+                count: 1.0,
+                source,
+                origin: format!("{activity}:{part}"),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(object: &str, receptacle: &str, count: f64, source: Source) -> Row {
+        Row {
+            object: object.into(),
+            relation: Relation::On,
+            receptacle: receptacle.into(),
+            count,
+            source,
+            origin: "test".into(),
+        }
+    }
+
+    fn table() -> KnowledgeBase {
+        KnowledgeBase::from_rows(
+            vec![
+                row("mug", "shelf", 3.0, Source::Procthor),
+                row("mug", "table", 1.0, Source::Procthor),
+                row("mug", "table", 1.0, Source::Twc),
+                row("pen", "desk", 1.0, Source::Twc),
+            ],
+            1.0,
+        )
+    }
+
+    #[test]
+    fn votes_per_source_and_the_prior_over_every_source_object_pair() {
+        let kb = table();
+        assert_eq!(
+            kb.votes("mug", "table"),
+            [(Source::Twc, 1.0), (Source::Procthor, 0.25)]
+        );
+        // π over the pairs (procthor, mug), (twc, mug), (twc, pen).
+        assert!((kb.prior("shelf") - 0.75 / 3.0).abs() < 1e-12);
+        assert!((kb.prior("table") - 1.25 / 3.0).abs() < 1e-12);
+        assert!((kb.prior("desk") - 1.0 / 3.0).abs() < 1e-12);
+        assert!((kb.prior("sofa") - 0.125).abs() < 1e-12, "half the least");
+        let total: f64 = ["shelf", "table", "desk"].iter().map(|r| kb.prior(r)).sum();
+        assert!((total - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_known_object_gets_its_evidence_an_unknown_one_the_prior() {
+        let kb = table();
+        // P(table | mug) = (1 + 0.25 + π(table)) / (2 + 1).
+        let want = (1.25 + 1.25 / 3.0) / 3.0;
+        assert!((kb.p_receptacle("mug", "table") - want).abs() < 1e-12);
+        assert!(kb.p_receptacle("mug", "table") > kb.p_receptacle("mug", "desk"));
+        assert!(kb.p_receptacle("pen", "desk") > kb.p_receptacle("pen", "table"));
+        for r in ["shelf", "table", "desk"] {
+            assert_eq!(kb.p_receptacle("stapler", r), kb.prior(r));
+        }
+        assert_eq!(kb.sources_of("mug"), [Source::Twc, Source::Procthor]);
+        assert_eq!(kb.without(Source::Twc).sources_of("pen"), []);
+        assert_eq!(kb.rows_for("mug", "table").len(), 2);
+    }
+
+    #[test]
+    fn synonyms_and_spellings_of_a_kind_are_one_kind() {
+        let kb = KnowledgeBase::from_rows(
+            vec![
+                row("milk", "electric refrigerator", 1.0, Source::Behavior1k),
+                row("milk", "fridge", 1.0, Source::Twc),
+                row("mug", "counter top", 2.0, Source::Procthor),
+                row("cup", "countertop", 1.0, Source::Behavior1k),
+                row("plate", "countertop", 1.0, Source::Behavior1k),
+            ],
+            1.0,
+        );
+        assert_eq!(
+            kb.receptacles().into_iter().collect::<Vec<_>>(),
+            ["countertop", "fridge"]
+        );
+        assert_eq!(
+            kb.votes("milk", "fridge"),
+            [(Source::Behavior1k, 1.0), (Source::Twc, 1.0)]
+        );
+        assert_eq!(kb.votes("mug", "countertop"), [(Source::Procthor, 1.0)]);
+    }
+
+    #[test]
+    fn a_missing_source_folder_says_how_to_fetch_it() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let err = load_source(dir.path(), Source::Behavior1k)
+            .expect_err("missing")
+            .to_string();
+        assert!(
+            err.contains("behavior-1k") && err.contains("fetch-assets"),
+            "{err}"
+        );
+        std::fs::create_dir_all(dir.path().join("knowledge/behavior-100/a")).expect("mkdir");
+        std::fs::write(
+            dir.path().join("knowledge/behavior-100/a/problem0.bddl"),
+            "(define (problem a)\n(:init (ontop a.n.01_1 b.n.01_1)\n",
+        )
+        .expect("writes");
+        let err = load_source(dir.path(), Source::Behavior100)
+            .expect_err("bad bddl")
+            .to_string();
+        assert!(
+            err.contains("problem0.bddl") && err.contains("never closed"),
+            "{err}"
+        );
+    }
+}

@@ -1,0 +1,114 @@
+//! Names as the sources write them, turned into plain words.
+
+/// The words of a WordNet synset name as BEHAVIOR writes it: `pack__of__ground_beef.n.01` →
+/// "pack of ground beef", `electric_refrigerator.n.01` → "electric refrigerator". An
+/// instance (`jar.n.01_2`) or a variable (`?jar.n.01`) names its synset's words too. `None`
+/// for a name without a `.n.NN` sense.
+pub fn synset_words(name: &str) -> Option<String> {
+    let name = name.trim_start_matches('?');
+    let (stem, rest) = name.split_once(".n.")?;
+    if stem.is_empty() || !rest.starts_with(|c: char| c.is_ascii_digit()) {
+        return None;
+    }
+    Some(plain(stem))
+}
+
+/// The synset of an instance: `jar.n.01_2` → `jar.n.01` (a synset stays itself).
+pub fn instance_synset(instance: &str) -> &str {
+    let name = instance.trim_start_matches('?');
+    match name.rsplit_once('_') {
+        Some((synset, n)) if n.chars().all(|c| c.is_ascii_digit()) && synset.contains(".n.") => {
+            synset
+        }
+        _ => name,
+    }
+}
+
+/// Lower case, `_` as spaces, single spaces: "TV stand" → "tv stand".
+pub fn plain(text: &str) -> String {
+    text.replace('_', " ")
+        .split_whitespace()
+        .map(str::to_lowercase)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The words of a CamelCase type name: `CounterTop` → "counter top", `TVStand` → "tv
+/// stand", `CD` → "cd".
+pub fn camel_words(type_name: &str) -> String {
+    let chars: Vec<char> = type_name.chars().collect();
+    let mut out = String::with_capacity(type_name.len() + 4);
+    for (i, &c) in chars.iter().enumerate() {
+        if i > 0 && c.is_uppercase() {
+            let prev = chars[i - 1];
+            let next_lower = chars.get(i + 1).is_some_and(|n| n.is_lowercase());
+            if prev.is_lowercase() || prev.is_ascii_digit() || (prev.is_uppercase() && next_lower) {
+                out.push(' ');
+            }
+        }
+        out.extend(c.to_lowercase());
+    }
+    out
+}
+
+/// The noun a phrase is about: its last word, or for "X of Y" the last word of X ("pack of
+/// ground beef" → "pack", "tv remote control" → "control").
+pub fn head_noun(phrase: &str) -> &str {
+    let before_of = phrase.split(" of ").next().unwrap_or(phrase);
+    before_of.split_whitespace().last().unwrap_or(before_of)
+}
+
+/// Names the sources give one kind, each with the name the table uses (WordNet's synonyms
+/// where BEHAVIOR writes a synset's first lemma and ProcTHOR or TextWorld another).
+pub const SYNONYMS: [(&str, &str); 9] = [
+    ("electric refrigerator", "fridge"),
+    ("refrigerator", "fridge"),
+    ("ashcan", "garbage can"),
+    ("trash can", "garbage can"),
+    ("chest of drawers", "dresser"),
+    ("television receiver", "television"),
+    ("tv", "television"),
+    ("bedside table", "nightstand"),
+    ("couch", "sofa"),
+];
+
+/// The table's name for `kind`: its synonym's, else itself.
+pub fn canonical(kind: &str) -> &str {
+    SYNONYMS
+        .iter()
+        .find(|(k, _)| *k == kind)
+        .map_or(kind, |(_, c)| c)
+}
+
+/// The spelling key of a kind: its letters and digits only ("counter top" and "countertop"
+/// are one kind).
+pub fn spelling_key(kind: &str) -> String {
+    kind.chars().filter(|c| c.is_alphanumeric()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn synsets_instances_and_variables_give_words() {
+        assert_eq!(
+            synset_words("pack__of__ground_beef.n.01").as_deref(),
+            Some("pack of ground beef")
+        );
+        assert_eq!(synset_words("?jar.n.01").as_deref(), Some("jar"));
+        assert_eq!(synset_words("jar.n.01_2").as_deref(), Some("jar"));
+        assert_eq!(synset_words("kitchen"), None);
+        assert_eq!(instance_synset("jar.n.01_2"), "jar.n.01");
+        assert_eq!(instance_synset("?jar.n.01"), "jar.n.01");
+        assert_eq!(instance_synset("jar.n.01"), "jar.n.01");
+        assert_eq!(camel_words("TVStand"), "tv stand");
+        assert_eq!(camel_words("CounterTop"), "counter top");
+        assert_eq!(plain("TV  remote_control"), "tv remote control");
+        assert_eq!(head_noun("pack of ground beef"), "pack");
+        assert_eq!(head_noun("tv remote control"), "control");
+        assert_eq!(canonical("electric refrigerator"), "fridge");
+        assert_eq!(canonical("sink"), "sink");
+        assert_eq!(spelling_key("counter top"), spelling_key("countertop"));
+    }
+}

@@ -1,0 +1,49 @@
+//! The table built from the real sources in the asset home. Needs `scripts/fetch-assets.sh`.
+
+use oon_config::AssetHome;
+use oon_kb::{KnowledgeBase, Source, load_source};
+
+fn home() -> AssetHome {
+    AssetHome::resolve(None)
+}
+
+#[test]
+fn every_source_parses_and_says_what_people_know() {
+    let home = home();
+    let mut sizes = Vec::new();
+    for s in Source::ALL {
+        let rows = load_source(home.root(), s).unwrap_or_else(|e| panic!("{e}"));
+        let objects: std::collections::BTreeSet<&str> =
+            rows.iter().map(|r| r.object.as_str()).collect();
+        sizes.push((s, rows.len(), objects.len()));
+    }
+    let objects_of = |s: Source| sizes.iter().find(|x| x.0 == s).map_or(0, |x| x.2);
+    // BEHAVIOR-1K's ~1,000 activities place hundreds of kinds; the others fewer.
+    assert!(objects_of(Source::Behavior1k) > 500, "{sizes:?}");
+    assert!(objects_of(Source::Behavior100) > 100, "{sizes:?}");
+    assert!(objects_of(Source::Twc) > 100, "{sizes:?}");
+    assert!(objects_of(Source::Procthor) > 30, "{sizes:?}");
+    let kb = KnowledgeBase::load(home.root(), 1.0).unwrap_or_else(|e| panic!("{e}"));
+    let p = |o, r| kb.p_receptacle(o, r);
+    // Facts from different sources, each against an implausible alternative.
+    assert!(p("pillow", "bed") > p("pillow", "sink"));
+    assert!(p("milk", "fridge") > p("milk", "sofa"));
+    assert!(p("soap bottle", "countertop") > p("soap bottle", "bed"));
+    assert!(p("tv remote control", "tv stand") > p("tv remote control", "bathtub"));
+    // Synonyms and spellings are one kind: BEHAVIOR's "electric refrigerator" is the
+    // fridge, ProcTHOR's "counter top" the countertop.
+    assert!(!kb.receptacles().contains("electric refrigerator"));
+    assert!(!kb.receptacles().contains("counter top"));
+    assert!(kb.sources_of("milk").len() >= 2);
+    // The rows behind a fact say where they came from.
+    let rows = kb.rows_for("pillow", "bed");
+    assert!(!rows.is_empty());
+    assert!(rows.iter().all(|r| !r.origin.is_empty()));
+    // Cabinets, dressers (chests of drawers) and drawers are receptacles the table knows.
+    let receptacles = kb.receptacles();
+    assert!(receptacles.contains("cabinet") && receptacles.contains("dresser"));
+    assert!(
+        receptacles.iter().any(|r| r.ends_with("drawer")),
+        "{receptacles:?}"
+    );
+}

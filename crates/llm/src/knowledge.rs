@@ -1,0 +1,497 @@
+//! The knowledge-base backend: where things are kept, from the table of [`oon_kb`] (BEHAVIOR's
+//! activity definitions, TextWorld Commonsense, ProcTHOR's counts), with names resolved to the
+//! table's kinds rather than guessed.
+//!
+//! A target or carrier caption is resolved to a kind of the table's vocabulary (object kinds
+//! for targets, receptacle kinds for carriers) as the better of two matches, by SBERT cosine
+//! to the whole caption: the longest run of its words that is a kind ("wooden counter top" →
+//! "counter top"; singular or plural), and the SBERT nearest kind over the whole vocabulary
+//! ("tablespoon" → "spoon"). The cosine is kept as the match's confidence `c` (0 below
+//! `commonsense.kb_min_similarity`; 1 for a caption that is a kind). A carrier `k` resolved
+//! with confidence `c_k` for a target `o` resolved with confidence `c_o` scores
+//!
+//! `score = c_k · P̃(k | o) + (1 − c_k) · mean_r P̃(r | o)`, with
+//! `P̃(r | o) = c_o · P(r | o) + (1 − c_o) · π(r)`,
+//!
+//! `P` and `π` the table's evidence and furniture prior ([`oon_kb::KnowledgeBase`]): an unknown
+//! object gets the furniture prior, a carrier of no known kind the object's mean. Whether a
+//! thing is a carrier and what room a room is are the ProcTHOR prior's answers.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, PoisonError};
+
+use oon_config::CommonsenseConfig;
+use oon_embed::{Embedding, TextEncoder, cosine};
+use oon_kb::KnowledgeBase;
+use oon_kb::words::{canonical, spelling_key};
+
+use crate::names::normalize_caption;
+use crate::prior::ProcthorPrior;
+use crate::{Commonsense, CommonsenseError};
+
+/// A caption resolved to a kind of a vocabulary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    /// The kind, in the table's words.
+    pub kind: String,
+    /// The SBERT cosine of caption and kind (1 when they are the same words), or 0 below
+    /// `commonsense.kb_min_similarity`.
+    pub confidence: f32,
+    /// How it was found: `exact`, `words` (a run of the caption's words) or `nearest`.
+    pub how: &'static str,
+    /// The kinds whose evidence is pooled, with their cosines: `kind` alone, or for a
+    /// `nearest` match the `commonsense.kb_neighbours` nearest at or above
+    /// `kb_min_similarity`.
+    pub neighbours: Vec<(String, f32)>,
+}
+
+/// One vocabulary (object kinds or receptacle kinds) with its SBERT features.
+struct Vocabulary {
+    kinds: Vec<String>,
+    features: Vec<Embedding>,
+    index: HashMap<String, usize>,
+}
+
+impl Vocabulary {
+    fn new(kinds: Vec<String>, encoder: &dyn TextEncoder) -> Result<Self, CommonsenseError> {
+        let refs: Vec<&str> = kinds.iter().map(String::as_str).collect();
+        let features = encoder.encode_batch(&refs)?;
+        let index = kinds
+            .iter()
+            .enumerate()
+            .map(|(i, k)| (spelling_key(k), i))
+            .collect();
+        Ok(Self {
+            kinds,
+            features,
+            index,
+        })
+    }
+
+    /// The kind spelled by `words` (but for spaces), singular or plural.
+    fn lookup(&self, words: &str) -> Option<usize> {
+        let key = spelling_key(canonical(words));
+        self.index.get(&key).copied().or_else(|| {
+            let singular = key
+                .strip_suffix("es")
+                .filter(|s| self.index.contains_key(*s))
+                .or_else(|| key.strip_suffix('s'))?;
+            self.index.get(singular).copied()
+        })
+    }
+
+    /// The longest run of `caption`'s words that is a kind (the later on ties).
+    fn longest_run(&self, caption: &str) -> Option<usize> {
+        let words: Vec<&str> = caption.split(' ').filter(|w| !w.is_empty()).collect();
+        for len in (1..=words.len()).rev() {
+            for start in (0..=words.len() - len).rev() {
+                if let Some(i) = self.lookup(&words[start..start + len].join(" ")) {
+                    return Some(i);
+                }
+            }
+        }
+        None
+    }
+}
+
+/// Commonsense from the knowledge base.
+pub struct KnowledgeBackend {
+    kb: KnowledgeBase,
+    objects: Vocabulary,
+    receptacles: Vocabulary,
+    prior: Arc<ProcthorPrior>,
+    encoder: Arc<dyn TextEncoder>,
+    min_similarity: f32,
+    neighbours: usize,
+    resolved: Mutex<HashMap<(bool, String), Resolved>>,
+}
+
+impl KnowledgeBackend {
+    /// The backend over `kb`, encoding its vocabularies with `encoder`; `prior` answers the
+    /// carrier and room questions.
+    pub fn new(
+        kb: KnowledgeBase,
+        prior: Arc<ProcthorPrior>,
+        encoder: Arc<dyn TextEncoder>,
+        cfg: &CommonsenseConfig,
+    ) -> Result<Self, CommonsenseError> {
+        let objects = kb.objects().into_iter().map(str::to_owned).collect();
+        let receptacles = kb.receptacles().into_iter().map(str::to_owned).collect();
+        Ok(Self {
+            objects: Vocabulary::new(objects, encoder.as_ref())?,
+            receptacles: Vocabulary::new(receptacles, encoder.as_ref())?,
+            kb,
+            prior,
+            encoder,
+            min_similarity: cfg.kb_min_similarity,
+            neighbours: cfg.kb_neighbours,
+            resolved: Mutex::new(HashMap::new()),
+        })
+    }
+
+    /// The table.
+    pub fn knowledge(&self) -> &KnowledgeBase {
+        &self.kb
+    }
+
+    /// `caption` resolved to an object kind (`receptacle` false) or a receptacle kind.
+    pub fn resolve(&self, caption: &str, receptacle: bool) -> Result<Resolved, CommonsenseError> {
+        let key = (receptacle, normalize_caption(caption));
+        if let Some(r) = self
+            .resolved
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .get(&key)
+        {
+            return Ok(r.clone());
+        }
+        let vocab = if receptacle {
+            &self.receptacles
+        } else {
+            &self.objects
+        };
+        let text = key.1.as_str();
+        let resolved = if let Some(i) = vocab.lookup(text) {
+            Resolved {
+                kind: vocab.kinds[i].clone(),
+                confidence: 1.0,
+                how: "exact",
+                neighbours: vec![(vocab.kinds[i].clone(), 1.0)],
+            }
+        } else if text.is_empty() || vocab.kinds.is_empty() {
+            Resolved {
+                kind: String::new(),
+                confidence: 0.0,
+                how: "nearest",
+                neighbours: Vec::new(),
+            }
+        } else {
+            let f = self.encoder.encode(text)?;
+            let mut sims: Vec<(usize, f32)> = vocab
+                .features
+                .iter()
+                .enumerate()
+                .map(|(i, g)| (i, cosine(&f, g)))
+                .collect();
+            sims.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+            let near_sim = sims.first().map_or(0.0, |s| s.1);
+            let run = vocab
+                .longest_run(text)
+                .map(|i| (i, cosine(&f, &vocab.features[i])));
+            let keep = |sim: f32| {
+                if sim >= self.min_similarity {
+                    sim.clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            };
+            match run {
+                Some((i, sim)) if sim >= near_sim => Resolved {
+                    kind: vocab.kinds[i].clone(),
+                    confidence: keep(sim),
+                    how: "words",
+                    neighbours: vec![(vocab.kinds[i].clone(), sim)],
+                },
+                _ => {
+                    let neighbours: Vec<(String, f32)> = sims
+                        .iter()
+                        .take(self.neighbours.max(1))
+                        .filter(|(_, s)| *s >= self.min_similarity)
+                        .map(|(i, s)| (vocab.kinds[*i].clone(), *s))
+                        .collect();
+                    Resolved {
+                        kind: sims
+                            .first()
+                            .map_or_else(String::new, |(i, _)| vocab.kinds[*i].clone()),
+                        confidence: keep(near_sim),
+                        how: "nearest",
+                        neighbours,
+                    }
+                }
+            }
+        };
+        self.resolved
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .insert(key, resolved.clone());
+        Ok(resolved)
+    }
+
+    /// `P(r | o)` of the table pooled over the target's neighbours, weighted by cosine.
+    fn evidence(&self, target: &Resolved, receptacle: &str) -> f64 {
+        let weight: f32 = target.neighbours.iter().map(|n| n.1).sum();
+        if target.confidence <= 0.0 || weight <= 0.0 {
+            return 0.0;
+        }
+        target
+            .neighbours
+            .iter()
+            .map(|(k, w)| f64::from(*w) * self.kb.p_receptacle(k, receptacle))
+            .sum::<f64>()
+            / f64::from(weight)
+    }
+
+    /// `P̃(r | o)` for a target resolved as `target`.
+    fn p_tilde(&self, target: &Resolved, receptacle: &str) -> f64 {
+        let c = f64::from(target.confidence);
+        c * self.evidence(target, receptacle) + (1.0 - c) * self.kb.prior(receptacle)
+    }
+
+    /// The mean of `P̃(r | o)` over the table's receptacles.
+    fn mean_p(&self, target: &Resolved) -> f64 {
+        let n = self.receptacles.kinds.len().max(1) as f64;
+        self.receptacles
+            .kinds
+            .iter()
+            .map(|r| self.p_tilde(target, r))
+            .sum::<f64>()
+            / n
+    }
+
+    /// The score of a carrier described by `captions` (most frequent first) for `target`.
+    fn carrier_score(
+        &self,
+        target: &Resolved,
+        captions: &[String],
+        mean: f64,
+    ) -> Result<f64, CommonsenseError> {
+        let Some(first) = captions.first() else {
+            return Ok(mean);
+        };
+        let k = self.resolve(first, true)?;
+        let c = f64::from(k.confidence);
+        Ok(c * self.p_tilde(target, &k.kind) + (1.0 - c) * mean)
+    }
+}
+
+/// Where one carrier's score came from ([`KnowledgeBackend::explain`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Explanation {
+    /// The target as resolved.
+    pub target: ResolvedKind,
+    /// The carrier as resolved (its most frequent caption).
+    pub carrier: ResolvedKind,
+    /// `P(k | o)` of the table for the resolved kinds.
+    pub evidence: f64,
+    /// `π(k)`, the furniture prior.
+    pub prior: f64,
+    /// The final score.
+    pub score: f64,
+    /// The kinds whose evidence was pooled for the target, with their cosines.
+    pub neighbours: Vec<(String, f32)>,
+    /// Per pooled kind and source knowing it, the vote `P_s(k | o)`.
+    pub votes: Vec<(String, String, f64)>,
+    /// The rows behind the evidence, of every pooled kind (kind, source and origin), at
+    /// most ten.
+    pub rows: Vec<String>,
+    /// How many rows there are.
+    pub row_count: usize,
+}
+
+/// A [`Resolved`] for reports.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ResolvedKind {
+    /// The caption asked about.
+    pub caption: String,
+    /// The kind it was read as.
+    pub kind: String,
+    /// The confidence of the match.
+    pub confidence: f32,
+    /// `exact`, `words` or `nearest`.
+    pub how: &'static str,
+}
+
+impl KnowledgeBackend {
+    /// Where the score of a carrier described by `captions` for `target` comes from.
+    pub fn explain(
+        &self,
+        target: &str,
+        captions: &[String],
+    ) -> Result<Explanation, CommonsenseError> {
+        let t = self.resolve(target, false)?;
+        let mean = self.mean_p(&t);
+        let score = self.carrier_score(&t, captions, mean)?;
+        let caption = captions.first().cloned().unwrap_or_default();
+        let k = self.resolve(&caption, true)?;
+        let rows: Vec<&oon_kb::Row> = t
+            .neighbours
+            .iter()
+            .flat_map(|(n, _)| self.kb.rows_for(n, &k.kind))
+            .collect();
+        let kind = |caption: &str, r: &Resolved| ResolvedKind {
+            caption: caption.to_owned(),
+            kind: r.kind.clone(),
+            confidence: r.confidence,
+            how: r.how,
+        };
+        Ok(Explanation {
+            target: kind(target, &t),
+            carrier: kind(&caption, &k),
+            evidence: self.evidence(&t, &k.kind),
+            prior: self.kb.prior(&k.kind),
+            score,
+            neighbours: t.neighbours.clone(),
+            votes: t
+                .neighbours
+                .iter()
+                .flat_map(|(n, _)| {
+                    self.kb
+                        .votes(n, &k.kind)
+                        .into_iter()
+                        .map(|(s, v)| (n.clone(), s.name().to_owned(), v))
+                })
+                .collect(),
+            rows: rows
+                .iter()
+                .take(10)
+                .map(|r| format!("{}: {} {}", r.object, r.source.name(), r.origin))
+                .collect(),
+            row_count: rows.len(),
+        })
+    }
+}
+
+impl Commonsense for KnowledgeBackend {
+    fn name(&self) -> &str {
+        "kb"
+    }
+
+    fn is_carrier(&self, captions: &[&str]) -> Result<bool, CommonsenseError> {
+        self.prior.is_carrier(captions)
+    }
+
+    /// The room is not used yet.
+    fn rank_carriers_in_room(
+        &self,
+        target: &str,
+        carriers: &[Vec<String>],
+        _room: Option<&str>,
+    ) -> Result<Vec<f32>, CommonsenseError> {
+        let t = self.resolve(target, false)?;
+        let mean = self.mean_p(&t);
+        carriers
+            .iter()
+            .map(|c| self.carrier_score(&t, c, mean).map(|s| s as f32))
+            .collect()
+    }
+
+    fn room_type(
+        &self,
+        object_captions: &[&str],
+        room_types: &[String],
+    ) -> Result<usize, CommonsenseError> {
+        self.prior.room_type(object_captions, room_types)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oon_kb::{Relation, Row, Source};
+
+    /// A fake encoder for these unit tests: one dimension per word of a small vocabulary, so
+    /// captions sharing words are similar.
+    struct FakeWordsEncoder;
+    const WORDS: [&str; 8] = [
+        "mug", "cup", "pen", "shelf", "desk", "table", "sofa", "thing",
+    ];
+    impl TextEncoder for FakeWordsEncoder {
+        fn dim(&self) -> usize {
+            WORDS.len() + 1
+        }
+        fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, oon_embed::EmbedError> {
+            Ok(texts
+                .iter()
+                .map(|t| {
+                    let mut v: Vec<f32> = WORDS
+                        .iter()
+                        .map(|w| f32::from(u8::from(t.split(' ').any(|x| x == *w))))
+                        .collect();
+                    v.push(0.1);
+                    oon_embed::normalize(&mut v);
+                    v
+                })
+                .collect())
+        }
+    }
+
+    fn row(object: &str, receptacle: &str) -> Row {
+        Row {
+            object: object.into(),
+            relation: Relation::On,
+            receptacle: receptacle.into(),
+            count: 1.0,
+            source: Source::Twc,
+            origin: "test".into(),
+        }
+    }
+
+    fn backend() -> KnowledgeBackend {
+        let kb = KnowledgeBase::from_rows(
+            vec![row("mug", "shelf"), row("pen", "desk"), row("cup", "table")],
+            1.0,
+        );
+        let encoder: Arc<dyn TextEncoder> = Arc::new(FakeWordsEncoder);
+        let prior = ProcthorPrior::new(
+            vec!["Mug".into()],
+            Default::default(),
+            Default::default(),
+            encoder.clone(),
+            &CommonsenseConfig::default(),
+        )
+        .expect("prior");
+        KnowledgeBackend::new(kb, Arc::new(prior), encoder, &CommonsenseConfig::default())
+            .expect("backend")
+    }
+
+    fn carriers(names: &[&str]) -> Vec<Vec<String>> {
+        names.iter().map(|n| vec![(*n).to_owned()]).collect()
+    }
+
+    #[test]
+    fn names_resolve_by_their_words_then_by_similarity() {
+        let b = backend();
+        let r = b.resolve("mug", false).expect("resolves");
+        assert_eq!(
+            (r.kind.as_str(), r.how, r.confidence),
+            ("mug", "exact", 1.0)
+        );
+        let r = b.resolve("a red mug", false).expect("resolves");
+        assert_eq!((r.kind.as_str(), r.how), ("mug", "words"));
+        assert!(r.confidence > 0.5, "{r:?}");
+        let r = b.resolve("cups", false).expect("resolves");
+        assert_eq!((r.kind.as_str(), r.how), ("cup", "exact"), "plural");
+        let r = b.resolve("wooden shelf", true).expect("resolves");
+        assert_eq!((r.kind.as_str(), r.how), ("shelf", "words"));
+        // Nothing alike: no confidence, so the furniture prior alone.
+        let r = b.resolve("giraffe", false).expect("resolves");
+        assert_eq!(r.confidence, 0.0, "{r:?}");
+    }
+
+    #[test]
+    fn a_known_object_ranks_by_its_evidence_an_unknown_one_by_the_prior() {
+        let b = backend();
+        let s = b
+            .rank_carriers("pen", &carriers(&["shelf", "desk", "table"]))
+            .expect("ranks");
+        assert!(s[1] > s[0] && s[1] > s[2], "{s:?}");
+        let s = b
+            .rank_carriers("mug", &carriers(&["shelf", "desk", "table"]))
+            .expect("ranks");
+        assert!(s[0] > s[1] && s[0] > s[2], "{s:?}");
+        // The same order for any unknown thing: the prior's (alike here).
+        let a = b
+            .rank_carriers("giraffe", &carriers(&["shelf", "desk"]))
+            .expect("ranks");
+        assert!((a[0] - a[1]).abs() < 1e-6, "{a:?}");
+        // A carrier of no known kind scores the object's mean.
+        let s = b
+            .rank_carriers("pen", &carriers(&["desk", "sofa", "shelf"]))
+            .expect("ranks");
+        assert!(s[0] > s[1] && s[1] > s[2], "{s:?}");
+        let e = b.explain("pen", &["desk".to_owned()]).expect("explains");
+        assert_eq!(e.votes, [("pen".to_owned(), "twc".to_owned(), 1.0)]);
+        assert_eq!(e.row_count, 1);
+        assert!((e.score - f64::from(s[0])).abs() < 1e-6);
+    }
+}
