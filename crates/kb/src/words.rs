@@ -33,8 +33,8 @@ pub fn plain(text: &str) -> String {
         .join(" ")
 }
 
-/// The words of a CamelCase type name: `CounterTop` → "counter top", `TVStand` → "tv
-/// stand", `CD` → "cd".
+/// The words of a CamelCase type name, lower case: `CounterTop` → "counter top", `TVStand` →
+/// "tv stand", `CD` → "cd", `HousePlant` → "house plant" (`_` as a space).
 pub fn camel_words(type_name: &str) -> String {
     let chars: Vec<char> = type_name.chars().collect();
     let mut out = String::with_capacity(type_name.len() + 4);
@@ -46,7 +46,11 @@ pub fn camel_words(type_name: &str) -> String {
                 out.push(' ');
             }
         }
-        out.extend(c.to_lowercase());
+        if c == '_' {
+            out.push(' ');
+        } else {
+            out.extend(c.to_lowercase());
+        }
     }
     out
 }
