@@ -127,7 +127,9 @@ pub fn commonsense_backend(
         let file = oon_llm::LocalLlm::model_path(&cfg, ctx.home.root());
         let file = ctx.home.require(file)?;
         return Ok(LlmBackend {
-            commonsense: Arc::new(oon_llm::LocalLlm::new(&file, cache)?),
+            commonsense: Arc::new(
+                oon_llm::LocalLlm::new(&file, cache)?.with_pmi(cfg.local_scoring == "pmi"),
+            ),
             images: None,
             knowledge: None,
         });

@@ -158,6 +158,11 @@ pub struct LlmConfig {
     /// The local backend's GGUF file, relative to the asset home unless absolute. Default
     /// `models/smollm2/SmolLM2-135M-Instruct.Q4_1.gguf` (fetched by scripts/fetch-assets.sh).
     pub local_model: String,
+    /// How the local backend scores a carrier: `likelihood` (each option's mean token
+    /// likelihood after the question) or `pmi` (that, divided by the option's likelihood
+    /// after the same question about "something": how much the object raises it,
+    /// domain-conditional PMI). Default `likelihood`.
+    pub local_scoring: String,
     /// The server's base URL, up to `/v1`; `$OPENAI_BASE_URL` overrides it. Default
     /// `https://api.openai.com/v1` (https needs the `tls` cargo feature).
     pub base_url: String,
@@ -186,6 +191,7 @@ impl Default for LlmConfig {
         Self {
             backend: "prior".to_owned(),
             local_model: "models/smollm2/SmolLM2-135M-Instruct.Q4_1.gguf".to_owned(),
+            local_scoring: "likelihood".to_owned(),
             base_url: "https://api.openai.com/v1".to_owned(),
             model: "gpt-4o".to_owned(),
             api_key_env: "OPENAI_API_KEY".to_owned(),
@@ -1167,8 +1173,14 @@ impl Config {
         if !(0.0..=1.0).contains(&c.kb_min_similarity) {
             return Err(bad("commonsense.kb_min_similarity", "must be in [0, 1]"));
         }
+        if c.kb_neighbours == 0 {
+            return Err(bad("commonsense.kb_neighbours", "must be at least 1"));
+        }
         if !["kb", "prior", "local", "openai"].contains(&self.llm.backend.as_str()) {
             return Err(bad("llm.backend", "must be kb, prior, local or openai"));
+        }
+        if !["likelihood", "pmi"].contains(&self.llm.local_scoring.as_str()) {
+            return Err(bad("llm.local_scoring", "must be likelihood or pmi"));
         }
         if !["off", "read", "write"].contains(&self.llm.cache.as_str()) {
             return Err(bad("llm.cache", "must be off, read or write"));
@@ -1303,13 +1315,34 @@ mod tests {
 
     #[test]
     fn each_llm_backend_is_accepted_and_others_are_named() {
-        for backend in ["prior", "local", "openai"] {
+        for backend in ["kb", "prior", "local", "openai"] {
             let text = format!("[llm]\nbackend = \"{backend}\"\n");
             let cfg = Config::from_toml_str(&text, "x.toml").expect("accepted");
             assert_eq!(cfg.llm.backend, backend);
         }
         let err = Config::from_toml_str("[llm]\nbackend = \"gpt\"\n", "x.toml").unwrap_err();
         assert!(err.to_string().contains("llm.backend"), "{err}");
+        let err = Config::from_toml_str("[llm]\nlocal_scoring = \"pmu\"\n", "x.toml").unwrap_err();
+        assert!(err.to_string().contains("llm.local_scoring"), "{err}");
+        let cfg = Config::from_toml_str("[llm]\nlocal_scoring = \"pmi\"\n", "x.toml").expect("ok");
+        assert_eq!(cfg.llm.local_scoring, "pmi");
+    }
+
+    #[test]
+    fn knowledge_base_parameters_out_of_range_are_named() {
+        for (text, field) in [
+            (
+                "[commonsense]\nkb_prior_weight = -1.0\n",
+                "commonsense.kb_prior_weight",
+            ),
+            (
+                "[commonsense]\nkb_min_similarity = 1.5\n",
+                "commonsense.kb_min_similarity",
+            ),
+        ] {
+            let err = Config::from_toml_str(text, "x.toml").unwrap_err();
+            assert!(err.to_string().contains(field), "{err}");
+        }
     }
 
     #[test]

@@ -195,7 +195,7 @@ impl KnowledgeBackend {
                 _ => {
                     let neighbours: Vec<(String, f32)> = sims
                         .iter()
-                        .take(self.neighbours.max(1))
+                        .take(self.neighbours)
                         .filter(|(_, s)| *s >= self.min_similarity)
                         .map(|(i, s)| (vocab.kinds[*i].clone(), *s))
                         .collect();

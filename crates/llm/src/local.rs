@@ -88,6 +88,7 @@ pub struct LocalLlm {
     prompts: Mutex<VecDeque<(String, PromptState)>>,
     cache: Option<ResponseCache>,
     memo: Mutex<HashMap<String, Vec<f32>>>,
+    pmi: bool,
 }
 
 pub(crate) fn format_error(path: &Path, field: &str, reason: impl ToString) -> LocalModelError {
@@ -249,6 +250,7 @@ impl LocalLlm {
             prompts: Mutex::new(VecDeque::new()),
             cache,
             memo: Mutex::new(HashMap::new()),
+            pmi: false,
         })
     }
 
@@ -272,6 +274,18 @@ impl LocalLlm {
         } else {
             format!("{} {question}\nAnswer: {answer_start}", self.header)
         }
+    }
+
+    /// Scores carriers by domain-conditional PMI (`llm.local_scoring = "pmi"`): each
+    /// option's likelihood after the question about the target divided by its likelihood
+    /// after the same question about "something", so an option is not favoured for being a
+    /// frequent word.
+    pub fn with_pmi(mut self, pmi: bool) -> Self {
+        self.pmi = pmi;
+        if pmi {
+            self.name.push_str("+pmi");
+        }
+        self
     }
 
     /// The token ids of `text` under the model's tokenizer (no special tokens added).
@@ -494,16 +508,27 @@ impl Commonsense for LocalLlm {
         room: Option<&str>,
     ) -> Result<Vec<f32>, CommonsenseError> {
         let place = room.map_or_else(String::new, |r| format!(" in the {}", type_phrase(r)));
-        let target = with_article(target);
-        let q = format!("Where is {target} most likely found in a home{place}?");
-        // The answer restates the object just before the option: small models then score
-        // the place for that object rather than for the question's last words.
-        let answer = format!("{} is most likely found on or in the", capitalized(&target));
         let options: Vec<String> = carriers
             .iter()
             .map(|c| format!(" {}.", first_caption(c).to_lowercase()))
             .collect();
-        self.score_options(&self.prompt(&q, &answer), &options)
+        let ask = |target: &str| {
+            let q = format!("Where is {target} most likely found in a home{place}?");
+            // The answer restates the object just before the option: small models then
+            // score the place for that object rather than for the question's last words.
+            let answer = format!("{} is most likely found on or in the", capitalized(target));
+            self.score_options(&self.prompt(&q, &answer), &options)
+        };
+        let scores = ask(&with_article(target))?;
+        if !self.pmi {
+            return Ok(scores);
+        }
+        let neutral = ask("something")?;
+        Ok(scores
+            .iter()
+            .zip(&neutral)
+            .map(|(s, n)| s / n.max(f32::MIN_POSITIVE))
+            .collect())
     }
 
     fn room_type(

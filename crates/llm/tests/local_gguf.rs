@@ -168,3 +168,27 @@ fn files_it_cannot_run_get_clear_errors() {
         "{text}"
     );
 }
+
+#[test]
+fn pmi_divides_each_option_by_one_object_blind_likelihood() {
+    let plain = LocalLlm::new(&model_file(), None).expect("the GGUF loads");
+    let pmi = LocalLlm::new(&model_file(), None)
+        .expect("the GGUF loads")
+        .with_pmi(true);
+    assert!(pmi.name().ends_with("+pmi"), "{}", pmi.name());
+    let options = carriers(&["bed", "sink", "sofa", "bookshelf"]);
+    // For any two objects, PMI / likelihood is the same per option: one denominator, the
+    // option's likelihood after the question about "something", that does not depend on
+    // the object.
+    let ratio = |target: &str| -> Vec<f32> {
+        let s = plain.rank_carriers(target, &options).expect("scores");
+        let p = pmi.rank_carriers(target, &options).expect("scores");
+        s.iter().zip(&p).map(|(s, p)| p / s).collect()
+    };
+    let (a, b) = (ratio("a dirty plate"), ratio("a paperback novel"));
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() <= 1e-4 * x.abs(), "{a:?} against {b:?}");
+    }
+    // The denominator is not the same for every option (else PMI would change nothing).
+    assert!(a.iter().any(|x| (x - a[0]).abs() > 1e-3 * a[0]), "{a:?}");
+}
