@@ -62,7 +62,8 @@ pub fn knowledge_backend(
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct LlmArgs {
     /// Which backend answers the commonsense questions: prior (offline, ProcTHOR's
-    /// statistics), local (a GGUF model on the CPU, llm.local_model) or openai (an
+    /// statistics), kb (offline, the knowledge base of BEHAVIOR, TextWorld Commonsense and
+    /// ProcTHOR), local (a GGUF model on the CPU, llm.local_model) or openai (an
     /// OpenAI-compatible server at llm.base_url or $OPENAI_BASE_URL, key from
     /// $OPENAI_API_KEY); default llm.backend.
     #[arg(long, value_name = "BACKEND")]
