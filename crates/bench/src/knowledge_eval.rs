@@ -48,31 +48,22 @@ pub struct HeldOut {
     pub paired: Vec<PairQuestion>,
 }
 
-/// Per object of `source`, its receptacles with their counts.
-fn placements(kb: &KnowledgeBase, source: Source) -> BTreeMap<&str, BTreeMap<&str, f64>> {
-    let mut out: BTreeMap<&str, BTreeMap<&str, f64>> = BTreeMap::new();
-    for r in kb.rows().iter().filter(|r| r.source == source) {
-        *out.entry(r.object.as_str())
-            .or_default()
-            .entry(r.receptacle.as_str())
-            .or_default() += r.count;
-    }
-    out
-}
-
 /// The questions on the objects only `source` knows (by name), at most `limit` of each kind,
 /// drawn with a generator seeded by `seed`.
 pub fn held_out_questions(kb: &KnowledgeBase, source: Source, limit: usize, seed: u64) -> HeldOut {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ source as u64);
-    let own = placements(kb, source);
+    let own: BTreeMap<&str, &BTreeMap<String, f64>> = kb.objects_of(source).collect();
     let receptacles: Vec<&str> = {
-        let mut r: Vec<&str> = own.values().flat_map(|m| m.keys().copied()).collect();
+        let mut r: Vec<&str> = own
+            .values()
+            .flat_map(|m| m.keys().map(String::as_str))
+            .collect();
         r.sort_unstable();
         r.dedup();
         r
     };
-    // Objects no other source names, with their first receptacle (most placements; ties to
-    // the name first in order).
+    // Objects no other source names, with their first receptacle (the largest share of its
+    // placements; ties to the name first in order).
     let mut firsts: Vec<(&str, &str)> = own
         .iter()
         .filter(|(o, _)| kb.sources_of(o) == [source])
@@ -80,7 +71,7 @@ pub fn held_out_questions(kb: &KnowledgeBase, source: Source, limit: usize, seed
             m.iter()
                 .fold(None, |b: Option<(&str, f64)>, (r, c)| match b {
                     Some((_, bc)) if bc >= *c => b,
-                    _ => Some((r, *c)),
+                    _ => Some((r.as_str(), *c)),
                 })
                 .map(|(r, _)| (*o, r))
         })
@@ -94,7 +85,7 @@ pub fn held_out_questions(kb: &KnowledgeBase, source: Source, limit: usize, seed
         let wrong: Vec<&str> = receptacles
             .iter()
             .copied()
-            .filter(|r| !own[o].contains_key(r))
+            .filter(|r| !own[o].contains_key(*r))
             .collect();
         if wrong.len() < 4 {
             continue;

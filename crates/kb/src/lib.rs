@@ -84,11 +84,6 @@ impl Source {
             Source::Procthor => "procthor",
         }
     }
-
-    /// The source named `name`.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|s| s.name() == name)
-    }
 }
 
 /// One row: `object` is `relation` `receptacle`, `count` times, per `source` at `origin` (an
@@ -231,6 +226,18 @@ impl KnowledgeBase {
     /// The receptacle kinds some source names, sorted.
     pub fn receptacles(&self) -> BTreeSet<&str> {
         self.prior.keys().map(String::as_str).collect()
+    }
+
+    /// Each object `source` knows with `P_s(r | o)` over its receptacles, objects in name
+    /// order.
+    pub fn objects_of(
+        &self,
+        source: Source,
+    ) -> impl Iterator<Item = (&str, &BTreeMap<String, f64>)> {
+        self.votes
+            .get(&source)
+            .into_iter()
+            .flat_map(|o| o.iter().map(|(k, r)| (k.as_str(), r)))
     }
 
     /// The sources that know `object`.

@@ -55,13 +55,6 @@ pub fn camel_words(type_name: &str) -> String {
     out
 }
 
-/// The noun a phrase is about: its last word, or for "X of Y" the last word of X ("pack of
-/// ground beef" → "pack", "tv remote control" → "control").
-pub fn head_noun(phrase: &str) -> &str {
-    let before_of = phrase.split(" of ").next().unwrap_or(phrase);
-    before_of.split_whitespace().last().unwrap_or(before_of)
-}
-
 /// Names the sources give one kind, each with the name the table uses (WordNet's synonyms
 /// where BEHAVIOR writes a synset's first lemma and ProcTHOR or TextWorld another).
 pub const SYNONYMS: [(&str, &str); 9] = [
@@ -109,8 +102,6 @@ mod tests {
         assert_eq!(camel_words("TVStand"), "tv stand");
         assert_eq!(camel_words("CounterTop"), "counter top");
         assert_eq!(plain("TV  remote_control"), "tv remote control");
-        assert_eq!(head_noun("pack of ground beef"), "pack");
-        assert_eq!(head_noun("tv remote control"), "control");
         assert_eq!(canonical("electric refrigerator"), "fridge");
         assert_eq!(canonical("sink"), "sink");
         assert_eq!(spelling_key("counter top"), spelling_key("countertop"));

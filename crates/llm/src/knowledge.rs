@@ -129,11 +129,6 @@ impl KnowledgeBackend {
         })
     }
 
-    /// The table.
-    pub fn knowledge(&self) -> &KnowledgeBase {
-        &self.kb
-    }
-
     /// `caption` resolved to an object kind (`receptacle` false) or a receptacle kind.
     pub fn resolve(&self, caption: &str, receptacle: bool) -> Result<Resolved, CommonsenseError> {
         let key = (receptacle, normalize_caption(caption));
