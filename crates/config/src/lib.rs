@@ -274,6 +274,11 @@ pub struct NavConfig {
     /// not fully seen once more, from the side still unseen, before giving up (within
     /// `max_actions`). Default true.
     pub second_look: bool,
+    /// A relational goal ("the pen on the side table", "the fork in the kitchen", or an image
+    /// goal's picture showing what it rests on) is searched for first at the carriers where
+    /// its relation holds (within `relation_margin`, as for the others of its kind); the
+    /// commonsense choice is made among those while any is left. Default true.
+    pub place_first: bool,
     /// A relational goal ("the pen on the coffee table") names its target by where the scan
     /// saw it. An object of the goal's kind that the scan saw where the relation does not
     /// hold is another one, and one seen again at its place is not accepted. The relation
@@ -307,6 +312,7 @@ impl Default for NavConfig {
             inspect_coverage: 0.8,
             inspect_visits: 3,
             second_look: true,
+            place_first: true,
             relation_margin: 0.1,
             known_place_m: 0.3,
         }

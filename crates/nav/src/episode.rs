@@ -27,6 +27,7 @@ use serde::Serialize;
 use crate::inspect::Inspection;
 use crate::observe::StepJudge;
 use crate::picker::{CommonsensePicker, NearestPicker, RandomPicker};
+use crate::place::GoalPlace;
 use crate::planner::GridPlanner;
 use crate::policy::StepOutcome;
 use crate::policy::{Action, Candidate, CarrierPicker, Decision, MdpState, Policy, Reason};
@@ -256,6 +257,8 @@ pub enum TraceRecord {
         /// For a relational goal, the scan's other objects of its kind ([`OthersOfKind`]),
         /// by id in the scan's graph.
         others: Vec<u32>,
+        /// The carriers at a relational goal's place, searched first.
+        place: Vec<u32>,
         /// The method.
         method: Method,
     },
@@ -353,6 +356,9 @@ struct GoalRun {
     visits: BTreeMap<u32, usize>,
     /// The second look at the carriers not fully seen has begun ([`oon_config::NavConfig::second_look`]).
     second_look: bool,
+    /// The carriers at a relational goal's place, searched first
+    /// ([`oon_config::NavConfig::place_first`]).
+    place: BTreeSet<u32>,
     /// What the goal says, for the text check of verification.
     words: GoalWords,
     /// For a relational goal, the other objects of its kind, where the scan saw them.
@@ -621,6 +627,18 @@ impl<'a> Navigator<'a> {
             .into_iter()
             .filter(|c| !others.rules_out(&self.graph, c.object, target.object_id))
             .collect();
+        let place = match &relation {
+            Some(GoalInput::Text(t)) if self.cfg.nav.place_first => GoalPlace::new(
+                t,
+                &self.graph,
+                self.models.text,
+                &self.cfg.query,
+                self.cfg.nav.relation_margin,
+                self.cfg.crsg.carrier_top_captions,
+            )?
+            .carriers(&self.graph),
+            _ => BTreeSet::new(),
+        };
         let carriers: Vec<u32> = self.graph.carriers().map(|c| c.id).collect();
         let state = MdpState::initial(Vec2::ZERO, carriers.iter().copied(), candidates);
         let index = self.goals;
@@ -635,6 +653,7 @@ impl<'a> Navigator<'a> {
             carriers: state.unexplored.len(),
             candidates: state.candidates.iter().map(|c| c.object).collect(),
             others: others.others.iter().map(|o| o.0).collect(),
+            place: place.iter().copied().collect(),
             method: self.method,
         });
         self.run = Some(GoalRun {
@@ -647,6 +666,7 @@ impl<'a> Navigator<'a> {
             final_approach: false,
             outcome: StepOutcome::default(),
             checked: BTreeSet::new(),
+            place,
             words,
             others,
             inspection: Inspection::new(&self.cfg.nav),
@@ -1031,7 +1051,8 @@ impl<'a> Navigator<'a> {
                     &self.graph,
                     run.ask.clone(),
                     self.cfg.crsg.carrier_top_captions,
-                );
+                )
+                .at_place(run.place.clone());
                 let d = policy.forward(&run.state, planner, &mut picker as &mut dyn CarrierPicker);
                 let asked = matches!(d.reason, Reason::Commonsense | Reason::NearestFallback);
                 (

@@ -11,6 +11,7 @@ pub mod episode;
 pub mod inspect;
 pub mod observe;
 pub mod picker;
+pub mod place;
 pub mod planner;
 pub mod policy;
 mod robot;

@@ -2,6 +2,10 @@
 //! are described by their most frequent captions and the backend (ProcTHOR statistics, or an
 //! LLM) names the one most likely to hold the target. A failed or out-of-range answer is no
 //! answer, so the policy falls back to the nearest carrier; the reason is kept for the trace.
+//! A relational goal's place ("the pen on the side table") comes first: while any carrier
+//! offered is at it ([`crate::place::GoalPlace`]), the backend chooses among those alone.
+
+use std::collections::BTreeSet;
 
 use oon_crsg::Crsg;
 use oon_llm::Commonsense;
@@ -14,6 +18,8 @@ pub struct CommonsensePicker<'a> {
     graph: &'a Crsg,
     target: String,
     top_captions: usize,
+    /// The carriers at the goal's place, offered first.
+    place: BTreeSet<u32>,
     /// Why the last question got no usable answer, if it did not.
     pub last_failure: Option<String>,
 }
@@ -32,13 +38,30 @@ impl<'a> CommonsensePicker<'a> {
             graph,
             target: target.into(),
             top_captions,
+            place: BTreeSet::new(),
             last_failure: None,
         }
+    }
+
+    /// Offers only the carriers of `place` while any of them is offered.
+    pub fn at_place(mut self, place: BTreeSet<u32>) -> Self {
+        self.place = place;
+        self
     }
 }
 
 impl CarrierPicker for CommonsensePicker<'_> {
-    fn pick(&mut self, carriers: &[u32]) -> Option<u32> {
+    fn pick(&mut self, offered: &[u32]) -> Option<u32> {
+        let at_place: Vec<u32> = offered
+            .iter()
+            .copied()
+            .filter(|c| self.place.contains(c))
+            .collect();
+        let carriers = if at_place.is_empty() {
+            offered
+        } else {
+            &at_place
+        };
         let described: Vec<Vec<String>> = carriers
             .iter()
             .map(|id| {
@@ -202,5 +225,16 @@ mod tests {
             shown,
             vec![vec!["sofa".to_owned()], vec!["dining table".to_owned()]]
         );
+    }
+
+    #[test]
+    fn the_goals_place_is_chosen_from_first_while_any_of_it_is_offered() {
+        let g = graph();
+        let first = FakeCommonsense(Ok(0));
+        let mut anywhere = CommonsensePicker::new(&first, &g, "a mug", 3);
+        assert_eq!(anywhere.pick(&[1, 2]), Some(1));
+        let mut p = CommonsensePicker::new(&first, &g, "a mug", 3).at_place(BTreeSet::from([2]));
+        assert_eq!(p.pick(&[1, 2]), Some(2), "only the place is offered");
+        assert_eq!(p.pick(&[1]), Some(1), "the place explored: everything else");
     }
 }

@@ -16,6 +16,7 @@ use oon_crsg::query::ParsedQuery;
 use oon_crsg::{Crsg, CrsgError, ObjectNode, QueryEngine, QueryHit};
 use oon_embed::{Embedding, TextEncoder, cosine};
 
+use crate::place::GoalPlace;
 use crate::policy::Candidate;
 use crate::verify::GoalLook;
 
@@ -267,7 +268,6 @@ impl OthersOfKind {
         if !is_relational(goal, &query.relation_words) || words.object.is_empty() {
             return Ok(out);
         }
-        let q = ParsedQuery::parse(text, &query.relation_words);
         // Objects of the kind: a cheap first cut by feature at σ1, then σ2 by the kind of the
         // top captions (colour aside: another pen of any colour is another pen).
         let mut kind = Vec::new();
@@ -293,63 +293,18 @@ impl OthersOfKind {
         if kind.is_empty() {
             return Ok(out);
         }
-        let room_features = oon_crsg::query::room_features(scanned, encoder)?;
-        let room_feature = |room: Option<u32>| {
-            room_features
-                .iter()
-                .find(|(id, _)| Some(*id) == room)
-                .map(|(_, f)| f)
-        };
-        // A carrier by its feature and its top captions ("side table" beside "glass side
-        // table", which is only 0.75 from "the side table").
-        let mut carrier_features: Vec<(u32, Vec<Embedding>)> = Vec::new();
-        for c in scanned.carriers() {
-            let captions = c.top_captions(top_captions);
-            let mut f = vec![c.text_feature.clone()];
-            if !captions.is_empty() {
-                f.extend(encoder.encode_batch(&captions)?);
-            }
-            carrier_features.push((c.id, f));
-        }
-        let carrier_score = |a: &Embedding, id: u32| {
-            carrier_features
-                .iter()
-                .find(|(c, _)| *c == id)
-                .map_or(f32::NEG_INFINITY, |(_, f)| {
-                    f.iter()
-                        .map(|f| cosine(a, f))
-                        .fold(f32::NEG_INFINITY, f32::max)
-                })
-        };
-        let mut holds = vec![true; kind.len()];
-        for (relation, anchor) in &q.anchors {
-            let a = encoder.encode(anchor)?;
-            let by_room = !oon_crsg::query::is_on(relation);
-            let best_carrier = carrier_features
-                .iter()
-                .map(|(id, _)| carrier_score(&a, *id))
-                .fold(f32::NEG_INFINITY, f32::max);
-            let best_room = if by_room {
-                room_features
-                    .iter()
-                    .map(|(_, f)| cosine(&a, f))
-                    .fold(f32::NEG_INFINITY, f32::max)
-            } else {
-                f32::NEG_INFINITY
-            };
-            let bar = best_carrier.max(best_room) - nav.relation_margin;
-            for (h, o) in holds.iter_mut().zip(&kind) {
-                let via_carrier = o
-                    .carrier
-                    .map_or(f32::NEG_INFINITY, |c| carrier_score(&a, c));
-                let via_room = if by_room {
-                    room_feature(o.room).map_or(f32::NEG_INFINITY, |f| cosine(&a, f))
-                } else {
-                    f32::NEG_INFINITY
-                };
-                *h &= via_carrier.max(via_room) >= bar;
-            }
-        }
+        let place = GoalPlace::new(
+            text,
+            scanned,
+            encoder,
+            query,
+            nav.relation_margin,
+            top_captions,
+        )?;
+        let holds: Vec<bool> = kind
+            .iter()
+            .map(|o| place.holds(o.carrier, o.room))
+            .collect();
         let others: Vec<&&ObjectNode> = kind
             .iter()
             .zip(&holds)

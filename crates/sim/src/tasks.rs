@@ -649,7 +649,10 @@ impl<'a> TaskGenerator<'a> {
         None
     }
 
-    /// The pose near `o` from which the robot's camera sees most of it.
+    /// The pose near `o` from which the robot's camera, aimed at it, sees most of it with the
+    /// picture's centre on it (what a person holding up a photo of the thing would show, and
+    /// what [`GoalPicture::target_detection`] reads the goal's object by); `None` when no
+    /// pose shows it at the centre (another object in front of it) or shows too little.
     fn image_view(
         &self,
         renderer: &Renderer,
@@ -666,6 +669,8 @@ impl<'a> TaskGenerator<'a> {
         let instance = ti as u32 + 1;
         let look_at = o.bbox.center;
         let target = look_at.truncate();
+        let centre_of = |w: u32, h: u32| ((h / 2) * w + w / 2) as usize;
+        let small_centre = centre_of(SEARCH_W, search_h);
         let mut best: Option<(usize, Vec3)> = None;
         let mut d = self.cfg.image_view_min_m;
         while d <= self.cfg.image_view_max_m + 1e-4 {
@@ -677,6 +682,9 @@ impl<'a> TaskGenerator<'a> {
                 }
                 let eye = at.extend(r.camera_height_m);
                 let f = renderer.forward(&k_small, &look_at_pose(eye, look_at));
+                if f.instance.get(small_centre) != Some(&instance) {
+                    continue;
+                }
                 let n = f.instance.iter().filter(|&&i| i == instance).count();
                 if best.is_none_or(|b| n > b.0) {
                     best = Some((n, eye));
@@ -691,7 +699,8 @@ impl<'a> TaskGenerator<'a> {
         let k = PinholeIntrinsics::from_hfov(r.image_width, r.image_height, r.hfov_deg);
         let f = renderer.forward(&k, &look_at_pose(eye, look_at));
         let target_pixels = f.instance.iter().filter(|&&i| i == instance).count();
-        (target_pixels >= self.cfg.image_view_min_pixels).then_some(ImageView {
+        let centred = f.instance.get(centre_of(r.image_width, r.image_height)) == Some(&instance);
+        (centred && target_pixels >= self.cfg.image_view_min_pixels).then_some(ImageView {
             camera_in_world: eye,
             look_at_in_world: look_at,
             target_pixels,

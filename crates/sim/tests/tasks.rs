@@ -1,6 +1,6 @@
 //! Task sequences: 4–5 goals, category goals naming their target's category and instance
 //! goals of three kinds naming their targets uniquely, distractors present, targets moved,
-//! image goals that show the target, text goals in the imported ProcTHOR house, and
+//! image goals that show the target at the picture's centre, text goals in the imported ProcTHOR house, and
 //! determinism. Needs
 //! ProcTHOR's databases: `scripts/fetch-assets.sh`.
 
@@ -116,6 +116,15 @@ fn sequences_have_unique_goals_of_every_kind_with_distractors_and_moved_targets(
                         + 1;
                     let seen = frame.instance.iter().filter(|&&x| x == idx).count();
                     assert_eq!(seen, v.target_pixels);
+                    // The picture is aimed at the target and shows it at its centre (not an
+                    // object in front of it, which the goal would then be read as).
+                    let (w, h) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
+                    let centre = (h / 2 * w + w / 2) as usize;
+                    assert_eq!(
+                        frame.instance.get(centre),
+                        Some(&idx),
+                        "scene {si} seed {seed}: goal {i}'s picture centre"
+                    );
                 }
                 let now = seq.scene_at(i).expect("scene at goal");
                 let t = now.object(&g.target_id).expect("target still there");
@@ -298,4 +307,40 @@ fn a_goal_picture_shows_what_its_target_rests_on() {
         with_carrier > 0 && total == with_carrier,
         "{total} of {with_carrier}"
     );
+}
+
+#[test]
+fn every_image_goal_shows_its_target_at_the_pictures_centre() {
+    // Houses of every size: in a bigger one the view that sees most of a target can have
+    // another object in front of its centre (a laptop before a pillow).
+    let cfg = Config::default();
+    let mut pictures = 0;
+    for h in 1..=6 {
+        let scene = house(h, None);
+        for seed in 1..=2 {
+            let seq = sequence(&scene, seed);
+            let scanned = seq.scanned();
+            for (i, g) in seq.goals.iter().enumerate() {
+                if g.image_view.is_none() {
+                    continue;
+                }
+                let frame = seq.goal_image(i, &cfg.robot).expect("renders");
+                let idx = scanned
+                    .objects
+                    .iter()
+                    .position(|o| o.id == g.target_id)
+                    .expect("target") as u32
+                    + 1;
+                let (w, hgt) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
+                let centre = (hgt / 2 * w + w / 2) as usize;
+                assert_eq!(
+                    frame.instance.get(centre),
+                    Some(&idx),
+                    "house {h} seed {seed}: goal {i}'s picture centre"
+                );
+                pictures += 1;
+            }
+        }
+    }
+    assert!(pictures >= 6, "{pictures} image goals");
 }
