@@ -257,8 +257,9 @@ pub struct NavConfig {
     /// reference). Default 0.5, as σ1 (with MiniLM, "a purple giraffe" reaches 0.47 against
     /// "purple book" through the colour word alone).
     pub target_min_score: f32,
-    /// Safety limit on actions per goal (every action explores a carrier, so a goal ends
-    /// anyway when the carriers run out). Default 60.
+    /// Limit on actions per goal: Gotos and Explores, consecutive visits to one carrier (its
+    /// standpoints, up to `inspect_visits`) counting as one Explore, as in the paper's MDP.
+    /// Default 60.
     pub max_actions: usize,
     /// Inspection: a carrier's point counts as seen only from a camera within this distance,
     /// metres. Default 1.2 (a pen, 15 × 1.5 cm, covers about 60 pixels there with the default
@@ -279,6 +280,12 @@ pub struct NavConfig {
     /// its relation holds (within `relation_margin`, as for the others of its kind); the
     /// commonsense choice is made among those while any is left. Default true.
     pub place_first: bool,
+    /// A plain (not relational) text goal's `O_target` must be of the kind the goal names: a
+    /// lookup's best match
+    /// whose top captions, colour and material words aside, are no more than σ2
+    /// (`success_score`) from the goal's ("the pink cd" against "pink metal pepper shaker")
+    /// is no `O_target`, and the goal's own words stand for the target. Default true.
+    pub target_of_kind: bool,
     /// A relational goal ("the pen on the coffee table") names its target by where the scan
     /// saw it. An object of the goal's kind that the scan saw where the relation does not
     /// hold is another one, and one seen again at its place is not accepted. The relation
@@ -313,6 +320,7 @@ impl Default for NavConfig {
             inspect_visits: 3,
             second_look: true,
             place_first: true,
+            target_of_kind: true,
             relation_margin: 0.1,
             known_place_m: 0.3,
         }

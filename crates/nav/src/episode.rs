@@ -371,6 +371,10 @@ struct GoalRun {
     removed: Vec<(u32, u32)>,
     actions: usize,
     explorations: usize,
+    /// Actions counted against `max_actions`: visits, but one for consecutive visits to the
+    /// same carrier (one Explore from several standpoints).
+    budget_spent: usize,
+    last_action: Option<Action>,
 }
 
 /// The online navigator: graph, MDP and adaptation.
@@ -571,6 +575,34 @@ impl<'a> Navigator<'a> {
                 target.hits = memory.hits;
             }
         }
+        let words = GoalWords::new(
+            &goal.input,
+            &goal.look.description,
+            self.models.text,
+            &self.cfg.query.relation_words,
+        )?;
+        // `O_target` of a plain text goal is of the kind the goal names ("the pink cd" is no
+        // pink pepper shaker, however close the colour brings them): such a node is neither
+        // gone to nor asked about, and the goal's own words stand for the target. (A
+        // relational goal's node is named by its place as well, which outweighs a caption
+        // the scan got wrong.)
+        if let GoalInput::Text(t) = &goal.input
+            && self.cfg.nav.target_of_kind
+            && relation.is_none()
+            && crate::target::category_of(t).is_none()
+            && let Some(o) = target
+                .object_id
+                .and_then(|id| self.graph.object(id))
+                .or(remembered)
+            && words.kind_similarity(o, self.models.text, self.cfg.crsg.carrier_top_captions)?
+                <= self.cfg.nav.success_score
+        {
+            tracing::debug!(goal = %t, caption = o.caption(), "O_target not of the goal's kind");
+            target.object_id = None;
+            let object = crate::target::object_phrase(t, &self.cfg.query.relation_words);
+            target.reference = self.models.text.encode(&object)?;
+            remembered = None;
+        }
         let sigma1 = self.cfg.nav.candidate_similarity;
         let candidates = match self.method {
             m if !m.uses_candidates() => Vec::new(),
@@ -606,12 +638,6 @@ impl<'a> Navigator<'a> {
             .clone()
             .filter(|_| !any_of_category)
             .unwrap_or_else(|| look.description.clone());
-        let words = GoalWords::new(
-            &goal.input,
-            &look.description,
-            self.models.text,
-            &self.cfg.query.relation_words,
-        )?;
         let others = OthersOfKind::new(
             relation.as_ref().unwrap_or(&goal.input),
             &words,
@@ -678,6 +704,8 @@ impl<'a> Navigator<'a> {
             removed: Vec::new(),
             actions: 0,
             explorations: 0,
+            budget_spent: 0,
+            last_action: None,
         });
         Ok(())
     }
@@ -944,9 +972,6 @@ impl<'a> Navigator<'a> {
                 action: Action::Stop,
             }));
         }
-        if run.actions >= self.cfg.nav.max_actions {
-            return Ok(self.end(run, None, EndReason::ActionLimit));
-        }
         let (decision, picker_name, picker_failure) = loop {
             let made = self.decide(&run, &planner);
             // Nothing left (or nothing reachable) and the target not found: before giving up,
@@ -977,6 +1002,17 @@ impl<'a> Navigator<'a> {
             }
             break made;
         };
+        // Another standpoint by the carrier the last visit explored continues that action.
+        let continues = matches!(
+            (decision.action, run.last_action),
+            (Action::Explore(a), Some(Action::Explore(b))) if a == b
+        );
+        if !continues
+            && !matches!(decision.action, Action::Stop)
+            && run.budget_spent >= self.cfg.nav.max_actions
+        {
+            return Ok(self.end(run, None, EndReason::ActionLimit));
+        }
         self.trace
             .push(self.decision_record(&run, &decision, picker_name, picker_failure));
         let target_of = match decision.action {
@@ -1006,6 +1042,10 @@ impl<'a> Navigator<'a> {
         if matches!(decision.action, Action::Explore(_)) {
             run.explorations += 1;
         }
+        if !continues {
+            run.budget_spent += 1;
+        }
+        run.last_action = Some(decision.action);
         run.pending = Some(decision.action);
         // A new visit: its frames are matched into a fresh view of the scan's graph.
         self.concluded_view = self.visit_view.take();
@@ -1566,6 +1606,29 @@ mod tests {
                 Some(1)
             ]
         );
+    }
+
+    #[test]
+    fn the_action_budget_counts_one_carriers_standpoints_as_one_explore() {
+        // As above (a Goto to the mug's place on table 1, then table 1 explored from two more
+        // standpoints, table 2 from four: its visits and the second look), with room for
+        // three actions: the Goto, table 1's Explore, table 2's, and no more.
+        let mut cfg = Config::default();
+        cfg.nav.max_actions = 3;
+        assert_eq!(
+            explored_without_frames(&cfg),
+            [
+                Some(1),
+                Some(1),
+                Some(1),
+                Some(2),
+                Some(2),
+                Some(2),
+                Some(2)
+            ]
+        );
+        cfg.nav.max_actions = 2;
+        assert_eq!(explored_without_frames(&cfg), [Some(1), Some(1), Some(1)]);
     }
 
     #[test]
