@@ -893,6 +893,11 @@ pub struct CrsgConfig {
     /// `f` of Eq. 4: a carrier's bottom is at most this far above the floor (it stands on
     /// it), metres. Default 0.1.
     pub carrier_max_floor_gap_m: f32,
+    /// Furniture seen only from its top (legs too thin to map, its box floating above the
+    /// floor) is a carrier when something rests on it: a candidate that passes Eq. 2–3, the
+    /// commonsense filter and Eq. 4's size but not its floor contact becomes one when an
+    /// object no carrier holds rests on it (Eq. 5). Default true (not in the paper).
+    pub carrier_by_holding: bool,
     /// `h` of Eq. 5, size: a carried object's footprint is at most this multiple of its
     /// carrier's. Default 1.5: a television is often wider than the stand it stands on.
     pub carried_max_footprint_ratio: f32,
@@ -945,6 +950,7 @@ impl Default for CrsgConfig {
             carrier_min_footprint_m2: 0.08,
             carrier_min_height_m: 0.25,
             carrier_max_floor_gap_m: 0.1,
+            carrier_by_holding: true,
             carried_max_footprint_ratio: 1.5,
             carried_max_distance_m: 0.1,
             carried_min_xy_overlap: 0.5,

@@ -74,12 +74,15 @@ impl CrsgBuilder {
         // Carrier layer.
         let candidates: Vec<&ObjectNode> =
             nodes.iter().filter(|n| n.layer != Layer::Door).collect();
-        let decisions =
-            CarrierDetector::new(cfg).forward(&candidates, floor_z, encoder, commonsense)?;
+        let detector = CarrierDetector::new(cfg);
+        let mut decisions = detector.forward(&candidates, floor_z, encoder, commonsense)?;
         for d in decisions.iter().filter(|d| d.is_carrier) {
             if let Ok(i) = nodes.binary_search_by_key(&d.id, |n| n.id) {
                 nodes[i].layer = Layer::Carrier;
             }
+        }
+        if cfg.carrier_by_holding {
+            self.carriers_by_holding(&mut nodes, &mut decisions, &detector, floor_z);
         }
 
         // Object layer: C(Oj) for every carrier.
@@ -142,6 +145,70 @@ impl CrsgBuilder {
     }
 }
 
+impl CrsgBuilder {
+    /// Furniture the camera saw only the top of (a coffee table or desk on legs too thin to
+    /// map, its box floating above the floor): a candidate that passed Eq. 2–3 and the
+    /// commonsense filter and is big enough, but failed only the floor contact, becomes a
+    /// carrier when an object the carriers do not hold rests on it (Eq. 5) — what it holds
+    /// stands in for the legs. A shelf on the wall that holds things becomes one too, as a
+    /// person would count it.
+    fn carriers_by_holding(
+        &self,
+        nodes: &mut [ObjectNode],
+        decisions: &mut [CarrierDecision],
+        detector: &CarrierDetector,
+        floor_z: f32,
+    ) {
+        let support = Support::new(&self.cfg);
+        let floating: Vec<usize> = decisions
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.commonsense == Some(true) && d.size_and_floor == Some(false))
+            .filter(|(_, d)| {
+                nodes
+                    .binary_search_by_key(&d.id, |n| n.id)
+                    .is_ok_and(|i| detector.big_enough(&nodes[i]))
+            })
+            .map(|(k, _)| k)
+            .collect();
+        if floating.is_empty() {
+            return;
+        }
+        let carriers: Vec<&ObjectNode> =
+            nodes.iter().filter(|n| n.layer == Layer::Carrier).collect();
+        let others: Vec<&ObjectNode> = nodes.iter().filter(|n| n.layer == Layer::Object).collect();
+        let held = support.forward(&carriers, &others, floor_z);
+        let loose: Vec<&ObjectNode> = others
+            .iter()
+            .zip(&held)
+            .filter(|(_, a)| a.is_none())
+            .map(|(o, _)| *o)
+            .collect();
+        let floating_ids: Vec<u32> = floating.iter().map(|&k| decisions[k].id).collect();
+        let floating_nodes: Vec<&ObjectNode> = floating_ids
+            .iter()
+            .filter_map(|id| nodes.iter().find(|n| n.id == *id))
+            .collect();
+        // What rests on them, the floating candidates themselves aside.
+        let loose: Vec<&ObjectNode> = loose
+            .into_iter()
+            .filter(|o| !floating_ids.contains(&o.id))
+            .collect();
+        let on = support.forward(&floating_nodes, &loose, floor_z);
+        let mut holds = vec![false; floating.len()];
+        for (ci, _) in on.into_iter().flatten() {
+            holds[ci] = true;
+        }
+        for (&k, h) in floating.iter().zip(holds) {
+            decisions[k].holds_objects = Some(h);
+            decisions[k].is_carrier = h;
+            if h && let Ok(i) = nodes.binary_search_by_key(&decisions[k].id, |n| n.id) {
+                nodes[i].layer = Layer::Carrier;
+            }
+        }
+    }
+}
+
 /// The floor's height: the median z of the floor points, or the lowest object bottom when
 /// the map has no floor points, or 0 for an empty map.
 fn floor_height(map: &InstanceMap) -> f32 {
@@ -161,4 +228,64 @@ fn floor_height(map: &InstanceMap) -> f32 {
     }
     z.sort_by(f32::total_cmp);
     z[z.len() / 2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::test_node;
+    use glam::Vec3;
+
+    /// A coffee table seen only from its top (its box 0.2 m above the floor), a mug on it,
+    /// and a bookshelf on the wall holding nothing.
+    fn nodes() -> Vec<ObjectNode> {
+        vec![
+            test_node(1, Vec3::new(0.0, 0.0, 0.4), Vec3::new(0.9, 0.6, 0.4)),
+            test_node(2, Vec3::new(0.0, 0.0, 0.65), Vec3::new(0.1, 0.1, 0.1)),
+            test_node(3, Vec3::new(3.0, 0.0, 1.6), Vec3::new(1.0, 0.3, 0.4)),
+        ]
+    }
+
+    /// Both furniture candidates as the detector leaves them: agreed on, floating.
+    fn decisions() -> Vec<CarrierDecision> {
+        [1, 3]
+            .into_iter()
+            .map(|id| CarrierDecision {
+                id,
+                similarity: 0.5,
+                passes_similarity: true,
+                commonsense: Some(true),
+                size_and_floor: Some(false),
+                holds_objects: None,
+                is_carrier: false,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn furniture_seen_only_from_its_top_is_a_carrier_when_something_rests_on_it() {
+        let cfg = CrsgConfig::default();
+        let builder = CrsgBuilder::new(&cfg);
+        let detector = CarrierDetector::new(&cfg);
+        let mut n = nodes();
+        let mut d = decisions();
+        assert!(!detector.size_and_floor(&n[0], 0.0) && detector.big_enough(&n[0]));
+        builder.carriers_by_holding(&mut n, &mut d, &detector, 0.0);
+        assert_eq!(
+            n.iter().map(|o| o.layer).collect::<Vec<_>>(),
+            [Layer::Carrier, Layer::Object, Layer::Object],
+            "the table holds the mug; the empty shelf holds nothing"
+        );
+        assert_eq!(
+            d.iter()
+                .map(|d| (d.holds_objects, d.is_carrier))
+                .collect::<Vec<_>>(),
+            [(Some(true), true), (Some(false), false)]
+        );
+        // Without the mug, the table is what Eq. 4 says: no carrier.
+        let mut n: Vec<ObjectNode> = nodes().into_iter().filter(|o| o.id != 2).collect();
+        let mut d = decisions();
+        builder.carriers_by_holding(&mut n, &mut d, &detector, 0.0);
+        assert!(n.iter().all(|o| o.layer == Layer::Object));
+    }
 }

@@ -3,7 +3,9 @@
 //! Three filters in turn: SBERT similarity of the object's caption feature to
 //! T̃ = "furniture for holding objects" above σ (Eq. 2–3); the commonsense backend, shown
 //! the object's most frequent captions, agrees it is a carrier; and `f` (Eq. 4): the box is
-//! large enough and stands on the floor.
+//! large enough and stands on the floor — or, when the camera missed its legs (a coffee
+//! table seen as its top, floating 0.2 m up), holds something that rests on it
+//! ([`CarrierDetector::big_enough`], decided by the graph builder with Eq. 5).
 
 use oon_config::CrsgConfig;
 use oon_embed::{TextEncoder, cosine};
@@ -26,7 +28,10 @@ pub struct CarrierDecision {
     pub commonsense: Option<bool>,
     /// `f` of Eq. 4: size and floor contact.
     pub size_and_floor: Option<bool>,
-    /// All three passed.
+    /// For one big enough that failed only the floor contact: whether an object of the
+    /// layer rests on it (Eq. 5), which stands in for the legs the camera missed.
+    pub holds_objects: Option<bool>,
+    /// All three passed (the third by `holds_objects` when not by the floor).
     pub is_carrier: bool,
 }
 
@@ -43,10 +48,15 @@ impl CarrierDetector {
 
     /// `f` of Eq. 4: footprint and height above their minimums, bottom on the floor.
     pub fn size_and_floor(&self, object: &ObjectNode, floor_z: f32) -> bool {
+        let (bottom, _) = object.bbox.z_interval();
+        self.big_enough(object) && bottom - floor_z <= self.cfg.carrier_max_floor_gap_m
+    }
+
+    /// Eq. 4's footprint and height alone.
+    pub fn big_enough(&self, object: &ObjectNode) -> bool {
         let (bottom, top) = object.bbox.z_interval();
         object.bbox.footprint_area() >= self.cfg.carrier_min_footprint_m2
             && top - bottom >= self.cfg.carrier_min_height_m
-            && bottom - floor_z <= self.cfg.carrier_max_floor_gap_m
     }
 
     /// One decision per object, in input order.
@@ -77,6 +87,7 @@ impl CarrierDetector {
                 passes_similarity,
                 commonsense,
                 size_and_floor,
+                holds_objects: None,
                 is_carrier: size_and_floor == Some(true),
             });
         }
