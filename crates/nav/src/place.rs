@@ -146,36 +146,17 @@ mod tests {
     use super::*;
     use oon_crsg::RoomNode;
 
-    /// A fake encoder for these unit tests: one dimension per word of a small vocabulary
-    /// (articles ignored), so phrases sharing words are similar.
-    struct FakeWordsEncoder;
-    const WORDS: [&str; 8] = [
+    /// The words these tests' phrases are made of.
+    const WORDS: &[&str] = &[
         "side", "table", "counter", "top", "sofa", "kitchen", "bedroom", "living",
     ];
-    impl TextEncoder for FakeWordsEncoder {
-        fn dim(&self) -> usize {
-            WORDS.len() + 1
-        }
-        fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, EmbedError> {
-            Ok(texts
-                .iter()
-                .map(|t| {
-                    let mut v: Vec<f32> = WORDS
-                        .iter()
-                        .map(|w| f32::from(u8::from(t.split(' ').any(|x| x == *w))))
-                        .collect();
-                    v.push(0.1);
-                    oon_embed::normalize(&mut v);
-                    v
-                })
-                .collect())
-        }
-    }
+    const ENCODER: crate::test_nodes::FakeVocabularyEncoder =
+        crate::test_nodes::FakeVocabularyEncoder(WORDS);
 
     /// Side tables 1 (living room) and 2 (bedroom), counter top 3 (kitchen), sofa 4 (living
     /// room), and a pen (5) on the sofa.
     fn graph() -> Crsg {
-        let e = FakeWordsEncoder;
+        let e = ENCODER;
         let mut g = Crsg::new("test");
         let mut add = |id: u32, caption: &str, room: u32, carrier: Option<u32>| {
             let f = e.encode(caption).unwrap_or_default();
@@ -203,7 +184,7 @@ mod tests {
 
     fn place(text: &str) -> BTreeSet<u32> {
         let g = graph();
-        GoalPlace::new(text, &g, &FakeWordsEncoder, &QueryConfig::default(), 0.1, 3)
+        GoalPlace::new(text, &g, &ENCODER, &QueryConfig::default(), 0.1, 3)
             .map(|p| p.carriers(&g))
             .unwrap_or_default()
     }
@@ -227,14 +208,7 @@ mod tests {
     #[test]
     fn a_goal_without_a_relation_names_no_place() {
         let g = graph();
-        let p = GoalPlace::new(
-            "the red pen",
-            &g,
-            &FakeWordsEncoder,
-            &QueryConfig::default(),
-            0.1,
-            3,
-        );
+        let p = GoalPlace::new("the red pen", &g, &ENCODER, &QueryConfig::default(), 0.1, 3);
         assert!(p.as_ref().is_ok_and(GoalPlace::is_empty));
         assert!(p.is_ok_and(|p| p.carriers(&g).is_empty() && !p.holds(Some(1), Some(0))));
     }
@@ -245,7 +219,7 @@ mod tests {
         let on = GoalPlace::new(
             "the pen on the sofa",
             &g,
-            &FakeWordsEncoder,
+            &ENCODER,
             &QueryConfig::default(),
             0.1,
             3,
@@ -257,7 +231,7 @@ mod tests {
         let room = GoalPlace::new(
             "the pen in the living room",
             &g,
-            &FakeWordsEncoder,
+            &ENCODER,
             &QueryConfig::default(),
             0.1,
             3,

@@ -68,6 +68,30 @@ impl TextEncoder for FakeEncoder {
     }
 }
 
+/// A fake encoder for this crate's unit tests: one dimension per word of a given vocabulary
+/// (and one for the rest), so phrases sharing words are similar.
+pub struct FakeVocabularyEncoder(pub &'static [&'static str]);
+impl TextEncoder for FakeVocabularyEncoder {
+    fn dim(&self) -> usize {
+        self.0.len() + 1
+    }
+    fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, EmbedError> {
+        Ok(texts
+            .iter()
+            .map(|t| {
+                let mut v: Vec<f32> = self
+                    .0
+                    .iter()
+                    .map(|w| f32::from(u8::from(t.split(' ').any(|x| x == *w))))
+                    .collect();
+                v.push(0.1);
+                oon_embed::normalize(&mut v);
+                v
+            })
+            .collect())
+    }
+}
+
 /// A fake commonsense backend for this crate's unit tests: answers `self.0` for every question, or fails.
 pub struct FakeCommonsense(pub Result<usize, String>);
 impl Commonsense for FakeCommonsense {

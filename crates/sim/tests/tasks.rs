@@ -23,6 +23,25 @@ fn sequence(scene: &Scene, seed: u64) -> TaskSequence {
         .expect("a sequence")
 }
 
+/// Goal `i`'s picture (an image goal's): how many of its pixels show the target, and whether
+/// its centre pixel does.
+fn goal_picture(seq: &TaskSequence, i: usize, cfg: &Config) -> (usize, bool) {
+    let frame = seq.goal_image(i, &cfg.robot).expect("renders");
+    let idx = seq
+        .scanned()
+        .objects
+        .iter()
+        .position(|o| o.id == seq.goals[i].target_id)
+        .expect("target") as u32
+        + 1;
+    let (w, h) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
+    let centre = (h / 2 * w + w / 2) as usize;
+    (
+        frame.instance.iter().filter(|&&x| x == idx).count(),
+        frame.instance.get(centre) == Some(&idx),
+    )
+}
+
 /// Every phrase a person could use for `o` in `scene`, built independently of the generator.
 fn phrases(scene: &Scene, o: &SceneObject) -> BTreeSet<String> {
     let noun = type_phrase(&o.object_type);
@@ -107,24 +126,11 @@ fn sequences_have_unique_goals_of_every_kind_with_distractors_and_moved_targets(
                 }
                 if let Some(v) = g.image_view {
                     assert!(v.target_pixels >= cfg.tasks.image_view_min_pixels, "{v:?}");
-                    let frame = seq.goal_image(i, &cfg.robot).expect("renders");
-                    let idx = scanned
-                        .objects
-                        .iter()
-                        .position(|o| o.id == g.target_id)
-                        .expect("target") as u32
-                        + 1;
-                    let seen = frame.instance.iter().filter(|&&x| x == idx).count();
+                    let (seen, centre) = goal_picture(&seq, i, &cfg);
                     assert_eq!(seen, v.target_pixels);
                     // The picture is aimed at the target and shows it at its centre (not an
                     // object in front of it, which the goal would then be read as).
-                    let (w, h) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
-                    let centre = (h / 2 * w + w / 2) as usize;
-                    assert_eq!(
-                        frame.instance.get(centre),
-                        Some(&idx),
-                        "scene {si} seed {seed}: goal {i}'s picture centre"
-                    );
+                    assert!(centre, "scene {si} seed {seed}: goal {i}'s picture centre");
                 }
                 let now = seq.scene_at(i).expect("scene at goal");
                 let t = now.object(&g.target_id).expect("target still there");
@@ -319,25 +325,12 @@ fn every_image_goal_shows_its_target_at_the_pictures_centre() {
         let scene = house(h, None);
         for seed in 1..=2 {
             let seq = sequence(&scene, seed);
-            let scanned = seq.scanned();
             for (i, g) in seq.goals.iter().enumerate() {
                 if g.image_view.is_none() {
                     continue;
                 }
-                let frame = seq.goal_image(i, &cfg.robot).expect("renders");
-                let idx = scanned
-                    .objects
-                    .iter()
-                    .position(|o| o.id == g.target_id)
-                    .expect("target") as u32
-                    + 1;
-                let (w, hgt) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
-                let centre = (hgt / 2 * w + w / 2) as usize;
-                assert_eq!(
-                    frame.instance.get(centre),
-                    Some(&idx),
-                    "house {h} seed {seed}: goal {i}'s picture centre"
-                );
+                let (_, centre) = goal_picture(&seq, i, &cfg);
+                assert!(centre, "house {h} seed {seed}: goal {i}'s picture centre");
                 pictures += 1;
             }
         }
