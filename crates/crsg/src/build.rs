@@ -160,49 +160,49 @@ impl CrsgBuilder {
         floor_z: f32,
     ) {
         let support = Support::new(&self.cfg);
-        let floating: Vec<usize> = decisions
+        // (index into `decisions`, index into `nodes`) of each candidate that failed only
+        // the floor contact.
+        let floating: Vec<(usize, usize)> = decisions
             .iter()
             .enumerate()
             .filter(|(_, d)| d.commonsense == Some(true) && d.size_and_floor == Some(false))
-            .filter(|(_, d)| {
-                nodes
-                    .binary_search_by_key(&d.id, |n| n.id)
-                    .is_ok_and(|i| detector.big_enough(&nodes[i]))
+            .filter_map(|(k, d)| {
+                let i = nodes.binary_search_by_key(&d.id, |n| n.id).ok()?;
+                detector.big_enough(&nodes[i]).then_some((k, i))
             })
-            .map(|(k, _)| k)
             .collect();
         if floating.is_empty() {
             return;
         }
-        let carriers: Vec<&ObjectNode> =
-            nodes.iter().filter(|n| n.layer == Layer::Carrier).collect();
-        let others: Vec<&ObjectNode> = nodes.iter().filter(|n| n.layer == Layer::Object).collect();
-        let held = support.forward(&carriers, &others, floor_z);
-        let loose: Vec<&ObjectNode> = others
-            .iter()
-            .zip(&held)
-            .filter(|(_, a)| a.is_none())
-            .map(|(o, _)| *o)
-            .collect();
-        let floating_ids: Vec<u32> = floating.iter().map(|&k| decisions[k].id).collect();
-        let floating_nodes: Vec<&ObjectNode> = floating_ids
-            .iter()
-            .filter_map(|id| nodes.iter().find(|n| n.id == *id))
-            .collect();
-        // What rests on them, the floating candidates themselves aside.
-        let loose: Vec<&ObjectNode> = loose
-            .into_iter()
-            .filter(|o| !floating_ids.contains(&o.id))
-            .collect();
-        let on = support.forward(&floating_nodes, &loose, floor_z);
-        let mut holds = vec![false; floating.len()];
-        for (ci, _) in on.into_iter().flatten() {
-            holds[ci] = true;
-        }
-        for (&k, h) in floating.iter().zip(holds) {
+        let holds = {
+            let carriers: Vec<&ObjectNode> =
+                nodes.iter().filter(|n| n.layer == Layer::Carrier).collect();
+            let others: Vec<&ObjectNode> =
+                nodes.iter().filter(|n| n.layer == Layer::Object).collect();
+            let held = support.forward(&carriers, &others, floor_z);
+            let floating_nodes: Vec<&ObjectNode> =
+                floating.iter().map(|&(_, i)| &nodes[i]).collect();
+            // What no carrier holds rests on them, the floating candidates themselves aside.
+            let loose: Vec<&ObjectNode> = others
+                .iter()
+                .zip(&held)
+                .filter(|(o, a)| a.is_none() && !floating_nodes.iter().any(|f| f.id == o.id))
+                .map(|(o, _)| *o)
+                .collect();
+            let mut holds = vec![false; floating.len()];
+            for (ci, _) in support
+                .forward(&floating_nodes, &loose, floor_z)
+                .into_iter()
+                .flatten()
+            {
+                holds[ci] = true;
+            }
+            holds
+        };
+        for (&(k, i), h) in floating.iter().zip(holds) {
             decisions[k].holds_objects = Some(h);
             decisions[k].is_carrier = h;
-            if h && let Ok(i) = nodes.binary_search_by_key(&decisions[k].id, |n| n.id) {
+            if h {
                 nodes[i].layer = Layer::Carrier;
             }
         }

@@ -590,10 +590,7 @@ impl<'a> Navigator<'a> {
             && self.cfg.nav.target_of_kind
             && relation.is_none()
             && crate::target::category_of(t).is_none()
-            && let Some(o) = target
-                .object_id
-                .and_then(|id| self.graph.object(id))
-                .or(remembered)
+            && let Some(o) = target.object_id.and_then(|id| self.graph.object(id))
             && words.kind_similarity(o, self.models.text, self.cfg.crsg.carrier_top_captions)?
                 <= self.cfg.nav.success_score
         {
@@ -601,7 +598,6 @@ impl<'a> Navigator<'a> {
             target.object_id = None;
             let object = crate::target::object_phrase(t, &self.cfg.query.relation_words);
             target.reference = self.models.text.encode(&object)?;
-            remembered = None;
         }
         let sigma1 = self.cfg.nav.candidate_similarity;
         let candidates = match self.method {
