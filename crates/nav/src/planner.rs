@@ -115,7 +115,9 @@ impl<'a> GridPlanner<'a> {
         let mut best: [Option<(Cell, f64, f64)>; 2] = [None, None];
         for (c, d) in self.reachable_cells_around(o, self.reach_m) {
             let k = key(c, d);
-            if best.iter().all(|b| b.is_some_and(|b| b.1 <= k)) {
+            // A cell in the room wins over any elsewhere: once one is found, only a lower key
+            // can change the answer.
+            if best[0].is_some_and(|b| b.1 <= k) {
                 continue;
             }
             let at = g.cell_center(c);
