@@ -62,6 +62,10 @@ pub struct PaperArgs {
     /// Print the headline numbers as JSON instead of the tables.
     #[arg(long)]
     json: bool,
+    /// Write the decision trace of each sequence run this invocation makes to
+    /// DIR/HOUSE-seqN-METHOD.jsonl (runs resumed from the results file have none).
+    #[arg(long, value_name = "DIR")]
+    traces: Option<PathBuf>,
 }
 
 /// What a run was made with: resuming with anything else is refused.
@@ -258,6 +262,10 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         p.sequences_per_scene
     };
     let seqs = oon_bench::make_sequences(&houses, sequences_per_scene, args.seed, cfg, &priors)?;
+    if let Some(dir) = &args.traces {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("creating the trace folder {}", dir.display()))?;
+    }
     let jobs = oon_bench::paper::sequence_jobs(
         seqs.iter()
             .enumerate()
@@ -288,7 +296,18 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         cfg,
         backends,
         &|record: &RunRecord, run: &SequenceRun| {
-            if let Err(e) = appender.push(&PaperRecord::Sequence(record.clone())) {
+            let traced = args.traces.as_ref().map_or(Ok(()), |dir| {
+                let name = format!(
+                    "{}-seq{}-{}.jsonl",
+                    record.house,
+                    record.sequence,
+                    record.method.name()
+                );
+                crate::nav_cmd::write_jsonl(&dir.join(name), run.trace.iter())
+            });
+            if let Err(e) =
+                traced.and_then(|()| appender.push(&PaperRecord::Sequence(record.clone())))
+            {
                 failed
                     .lock()
                     .unwrap_or_else(PoisonError::into_inner)

@@ -904,7 +904,8 @@ fn bench_paper_quick_writes_the_report_resumes_and_refuses_other_settings() {
             .arg(&out)
             .args(extra))
     };
-    let o = paper(&[]);
+    let traces = dir.path().join("traces");
+    let o = paper(&["--traces", traces.to_str().expect("utf-8")]);
     assert!(o.status.success(), "{}", stderr(&o));
     let headline: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON headline");
     for key in ["table1", "table2", "table3", "spl_by_goal"] {
@@ -947,6 +948,34 @@ fn bench_paper_quick_writes_the_report_resumes_and_refuses_other_settings() {
     }
     let first = std::fs::read_to_string(out.join("results.jsonl")).expect("results");
     assert!(first.lines().count() > 8, "{first}");
+    // One decision trace per sequence run, named by house, sequence and method, opening
+    // with its first goal.
+    let runs: Vec<serde_json::Value> = first
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .filter(|r: &serde_json::Value| r["experiment"] == "sequence")
+        .collect();
+    assert!(!runs.is_empty());
+    assert_eq!(
+        std::fs::read_dir(&traces).expect("traces").count(),
+        runs.len()
+    );
+    for r in &runs {
+        let name = format!(
+            "{}-seq{}-{}.jsonl",
+            r["house"].as_str().expect("house"),
+            r["sequence"],
+            r["method"].as_str().expect("method")
+        );
+        let text = std::fs::read_to_string(traces.join(&name)).expect(&name);
+        // The oracle walks the shortest paths and decides nothing.
+        if r["method"] == "oracle" {
+            continue;
+        }
+        let opening: serde_json::Value =
+            serde_json::from_str(text.lines().next().expect(&name)).expect("JSON");
+        assert_eq!(opening["event"], "goal", "{name}: {opening}");
+    }
     // Every goal's record says why it failed, and a success has no stage.
     for line in first.lines() {
         let r: serde_json::Value = serde_json::from_str(line).expect("JSON");
