@@ -849,6 +849,10 @@ pub struct CrsgConfig {
     /// there at least this far beyond its centre: what is behind it, not the object itself)
     /// without detecting it there is removed, metres. Default 0.03.
     pub adapt_visible_margin_m: f32,
+    /// Adaptation: a carrier matched by an observation grows its box (in its own axes) to hold
+    /// what the observation saw of it (the scan may have seen one end of a bed), by at most
+    /// `adapt_max_size_ratio` times its diagonal at once. Not in the paper. Default true.
+    pub adapt_grow_carriers: bool,
     /// Adaptation: furniture the graph does not know — an observed object passing Eq. 4's
     /// size-and-floor test, away from every known carrier — becomes a carrier when something
     /// else observed rests on it (Eq. 5), and what rests on it is added on it. Default true.
@@ -933,6 +937,7 @@ impl Default for CrsgConfig {
             adapt_min_similarity: 0.5,
             adapt_max_size_ratio: 2.5,
             adapt_visible_margin_m: 0.03,
+            adapt_grow_carriers: true,
             adapt_add_carriers: true,
             wall_dilate_cells: 1,
             door_query: "door".to_owned(),

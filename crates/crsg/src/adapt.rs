@@ -7,6 +7,8 @@
 //!    furniture, never a much bigger thing) and whose appearance (CLIP when both have it,
 //!    else SBERT of the captions) is at least `adapt_min_similarity`. A carrier the
 //!    segmenter missed in this view counts as seen when an observed object rests on it.
+//!    With `adapt_grow_carriers`, a matched carrier's box grows (in its own axes) to hold
+//!    what the view saw of it, up to `adapt_max_size_ratio` times its diagonal at once.
 //! 2. For each seen carrier, the other observed objects it carries (`h` of Eq. 5, against
 //!    the graph's carrier box, which is more complete than one view of it) are paired with
 //!    the objects the graph lists on it (centre within `adapt_object_distance_m`, size
@@ -23,6 +25,7 @@
 
 use oon_config::CrsgConfig;
 use oon_embed::cosine;
+use oon_geom::bbox::Obb;
 use oon_geom::{PinholeIntrinsics, Pose};
 
 use crate::carriers::CarrierDetector;
@@ -82,6 +85,39 @@ fn appearance(a: &ObjectNode, b: &ObjectNode) -> f32 {
         (Some(x), Some(y)) => cosine(x, y),
         _ => cosine(&a.text_feature, &b.text_feature),
     }
+}
+
+/// `carrier_in_world` grown, in its own axes, to hold the points (else the box corners) of
+/// `seen`, a view of it; `None` when it already holds them, or when the grown box's diagonal
+/// would exceed `max_ratio` times the present one (a view of something else).
+fn grown(carrier_in_world: &Obb, seen: &ObjectNode, max_ratio: f32) -> Option<Obb> {
+    let box_from_world = carrier_in_world.rotation.inverse();
+    let (mut lo, mut hi) = (
+        -carrier_in_world.half_extents,
+        carrier_in_world.half_extents,
+    );
+    let corners = seen.bbox.corners();
+    let points: &[glam::Vec3] = if seen.points_in_world.is_empty() {
+        &corners
+    } else {
+        &seen.points_in_world
+    };
+    for p in points {
+        let point_in_box = box_from_world * (*p - carrier_in_world.center);
+        lo = lo.min(point_in_box);
+        hi = hi.max(point_in_box);
+    }
+    let half = (hi - lo) * 0.5;
+    if half == carrier_in_world.half_extents
+        || half.length() > max_ratio * carrier_in_world.half_extents.length()
+    {
+        return None;
+    }
+    Some(Obb {
+        center: carrier_in_world.center + carrier_in_world.rotation * ((lo + hi) * 0.5),
+        half_extents: half,
+        rotation: carrier_in_world.rotation,
+    })
 }
 
 /// Folds an observation `o` of node `g` into it: its captions are counted in, and the node
@@ -168,6 +204,18 @@ impl Adapter {
                 && !report.matched_carriers.iter().any(|m| m.1 == id)
             {
                 report.matched_carriers.push((i, id));
+            }
+        }
+        // A carrier's box grows to hold what a view saw of it: the scan may have seen one end
+        // of a bed, whose other end then holds pillows on no carrier.
+        if c.adapt_grow_carriers {
+            for &(i, id) in &report.matched_carriers {
+                if let Ok(k) = graph.objects.binary_search_by_key(&id, |n| n.id) {
+                    let carrier = &mut graph.objects[k];
+                    if let Some(b) = grown(&carrier.bbox, &observed[i], c.adapt_max_size_ratio) {
+                        carrier.bbox = b;
+                    }
+                }
             }
         }
         let support = Support::new(c);
@@ -588,6 +636,57 @@ mod tests {
             (1.0, [0.0, 0.75, -0.66].as_slice(), Some("Pillow|black")),
             "the closer view's features"
         );
+    }
+
+    #[test]
+    fn a_carrier_the_scan_saw_one_end_of_grows_to_hold_what_lies_on_its_other_end() {
+        // The scan saw table A's left half (x from −0.5 to 0); a view now shows the whole
+        // table (to x = 0.5), a mug standing on its right half at x = 0.3.
+        let half_known = || {
+            let mut g = graph();
+            let a = &mut g.objects[0];
+            a.bbox = Obb::upright(Vec3::new(-0.25, 0.0, 0.375), Vec3::new(0.5, 0.8, 0.75), 0.0);
+            a.points_in_world = a.bbox.surface_points(0.05, 500);
+            g.objects.truncate(2);
+            g
+        };
+        let whole = captioned(
+            test_node(100, Vec3::new(0.0, 0.0, 0.375), Vec3::new(1.0, 0.8, 0.75)),
+            TABLE.to_vec(),
+        );
+        let mug = seen_mug(0.3);
+        let mut depth = Vec::new();
+        let view = looking_at(0.0, &mut depth);
+        let mut g = half_known();
+        let r = Adapter::new(&CrsgConfig::default()).forward(
+            &mut g,
+            &[whole.clone(), mug.clone()],
+            &view,
+            0.0,
+        );
+        assert_eq!(r.matched_carriers, [(0, 1)]);
+        assert_eq!(r.added, [(3, 1)], "the mug, on table A");
+        let a = g.object(1).expect("table A").bbox;
+        assert!(
+            (a.center.x - 0.0).abs() < 0.03 && (a.size().x - 1.0).abs() < 0.06,
+            "A grew to the whole table: {a:?}"
+        );
+        // Without growing, the mug lies beyond A's box: on no carrier.
+        let cfg = CrsgConfig {
+            adapt_grow_carriers: false,
+            ..CrsgConfig::default()
+        };
+        let mut g = half_known();
+        let r = Adapter::new(&cfg).forward(&mut g, &[whole.clone(), mug.clone()], &view, 0.0);
+        assert!(r.added.is_empty(), "{:?}", r.added);
+        // A view of something far bigger near A (a wall's worth) matches nothing it could
+        // grow A into.
+        let mut g = half_known();
+        let mut huge = whole;
+        huge.bbox = Obb::upright(Vec3::new(0.0, 0.0, 0.375), Vec3::new(6.0, 0.8, 0.75), 0.0);
+        huge.points_in_world = huge.bbox.surface_points(0.05, 500);
+        Adapter::new(&CrsgConfig::default()).forward(&mut g, &[huge], &view, 0.0);
+        assert!(g.object(1).expect("table A").bbox.size().x < 0.6);
     }
 
     #[test]
