@@ -210,7 +210,27 @@ pub fn diagnose(c: &GoalCourse<'_>) -> Option<Failure> {
         EndReason::OffGrid => "off the grid",
     });
     if stopped_early && detected == 0 {
-        return fail(OutOfReach, ended.to_owned());
+        // What the camera showed of it by then, and where it lay.
+        let best = seen
+            .iter()
+            .max_by_key(|s| s.max_pixels)
+            .copied()
+            .unwrap_or_default();
+        let shown = if best.frames_in_view == 0 {
+            "never in view".to_owned()
+        } else {
+            format!(
+                "in {} frames, at most {} px, nearest {:.1} m",
+                best.frames_in_view,
+                best.max_pixels,
+                best.nearest_m.unwrap_or(f32::NAN)
+            )
+        };
+        let on = c
+            .resting_on
+            .as_deref()
+            .map_or(String::new(), |on| format!("; {on}"));
+        return fail(OutOfReach, format!("{ended}: {shown}{on}"));
     }
     if in_view == 0 {
         return fail(NeverInView, format!("{} frames", c.sightings.frames()));
@@ -583,6 +603,20 @@ mod tests {
         course.accepted = Some(("vase".to_owned(), false));
         let f = diagnose(&course).expect("a failure");
         assert_eq!(f.detail, "accepted \"vase\"");
+        // A budget spent before it was ever detected says what the camera showed of it.
+        let shown = super::tests::log(10, Some(3), None);
+        course.accepted = None;
+        course.ended = Some(EndReason::ActionLimit);
+        course.sightings = &shown;
+        let f = diagnose(&course).expect("a failure");
+        assert_eq!(f.stage, FailureStage::OutOfReach);
+        assert!(
+            f.detail
+                .starts_with("action budget spent: in 7 frames, at most 50 px")
+                && f.detail.ends_with("; on a Sink, carrier 4 of the graph"),
+            "{}",
+            f.detail
+        );
     }
 
     #[test]
