@@ -1149,10 +1149,13 @@ impl<'a> Navigator<'a> {
         let Some(seen) = check.seen_colour(&SeenView { frame, mask }) else {
             return false;
         };
-        run.others
+        let like = run
+            .others
             .colours
             .iter()
-            .any(|c| check.score(*c, seen) > self.cfg.nav.success_score)
+            .any(|c| check.score(*c, seen) > self.cfg.nav.success_score);
+        tracing::debug!(id, ?seen, colours = ?run.others.colours, like, "colour of another of the kind");
+        like
     }
 
     /// Verification and the transition after a visit.

@@ -37,6 +37,9 @@ const DEPTH_TOLERANCE_M: f32 = 0.08;
 const LOOK_MARGIN_RAD: f32 = 0.1;
 /// Carriers lower than this have one level (their top).
 const TWO_LEVELS_MIN_HEIGHT_M: f32 = 0.5;
+/// A point of a carrier's changed box this close to a point seen on its old box is seen,
+/// metres (within one grid cell's half diagonal).
+const CARRIED_OVER_M: f32 = SPACING_M * std::f32::consts::FRAC_1_SQRT_2;
 
 /// How much of one carrier has been seen.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,6 +58,22 @@ impl Coverage {
             bbox,
             points_in_world,
             seen,
+        }
+    }
+
+    /// `self` (laid on a changed box) keeps as seen each point that lies within
+    /// [`CARRIED_OVER_M`] of a point `old` had seen: what the camera saw of a carrier stays
+    /// seen when its box grows.
+    fn carry_over(&mut self, old: &Coverage) {
+        let seen_before: Vec<Vec3> = old
+            .points_in_world
+            .iter()
+            .zip(&old.seen)
+            .filter(|(_, s)| **s)
+            .map(|(p, _)| *p)
+            .collect();
+        for (p, seen) in self.points_in_world.iter().zip(self.seen.iter_mut()) {
+            *seen = seen_before.iter().any(|q| q.distance(*p) <= CARRIED_OVER_M);
         }
     }
 
@@ -120,7 +139,8 @@ impl Inspection {
     }
 
     /// Marks the points of `graph`'s carriers that `view` saw (within range, reached by its
-    /// depth or inside the carrier). A carrier whose box changed is sampled afresh.
+    /// depth or inside the carrier). A carrier whose box changed (adaptation grew it) is
+    /// sampled afresh, its points near ones seen before still seen.
     pub fn observe(&mut self, graph: &Crsg, view: &CameraView<'_>) {
         let camera_in_world = view.world_from_camera.translation;
         let camera_from_world = view.world_from_camera.inverse();
@@ -134,7 +154,8 @@ impl Inspection {
                 .entry(carrier.id)
                 .or_insert_with(|| Coverage::new(carrier.bbox));
             if c.bbox != carrier.bbox {
-                *c = Coverage::new(carrier.bbox);
+                let old = std::mem::replace(c, Coverage::new(carrier.bbox));
+                c.carry_over(&old);
             }
             let inflated = Obb {
                 half_extents: c.bbox.half_extents + Vec3::splat(DEPTH_TOLERANCE_M),
@@ -346,6 +367,30 @@ mod tests {
             "{}",
             inspection.share_seen(1)
         );
+    }
+
+    #[test]
+    fn what_was_seen_of_a_carrier_stays_seen_when_its_box_grows() {
+        // The near half of a 3 m table seen; then adaptation grows its box by 0.5 m at the
+        // far end: the near half is still seen, the new end is not.
+        let table = Obb::upright(Vec3::new(2.5, 0.0, 0.375), Vec3::new(3.0, 0.8, 0.75), 0.0);
+        let mut g = one_carrier(&table);
+        let mut inspection = Inspection::new(&cfg());
+        look_from(&mut inspection, &g, &table, Vec3::new(0.5, 0.0, 0.88));
+        let seen = inspection.share_seen(1);
+        assert!(seen > 0.0);
+        let grown = Obb::upright(Vec3::new(2.75, 0.0, 0.375), Vec3::new(3.5, 0.8, 0.75), 0.0);
+        g.objects[0].bbox = grown;
+        // A frame from the same place with no depth reading on the table (a world holding
+        // only a box far off) takes in the new box and sees nothing more of it.
+        let far = Obb::upright(Vec3::new(90.0, 0.0, 0.5), Vec3::splat(1.0), 0.0);
+        look_from(&mut inspection, &g, &far, Vec3::new(0.5, 0.0, 0.88));
+        let after = inspection.share_seen(1);
+        assert!(
+            after > 0.6 * seen && after < seen,
+            "seen {seen} of the old box, {after} of the grown one"
+        );
+        assert!(inspection.unseen_centre(1).is_some_and(|c| c.x > 2.5));
     }
 
     #[test]
