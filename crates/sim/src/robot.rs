@@ -64,6 +64,20 @@ pub struct FrameCache<'s> {
     scene: &'s Scene,
     views: RefCell<HashMap<[u32; 7], CachedView>>,
     capacity: usize,
+    /// Views served from the cache, and views rendered.
+    hits: std::cell::Cell<u64>,
+    misses: std::cell::Cell<u64>,
+}
+
+impl Drop for FrameCache<'_> {
+    fn drop(&mut self) {
+        tracing::debug!(
+            hits = self.hits.get(),
+            misses = self.misses.get(),
+            views = self.views.borrow().len(),
+            "frame cache"
+        );
+    }
 }
 
 impl<'s> FrameCache<'s> {
@@ -73,6 +87,8 @@ impl<'s> FrameCache<'s> {
             scene,
             views: RefCell::new(HashMap::new()),
             capacity,
+            hits: std::cell::Cell::new(0),
+            misses: std::cell::Cell::new(0),
         }
     }
 
@@ -253,7 +269,13 @@ impl<'a> SimRobot<'a> {
             if let (Some(log), Some(v)) = (self.sightings.as_mut(), visible) {
                 log.add(self.scene, &v, &obs.detections, pose.translation.truncate());
             }
+            if let Some(c) = cache {
+                c.hits.set(c.hits.get() + 1);
+            }
             return Ok(obs);
+        }
+        if let Some(c) = cache {
+            c.misses.set(c.misses.get() + 1);
         }
         let mut frame = self.renderer.forward(&self.intrinsics, &pose);
         frame.rgbd.time_s = self.time_s;
