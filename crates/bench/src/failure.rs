@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 
 use oon_crsg::{Crsg, ObjectNode};
 use oon_nav::{EndReason, Method};
-use oon_sim::{NavGrid, Scene, Sightings};
+use oon_sim::{NavGrid, Scene, Sighting, Sightings};
 use serde::{Deserialize, Serialize};
 
 use crate::{GoalResult, RunRecord};
@@ -155,6 +155,21 @@ pub struct GoalCourse<'a> {
     pub resting_on: Option<String>,
 }
 
+/// How the counted object the camera showed largest was seen ("in 37 frames, at most 22 px,
+/// nearest 1.2 m"); `None` when none was ever in view.
+fn largest_view(seen: &[Sighting]) -> Option<String> {
+    let best = seen
+        .iter()
+        .filter(|s| s.frames_in_view > 0)
+        .max_by_key(|s| s.max_pixels)?;
+    Some(format!(
+        "in {} frames, at most {} px, nearest {:.1} m",
+        best.frames_in_view,
+        best.max_pixels,
+        best.nearest_m.unwrap_or(f32::NAN)
+    ))
+}
+
 /// The first stage that lost the target of a failed goal; `None` for a success.
 ///
 /// A goal that accepted another object is (g), whatever else happened (the wrong accept
@@ -211,21 +226,7 @@ pub fn diagnose(c: &GoalCourse<'_>) -> Option<Failure> {
     });
     if stopped_early && detected == 0 {
         // What the camera showed of it by then, and where it lay.
-        let best = seen
-            .iter()
-            .max_by_key(|s| s.max_pixels)
-            .copied()
-            .unwrap_or_default();
-        let shown = if best.frames_in_view == 0 {
-            "never in view".to_owned()
-        } else {
-            format!(
-                "in {} frames, at most {} px, nearest {:.1} m",
-                best.frames_in_view,
-                best.max_pixels,
-                best.nearest_m.unwrap_or(f32::NAN)
-            )
-        };
+        let shown = largest_view(&seen).unwrap_or_else(|| "never in view".to_owned());
         let on = c
             .resting_on
             .as_deref()
@@ -236,21 +237,7 @@ pub fn diagnose(c: &GoalCourse<'_>) -> Option<Failure> {
         return fail(NeverInView, format!("{} frames", c.sightings.frames()));
     }
     if detected == 0 {
-        let best = seen
-            .iter()
-            .filter(|s| s.frames_in_view > 0)
-            .max_by_key(|s| s.max_pixels)
-            .copied()
-            .unwrap_or_default();
-        return fail(
-            NotDetected,
-            format!(
-                "in {} frames, at most {} px, nearest {:.1} m",
-                best.frames_in_view,
-                best.max_pixels,
-                best.nearest_m.unwrap_or(f32::NAN)
-            ),
-        );
+        return fail(NotDetected, largest_view(&seen).unwrap_or_default());
     }
     let fused: u32 = c.visits.iter().map(|v| v.fused_frames).sum();
     if fused == 0 {

@@ -304,6 +304,17 @@ fn navigate(
     print_run(&run, args.json, ctx.quiet)
 }
 
+/// Where a sequence run's decision trace goes in a `--traces` folder:
+/// DIR/HOUSE-seqN-METHOD.jsonl.
+pub fn trace_file(dir: &Path, r: &RunRecord) -> PathBuf {
+    dir.join(format!(
+        "{}-seq{}-{}.jsonl",
+        r.house,
+        r.sequence,
+        r.method.name()
+    ))
+}
+
 /// Writes `records` as JSON lines, atomically.
 pub fn write_jsonl<T: serde::Serialize>(
     file: &Path,
@@ -445,8 +456,7 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("creating the trace folder {}", dir.display()))?;
         for (r, run) in &runs {
-            let name = format!("{}-seq{}-{}.jsonl", r.house, r.sequence, r.method.name());
-            write_jsonl(&dir.join(name), run.trace.iter())?;
+            write_jsonl(&trace_file(dir, r), run.trace.iter())?;
         }
     }
     let records: Vec<RunRecord> = runs.into_iter().map(|(r, _)| r).collect();

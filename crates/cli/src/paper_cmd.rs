@@ -297,13 +297,10 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         backends,
         &|record: &RunRecord, run: &SequenceRun| {
             let traced = args.traces.as_ref().map_or(Ok(()), |dir| {
-                let name = format!(
-                    "{}-seq{}-{}.jsonl",
-                    record.house,
-                    record.sequence,
-                    record.method.name()
-                );
-                crate::nav_cmd::write_jsonl(&dir.join(name), run.trace.iter())
+                crate::nav_cmd::write_jsonl(
+                    &crate::nav_cmd::trace_file(dir, record),
+                    run.trace.iter(),
+                )
             });
             if let Err(e) =
                 traced.and_then(|()| appender.push(&PaperRecord::Sequence(record.clone())))
