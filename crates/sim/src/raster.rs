@@ -137,7 +137,6 @@ fn rasterize_culled(
     let k = intrinsics;
     let mut clipped: Vec<Vec3A> = Vec::with_capacity(8);
     let mut screen: Vec<(f32, f32)> = Vec::with_capacity(8);
-    let mut spans: Vec<(usize, usize, usize)> = Vec::with_capacity(h);
     for (fi, face) in faces.iter().enumerate() {
         // Back-face culling: the camera must be on the outer side of the face plane.
         let d_world = face
@@ -183,56 +182,19 @@ fn rasterize_culled(
         let (du, dv) = (n.x / (k.fx * d), n.y / (k.fy * d));
         let c0 = (n.z - n.x * k.cx / k.fx - n.y * k.cy / k.fy) / d;
         let face = fi as u32;
-        spans.clear();
-        fill_convex(&screen, w, h, |row, u0, u1| spans.push((row, u0, u1)));
-        // Each span's 1/depth is a running sum from its first pixel; two rows at a time,
-        // so that the two sums do not wait on each other (each pixel gets the same value
-        // as alone, and no pixel is in both rows).
-        let first = |&(row, u0, _): &(usize, usize, usize)| c0 + du * u0 as f32 + dv * row as f32;
-        let mut pairs = spans.chunks_exact(2);
-        for pair in &mut pairs {
-            let (a, b) = (pair[0], pair[1]);
-            let (above, below) = buf.texels.split_at_mut(b.0 * w);
-            let row_a = &mut above[a.0 * w + a.1..=a.0 * w + a.2];
-            let row_b = &mut below[b.1..=b.2];
-            let (mut z_a, mut z_b) = (first(&a), first(&b));
-            let both = row_a.len().min(row_b.len());
-            let (head_a, tail_a) = row_a.split_at_mut(both);
-            let (head_b, tail_b) = row_b.split_at_mut(both);
-            for (ta, tb) in head_a.iter_mut().zip(head_b.iter_mut()) {
-                keep_nearer(ta, z_a, face);
-                keep_nearer(tb, z_b, face);
-                z_a += du;
-                z_b += du;
-            }
-            for t in tail_a {
-                keep_nearer(t, z_a, face);
-                z_a += du;
-            }
-            for t in tail_b {
-                keep_nearer(t, z_b, face);
-                z_b += du;
-            }
-        }
-        for span in pairs.remainder() {
-            let base = span.0 * w;
-            let mut inv_z = first(span);
-            for texel in &mut buf.texels[base + span.1..=base + span.2] {
-                keep_nearer(texel, inv_z, face);
+        fill_convex(&screen, w, h, |row, u0, u1| {
+            let base = row * w;
+            let mut inv_z = c0 + du * u0 as f32 + dv * row as f32;
+            for texel in &mut buf.texels[base + u0..=base + u1] {
+                if inv_z > texel.inv_depth {
+                    *texel = Texel {
+                        inv_depth: inv_z,
+                        face,
+                    };
+                }
                 inv_z += du;
             }
-        }
-    }
-}
-
-/// Writes `face` at 1/depth `inv_z` into `texel` when it is nearer than what is there.
-#[inline(always)]
-fn keep_nearer(texel: &mut Texel, inv_z: f32, face: u32) {
-    if inv_z > texel.inv_depth {
-        *texel = Texel {
-            inv_depth: inv_z,
-            face,
-        };
+        });
     }
 }
 

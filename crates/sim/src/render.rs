@@ -95,23 +95,14 @@ struct Prim {
 /// What no room's floor covers.
 const NO_ROOM: u16 = u16::MAX;
 
-/// A 2 cm grid over the house: which room's floor each cell lies on, stored in tiles of
-/// [`TILE`] × [`TILE`] cells (tile-major, each tile row-major) so that the cells a floor
-/// line crosses in any direction lie close in memory.
+/// A 2 cm grid over the house: which room's floor each cell lies on (row-major).
 struct FloorCells {
     origin: Vec2,
     per_m: f32,
     width: usize,
     height: usize,
-    /// Tiles per row of tiles.
-    tiles_wide: usize,
     room: Vec<u16>,
 }
-
-/// log2 of a floor tile's side in cells.
-const TILE_SHIFT: usize = 3;
-/// A floor tile's side in cells.
-const TILE: usize = 1 << TILE_SHIFT;
 
 impl FloorCells {
     fn new(scene: &Scene) -> Self {
@@ -122,16 +113,13 @@ impl FloorCells {
                 per_m: 1.0,
                 width: 1,
                 height: 1,
-                tiles_wide: 1,
-                room: vec![NO_ROOM; TILE * TILE],
+                room: vec![NO_ROOM],
             };
         };
         let origin = lo - Vec2::splat(0.1);
         let size = ((hi + Vec2::splat(0.1) - origin) / CELL_M).ceil();
         let (width, height) = ((size.x as usize).max(1), (size.y as usize).max(1));
-        let tiles_wide = width.div_ceil(TILE);
-        let tiles_high = height.div_ceil(TILE);
-        let mut room = vec![NO_ROOM; tiles_wide * tiles_high * TILE * TILE];
+        let mut room = vec![NO_ROOM; width * height];
         for (ri, r) in scene.rooms.iter().enumerate().take(usize::from(NO_ROOM)) {
             let poly = &r.floor_polygon;
             if poly.len() < 3 {
@@ -148,7 +136,7 @@ impl FloorCells {
                 for x in cell(plo, width, 0)..=cell(phi, width, 0) {
                     let centre = origin + (Vec2::new(x as f32, y as f32) + 0.5) * CELL_M;
                     if oon_geom::polygon::contains(poly, centre) {
-                        room[tile_index(tiles_wide, x, y)] = ri as u16;
+                        room[y * width + x] = ri as u16;
                     }
                 }
             }
@@ -158,7 +146,6 @@ impl FloorCells {
             per_m: 1.0 / CELL_M,
             width,
             height,
-            tiles_wide,
             room,
         }
     }
@@ -171,18 +158,11 @@ impl FloorCells {
         // Also false for NaN.
         let on_grid = x >= 0.0 && y >= 0.0 && x < self.width as f32 && y < self.height as f32;
         if on_grid {
-            self.room[tile_index(self.tiles_wide, x as usize, y as usize)]
+            self.room[y as usize * self.width + x as usize]
         } else {
             NO_ROOM
         }
     }
-}
-
-/// Where cell (`x`, `y`) of a tiled floor grid `tiles_wide` tiles wide is stored.
-#[inline(always)]
-fn tile_index(tiles_wide: usize, x: usize, y: usize) -> usize {
-    let tile = (y >> TILE_SHIFT) * tiles_wide + (x >> TILE_SHIFT);
-    (tile << (2 * TILE_SHIFT)) + ((y & (TILE - 1)) << TILE_SHIFT) + (x & (TILE - 1))
 }
 
 #[derive(Debug, Clone, Copy)]
