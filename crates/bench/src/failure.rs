@@ -153,6 +153,10 @@ pub struct GoalCourse<'a> {
     /// Where the target rests, from ground truth, in words (`on a Dresser, carrier 12 of
     /// the graph`), added to the details of the stages before a wrong accept.
     pub resting_on: Option<String>,
+    /// What the scan's graph knew of the target and of the accepted object, in words
+    /// (`the scan's graph: the target node 12 on carrier 3; the accepted object unknown`),
+    /// added to a wrong accept's detail.
+    pub scan_knew: Option<String>,
 }
 
 /// How the counted object the camera showed largest was seen ("in 37 frames, at most 22 px,
@@ -207,7 +211,11 @@ pub fn diagnose(c: &GoalCourse<'_>) -> Option<Failure> {
                 format!("accepted it, stopped {:.2} m from it", c.stopped_from_m),
             )
         } else {
-            fail(OtherAccepted, format!("accepted {caption:?}"))
+            let known = c
+                .scan_knew
+                .as_deref()
+                .map_or(String::new(), |k| format!("; {k}"));
+            fail(OtherAccepted, format!("accepted {caption:?}{known}"))
         };
     }
     let seen: Vec<_> = c.sightings.iter().map(|(_, s)| *s).collect();
@@ -473,6 +481,7 @@ mod tests {
             success_score: 0.75,
             looked_up: Some("red mug".to_owned()),
             resting_on: None,
+            scan_knew: None,
         })
         .map(|f| f.stage)
     }
@@ -514,6 +523,7 @@ mod tests {
             success_score: 0.75,
             looked_up: Some("red mug".to_owned()),
             resting_on: None,
+            scan_knew: None,
         })
         .map(|f| f.detail);
         assert_eq!(
@@ -560,6 +570,7 @@ mod tests {
             success_score: 0.75,
             looked_up: None,
             resting_on: None,
+            scan_knew: None,
         };
         assert_eq!(diagnose(&course), None);
         let letters: String = FailureStage::ALL.iter().map(|s| s.letter()).collect();
@@ -579,6 +590,7 @@ mod tests {
             success_score: 0.75,
             looked_up: None,
             resting_on: Some("on a Sink, carrier 4 of the graph".to_owned()),
+            scan_knew: None,
         };
         let f = diagnose(&course).expect("a failure");
         assert_eq!(f.stage, FailureStage::NeverInView);

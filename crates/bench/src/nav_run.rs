@@ -521,6 +521,11 @@ impl MethodRun<'_> {
                     success_score: cfg.nav.success_score,
                     looked_up: watch.looked_up.clone(),
                     resting_on,
+                    scan_knew: Some(scan_knew(
+                        self.navigator.scanned_graph(),
+                        &counted_ids,
+                        accepted_truth,
+                    )),
                 })
             }
             _ => None,
@@ -556,6 +561,30 @@ impl MethodRun<'_> {
 /// Where `object` rests, from ground truth, in words for a failure's detail: its carrier's
 /// type and whether the graph has a carrier node made of it (`on a Dresser, carrier 12 of
 /// the graph`; `on a Dresser, no carrier of the graph`; `on the floor`).
+/// What the scan's graph `scanned` knew of the objects a goal counts (`counted`, by id) and
+/// of the accepted node's object (`accepted`, its ground-truth id), in words.
+fn scan_knew(scanned: &Crsg, counted: &[&str], accepted: Option<&str>) -> String {
+    let describe = |id: &str| {
+        scanned
+            .objects
+            .iter()
+            .find(|n| n.source_id.as_deref() == Some(id))
+            .map(|n| match n.carrier {
+                Some(c) => format!("node {} {:?} on carrier {c}", n.id, n.caption()),
+                None => format!("node {} {:?} on no carrier", n.id, n.caption()),
+            })
+    };
+    let target = counted
+        .iter()
+        .find_map(|id| describe(id))
+        .unwrap_or_else(|| "no node".to_owned());
+    let accepted = match accepted {
+        Some(id) => describe(id).unwrap_or_else(|| "no node".to_owned()),
+        None => "no object".to_owned(),
+    };
+    format!("in the scan's graph the target was {target}, the accepted object {accepted}")
+}
+
 fn resting_on(scene: &Scene, object: &oon_sim::SceneObject, graph: &Crsg) -> String {
     let Some(parent) = object.parent.as_deref().and_then(|p| scene.object(p)) else {
         return "on the floor".to_owned();

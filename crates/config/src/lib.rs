@@ -286,6 +286,13 @@ pub struct NavConfig {
     /// (`success_score`) from the goal's ("the pink cd" against "pink metal pepper shaker")
     /// is no `O_target`, and the goal's own words stand for the target. Default true.
     pub target_of_kind: bool,
+    /// A relational text goal's `O_target` is the object of the goal's kind that the scan
+    /// saw where the relation holds (by `relation_margin`): the scan lookup's best such
+    /// match, or none when the scan saw none there — never a best match of another kind
+    /// ("the pepper shaker in the kitchen" against the kitchen's salt shaker) or at another
+    /// place, which is then one of the others. (An image goal's picture shows its target;
+    /// what it rests on only ranks the scan's matches.) Default true.
+    pub relational_target_at_place: bool,
     /// A relational goal ("the pen on the coffee table") names its target by where the scan
     /// saw it. An object of the goal's kind that the scan saw where the relation does not
     /// hold is another one, and one seen again at its place is not accepted. The relation
@@ -321,6 +328,7 @@ impl Default for NavConfig {
             second_look: true,
             place_first: true,
             target_of_kind: true,
+            relational_target_at_place: true,
             relation_margin: 0.1,
             known_place_m: 0.3,
         }

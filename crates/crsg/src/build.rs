@@ -1,5 +1,7 @@
 //! Building a graph from an instance map: doors, rooms, carriers, carried objects.
 
+use std::collections::BTreeMap;
+
 use oon_config::CrsgConfig;
 use oon_embed::{TextEncoder, cosine};
 use oon_llm::Commonsense;
@@ -102,12 +104,13 @@ impl CrsgBuilder {
             }
         }
 
-        // Rooms: membership by centre, type by commonsense from the objects in them.
-        for n in &mut nodes {
-            n.room = segmentation
-                .room_at(n.bbox.center.truncate(), cfg.room_assign_radius_m)
-                .map(|r| r as u32);
-        }
+        // Rooms: membership (`assign_rooms`), then type by commonsense from the objects in
+        // them.
+        assign_rooms(&mut nodes, |p| {
+            segmentation
+                .room_at(p, cfg.room_assign_radius_m)
+                .map(|r| r as u32)
+        });
         let mut rooms = Vec::with_capacity(segmentation.rooms.len());
         for (i, r) in segmentation.rooms.iter().enumerate() {
             let captions: Vec<&str> = nodes
@@ -230,6 +233,25 @@ fn floor_height(map: &InstanceMap) -> f32 {
     z[z.len() / 2]
 }
 
+/// Each node's room: the room its centre is in (`room_at`), but a carried object's is its
+/// carrier's when the carrier has one — a fork on the kitchen's counter top is in the kitchen
+/// wherever the counter's edge falls, as adaptation places the objects it adds.
+fn assign_rooms(nodes: &mut [ObjectNode], room_at: impl Fn(glam::Vec2) -> Option<u32>) {
+    for n in nodes.iter_mut() {
+        n.room = room_at(n.bbox.center.truncate());
+    }
+    let carrier_rooms: BTreeMap<u32, u32> = nodes
+        .iter()
+        .filter(|n| n.layer == Layer::Carrier)
+        .filter_map(|n| Some((n.id, n.room?)))
+        .collect();
+    for n in nodes.iter_mut() {
+        if let Some(&room) = n.carrier.and_then(|c| carrier_rooms.get(&c)) {
+            n.room = Some(room);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -287,5 +309,28 @@ mod tests {
         let mut d = decisions();
         builder.carriers_by_holding(&mut n, &mut d, &detector, 0.0);
         assert!(n.iter().all(|o| o.layer == Layer::Object));
+    }
+
+    #[test]
+    fn a_carried_object_is_in_its_carriers_room_wherever_its_centre_falls() {
+        // Room 0 ends at x = 1; a counter's centre inside it, a fork at its far edge beyond,
+        // a bowl on the floor beyond, and a fork on a carrier outside every room.
+        let mut n = vec![
+            test_node(1, Vec3::new(0.6, 0.0, 0.45), Vec3::new(1.0, 0.6, 0.9)),
+            test_node(2, Vec3::new(1.05, 0.0, 0.91), Vec3::new(0.2, 0.03, 0.02)),
+            test_node(3, Vec3::new(1.5, 0.0, 0.05), Vec3::new(0.2, 0.2, 0.1)),
+            test_node(4, Vec3::new(5.0, 0.0, 0.45), Vec3::new(1.0, 0.6, 0.9)),
+            test_node(5, Vec3::new(0.9, 0.0, 0.91), Vec3::new(0.2, 0.03, 0.02)),
+        ];
+        n[0].layer = Layer::Carrier;
+        n[3].layer = Layer::Carrier;
+        n[1].carrier = Some(1);
+        n[4].carrier = Some(4);
+        assign_rooms(&mut n, |p| (p.x < 1.0).then_some(0));
+        assert_eq!(
+            n.iter().map(|o| o.room).collect::<Vec<_>>(),
+            [Some(0), Some(0), None, None, Some(0)],
+            "the counter's fork is in its room; the bowl and the roomless carrier's fork by centre"
+        );
     }
 }

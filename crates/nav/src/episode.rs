@@ -551,6 +551,12 @@ impl<'a> Navigator<'a> {
                 })
                 .filter(|g| is_relational(g, &self.cfg.query.relation_words)),
         };
+        let words = GoalWords::new(
+            &goal.input,
+            &goal.look.description,
+            self.models.text,
+            &self.cfg.query.relation_words,
+        )?;
         let mut remembered = None;
         if let Some(relation) = &relation {
             let memory = TargetLookup::new(
@@ -560,27 +566,55 @@ impl<'a> Navigator<'a> {
                 self.cfg.nav.target_min_score,
             )
             .forward(relation)?;
-            if let Some(o) = memory.object_id.and_then(|id| self.scanned.object(id)) {
-                match self.graph.object(o.id) {
-                    Some(now) => {
-                        target.object_id = Some(o.id);
-                        target.reference = now.text_feature.clone();
+            // A text goal's scan node is the one of the goal's kind the scan saw at the goal's
+            // place, not a best match of another kind or at another place. (An image goal's
+            // picture shows its target: its resting place only ranks the scan's matches.)
+            let at_place =
+                self.cfg.nav.relational_target_at_place && matches!(goal.input, GoalInput::Text(_));
+            let node = if at_place {
+                let ranked: Vec<u32> = memory.hits.iter().map(|h| h.object_id).collect();
+                crate::target::relational_node(
+                    relation,
+                    &words,
+                    &ranked,
+                    &self.scanned,
+                    self.models.text,
+                    &self.cfg.query,
+                    &self.cfg.nav,
+                    self.cfg.crsg.carrier_top_captions,
+                )?
+            } else {
+                memory.object_id
+            };
+            match node.and_then(|id| self.scanned.object(id)) {
+                Some(o) => {
+                    match self.graph.object(o.id) {
+                        Some(now) => {
+                            target.object_id = Some(o.id);
+                            target.reference = now.text_feature.clone();
+                        }
+                        None => {
+                            target.object_id = None;
+                            target.reference = o.text_feature.clone();
+                            remembered = Some(o);
+                        }
                     }
-                    None => {
+                    target.hits = memory.hits;
+                }
+                // The scan saw nothing of the kind there: no node is the target, and the
+                // goal's own object words stand for it.
+                None if at_place => {
+                    if let GoalInput::Text(t) = relation {
+                        let object =
+                            crate::target::object_phrase(t, &self.cfg.query.relation_words);
                         target.object_id = None;
-                        target.reference = o.text_feature.clone();
-                        remembered = Some(o);
+                        target.reference = self.models.text.encode(&object)?;
+                        target.hits = memory.hits;
                     }
                 }
-                target.hits = memory.hits;
+                None => {}
             }
         }
-        let words = GoalWords::new(
-            &goal.input,
-            &goal.look.description,
-            self.models.text,
-            &self.cfg.query.relation_words,
-        )?;
         // `O_target` of a plain text goal is of the kind the goal names ("the pink cd" is no
         // pink pepper shaker, however close the colour brings them): such a node is neither
         // gone to nor asked about, and the goal's own words stand for the target. (A
@@ -1118,6 +1152,11 @@ impl<'a> Navigator<'a> {
             half_vfov,
             self.cfg.nav.look_down_views,
         )
+    }
+
+    /// The graph as the scan built it, which the navigator started from.
+    pub fn scanned_graph(&self) -> &Crsg {
+        &self.scanned
     }
 
     /// The graph the last visit the navigator concluded was matched into, as

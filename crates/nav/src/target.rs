@@ -262,55 +262,16 @@ impl OthersOfKind {
             colours: Vec::new(),
             radius_m: nav.known_place_m,
         };
-        let GoalInput::Text(text) = goal else {
-            return Ok(out);
+        let is_target = |o: &ObjectNode| {
+            target
+                .is_some_and(|(id, c)| id == o.id || c.distance(o.bbox.center) <= nav.known_place_m)
         };
-        if !is_relational(goal, &query.relation_words) || words.object.is_empty() {
-            return Ok(out);
-        }
-        // Objects of the kind: a cheap first cut by feature at σ1, then σ2 by the kind of the
-        // top captions (colour aside: another pen of any colour is another pen).
-        let mut kind = Vec::new();
-        for o in scanned.objects.iter().filter(|o| o.carrier.is_some()) {
-            let is_target = target.is_some_and(|(id, c)| {
-                id == o.id || c.distance(o.bbox.center) <= nav.known_place_m
-            });
-            if is_target || o.layer == oon_crsg::Layer::Door {
-                continue;
-            }
-            let best_feature = words
-                .object
-                .iter()
-                .map(|w| cosine(&o.text_feature, w))
-                .fold(f32::NEG_INFINITY, f32::max);
-            if best_feature <= nav.candidate_similarity {
-                continue;
-            }
-            if words.kind_similarity(o, encoder, top_captions)? > nav.success_score {
-                kind.push(o);
-            }
-        }
-        if kind.is_empty() {
-            return Ok(out);
-        }
-        let place = GoalPlace::new(
-            text,
-            scanned,
-            encoder,
-            query,
-            nav.relation_margin,
-            top_captions,
-        )?;
-        let holds: Vec<bool> = kind
-            .iter()
-            .map(|o| place.holds(o.carrier, o.room))
-            .collect();
-        let others: Vec<&&ObjectNode> = kind
-            .iter()
-            .zip(&holds)
-            .filter(|(_, h)| !**h)
-            .map(|(o, _)| o)
-            .collect();
+        let others: Vec<&ObjectNode> =
+            kind_at_places(goal, words, scanned, encoder, query, nav, top_captions)?
+                .into_iter()
+                .filter(|(o, holds)| !holds && !is_target(o))
+                .map(|(o, _)| o)
+                .collect();
         out.others = others.iter().map(|o| (o.id, o.bbox.center)).collect();
         for o in &others {
             let captions = o.top_captions(top_captions);
@@ -338,6 +299,103 @@ impl OthersOfKind {
                 .object(id)
                 .is_some_and(|o| self.at_other_place(o.bbox.center))
     }
+}
+
+/// For a relational goal, the carried objects of `scanned` (the graph as the scan built it)
+/// of the goal's kind — a cheap first cut by feature at σ1, then σ2 by the kind of their top
+/// captions (colour aside: another pen of any colour is another pen) — each with whether the
+/// goal's relation holds for it ([`GoalPlace::holds`], by its carrier and room). Empty for
+/// every other goal.
+fn kind_at_places<'g>(
+    goal: &GoalInput,
+    words: &GoalWords,
+    scanned: &'g Crsg,
+    encoder: &dyn TextEncoder,
+    query: &QueryConfig,
+    nav: &oon_config::NavConfig,
+    top_captions: usize,
+) -> Result<Vec<(&'g ObjectNode, bool)>, oon_embed::EmbedError> {
+    let GoalInput::Text(text) = goal else {
+        return Ok(Vec::new());
+    };
+    if !is_relational(goal, &query.relation_words) || words.object.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut kind = Vec::new();
+    for o in scanned.objects.iter().filter(|o| o.carrier.is_some()) {
+        if o.layer == oon_crsg::Layer::Door {
+            continue;
+        }
+        let best_feature = words
+            .object
+            .iter()
+            .map(|w| cosine(&o.text_feature, w))
+            .fold(f32::NEG_INFINITY, f32::max);
+        if best_feature <= nav.candidate_similarity {
+            continue;
+        }
+        if words.kind_similarity(o, encoder, top_captions)? > nav.success_score {
+            kind.push(o);
+        }
+    }
+    if kind.is_empty() {
+        return Ok(Vec::new());
+    }
+    let place = GoalPlace::new(
+        text,
+        scanned,
+        encoder,
+        query,
+        nav.relation_margin,
+        top_captions,
+    )?;
+    Ok(kind
+        .into_iter()
+        .map(|o| (o, place.holds(o.carrier, o.room)))
+        .collect())
+}
+
+/// A relational goal's node in `scanned` (the graph as the scan built it): the object of the
+/// goal's kind the scan saw where the relation holds — the first of `ranked` (the scan
+/// lookup's hits, best first) that is one, else the one most like the goal's object words;
+/// `None` when the scan saw none there (the target was not in its graph). The goal names its
+/// target by that place, so a lookup's best match of another kind ("the pepper shaker in the
+/// kitchen" against the kitchen's salt shaker) or at another place (an apple on a bed for
+/// "the apple in the living room") is not it.
+#[allow(clippy::too_many_arguments)]
+pub fn relational_node(
+    goal: &GoalInput,
+    words: &GoalWords,
+    ranked: &[u32],
+    scanned: &Crsg,
+    encoder: &dyn TextEncoder,
+    query: &QueryConfig,
+    nav: &oon_config::NavConfig,
+    top_captions: usize,
+) -> Result<Option<u32>, oon_embed::EmbedError> {
+    let at_place: Vec<&ObjectNode> =
+        kind_at_places(goal, words, scanned, encoder, query, nav, top_captions)?
+            .into_iter()
+            .filter(|(_, holds)| *holds)
+            .map(|(o, _)| o)
+            .collect();
+    if let Some(&id) = ranked
+        .iter()
+        .find(|id| at_place.iter().any(|o| o.id == **id))
+    {
+        return Ok(Some(id));
+    }
+    let likeness = |o: &ObjectNode| {
+        words
+            .object
+            .iter()
+            .map(|w| cosine(&o.text_feature, w))
+            .fold(f32::NEG_INFINITY, f32::max)
+    };
+    Ok(at_place
+        .into_iter()
+        .max_by(|a, b| likeness(a).total_cmp(&likeness(b)).then(b.id.cmp(&a.id)))
+        .map(|o| o.id))
 }
 
 /// Whether `goal` names one instance by a relation: a text goal with an anchor ("the mug on
@@ -709,5 +767,40 @@ mod tests {
             &GoalInput::Text("the mug on the table".into()),
             &QueryConfig::default().relation_words
         ));
+    }
+
+    fn scan_node(g: &Crsg, goal: &str, ranked: &[u32]) -> Option<u32> {
+        let input = GoalInput::Text(goal.to_owned());
+        let q = QueryConfig::default();
+        let words = GoalWords::new(&input, goal, &FakeEncoder, &q.relation_words).expect("words");
+        relational_node(
+            &input,
+            &words,
+            ranked,
+            g,
+            &FakeEncoder,
+            &q,
+            &oon_config::NavConfig::default(),
+            3,
+        )
+        .expect("node")
+    }
+
+    #[test]
+    fn a_relational_goals_scan_node_is_the_one_of_its_kind_at_its_place() {
+        let g = two_mugs();
+        // The lookup ranked the shelf's mug first: the table's is the one the goal names.
+        assert_eq!(scan_node(&g, "the mug on the table", &[6, 1]), Some(1));
+        assert_eq!(scan_node(&g, "the mug on the table", &[]), Some(1));
+        assert_eq!(scan_node(&g, "the mug on the book", &[1, 6]), Some(6));
+        // The table's mug not in the scan: the lookup's best match elsewhere is not it.
+        let mut g2 = g.clone();
+        g2.objects.retain(|o| o.id != 1);
+        assert_eq!(scan_node(&g2, "the mug on the table", &[6]), None);
+        // Nor is a best match of another kind at the place.
+        g2.objects.push(node(3, "book", Some(0), None));
+        assert_eq!(scan_node(&g2, "the mug on the table", &[3, 6]), None);
+        // Not relational: no node.
+        assert_eq!(scan_node(&g, "the red mug", &[1]), None);
     }
 }
