@@ -602,6 +602,11 @@ mod tests {
         course.accepted = Some(("vase".to_owned(), false));
         let f = diagnose(&course).expect("a failure");
         assert_eq!(f.detail, "accepted \"vase\"");
+        // … and says what the scan's graph knew, when told.
+        course.scan_knew = Some("the scan knew".to_owned());
+        let f = diagnose(&course).expect("a failure");
+        assert_eq!(f.detail, "accepted \"vase\"; the scan knew");
+        course.scan_knew = None;
         // A budget spent before it was ever detected says what the camera showed of it.
         let shown = super::tests::log(10, Some(3), None);
         course.accepted = None;

@@ -612,6 +612,26 @@ mod tests {
     use crate::baseline_test_util::scene_mug as mug;
 
     #[test]
+    fn a_wrong_accepts_detail_says_what_the_scans_graph_held() {
+        let mut scanned = Crsg::new("test");
+        let mut mug =
+            crate::baseline_test_util::node(3, "red mug", glam::Vec3::ZERO, glam::Vec3::splat(0.1));
+        mug.source_id = Some("Mug|1".to_owned());
+        mug.carrier = Some(1);
+        scanned.objects.push(mug);
+        assert_eq!(
+            scan_knew(&scanned, &["Mug|1"], Some("Mug|2")),
+            "in the scan's graph the target was node 3 \"red mug\" on carrier 1, \
+             the accepted object no node"
+        );
+        assert_eq!(
+            scan_knew(&scanned, &["Mug|2"], Some("Mug|1")),
+            "in the scan's graph the target was no node, \
+             the accepted object node 3 \"red mug\" on carrier 1"
+        );
+    }
+
+    #[test]
     fn a_category_goal_counts_a_distractor_of_its_category_an_instance_goal_does_not() {
         let mut scene = Scene::empty("test");
         scene.objects = vec![mug("Mug|1", 0.0), mug("Mug|2", 5.0)];
