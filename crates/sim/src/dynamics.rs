@@ -189,7 +189,14 @@ impl<'a> Dynamics<'a> {
             let taken = taken_on(scene, ci, None);
             (
                 ci,
-                spot_on(&scene.objects[ci], object.bbox.size(), &taken, rng)?.0,
+                spot_on(
+                    &scene.objects[ci],
+                    object.bbox.size(),
+                    &taken,
+                    &carried_bottoms(scene, ci, None),
+                    rng,
+                )?
+                .0,
             )
         };
         object.bbox.center = center;
@@ -259,7 +266,8 @@ impl<'a> Dynamics<'a> {
     ) -> Option<(usize, Vec3)> {
         order.iter().find_map(|&ci| {
             let taken = taken_on(scene, ci, skip);
-            spot_on(&scene.objects[ci], size, &taken, rng).map(|(center, _)| (ci, center))
+            let carried = carried_bottoms(scene, ci, skip);
+            spot_on(&scene.objects[ci], size, &taken, &carried, rng).map(|(center, _)| (ci, center))
         })
     }
 
@@ -283,6 +291,19 @@ impl<'a> Dynamics<'a> {
 }
 
 /// Footprints of the objects already on carrier `c` (except `skip`).
+/// The bottoms (world z) of what carrier `c` of `scene` carries, but `skip`: where the
+/// renderer draws its seat or basin floor ([`crate::furniture::parts`]).
+fn carried_bottoms(scene: &Scene, c: usize, skip: Option<usize>) -> Vec<f32> {
+    let id = &scene.objects[c].id;
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(j, o)| Some(*j) != skip && o.parent.as_ref() == Some(id))
+        .map(|(_, o)| o.bbox.z_interval().0)
+        .collect()
+}
+
 fn taken_on(scene: &Scene, c: usize, skip: Option<usize>) -> Vec<Rect> {
     let id = &scene.objects[c].id;
     scene

@@ -86,7 +86,21 @@ fn basin_floor(furniture: &SceneObject, bottom: f32, top: f32) -> f32 {
 /// (last); a seat carries on its seat only (not on its backrest's top), in front of wherever
 /// its backrest may be; a basin carries on its floor only, inside its sides.
 pub fn surfaces(furniture: &SceneObject) -> Vec<Surface> {
+    surfaces_over(furniture, &[])
+}
+
+/// [`surfaces`] of `furniture` carrying things whose bottoms (world z) are
+/// `carried_bottoms_m`: a seat or a basin floor is where [`parts`] draws it for them — an
+/// imported bed whose laptop lies on the mattress, above half the bed's height, carries on
+/// the mattress, not inside it — when that is more than [`SAME_HEIGHT_M`] from where it
+/// would be alone.
+pub fn surfaces_over(furniture: &SceneObject, carried_bottoms_m: &[f32]) -> Vec<Surface> {
     let (bottom, top) = furniture.bbox.z_interval();
+    let inner = inner_heights(bottom, top, carried_bottoms_m);
+    let drawn = |alone: f32, drawn: Option<f32>| match drawn {
+        Some(z) if (z - alone).abs() > SAME_HEIGHT_M => z,
+        _ => alone,
+    };
     let height = top - bottom;
     let on_top = Surface {
         z_m: top,
@@ -112,18 +126,34 @@ pub fn surfaces(furniture: &SceneObject) -> Vec<Surface> {
             // its thickness on every side.
             let h = furniture.bbox.half_extents;
             vec![Surface {
-                z_m: bottom + SEAT_SHARE * height,
+                z_m: drawn(bottom + SEAT_SHARE * height, inner.last().copied()),
                 clearance_m: f32::INFINITY,
                 inset_m: Vec2::new(backrest_thickness(h.x), backrest_thickness(h.y)),
             }]
         }
         Form::Basin => vec![Surface {
-            z_m: basin_floor(furniture, bottom, top),
+            z_m: drawn(basin_floor(furniture, bottom, top), inner.first().copied()),
             clearance_m: f32::INFINITY,
             inset_m: Vec2::splat(BOARD_M),
         }],
         Form::Solid => vec![on_top],
     }
+}
+
+/// Heights closer than this are one board, seat or floor, metres.
+const SAME_HEIGHT_M: f32 = 0.03;
+
+/// The heights, lowest first, of the carried bottoms `carried_bottoms_m` that lie inside a box
+/// from `bottom` to `top` (world z), those within [`SAME_HEIGHT_M`] of each other as one.
+fn inner_heights(bottom: f32, top: f32, carried_bottoms_m: &[f32]) -> Vec<f32> {
+    let mut v: Vec<f32> = carried_bottoms_m
+        .iter()
+        .copied()
+        .filter(|&z| z > bottom + 0.01 && z < top - 0.02)
+        .collect();
+    v.sort_by(f32::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() < SAME_HEIGHT_M);
+    v
 }
 
 /// The thickness of a backrest standing on a side `reach` (a half extent) from the centre.
@@ -149,16 +179,7 @@ fn shelf_boards(bottom: f32, top: f32) -> Vec<f32> {
 pub fn parts(furniture: &SceneObject, carried_bottoms_m: &[f32], walls: &[Wall]) -> Vec<Obb> {
     let b = &furniture.bbox;
     let (bottom, top) = b.z_interval();
-    let inner: Vec<f32> = {
-        let mut v: Vec<f32> = carried_bottoms_m
-            .iter()
-            .copied()
-            .filter(|&z| z > bottom + 0.01 && z < top - 0.02)
-            .collect();
-        v.sort_by(f32::total_cmp);
-        v.dedup_by(|a, b| (*a - *b).abs() < 0.03);
-        v
-    };
+    let inner = inner_heights(bottom, top, carried_bottoms_m);
     // A slab of the box between two heights, over the whole footprint.
     let slab = |z0: f32, z1: f32| local_box(b, Vec3::ZERO, b.half_extents, (z0, z1));
     match form(&furniture.object_type) {
@@ -313,6 +334,38 @@ mod tests {
             5
         );
         assert_eq!(surfaces(&piece("DiningTable", Vec3::ONE)).len(), 1);
+    }
+
+    #[test]
+    fn a_thing_put_on_an_imported_seat_or_basin_lies_on_what_the_camera_sees() {
+        // An imported bed (0.84 m) whose laptop lies on the mattress at 0.58 m, and a sink
+        // whose soap lies on a basin floor above the usual one: what moves put there lies
+        // on the drawn seat or floor, not inside the solid below it.
+        for (t, size, carried) in [
+            ("Bed", Vec3::new(2.1, 1.3, 0.84), [0.46_f32, 0.58]),
+            ("Sink", Vec3::new(0.6, 0.5, 0.95), [0.9, 0.9]),
+        ] {
+            let f = piece(t, size);
+            let z = surfaces_over(&f, &carried)[0].z_m;
+            let ps = parts(&f, &carried, &[]);
+            // At the centre: solid just below the surface, open just above it.
+            let blocked = |dz: f32| {
+                let probe = f.bbox.center.truncate().extend(z + dz);
+                ps.iter().any(|p| {
+                    let l = p.rotation.inverse() * (probe - p.center);
+                    (l.abs() - p.half_extents).max_element() < 0.0
+                })
+            };
+            assert!(blocked(-0.01) && !blocked(0.01), "{t}: surface at {z}");
+            assert!(
+                (z - surfaces(&f)[0].z_m).abs() > 0.03,
+                "{t}: not the usual height"
+            );
+        }
+        // Things at the usual height (a generated house's) leave it where it was.
+        let bed = piece("Bed", Vec3::new(2.1, 1.3, 0.84));
+        let usual = surfaces(&bed)[0].z_m;
+        assert_eq!(surfaces_over(&bed, &[usual + 0.002])[0].z_m, usual);
     }
 
     #[test]

@@ -565,7 +565,7 @@ impl<'a> HouseGenerator<'a> {
             .collect();
         let asset = (*assets.choose(rng)?).clone();
         let info = self.priors.assets.get(&asset)?.clone();
-        let (center, fp) = spot_on(carrier, info.size, taken, rng)?;
+        let (center, fp) = spot_on(carrier, info.size, taken, &[], rng)?;
         taken.push(fp);
         let (_, colour) = COLOURS.choose(rng)?;
         Some(SceneObject {
@@ -594,12 +594,14 @@ pub(crate) fn spot_on(
     carrier: &SceneObject,
     size: Vec3,
     taken: &[Rect],
+    carried_bottoms_m: &[f32],
     rng: &mut ChaCha8Rng,
 ) -> Option<(Vec3, Rect)> {
-    let fitting: Vec<crate::furniture::Surface> = crate::furniture::surfaces(carrier)
-        .into_iter()
-        .filter(|s| s.clearance_m >= size.z + 0.02)
-        .collect();
+    let fitting: Vec<crate::furniture::Surface> =
+        crate::furniture::surfaces_over(carrier, carried_bottoms_m)
+            .into_iter()
+            .filter(|s| s.clearance_m >= size.z + 0.02)
+            .collect();
     let surface = *fitting.choose(rng)?;
     let z = surface.z_m;
     let top = carrier.bbox.aabb();
@@ -941,7 +943,7 @@ mod tests {
         let mut taken = Vec::new();
         let mut out = Vec::new();
         for _ in 0..n {
-            if let Some((c, fp)) = spot_on(carrier, size, &taken, &mut rng) {
+            if let Some((c, fp)) = spot_on(carrier, size, &taken, &[], &mut rng) {
                 taken.push(fp);
                 out.push((c.z - size.z / 2.0, c.truncate()));
             }
