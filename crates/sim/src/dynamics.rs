@@ -290,28 +290,29 @@ impl<'a> Dynamics<'a> {
     }
 }
 
-/// Footprints of the objects already on carrier `c` (except `skip`).
+/// The objects on carrier `c` of `scene`, except the one at index `skip`.
+fn carried_by(scene: &Scene, c: usize, skip: Option<usize>) -> impl Iterator<Item = &SceneObject> {
+    let id = &scene.objects[c].id;
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(move |(j, o)| Some(*j) != skip && o.parent.as_ref() == Some(id))
+        .map(|(_, o)| o)
+}
+
 /// The bottoms (world z) of what carrier `c` of `scene` carries, but `skip`: where the
 /// renderer draws its seat or basin floor ([`crate::furniture::parts`]).
 fn carried_bottoms(scene: &Scene, c: usize, skip: Option<usize>) -> Vec<f32> {
-    let id = &scene.objects[c].id;
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .filter(|(j, o)| Some(*j) != skip && o.parent.as_ref() == Some(id))
-        .map(|(_, o)| o.bbox.z_interval().0)
+    carried_by(scene, c, skip)
+        .map(|o| o.bbox.z_interval().0)
         .collect()
 }
 
+/// Footprints of the objects already on carrier `c` (except `skip`).
 fn taken_on(scene: &Scene, c: usize, skip: Option<usize>) -> Vec<Rect> {
-    let id = &scene.objects[c].id;
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .filter(|(j, o)| Some(*j) != skip && o.parent.as_ref() == Some(id))
-        .map(|(_, o)| {
+    carried_by(scene, c, skip)
+        .map(|o| {
             let b = o.bbox.aabb();
             Rect {
                 min: Vec2::new(b.min.x, b.min.y),
