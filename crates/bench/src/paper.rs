@@ -19,7 +19,7 @@
 //! methods are paired by sequence ([`crate::paired`]). The tables depend only on the records,
 //! not on the order they were produced in.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
 use oon_nav::Method;
 use serde::{Deserialize, Serialize};
@@ -69,17 +69,24 @@ pub fn goals_to_run(method: Method) -> usize {
 }
 
 /// The sequence jobs of a run: per sequence (index, scene name, seed), the methods whose
-/// records are not in `done` (keys), with [`goals_to_run`]. Sequences with nothing left are
-/// left out.
+/// records are not in `done` (keys), with [`goals_to_run`]; the ablation (no-update) only on
+/// the first `ablation_sequences` sequences of each scene, in the order given. Sequences with
+/// nothing left are left out.
 pub fn sequence_jobs<'s>(
     sequences: impl IntoIterator<Item = (usize, &'s str, u64)>,
     done: &BTreeSet<String>,
+    ablation_sequences: usize,
 ) -> Vec<crate::SequenceJob> {
+    let mut per_scene: BTreeMap<&str, usize> = BTreeMap::new();
     sequences
         .into_iter()
         .filter_map(|(sequence, scene, seed)| {
+            let rank = per_scene.entry(scene).or_default();
+            let ablated = *rank < ablation_sequences;
+            *rank += 1;
             let methods: Vec<(Method, usize)> = PAPER_METHODS
                 .iter()
+                .filter(|m| **m != Method::NoUpdate || ablated)
                 .filter(|m| !done.contains(&sequence_key(scene, seed, **m)))
                 .map(|m| (*m, goals_to_run(*m)))
                 .collect();
@@ -600,12 +607,28 @@ mod tests {
             .map(|m| sequence_key("a", 1, *m))
             .chain([sequence_key("a", 2, Method::Ours)])
             .collect();
-        let jobs = sequence_jobs([(0, "a", 1), (1, "a", 2)], &done);
+        let jobs = sequence_jobs([(0, "a", 1), (1, "a", 2)], &done, usize::MAX);
         assert_eq!(jobs.len(), 1, "sequence 1 is done");
         assert_eq!(jobs[0].sequence, 1);
         assert_eq!(jobs[0].methods.len(), PAPER_METHODS.len() - 1);
         assert!(!jobs[0].methods.iter().any(|(m, _)| *m == Method::Ours));
         assert!(jobs[0].methods.contains(&(Method::OnlyCarriersLlm, 1)));
+        // The ablation runs on each scene's first sequences only.
+        let jobs = sequence_jobs(
+            [(0, "a", 1), (1, "a", 2), (2, "b", 1), (3, "b", 2)],
+            &BTreeSet::new(),
+            1,
+        );
+        let ablated: Vec<usize> = jobs
+            .iter()
+            .filter(|j| j.methods.iter().any(|(m, _)| *m == Method::NoUpdate))
+            .map(|j| j.sequence)
+            .collect();
+        assert_eq!(ablated, [0, 2]);
+        assert!(
+            jobs.iter()
+                .all(|j| j.methods.len() >= PAPER_METHODS.len() - 1)
+        );
     }
 
     #[test]

@@ -257,8 +257,9 @@ fn tables(r: &PaperResults) -> Vec<Table> {
             })
             .collect(),
         note:
-            "Mean SPL of the i-th goal over all sequences with its 95% cluster-bootstrap interval; \
-               no-update navigates on the scan's graph throughout (never adapted, within or \
+            "Mean SPL of the i-th goal over all sequences the method ran (no-update: each \
+               scene's first `ablation_sequences_per_scene`) with its 95% cluster-bootstrap \
+               interval; no-update navigates on the scan's graph throughout (never adapted, within or \
                between goals; it still verifies what it sees on the carrier it explores)."
                 .to_owned(),
     });

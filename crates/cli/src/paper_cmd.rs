@@ -271,6 +271,11 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
             .enumerate()
             .map(|(s, (h, seq))| (s, houses[*h].scene.name.as_str(), seq.seed)),
         &done,
+        if args.quick {
+            sequences_per_scene
+        } else {
+            p.ablation_sequences_per_scene
+        },
     );
     let bar = crate::progress::bar(
         jobs.iter().map(|j| j.methods.len() as u64).sum(),

@@ -102,6 +102,10 @@ pub struct PaperConfig {
     /// Task sequences per scene (the paper ran 13–16; 50 keeps the full run under 15 min on
     /// 2 cores with every method searching). Default 50.
     pub sequences_per_scene: usize,
+    /// Of those, the first this many per scene are run by the ablation (Fig. 5's no-update:
+    /// the scan's graph, never adapted), the slowest method (it walks 2–3 times ours' path
+    /// searching for what moved); its interval is the wider for it. Default 25.
+    pub ablation_sequences_per_scene: usize,
     /// Object queries of each kind per scene (Table I; the paper asked 50 in all).
     /// Default 6.
     pub queries_per_kind: usize,
@@ -135,6 +139,7 @@ impl Default for PaperConfig {
             generated_houses: vec![1, 2],
             procthor_house: true,
             sequences_per_scene: 50,
+            ablation_sequences_per_scene: 25,
             queries_per_kind: 6,
             quick_sequences_per_scene: 1,
             quick_queries_per_kind: 2,

@@ -638,6 +638,9 @@ impl<'a> TaskGenerator<'a> {
                     }
                 }
                 GoalKind::Image => {
+                    if !image_goal_distinct(scene, o) {
+                        continue;
+                    }
                     if let Some(v) = self.image_view(renderer, nav, ti, o) {
                         goal.kind = k;
                         goal.image_view = Some(v);
@@ -809,6 +812,20 @@ pub(crate) fn text_goal(scene: &Scene, o: &SceneObject) -> Option<String> {
             let words: Vec<&str> = [wc, wm].into_iter().flatten().collect();
             format!("the {} {noun}", words.join(" "))
         })
+}
+
+/// Whether a picture of `o` can name it uniquely: no other object of its kind has its
+/// colour and rests on a piece of furniture of the type it rests on (its twin would show the
+/// same in the picture, on the same kind of furniture: either would answer the goal).
+pub(crate) fn image_goal_distinct(scene: &Scene, o: &SceneObject) -> bool {
+    let colour = |x: &SceneObject| x.color_rgb.map(colour_name);
+    let carrier_type = |x: &SceneObject| {
+        x.parent
+            .as_deref()
+            .and_then(|p| scene.object(p))
+            .map(|c| c.object_type.as_str())
+    };
+    !same_kind(scene, o).any(|x| colour(x) == colour(o) && carrier_type(x) == carrier_type(o))
 }
 
 /// "the mug on the dining table" or "the mug in the kitchen", whichever is unique (the

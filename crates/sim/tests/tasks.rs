@@ -125,6 +125,23 @@ fn sequences_have_unique_goals_of_every_kind_with_distractors_and_moved_targets(
                     );
                 }
                 if let Some(v) = g.image_view {
+                    // No twin (its kind, its colour) rests on the same kind of furniture:
+                    // the picture tells the target apart.
+                    let t = scanned.object(&g.target_id).expect("target");
+                    let looks = |o: &SceneObject| {
+                        let on = o.parent.as_deref().and_then(|p| scanned.object(p));
+                        (
+                            o.object_type.clone(),
+                            o.color_rgb.map(colour_name),
+                            on.map(|c| c.object_type.clone()),
+                        )
+                    };
+                    let twins = scanned
+                        .objects
+                        .iter()
+                        .filter(|o| o.id != t.id && looks(o) == looks(t))
+                        .count();
+                    assert_eq!(twins, 0, "scene {si} seed {seed}: goal {i}'s picture");
                     assert!(v.target_pixels >= cfg.tasks.image_view_min_pixels, "{v:?}");
                     let (seen, centre) = goal_picture(&seq, i, &cfg);
                     assert_eq!(seen, v.target_pixels);
