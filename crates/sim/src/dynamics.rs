@@ -303,7 +303,7 @@ fn carried_by(scene: &Scene, c: usize, skip: Option<usize>) -> impl Iterator<Ite
 
 /// The bottoms (world z) of what carrier `c` of `scene` carries, but `skip`: where the
 /// renderer draws its seat or basin floor ([`crate::furniture::parts`]).
-fn carried_bottoms(scene: &Scene, c: usize, skip: Option<usize>) -> Vec<f32> {
+pub(crate) fn carried_bottoms(scene: &Scene, c: usize, skip: Option<usize>) -> Vec<f32> {
     carried_by(scene, c, skip)
         .map(|o| o.bbox.z_interval().0)
         .collect()

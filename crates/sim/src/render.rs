@@ -280,12 +280,7 @@ impl Renderer {
                 prims.push(prim(&o.bbox, object_colour(o), instance));
                 continue;
             }
-            let carried: Vec<f32> = scene
-                .objects
-                .iter()
-                .filter(|c| c.parent.as_deref() == Some(o.id.as_str()))
-                .map(|c| c.bbox.z_interval().0)
-                .collect();
+            let carried = crate::dynamics::carried_bottoms(scene, i, None);
             for part in furniture::parts(o, &carried, &scene.walls) {
                 prims.push(prim(&part, object_colour(o), instance));
             }

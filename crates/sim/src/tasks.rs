@@ -796,7 +796,6 @@ pub(crate) fn category_goal(o: &SceneObject) -> String {
 /// object of the scene fits (attributes and category; `None` without a unique one).
 pub(crate) fn text_goal(scene: &Scene, o: &SceneObject) -> Option<String> {
     let noun = type_phrase(&o.object_type);
-    let colour = |x: &SceneObject| x.color_rgb.map(colour_name);
     let material = |x: &SceneObject| x.materials.iter().find_map(|m| material_adjective(m));
     let (c, m) = (colour(o), material(o));
     let options = [(c, None), (None, m), (c, m)];
@@ -818,14 +817,21 @@ pub(crate) fn text_goal(scene: &Scene, o: &SceneObject) -> Option<String> {
 /// colour and rests on a piece of furniture of the type it rests on (its twin would show the
 /// same in the picture, on the same kind of furniture: either would answer the goal).
 pub(crate) fn image_goal_distinct(scene: &Scene, o: &SceneObject) -> bool {
-    let colour = |x: &SceneObject| x.color_rgb.map(colour_name);
-    let carrier_type = |x: &SceneObject| {
-        x.parent
-            .as_deref()
-            .and_then(|p| scene.object(p))
-            .map(|c| c.object_type.as_str())
-    };
-    !same_kind(scene, o).any(|x| colour(x) == colour(o) && carrier_type(x) == carrier_type(o))
+    !same_kind(scene, o)
+        .any(|x| colour(x) == colour(o) && carrier_type(scene, x) == carrier_type(scene, o))
+}
+
+/// The colour word of `x`'s colour, if it has one.
+fn colour(x: &SceneObject) -> Option<&'static str> {
+    x.color_rgb.map(colour_name)
+}
+
+/// The type of the piece of furniture `x` rests on, if it rests on one.
+fn carrier_type<'s>(scene: &'s Scene, x: &SceneObject) -> Option<&'s str> {
+    x.parent
+        .as_deref()
+        .and_then(|p| scene.object(p))
+        .map(|c| c.object_type.as_str())
 }
 
 /// "the mug on the dining table" or "the mug in the kitchen", whichever is unique (the
@@ -836,15 +842,9 @@ pub(crate) fn relational_goal(
     on_carrier_first: bool,
 ) -> Option<String> {
     let noun = type_phrase(&o.object_type);
-    let carrier_type = |x: &SceneObject| {
-        x.parent
-            .as_deref()
-            .and_then(|p| scene.object(p))
-            .map(|c| c.object_type.clone())
-    };
     let room_type = |x: &SceneObject| scene.room_of(x).map(|r| r.room_type.clone());
-    let on = carrier_type(o)
-        .filter(|t| !same_kind(scene, o).any(|x| carrier_type(x).as_ref() == Some(t)));
+    let on = carrier_type(scene, o)
+        .filter(|&t| !same_kind(scene, o).any(|x| carrier_type(scene, x) == Some(t)));
     let on = on.and_then(|_| {
         let c = scene.object(o.parent.as_deref()?)?;
         Some(format!(
