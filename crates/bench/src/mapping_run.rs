@@ -55,8 +55,9 @@ pub struct MappingRun {
     pub map: InstanceMap,
 }
 
-/// Scans `scene` as `sim record` does (coverage tour, 8 headings per room), fuses every
-/// frame, and scores the result. `perfect` turns the perception noise off.
+/// Scans `scene` as `sim record` does (coverage tour, 8 headings per room, level and tilted
+/// down by `robot.scan_tilt_deg`), fuses every frame, and scores the result. `perfect`
+/// turns the perception noise off.
 pub fn map_scene(
     scene: &Scene,
     cfg: &Config,
@@ -77,6 +78,7 @@ pub fn map_scene(
         scene,
         &nav,
         8,
+        cfg.robot.scan_tilt_deg.to_radians(),
         |_| (),
         |obs| {
             if failure.is_some() {

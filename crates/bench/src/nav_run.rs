@@ -227,9 +227,11 @@ struct VisitWatch<'s> {
 }
 
 impl GoalWatch for VisitWatch<'_> {
-    fn observed(&mut self, observation: &Observation) {
+    fn observed(&mut self, navigator: &Navigator<'_>, observation: &Observation) {
         let made = observation.derived_objects().unwrap_or_default();
-        if !failure::nodes_of(made, self.scene, self.counted).is_empty() {
+        if !failure::nodes_of(made, self.scene, self.counted).is_empty()
+            || !failure::nodes_of(navigator.last_pooled(), self.scene, self.counted).is_empty()
+        {
             self.fused_frames += 1;
         }
     }

@@ -151,6 +151,7 @@ pub fn record_scan(
         scene,
         nav,
         8,
+        cfg.robot.scan_tilt_deg.to_radians(),
         |room| {
             bar.set_message(room.to_owned());
             bar.inc(1);

@@ -728,6 +728,12 @@ pub struct RobotConfig {
     /// How far the camera tilts down (or up) to look at a point, degrees (a pan-tilt head;
     /// 0: it cannot). Default 60.
     pub tilt_max_deg: f32,
+    /// Simulator only: the scan (`sim record`, and the scans of the benchmarks and the demo)
+    /// looks around a second time at each room's stop with the camera tilted down this far,
+    /// degrees, at headings between the level ones: low surfaces near the stop (a sofa's
+    /// seat, a low table's top) are seen from above and closer, so small things on them
+    /// cover enough pixels in enough frames to be mapped. 0: level only. Default 40.
+    pub scan_tilt_deg: f32,
     /// Nearest valid depth, metres. Default 0.1.
     pub depth_min_m: f32,
     /// Farthest valid depth, metres. Default 5.0.
@@ -771,6 +777,7 @@ impl Default for RobotConfig {
             camera_height_m: 1.1,
             hfov_deg: 79.0,
             tilt_max_deg: 60.0,
+            scan_tilt_deg: 40.0,
             depth_min_m: 0.1,
             depth_max_m: 5.0,
             observe_every_m: 0.25,
@@ -1100,6 +1107,12 @@ impl Config {
         if !(0.0..1.0).contains(&r.exposure_spread) {
             return Err(bad("robot.exposure_spread", "must be in [0, 1)"));
         }
+        if !(0.0..90.0).contains(&r.scan_tilt_deg) || r.scan_tilt_deg > r.tilt_max_deg {
+            return Err(bad(
+                "robot.scan_tilt_deg",
+                "must be in [0, 90) degrees and at most robot.tilt_max_deg",
+            ));
+        }
         if self.crsg.wall_band_min_m >= self.crsg.wall_band_max_m {
             return Err(bad(
                 "crsg.wall_band_min_m",
@@ -1387,6 +1400,18 @@ mod tests {
     fn out_of_range_value_is_named() {
         let err = Config::from_toml_str("[grid]\ncell_m = -1.0\n", "x.toml").unwrap_err();
         assert!(err.to_string().contains("grid.cell_m"), "{err}");
+        for bad in [
+            "scan_tilt_deg = -5.0",
+            "scan_tilt_deg = 70.0",
+            "scan_tilt_deg = nan",
+        ] {
+            let err = Config::from_toml_str(&format!("[robot]\n{bad}\n"), "x.toml").unwrap_err();
+            assert!(
+                err.to_string().contains("robot.scan_tilt_deg"),
+                "{bad}: {err}"
+            );
+        }
+        assert!(Config::from_toml_str("[robot]\nscan_tilt_deg = 0.0\n", "x.toml").is_ok());
     }
 }
 

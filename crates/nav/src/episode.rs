@@ -398,6 +398,8 @@ pub struct Navigator<'a> {
     concluded_view: Option<Crsg>,
     /// This visit's detections too small to be objects alone, pooled over its frames.
     visit_pool: Fusion,
+    /// The objects the last observation's detections completed in [`Self::visit_pool`].
+    last_pooled: Vec<ObjectNode>,
     floor_z: f32,
     seed: u64,
     goals: usize,
@@ -471,6 +473,7 @@ impl<'a> Navigator<'a> {
             visit_view: None,
             concluded_view: None,
             visit_pool: Fusion::new(&cfg.mapping),
+            last_pooled: Vec::new(),
             graph,
             seed,
             goals: 0,
@@ -497,6 +500,14 @@ impl<'a> Navigator<'a> {
     /// Takes the trace records written since the last call.
     pub fn take_trace(&mut self) -> Vec<TraceRecord> {
         std::mem::take(&mut self.trace)
+    }
+
+    /// The objects the last observation completed by pooling small detections over the
+    /// visit (a pen seen in several frames; each with its detections' `source_id`, for
+    /// evaluation), beside what one-frame fusion made of it
+    /// ([`Observation::derived_objects`]).
+    pub fn last_pooled(&self) -> &[ObjectNode] {
+        &self.last_pooled
     }
 
     /// Frames that could not be fused (wrong size, masks outside the image) and were skipped.
@@ -784,6 +795,7 @@ impl<'a> Navigator<'a> {
     }
 
     fn observe(&mut self, obs: Observation) -> Result<(), NavError> {
+        self.last_pooled.clear();
         let cell = &obs.derived.0;
         let mut own = None;
         let derived: &DerivedView = match cell.get() {
@@ -837,15 +849,19 @@ impl<'a> Navigator<'a> {
             .copied()
             .chain(pooled.iter().map(|(k, _)| derived.unfused_origins[*k]))
             .collect();
+        self.last_pooled = pooled
+            .iter()
+            .map(|(_, m)| ObjectNode {
+                last_seen_s: obs.frame.time_s,
+                ..ObjectNode::from_map_object(m, self.cfg.crsg.graph_voxel_m)
+            })
+            .collect();
         let with_pooled: Vec<ObjectNode>;
         let nodes: &[ObjectNode] = if pooled.is_empty() {
             nodes
         } else {
             let mut all = nodes.to_vec();
-            all.extend(pooled.iter().map(|(_, m)| ObjectNode {
-                last_seen_s: obs.frame.time_s,
-                ..ObjectNode::from_map_object(m, self.cfg.crsg.graph_voxel_m)
-            }));
+            all.extend(self.last_pooled.iter().cloned());
             with_pooled = all;
             &with_pooled
         };
@@ -1381,9 +1397,10 @@ pub trait GoalWatch {
     /// The navigator has just looked the goal up; `trace` holds the records that wrote (the
     /// [`TraceRecord::Goal`]).
     fn started(&mut self, _navigator: &Navigator<'_>, _trace: &[TraceRecord]) {}
-    /// The navigator has just taken in `observation` (what it derived from it is readable
-    /// through [`Observation::derived_objects`]).
-    fn observed(&mut self, _observation: &Observation) {}
+    /// The navigator has just taken in `observation` (what one-frame fusion made of it is
+    /// readable through [`Observation::derived_objects`], what the visit's pooling completed
+    /// with it through [`Navigator::last_pooled`]).
+    fn observed(&mut self, _navigator: &Navigator<'_>, _observation: &Observation) {}
     /// The navigator concluded the visit made for `action` (verified what it saw, crossed
     /// off its carrier); `trace` holds the records that step wrote.
     fn concluded(&mut self, _navigator: &Navigator<'_>, _action: Action, _trace: &[TraceRecord]) {}
@@ -1423,18 +1440,18 @@ pub fn run_goal_watched<R: Robot>(
                 travelled += t.distance_m;
                 for obs in t.observations {
                     navigator.forward(Event::Observation(obs.clone()))?;
-                    watch.observed(&obs);
+                    watch.observed(navigator, &obs);
                 }
                 if v.look_steps > 0 {
                     for obs in robot.look_around(v.look_steps).map_err(RunError::Robot)? {
                         navigator.forward(Event::Observation(obs.clone()))?;
-                        watch.observed(&obs);
+                        watch.observed(navigator, &obs);
                     }
                 }
                 for &p in &v.look_at_in_world {
                     let obs = robot.look_at(p).map_err(RunError::Robot)?;
                     navigator.forward(Event::Observation(obs.clone()))?;
-                    watch.observed(&obs);
+                    watch.observed(navigator, &obs);
                 }
             }
         }

@@ -275,8 +275,20 @@ impl Policy {
         if outcome.revisit != Some(explored) {
             unexplored.remove(&explored);
         }
-        for cr in &outcome.observed_without_candidates {
-            unexplored.remove(cr);
+        // A carrier the step saw a candidate on is not one holding none, whichever of the
+        // step's frames saw it first: a small thing on it may show only in a later frame of
+        // the visit (once its detections are pooled), after a frame that saw the carrier bare.
+        let showed_candidate = |cr: u32| {
+            outcome.seen.iter().any(|c| {
+                c.carrier == cr
+                    && c.similarity > self.cfg.candidate_similarity
+                    && !outcome.gone.contains(&c.object)
+            })
+        };
+        for &cr in &outcome.observed_without_candidates {
+            if !showed_candidate(cr) {
+                unexplored.remove(&cr);
+            }
         }
         let mut candidates: Vec<Candidate> = s
             .candidates
@@ -484,6 +496,33 @@ mod tests {
         assert_eq!(next.candidates, vec![cand(12, 1, 0.8, 2.0)]);
         assert_eq!(next.robot_in_world, Vec2::new(9.0, 0.0));
         assert_eq!(next.found, None);
+    }
+
+    #[test]
+    fn a_carrier_seen_bare_then_with_a_candidate_in_one_step_stays_unexplored() {
+        // Carrier 2 was seen close by in an early frame with nothing on it (CR_observed), and
+        // a later frame of the same step showed object 22 above σ1 on it (a pen whose
+        // detections pooled into an object only then): 2 is not crossed off and 22 is a
+        // candidate. Carrier 4, bare all along, is crossed off.
+        let mut s = state(Vec::new());
+        s.unexplored.insert(4);
+        let outcome = StepOutcome {
+            robot_in_world: Vec2::new(1.0, 0.0),
+            observed_without_candidates: BTreeSet::from([2, 4]),
+            seen: vec![cand(22, 2, 0.95, 0.8), cand(41, 4, 0.2, 0.8)],
+            ..StepOutcome::default()
+        };
+        let next = policy().transition(&s, &Action::Explore(3), &outcome);
+        assert!(next.unexplored.contains(&2), "{:?}", next.unexplored);
+        assert!(!next.unexplored.contains(&4), "{:?}", next.unexplored);
+        assert_eq!(next.candidates, vec![cand(22, 2, 0.95, 0.8)]);
+        // Unless the adaptation removed that object again before the step ended.
+        let gone = StepOutcome {
+            gone: BTreeSet::from([22]),
+            ..outcome
+        };
+        let next = policy().transition(&s, &Action::Explore(3), &gone);
+        assert!(!next.unexplored.contains(&2));
     }
 
     #[test]

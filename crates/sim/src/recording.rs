@@ -396,7 +396,9 @@ pub struct Scan {
 }
 
 /// The "pre-collected RGB-D data" of the paper: `robot` walks the [`coverage_tour`] from
-/// where it stands and looks around (`look_steps` headings) in every room. `on_room` is told
+/// where it stands and looks around (`look_steps` headings) in every room, level and then,
+/// when `tilt_rad` > 0, tilted down by it at the headings between
+/// ([`crate::SimRobot::look_around_tilted`]). `on_room` is told
 /// each room as it is started; every observation goes to `sink` as it is taken, so a long
 /// scan is never held in memory.
 pub fn scan(
@@ -404,6 +406,7 @@ pub fn scan(
     scene: &crate::Scene,
     nav: &crate::NavGrid,
     look_steps: usize,
+    tilt_rad: f32,
     mut on_room: impl FnMut(&str),
     mut sink: impl FnMut(oon_nav::Observation),
 ) -> Result<Scan, FileError> {
@@ -421,7 +424,13 @@ pub fn scan(
             continue;
         }
         let walked = robot.move_along(&waypoints)?.observations;
-        for o in walked.into_iter().chain(robot.look_around(look_steps)?) {
+        let level = robot.look_around(look_steps)?;
+        let tilted = if tilt_rad > 0.0 {
+            robot.look_around_tilted(look_steps, tilt_rad)?
+        } else {
+            Vec::new()
+        };
+        for o in walked.into_iter().chain(level).chain(tilted) {
             out.observations += 1;
             sink(o);
         }

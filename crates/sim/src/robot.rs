@@ -126,6 +126,34 @@ pub struct SimRobot<'a> {
 }
 
 impl<'a> SimRobot<'a> {
+    /// Looks around at `steps` headings between [`Robot::look_around`]'s (offset by half a
+    /// step) with the camera tilted down by `tilt_rad` (clamped to the robot's
+    /// `tilt_max_deg`): the scan's second ring, which sees low surfaces near the robot from
+    /// above. The camera is level again after.
+    pub fn look_around_tilted(
+        &mut self,
+        steps: usize,
+        tilt_rad: f32,
+    ) -> Result<Vec<Observation>, FileError> {
+        let (yaw, tilt) = (self.pose.yaw, self.tilt);
+        let steps = steps.max(1);
+        let max = self.cfg.tilt_max_deg.to_radians();
+        self.tilt = tilt_rad.clamp(-max, max);
+        let mut out = Vec::with_capacity(steps);
+        for k in 0..steps {
+            self.pose.yaw = yaw + std::f32::consts::TAU * (k as f32 + 0.5) / steps as f32;
+            match self.take() {
+                Ok(o) => out.push(o),
+                Err(e) => {
+                    (self.pose.yaw, self.tilt) = (yaw, tilt);
+                    return Err(e);
+                }
+            }
+        }
+        (self.pose.yaw, self.tilt) = (yaw, tilt);
+        Ok(out)
+    }
+
     /// A robot standing at `start` in `scene`, with its camera and perception from the config.
     pub fn new(
         scene: &'a Scene,
