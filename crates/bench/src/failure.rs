@@ -25,8 +25,9 @@ pub enum FailureStage {
     NeverInView,
     /// (b) In view, never detected by perception.
     NotDetected,
-    /// (c) Detected, but no frame's one-frame fusion made an object of it where it stands
-    /// (too few points, merged into another object).
+    /// (c) Detected, but no frame's one-frame fusion made an object of it where it stands,
+    /// nor did the visit's pooling of small detections (too few points, merged into another
+    /// object).
     LostInFusion,
     /// (d) Fused, but never a node of the graph where it stands (adaptation adds objects only
     /// on a carrier of the graph), or a node on no carrier.
@@ -91,8 +92,8 @@ pub struct Failure {
 pub struct VisitRecord {
     /// The carrier the visit explored (crossed off), if it explored one.
     pub explored: Option<u32>,
-    /// Frames of the visit whose one-frame fusion made an object of one of the counted
-    /// objects where it stands.
+    /// Frames of the visit whose one-frame fusion, or the visit's pooling of small
+    /// detections, made an object of one of the counted objects where it stands.
     pub fused_frames: u32,
     /// The nodes of the graph (as the navigator sees it) that are an object the goal counts,
     /// where it stands now ([`NEAR_OBJECT_M`]), with their carrier.

@@ -102,6 +102,9 @@ pub struct SequenceRun {
     pub goals: Vec<GoalResult>,
     /// The robot's path per goal, world x–y.
     pub paths: Vec<Vec<Vec2>>,
+    /// Per goal, the node the navigator accepted as it was when the goal ended: where it
+    /// stood (world x–y) and its caption (later goals may move or drop it from the graph).
+    pub accepted: Vec<Option<(Vec2, String)>>,
     /// The decision trace.
     pub trace: Vec<TraceRecord>,
     /// The graph at the end.
@@ -214,9 +217,9 @@ pub fn goal_input(
 }
 
 /// Records, for [`failure::diagnose`], what each visit of a goal left ([`VisitRecord`]): the
-/// carrier it explored, how many of its frames one-frame fusion made an object of `counted`
-/// of (where it stands in `scene`), the nodes of the navigator's graph that are one, and
-/// their verification scores.
+/// carrier it explored, how many of its frames one-frame fusion or the visit's pooling made
+/// an object of `counted` of (where it stands in `scene`), the nodes of the navigator's graph
+/// that are one, and their verification scores.
 struct VisitWatch<'s> {
     scene: &'s Scene,
     counted: &'s [&'s str],
@@ -345,6 +348,7 @@ pub fn run_methods(
             pose: start,
             goals: Vec::new(),
             paths: Vec::new(),
+            accepted: Vec::new(),
         })
         .collect();
     for (i, g) in seq.goals.iter().enumerate() {
@@ -371,6 +375,7 @@ pub fn run_methods(
             method: r.method,
             goals: r.goals,
             paths: r.paths,
+            accepted: r.accepted,
             trace: r.navigator.take_trace(),
             graph: r.navigator.graph().clone(),
         })
@@ -392,6 +397,7 @@ struct MethodRun<'a> {
     pose: RobotPose,
     goals: Vec<GoalResult>,
     paths: Vec<Vec<Vec2>>,
+    accepted: Vec<Option<(Vec2, String)>>,
 }
 
 impl MethodRun<'_> {
@@ -475,6 +481,11 @@ impl MethodRun<'_> {
         };
         self.pose = robot.pose();
         self.paths.push(std::mem::take(&mut robot.path));
+        self.accepted.push(
+            found
+                .and_then(|id| self.navigator.seen_graph().object(id))
+                .map(|o| (o.bbox.center.truncate(), o.caption().to_owned())),
+        );
         let at = self.pose.position_in_world;
         let reached = reached_object(&counted, at, radius);
         let declared = method == Method::Oracle || found.is_some();

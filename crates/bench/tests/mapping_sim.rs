@@ -92,4 +92,26 @@ fn scans_of_generated_and_procthor_houses_map_their_objects() {
     // Same scan, same map, bit for bit.
     let again = map_scene(&scenes[1], &cfg, false, encoder.as_ref(), prior).expect("maps");
     assert_eq!(again.map, runs[3].map);
+    // The scan's tilted look-around maps small things on low surfaces that the level one
+    // misses: with perfect perception, the generated houses' carried objects found on their
+    // carriers, tilted (the default) against level only.
+    let level_cfg = Config {
+        robot: oon_config::RobotConfig {
+            scan_tilt_deg: 0.0,
+            ..cfg.robot.clone()
+        },
+        ..cfg.clone()
+    };
+    let (mut tilted, mut level) = (0, 0);
+    for (i, scene) in scenes.iter().take(3).enumerate() {
+        let r = map_scene(scene, &level_cfg, true, encoder.as_ref(), prior).expect("maps");
+        println!("{} (level scan)", row(&r));
+        assert!(r.frames < runs[2 * i].frames, "the tilted ring adds frames");
+        level += r.edges.right;
+        tilted += runs[2 * i].edges.right;
+    }
+    assert!(
+        tilted > level,
+        "carried edges found: tilted scan {tilted}, level scan {level}"
+    );
 }

@@ -53,6 +53,13 @@ fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
     }
     let ours = run(Method::Ours);
     assert_eq!(ours.goals.len(), seq.goals.len());
+    // The accepted node of every goal, as it was when the goal ended, whatever later goals
+    // did to the graph (the demo's goal pictures draw it; the oracle accepts nothing).
+    assert_eq!(ours.accepted.len(), ours.goals.len());
+    for (g, a) in ours.goals.iter().zip(&ours.accepted) {
+        assert_eq!(g.target_found_id.is_some(), a.is_some(), "{g:?} {a:?}");
+    }
+    assert!(oracle.accepted.iter().all(Option::is_none));
     for (g, truth) in ours.goals.iter().zip(&seq.goals) {
         assert!((0.0..=1.0).contains(&g.spl), "{g:?}");
         assert_eq!(g.target_true_id, truth.target_id);

@@ -371,6 +371,8 @@ pub struct GoalView<'a> {
     pub result: &'a oon_bench::GoalResult,
     /// The robot's path, world x–y.
     pub path: &'a [Vec2],
+    /// The node accepted, where it stood and its caption when the goal ended.
+    pub accepted: Option<&'a (Vec2, String)>,
     /// The goal picture of an image goal.
     pub picture: Option<&'a RgbImage>,
 }
@@ -527,10 +529,7 @@ pub fn save_goal(
         ring(&mut img, p, 12, 3, TARGET);
         ann.reserve_disc(c.ipx(at), 12);
     }
-    let found = view
-        .result
-        .target_found_id
-        .and_then(|id| places.get(&id).cloned());
+    let found = view.accepted.cloned();
     // Visits: numbered where each ended (the robot looks around there); several ending at
     // one place stand side by side.
     let mut marks: Vec<(usize, i32, i32)> = Vec::new();

@@ -214,6 +214,7 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
             index: i,
             result,
             path: run.paths.get(i).map_or(&[], Vec::as_slice),
+            accepted: run.accepted.get(i).and_then(Option::as_ref),
             picture: goal_pictures.get(i).and_then(Option::as_ref),
         };
         crate::crsg_pictures::save_goal(
