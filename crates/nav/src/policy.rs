@@ -263,7 +263,8 @@ impl Policy {
     }
 
     /// `S_{t+1}` after `action` with what was learned on the way (Eq. 7 for Explore, Eq. 8
-    /// for Goto). `CT_t*` drops the candidates carried by `CR_observed`; `CT_new` are the
+    /// for Goto). `CR_observed` leaves `CR`, but for a carrier the step also saw a candidate
+    /// on (in another frame); `CT_t*` drops the candidates carried by it; `CT_new` are the
     /// objects seen above σ1 on carriers still unexplored; a Goto removes the candidate and
     /// its carrier `cr1`. As `CT_t` holds candidates on unexplored carriers only, candidates
     /// on the explored carrier leave with it; so do candidates the graph no longer holds.
