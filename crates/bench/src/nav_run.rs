@@ -481,20 +481,17 @@ impl MethodRun<'_> {
         };
         self.pose = robot.pose();
         self.paths.push(std::mem::take(&mut robot.path));
-        self.accepted.push(
-            found
-                .and_then(|id| self.navigator.seen_graph().object(id))
-                .map(|o| (o.bbox.center.truncate(), o.caption().to_owned())),
-        );
+        // The accepted node, in the graph the visit that accepted it was matched into.
+        let accepted_node = found.and_then(|id| self.navigator.seen_graph().object(id));
+        self.accepted
+            .push(accepted_node.map(|o| (o.bbox.center.truncate(), o.caption().to_owned())));
         let at = self.pose.position_in_world;
         let reached = reached_object(&counted, at, radius);
         let declared = method == Method::Oracle || found.is_some();
         let success = reached.is_some() && declared;
         // The accepted node's ground truth, for scoring only: the target itself (any object
         // of its category for a category goal).
-        let accepted_truth = found
-            .and_then(|id| self.navigator.seen_graph().object(id))
-            .and_then(|o| o.source_id.as_deref());
+        let accepted_truth = accepted_node.and_then(|o| o.source_id.as_deref());
         let instance_success = success
             && (method == Method::Oracle
                 || counted
@@ -507,16 +504,14 @@ impl MethodRun<'_> {
                 detail: "the goal picture shows nothing recognisable".to_owned(),
             }),
             (_, _, Some(sightings)) => {
-                let accepted = found
-                    .and_then(|id| self.navigator.seen_graph().object(id))
-                    .map(|o| {
-                        let caption = o.caption().to_owned();
-                        let counts = o
-                            .source_id
-                            .as_deref()
-                            .is_some_and(|s| counted_ids.contains(&s));
-                        (caption, counts)
-                    });
+                let accepted = accepted_node.map(|o| {
+                    let caption = o.caption().to_owned();
+                    let counts = o
+                        .source_id
+                        .as_deref()
+                        .is_some_and(|s| counted_ids.contains(&s));
+                    (caption, counts)
+                });
                 let stopped_from_m = counted
                     .iter()
                     .map(|o| NavGrid::footprint_distance(&o.bbox, at))

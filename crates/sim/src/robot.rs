@@ -135,23 +135,36 @@ impl<'a> SimRobot<'a> {
         steps: usize,
         tilt_rad: f32,
     ) -> Result<Vec<Observation>, FileError> {
-        let (yaw, tilt) = (self.pose.yaw, self.tilt);
-        let steps = steps.max(1);
         let max = self.cfg.tilt_max_deg.to_radians();
-        self.tilt = tilt_rad.clamp(-max, max);
+        self.ring(steps, 0.5, tilt_rad.clamp(-max, max))
+    }
+
+    /// One frame at each of `steps` headings, the k-th at `(k + offset) / steps` of a turn
+    /// from the robot's heading, with the camera tilted down by `tilt`; heading and tilt are
+    /// as before after (also when a frame fails).
+    fn ring(
+        &mut self,
+        steps: usize,
+        offset: f32,
+        tilt: f32,
+    ) -> Result<Vec<Observation>, FileError> {
+        let (yaw, tilt_before) = (self.pose.yaw, self.tilt);
+        let steps = steps.max(1);
+        self.tilt = tilt;
         let mut out = Vec::with_capacity(steps);
+        let mut failed = None;
         for k in 0..steps {
-            self.pose.yaw = yaw + std::f32::consts::TAU * (k as f32 + 0.5) / steps as f32;
+            self.pose.yaw = yaw + std::f32::consts::TAU * (k as f32 + offset) / steps as f32;
             match self.take() {
                 Ok(o) => out.push(o),
                 Err(e) => {
-                    (self.pose.yaw, self.tilt) = (yaw, tilt);
-                    return Err(e);
+                    failed = Some(e);
+                    break;
                 }
             }
         }
-        (self.pose.yaw, self.tilt) = (yaw, tilt);
-        Ok(out)
+        (self.pose.yaw, self.tilt) = (yaw, tilt_before);
+        failed.map_or(Ok(out), Err)
     }
 
     /// A robot standing at `start` in `scene`, with its camera and perception from the config.
@@ -403,14 +416,6 @@ impl Robot for SimRobot<'_> {
     }
 
     fn look_around(&mut self, steps: usize) -> Result<Vec<Observation>, Self::Error> {
-        let start = self.pose.yaw;
-        let steps = steps.max(1);
-        let mut out = Vec::with_capacity(steps);
-        for k in 0..steps {
-            self.pose.yaw = start + std::f32::consts::TAU * k as f32 / steps as f32;
-            out.push(self.take()?);
-        }
-        self.pose.yaw = start;
-        Ok(out)
+        self.ring(steps, 0.0, self.tilt)
     }
 }
