@@ -235,10 +235,16 @@ fn floor_height(map: &InstanceMap) -> f32 {
 
 /// Each node's room: the room its centre is in (`room_at`), but a carried object's is its
 /// carrier's when the carrier has one — a fork on the kitchen's counter top is in the kitchen
-/// wherever the counter's edge falls, as adaptation places the objects it adds.
+/// wherever the counter's edge falls, as adaptation places the objects it adds. A carrier
+/// whose centre is in no room (a deep counter along a wall, its centre farther from the
+/// room's floor than `room_at` reaches) is in the room most of its footprint's corners and
+/// edge midpoints are in (the lowest id on a tie).
 fn assign_rooms(nodes: &mut [ObjectNode], room_at: impl Fn(glam::Vec2) -> Option<u32>) {
     for n in nodes.iter_mut() {
         n.room = room_at(n.bbox.center.truncate());
+        if n.room.is_none() && n.layer == Layer::Carrier {
+            n.room = footprint_room(&n.bbox, &room_at);
+        }
     }
     let carrier_rooms: BTreeMap<u32, u32> = nodes
         .iter()
@@ -250,6 +256,24 @@ fn assign_rooms(nodes: &mut [ObjectNode], room_at: impl Fn(glam::Vec2) -> Option
             n.room = Some(room);
         }
     }
+}
+
+/// The room most of `bbox`'s footprint corners and edge midpoints are in, by `room_at`.
+fn footprint_room(bbox: &oon_geom::Obb, room_at: impl Fn(glam::Vec2) -> Option<u32>) -> Option<u32> {
+    let corners = bbox.footprint();
+    let mut votes: BTreeMap<u32, usize> = BTreeMap::new();
+    for (i, &a) in corners.iter().enumerate() {
+        let b = corners[(i + 1) % corners.len()];
+        for p in [a, (a + b) * 0.5] {
+            if let Some(r) = room_at(p) {
+                *votes.entry(r).or_default() += 1;
+            }
+        }
+    }
+    votes
+        .into_iter()
+        .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+        .map(|(r, _)| r)
 }
 
 #[cfg(test)]
@@ -309,6 +333,26 @@ mod tests {
         let mut d = decisions();
         builder.carriers_by_holding(&mut n, &mut d, &detector, 0.0);
         assert!(n.iter().all(|o| o.layer == Layer::Object));
+    }
+
+    #[test]
+    fn a_deep_carrier_whose_centre_is_in_no_room_is_in_the_room_its_footprint_borders() {
+        // Room 0 is x < 1 and room_at reaches nothing beyond; a counter 1.6 m deep from
+        // x = 0.6 to 2.2 has its centre (1.4) outside, its front edge inside; the soap bottle
+        // on its far end follows it. A carrier wholly beyond stays in no room.
+        let mut n = vec![
+            test_node(1, Vec3::new(1.4, 0.0, 0.45), Vec3::new(1.6, 2.4, 0.9)),
+            test_node(2, Vec3::new(1.8, 0.5, 0.95), Vec3::new(0.08, 0.08, 0.2)),
+            test_node(3, Vec3::new(5.0, 0.0, 0.45), Vec3::new(1.0, 0.6, 0.9)),
+        ];
+        n[0].layer = Layer::Carrier;
+        n[2].layer = Layer::Carrier;
+        n[1].carrier = Some(1);
+        assign_rooms(&mut n, |p| (p.x < 1.0).then_some(0));
+        assert_eq!(
+            n.iter().map(|o| o.room).collect::<Vec<_>>(),
+            [Some(0), Some(0), None]
+        );
     }
 
     #[test]
