@@ -259,7 +259,10 @@ fn assign_rooms(nodes: &mut [ObjectNode], room_at: impl Fn(glam::Vec2) -> Option
 }
 
 /// The room most of `bbox`'s footprint corners and edge midpoints are in, by `room_at`.
-fn footprint_room(bbox: &oon_geom::Obb, room_at: impl Fn(glam::Vec2) -> Option<u32>) -> Option<u32> {
+fn footprint_room(
+    bbox: &oon_geom::Obb,
+    room_at: impl Fn(glam::Vec2) -> Option<u32>,
+) -> Option<u32> {
     let corners = bbox.footprint();
     let mut votes: BTreeMap<u32, usize> = BTreeMap::new();
     for (i, &a) in corners.iter().enumerate() {
