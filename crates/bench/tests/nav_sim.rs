@@ -630,3 +630,110 @@ fn object_queries_of_each_kind_are_answered_by_each_method_and_judged() {
     assert!(!judge(&wrong, q, &house.scene, 0.1));
     assert!(!judge(&QueryAnswer::Nothing, q, &house.scene, 0.1));
 }
+
+#[test]
+fn a_category_goal_is_not_met_by_one_out_of_reach_while_others_may_be_reachable() {
+    // One object of a kind the house holds several of is put in the middle of the widest
+    // carrier, where no free cell is within `nav.reach_m` of it (the middle of a bed); the
+    // robot starts beside that carrier and is asked for "a <kind>". Perfect perception for
+    // the robot, so that what it sees is not what this test is about.
+    let mut cfg = Config::default();
+    cfg.perception.perfect = true;
+    let m = common::models();
+    let (house, _) = house();
+    let mut scene = house.scene.clone();
+    // The carrier top's points (on a 0.1 m lattice) no free cell is within reach of, the
+    // widest such carrier's first.
+    let out_of_reach = |p: glam::Vec2| house.nav.nearest_free(p, cfg.nav.reach_m + 0.25).is_none();
+    let (widest, spot) = scene
+        .objects
+        .iter()
+        .filter(|c| {
+            c.parent.is_none()
+                && scene
+                    .objects
+                    .iter()
+                    .any(|o| o.parent.as_deref() == Some(c.id.as_str()))
+        })
+        .filter_map(|c| {
+            let b = c.bbox.aabb();
+            let (nx, ny) = ((b.size().x / 0.1) as i32, (b.size().y / 0.1) as i32);
+            let spot = (0..=ny)
+                .flat_map(|y| (0..=nx).map(move |x| (x, y)))
+                .map(|(x, y)| b.min.truncate() + glam::Vec2::new(x as f32, y as f32) * 0.1)
+                .find(|p| {
+                    c.bbox.distance_to_point(p.extend(c.bbox.center.z)) == 0.0 && out_of_reach(*p)
+                })?;
+            Some((c.clone(), spot))
+        })
+        .max_by(|a, b| {
+            let area = |o: &oon_sim::SceneObject| o.bbox.size().x * o.bbox.size().y;
+            area(&a.0).total_cmp(&area(&b.0)).then(b.0.id.cmp(&a.0.id))
+        })
+        .expect("a carrier top no free cell reaches");
+    let carried: Vec<&oon_sim::SceneObject> = scene
+        .objects
+        .iter()
+        .filter(|o| o.parent.is_some() && o.parent.as_deref() != Some(widest.id.as_str()))
+        .collect();
+    let kind = carried
+        .iter()
+        .map(|o| o.object_type.as_str())
+        .find(|t| carried.iter().filter(|o| o.object_type == *t).count() >= 3)
+        .expect("a kind of three or more")
+        .to_owned();
+    let moved = carried
+        .iter()
+        .find(|o| o.object_type == kind)
+        .expect("one of the kind")
+        .id
+        .clone();
+    let o = scene
+        .objects
+        .iter_mut()
+        .find(|o| o.id == moved)
+        .expect("there");
+    o.bbox.center =
+        spot.extend(widest.bbox.center.z + widest.bbox.half_extents.z + o.bbox.half_extents.z);
+    o.parent = Some(widest.id.clone());
+    o.room = widest.room.clone();
+    let beside = house
+        .nav
+        .nearest_free(widest.bbox.center.truncate(), 3.0)
+        .expect("a free cell beside it");
+    let start = RobotPose {
+        position_in_world: house.nav.grid.cell_center(beside),
+        yaw: 0.0,
+    };
+    let text = format!("a {}", oon_llm::names::type_phrase(&kind));
+    let prior: &dyn Commonsense = &m.prior;
+    let check = ColourCheck::new(&cfg.nav);
+    let models = Models {
+        text: m.encoder.as_ref(),
+        image: None,
+        commonsense: prior,
+        image_check: &check,
+    };
+    let mut nav = Navigator::new(
+        &cfg,
+        Method::Ours,
+        models,
+        &house.nav.grid,
+        house.graph.clone(),
+        1,
+    );
+    let mut robot =
+        SimRobot::new(&scene, &house.nav, &cfg.robot, &cfg.perception, start).expect("placed");
+    let (end, _) = run_goal(&mut nav, &mut robot, text_goal(&text)).expect("runs");
+    let found = end
+        .found
+        .and_then(|f| nav.graph().object(f))
+        .unwrap_or_else(|| panic!("{text}: found nothing: {end:?}"));
+    let at = oon_nav::Robot::pose(&robot).position_in_world;
+    assert_ne!(found.source_id.as_deref(), Some(moved.as_str()), "{text}");
+    assert!(
+        found.bbox.distance_to_point(at.extend(found.bbox.center.z)) <= cfg.nav.reach_m + 0.1,
+        "{text}: accepted {:?} from {at}",
+        found.caption()
+    );
+}

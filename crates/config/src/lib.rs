@@ -280,6 +280,11 @@ pub struct NavConfig {
     /// not fully seen once more, from the side still unseen, before giving up (within
     /// `max_actions`). Default true.
     pub second_look: bool,
+    /// Evidence over a goal: a detection too small to be an object alone
+    /// (`mapping.pool_small`) pools with the ones like it from every visit of the goal, not
+    /// only from the same visit's frames (a pencil seen in one frame on each of four visits).
+    /// Default true; false pools each visit's frames alone.
+    pub pool_over_goal: bool,
     /// A relational goal ("the pen on the side table", "the fork in the kitchen", or an image
     /// goal's picture showing what it rests on) is searched for first at the carriers where
     /// its relation holds (within `relation_margin`, as for the others of its kind); the
@@ -331,6 +336,7 @@ impl Default for NavConfig {
             inspect_coverage: 0.8,
             inspect_visits: 3,
             second_look: true,
+            pool_over_goal: true,
             place_first: true,
             target_of_kind: true,
             relational_target_at_place: true,

@@ -298,6 +298,9 @@ pub struct Fusion {
     /// with the ones like them (overlapping, alike) over frames, each with its evidence (the
     /// points of its detections, summed) and the frame it last grew in.
     fragments: Vec<(Track, usize, usize)>,
+    /// Whether fragments that did not grow in the last `merge_every_frames` frames are let
+    /// go of ([`Fusion::keeping_fragments`]).
+    forget_fragments: bool,
 }
 
 impl Fusion {
@@ -315,6 +318,7 @@ impl Fusion {
             camera_heights: Vec::new(),
             stats: FrameStats::default(),
             keep_floor: true,
+            forget_fragments: true,
             deferred_walls: None,
             defer_walls: false,
             fragments: Vec::new(),
@@ -557,8 +561,19 @@ impl Fusion {
         }
     }
 
+    /// This pool, keeping every fragment however long ago it last grew: for pooling a
+    /// navigation goal's visits ([`Fusion::pool`]), where the frames of two visits to one
+    /// carrier may be many frames apart.
+    pub fn keeping_fragments(mut self) -> Self {
+        self.forget_fragments = false;
+        self
+    }
+
     /// Lets go of the fragments that did not grow in the last `merge_every_frames` frames.
     fn forget_stale_fragments(&mut self) {
+        if !self.forget_fragments {
+            return;
+        }
         let horizon = self.frames.saturating_sub(self.cfg.merge_every_frames);
         self.fragments.retain(|f| f.2 >= horizon);
     }
@@ -1318,5 +1333,36 @@ mod tests {
             let d = detections(ids, &[(if k % 2 == 0 { "pen" } else { "spoon" }, k % 2)]);
             assert!(pool.pool(f, &d).is_empty(), "frame {k}");
         }
+    }
+
+    #[test]
+    fn a_pool_keeping_fragments_adds_up_sightings_many_frames_apart() {
+        // A navigation goal's visits: the pen in one frame of each visit, every visit's
+        // other frames (more than twice `merge_every_frames`) showing nothing of it.
+        let cfg = MappingConfig::default();
+        let frames: Vec<(RgbdFrame, Vec<u32>)> = (0..6)
+            .map(|k| view(Vec3::new(0.0, 0.01 * k as f32, 0.5), &small_cube()))
+            .collect();
+        let dets = |ids: &[u32]| detections(ids, &[("pen", 0)]);
+        let pooled_in = |mut pool: Fusion| {
+            for (k, (f, ids)) in frames.iter().enumerate() {
+                for _ in 0..=2 * cfg.merge_every_frames {
+                    assert!(pool.pool(f, &[]).is_empty());
+                }
+                if !pool.pool(f, &dets(ids)).is_empty() {
+                    return Some(k);
+                }
+            }
+            None
+        };
+        // A visit's pool lets go of a fragment that has not grown for that long.
+        assert_eq!(pooled_in(Fusion::new(&cfg)), None);
+        let (points, _, _) =
+            Fusion::new(&cfg).detection_points(&frames[0].0, &dets(&frames[0].1)[0].detection.mask);
+        let needed = cfg.min_points.div_ceil(points.len()).max(2);
+        assert_eq!(
+            pooled_in(Fusion::new(&cfg).keeping_fragments()),
+            Some(needed - 1)
+        );
     }
 }

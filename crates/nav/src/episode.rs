@@ -347,6 +347,11 @@ struct GoalRun {
     state: MdpState,
     pending: Option<Action>,
     final_approach: bool,
+    /// The goal asks for any object of a category ("a mug").
+    any_of_category: bool,
+    /// Objects of a category goal's kind found with no free cell within reach: never
+    /// accepted again this goal.
+    out_of_reach: BTreeSet<u32>,
     outcome: StepOutcome,
     /// The objects seen on carriers this goal (this visit, for a method that does not adapt).
     checked: BTreeSet<u32>,
@@ -396,7 +401,8 @@ pub struct Navigator<'a> {
     /// The view of the visit before the current one, kept for
     /// [`Navigator::concluded_graph`].
     concluded_view: Option<Crsg>,
-    /// This visit's detections too small to be objects alone, pooled over its frames.
+    /// This goal's detections too small to be objects alone, pooled over its visits' frames
+    /// (over one visit's, without [`oon_config::NavConfig::pool_over_goal`]).
     visit_pool: Fusion,
     /// The objects the last observation's detections completed in [`Self::visit_pool`].
     last_pooled: Vec<ObjectNode>,
@@ -524,6 +530,17 @@ impl<'a> Navigator<'a> {
         }
     }
 
+    /// An empty pool of small detections: kept for the whole goal
+    /// ([`oon_config::NavConfig::pool_over_goal`]), or for one visit.
+    fn new_pool(&self) -> Fusion {
+        let pool = Fusion::new(&self.cfg.mapping);
+        if self.cfg.nav.pool_over_goal {
+            pool.keeping_fragments()
+        } else {
+            pool
+        }
+    }
+
     fn start(&mut self, goal: Goal) -> Result<(), NavError> {
         if self.method == Method::Oracle {
             return Err(NavError::Oracle);
@@ -533,7 +550,7 @@ impl<'a> Navigator<'a> {
         }
         self.visit_view = None;
         self.concluded_view = None;
-        self.visit_pool = Fusion::new(&self.cfg.mapping);
+        self.visit_pool = self.new_pool();
         let lookup = TargetLookup::new(
             &self.graph,
             self.models.text,
@@ -731,6 +748,8 @@ impl<'a> Navigator<'a> {
             state,
             pending: None,
             final_approach: false,
+            any_of_category,
+            out_of_reach: BTreeSet::new(),
             outcome: StepOutcome::default(),
             checked: BTreeSet::new(),
             place,
@@ -838,9 +857,9 @@ impl<'a> Navigator<'a> {
                 .collect();
             &retimed
         };
-        // Evidence over a visit: detections too small to be objects in one frame (a pen)
-        // are pooled over the visit's frames, and join this frame's objects once they are
-        // as much evidence as one big enough alone.
+        // Evidence over a goal: detections too small to be objects in one frame (a pen)
+        // are pooled over the goal's frames (every visit's), and join this frame's objects
+        // once they are as much evidence as one big enough alone.
         let pooled = self.visit_pool.pool(&obs.frame, &derived.unfused);
         // The observation's detection of each node: the frame's own, then the pooled ones'.
         let origins: Vec<usize> = derived
@@ -986,14 +1005,19 @@ impl<'a> Navigator<'a> {
                 .map(|o| o.bbox.center.truncate());
             // `path_near` falls back to the plain approach when no cell is near the centre;
             // with no cell within reach, the robot goes as close as it can.
+            // (the path, whether it ends within reach)
             let approach = |p: &GridPlanner<'_>| {
                 match centre {
                     Some(c) => p.path_near(found, c),
                     None => p.path_to(found),
                 }
-                .or_else(|| p.path_closest(found, CLOSEST_WITHIN_M))
+                .map(|path| (path, true))
+                .or_else(|| {
+                    p.path_closest(found, CLOSEST_WITHIN_M)
+                        .map(|path| (path, false))
+                })
             };
-            let path = match &self.visit_view {
+            let (path, within_reach) = match &self.visit_view {
                 Some(view) => GridPlanner::with_fields(
                     self.grid,
                     view,
@@ -1005,18 +1029,26 @@ impl<'a> Navigator<'a> {
                 None => approach(&planner),
             }
             .unwrap_or_default();
-            let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
-            if length <= self.grid.cell_m {
-                return Ok(self.end(run, Some(found), EndReason::Found));
+            if within_reach || !run.any_of_category {
+                let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
+                if length <= self.grid.cell_m {
+                    return Ok(self.end(run, Some(found), EndReason::Found));
+                }
+                run.final_approach = true;
+                self.run = Some(run);
+                return Ok(Command::Visit(Visit {
+                    path_in_world: path,
+                    look_steps: 0,
+                    look_at_in_world: Vec::new(),
+                    action: Action::Stop,
+                }));
             }
-            run.final_approach = true;
-            self.run = Some(run);
-            return Ok(Command::Visit(Visit {
-                path_in_world: path,
-                look_steps: 0,
-                look_at_in_world: Vec::new(),
-                action: Action::Stop,
-            }));
+            // "A book": any book will do, so one that no free cell is within reach of (in the
+            // middle of a bed) is not stopped short of while others of its kind may be
+            // reachable; it is never accepted again this goal.
+            run.out_of_reach.insert(found);
+            run.state.found = None;
+            run.state.candidates.retain(|c| c.object != found);
         }
         let (decision, picker_name, picker_failure) = loop {
             let made = self.decide(&run, &planner);
@@ -1095,7 +1127,9 @@ impl<'a> Navigator<'a> {
         run.pending = Some(decision.action);
         // A new visit: its frames are matched into a fresh view of the scan's graph.
         self.concluded_view = self.visit_view.take();
-        self.visit_pool = Fusion::new(&self.cfg.mapping);
+        if !self.cfg.nav.pool_over_goal {
+            self.visit_pool = self.new_pool();
+        }
         let look_at_in_world = match decision.action {
             Action::Explore(cr) => self.look_down_points(&run, cr, &path, from),
             _ => Vec::new(),
@@ -1242,7 +1276,7 @@ impl<'a> Navigator<'a> {
                 });
                 (id, score)
             })
-            .filter(|(id, _)| !self.looks_like_another(run, *id))
+            .filter(|(id, _)| !self.looks_like_another(run, *id) && !run.out_of_reach.contains(id))
             .collect();
         let verified = self.judge.verification_scores(
             seen_in,
