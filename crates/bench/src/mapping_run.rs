@@ -79,6 +79,7 @@ pub fn map_scene(
         &nav,
         8,
         cfg.robot.scan_tilt_deg.to_radians(),
+        cfg.robot.scan_spacing_m,
         |_| (),
         |obs| {
             if failure.is_some() {

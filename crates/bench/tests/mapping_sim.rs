@@ -114,4 +114,26 @@ fn scans_of_generated_and_procthor_houses_map_their_objects() {
         tilted > level,
         "carried edges found: tilted scan {tilted}, level scan {level}"
     );
+    // The ProcTHOR house's big rooms (up to 40 m²) seen from several standpoints each (the
+    // default `scan_spacing_m`) against from their middles alone: more of its carried
+    // objects found on their carriers, with perfect perception.
+    let middle_cfg = Config {
+        robot: oon_config::RobotConfig {
+            scan_spacing_m: 100.0,
+            ..cfg.robot.clone()
+        },
+        ..cfg.clone()
+    };
+    let middle = map_scene(&scenes[3], &middle_cfg, true, encoder.as_ref(), prior).expect("maps");
+    println!("{} (one standpoint a room)", row(&middle));
+    assert!(
+        middle.frames < runs[6].frames,
+        "more standpoints, more frames"
+    );
+    assert!(
+        runs[6].edges.right > middle.edges.right,
+        "carried edges found: {} standpoints at the default spacing, {} from the middles",
+        runs[6].edges.right,
+        middle.edges.right
+    );
 }

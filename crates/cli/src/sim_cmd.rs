@@ -140,7 +140,8 @@ pub fn record_scan(
         cfg.robot.hfov_deg,
     );
     robot.record_into(oon_sim::RecordingWriter::create(dir, &k)?);
-    let rooms = oon_sim::recording::coverage_tour(scene, nav, start).len();
+    let rooms =
+        oon_sim::recording::coverage_tour(scene, nav, start, cfg.robot.scan_spacing_m).len();
     let bar = crate::progress::bar(
         rooms as u64,
         "{bar:30} {pos}/{len} rooms scanned {msg} {elapsed}",
@@ -152,6 +153,7 @@ pub fn record_scan(
         nav,
         8,
         cfg.robot.scan_tilt_deg.to_radians(),
+        cfg.robot.scan_spacing_m,
         |room| {
             bar.set_message(room.to_owned());
             bar.inc(1);

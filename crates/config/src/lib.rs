@@ -740,6 +740,12 @@ pub struct RobotConfig {
     /// seat, a low table's top) are seen from above and closer, so small things on them
     /// cover enough pixels in enough frames to be mapped. 0: level only. Default 40.
     pub scan_tilt_deg: f32,
+    /// Simulator only: the scan stands at one point of a room (the free cell nearest its
+    /// centre) when the room fits in a square of this side, metres; a bigger room's bounding
+    /// box is cut into the fewest equal cells no longer than this, and the scan looks around
+    /// at each cell's centre on the floor — a 40 m² living room is not seen from its middle
+    /// alone, where a pen 4 m away covers a few pixels. Not in the paper. Default 4.5.
+    pub scan_spacing_m: f32,
     /// Nearest valid depth, metres. Default 0.1.
     pub depth_min_m: f32,
     /// Farthest valid depth, metres. Default 5.0.
@@ -784,6 +790,7 @@ impl Default for RobotConfig {
             hfov_deg: 79.0,
             tilt_max_deg: 60.0,
             scan_tilt_deg: 40.0,
+            scan_spacing_m: 4.5,
             depth_min_m: 0.1,
             depth_max_m: 5.0,
             observe_every_m: 0.25,
@@ -1118,6 +1125,9 @@ impl Config {
                 "robot.scan_tilt_deg",
                 "must be in [0, 90) degrees and at most robot.tilt_max_deg",
             ));
+        }
+        if !(r.scan_spacing_m.is_finite() && r.scan_spacing_m >= 1.0) {
+            return Err(bad("robot.scan_spacing_m", "must be at least 1 metre"));
         }
         if self.crsg.wall_band_min_m >= self.crsg.wall_band_max_m {
             return Err(bad(

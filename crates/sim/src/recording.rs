@@ -296,14 +296,16 @@ impl Recording {
 }
 
 /// A coverage tour for recording the "pre-collected RGB-D data": from `start`, visit every
-/// room (breadth-first over the doors from the room holding `start`), walking to the free
-/// cell nearest its centre and looking around there. Returns, per room, the waypoints to walk
-/// (empty when the room has no reachable free cell near its centre).
+/// room (breadth-first over the doors from the room holding `start`) and stand at its
+/// standpoints ([`room_standpoints`]) to look around. Returns, per room, the legs to walk:
+/// each the waypoints to one standpoint from the last (none when the room has no reachable
+/// free cell near a standpoint).
 pub fn coverage_tour(
     scene: &crate::Scene,
     nav: &crate::NavGrid,
     start: glam::Vec2,
-) -> Vec<(String, Vec<glam::Vec2>)> {
+    spacing_m: f32,
+) -> Vec<(String, Vec<Vec<glam::Vec2>>)> {
     use std::collections::{BTreeSet, VecDeque};
     let first = scene
         .room_at(start)
@@ -334,22 +336,87 @@ pub fn coverage_tour(
     order
         .into_iter()
         .map(|id| {
-            let room = scene.rooms.iter().find(|r| r.id == id);
-            let waypoints = room
-                .and_then(|r| {
-                    let n = r.floor_polygon.len().max(1) as f32;
-                    let centre = r.floor_polygon.iter().copied().sum::<glam::Vec2>() / n;
-                    let goal = nav.nearest_free(centre, 2.0)?;
-                    nav.path(here, nav.grid.cell_center(goal))
-                })
-                .map(|p| p.points_in_world(&nav.grid))
+            let mut left = scene
+                .rooms
+                .iter()
+                .find(|r| r.id == id)
+                .map(|r| room_standpoints(r, nav, spacing_m))
                 .unwrap_or_default();
-            if let Some(last) = waypoints.last() {
-                here = *last;
+            let mut legs = Vec::new();
+            // The nearest standpoint left next (the lower index on a tie).
+            while let Some(k) = (0..left.len()).min_by(|&a, &b| {
+                left[a]
+                    .distance(here)
+                    .total_cmp(&left[b].distance(here))
+                    .then(a.cmp(&b))
+            }) {
+                let to = left.remove(k);
+                if let Some(path) = nav.path(here, to) {
+                    let waypoints = path.points_in_world(&nav.grid);
+                    if let Some(last) = waypoints.last() {
+                        here = *last;
+                    }
+                    legs.push(waypoints);
+                }
             }
-            (id, waypoints)
+            (id, legs)
         })
         .collect()
+}
+
+/// Where the scan stands in `room`: the free cell nearest its centre (within 2 m) when the
+/// room fits in a square of side `spacing_m`; else the room's bounding box is cut into the
+/// fewest equal cells no side longer than `spacing_m`, and the robot stands at the free cell
+/// nearest each cell's centre that lies on the floor (within half the cell's shorter side),
+/// so that nothing on the floor's furniture is much farther than `spacing_m` / √2 from a
+/// standpoint. World x–y, in cell order (row by row).
+pub fn room_standpoints(
+    room: &crate::Room,
+    nav: &crate::NavGrid,
+    spacing_m: f32,
+) -> Vec<glam::Vec2> {
+    use glam::Vec2;
+    let poly = &room.floor_polygon;
+    let centre_cell = || {
+        let n = poly.len().max(1) as f32;
+        let centre = poly.iter().copied().sum::<Vec2>() / n;
+        nav.nearest_free(centre, 2.0)
+            .map(|c| nav.grid.cell_center(c))
+    };
+    let (lo, hi) = poly.iter().fold(
+        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let size = hi - lo;
+    let cells = |side: f32| (side / spacing_m).ceil().max(1.0) as usize;
+    let (nx, ny) = if size.is_finite() {
+        (cells(size.x), cells(size.y))
+    } else {
+        (1, 1)
+    };
+    if nx * ny <= 1 {
+        return centre_cell().into_iter().collect();
+    }
+    let cell = size / Vec2::new(nx as f32, ny as f32);
+    let mut out: Vec<Vec2> = Vec::new();
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let p = lo + cell * Vec2::new(ix as f32 + 0.5, iy as f32 + 0.5);
+            if !oon_geom::polygon::contains(poly, p) {
+                continue;
+            }
+            if let Some(c) = nav.nearest_free(p, cell.min_element() * 0.5) {
+                let q = nav.grid.cell_center(c);
+                if !out.contains(&q) {
+                    out.push(q);
+                }
+            }
+        }
+    }
+    if out.is_empty() {
+        return centre_cell().into_iter().collect();
+    }
+    out
 }
 
 /// One `poses.txt` line: `time tx ty tz qx qy qz qw`.
@@ -396,7 +463,8 @@ pub struct Scan {
 }
 
 /// The "pre-collected RGB-D data" of the paper: `robot` walks the [`coverage_tour`] from
-/// where it stands and looks around (`look_steps` headings) in every room, level and then,
+/// where it stands and looks around (`look_steps` headings) at every standpoint of every
+/// room (one, or one per `spacing_m` cell of a big room: [`room_standpoints`]), level and then,
 /// when `tilt_rad` > 0, tilted down by it at the headings between
 /// ([`crate::SimRobot::look_around_tilted`]). `on_room` is told
 /// each room as it is started; every observation goes to `sink` as it is taken, so a long
@@ -407,6 +475,7 @@ pub fn scan(
     nav: &crate::NavGrid,
     look_steps: usize,
     tilt_rad: f32,
+    spacing_m: f32,
     mut on_room: impl FnMut(&str),
     mut sink: impl FnMut(oon_nav::Observation),
 ) -> Result<Scan, FileError> {
@@ -417,22 +486,28 @@ pub fn scan(
         rooms_visited: 0,
         rooms_skipped: 0,
     };
-    for (room, waypoints) in coverage_tour(scene, nav, start) {
+    for (room, mut legs) in coverage_tour(scene, nav, start, spacing_m) {
         on_room(&room);
-        if waypoints.is_empty() && robot.pose().position_in_world.distance(start) > 0.0 {
-            out.rooms_skipped += 1;
-            continue;
+        if legs.is_empty() {
+            if robot.pose().position_in_world.distance(start) > 0.0 {
+                out.rooms_skipped += 1;
+                continue;
+            }
+            // Still where it started: it looks around there.
+            legs.push(Vec::new());
         }
-        let walked = robot.move_along(&waypoints)?.observations;
-        let level = robot.look_around(look_steps)?;
-        let tilted = if tilt_rad > 0.0 {
-            robot.look_around_tilted(look_steps, tilt_rad)?
-        } else {
-            Vec::new()
-        };
-        for o in walked.into_iter().chain(level).chain(tilted) {
-            out.observations += 1;
-            sink(o);
+        for waypoints in legs {
+            let walked = robot.move_along(&waypoints)?.observations;
+            let level = robot.look_around(look_steps)?;
+            let tilted = if tilt_rad > 0.0 {
+                robot.look_around_tilted(look_steps, tilt_rad)?
+            } else {
+                Vec::new()
+            };
+            for o in walked.into_iter().chain(level).chain(tilted) {
+                out.observations += 1;
+                sink(o);
+            }
         }
         out.rooms_visited += 1;
     }

@@ -386,11 +386,11 @@ fn recordings_round_trip_through_their_loader() {
     )
     .expect("starts");
     robot.record_into(oon_sim::RecordingWriter::create(&rec_dir, &k).expect("creates"));
-    let tour = oon_sim::recording::coverage_tour(&s, &nav, start);
+    let tour = oon_sim::recording::coverage_tour(&s, &nav, start, cfg.robot.scan_spacing_m);
     assert_eq!(tour.len(), 4, "every room is visited");
     let mut taken = Vec::new();
-    for (_, w) in tour.iter().take(2) {
-        taken.extend(robot.move_along(w).expect("moves").observations);
+    for (_, legs) in tour.iter().take(2) {
+        taken.extend(robot.move_along(&legs[0]).expect("moves").observations);
         taken.extend(robot.look_around(4).expect("looks"));
     }
     assert_eq!(robot.take_recorder().expect("recorder").len(), taken.len());
@@ -463,10 +463,15 @@ fn a_frame_cache_hands_later_robots_the_views_earlier_ones_saw() {
         position_in_world: doorway(&s, &nav),
         yaw: 0.0,
     };
-    let tour = oon_sim::recording::coverage_tour(&s, &nav, start.position_in_world);
+    let tour = oon_sim::recording::coverage_tour(
+        &s,
+        &nav,
+        start.position_in_world,
+        cfg.robot.scan_spacing_m,
+    );
     let walk = |robot: &mut oon_sim::SimRobot<'_>| {
         let mut seen = robot.look_around(4).expect("looks");
-        seen.extend(robot.move_along(&tour[0].1).expect("moves").observations);
+        seen.extend(robot.move_along(&tour[0].1[0]).expect("moves").observations);
         seen
     };
     let robot = || oon_sim::SimRobot::new(&s, &nav, &cfg.robot, &cfg.perception, start);
@@ -481,15 +486,14 @@ fn a_frame_cache_hands_later_robots_the_views_earlier_ones_saw() {
     assert_eq!(walk(&mut later), alone);
     assert_eq!(cache.len(), alone.len(), "nothing new was rendered");
     // Back to the start and along the path again: the same views, at later times.
-    let back: Vec<Vec2> = tour[0]
-        .1
+    let back: Vec<Vec2> = tour[0].1[0]
         .iter()
         .rev()
         .copied()
         .chain([start.position_in_world])
         .collect();
     later.move_along(&back).expect("moves back");
-    let again = later.move_along(&tour[0].1).expect("moves").observations;
+    let again = later.move_along(&tour[0].1[0]).expect("moves").observations;
     assert_eq!(again.len(), alone.len() - 4);
     for (a, b) in alone[4..].iter().zip(&again) {
         assert_eq!(a.detections, b.detections);
@@ -509,4 +513,75 @@ fn a_frame_cache_hands_later_robots_the_views_earlier_ones_saw() {
     let elsewhere = oon_sim::FrameCache::new(&copy, 1000);
     let apart = walk(&mut robot().expect("starts").with_frame_cache(&elsewhere));
     assert_eq!((elsewhere.len(), apart), (0, alone));
+}
+
+#[test]
+fn a_big_room_is_scanned_from_standpoints_that_cover_its_floor() {
+    let cfg = Config::default();
+    let s = house(2, Some(4));
+    let nav = NavGrid::from_scene(&s, cfg.grid.cell_m, cfg.robot.radius_m);
+    let spacing = 2.5;
+    let (mut several, mut uncovered_by_one) = (0, 0);
+    for room in &s.rooms {
+        let points = oon_sim::recording::room_standpoints(room, &nav, spacing);
+        // A room that fits in the spacing: one standpoint, the free cell nearest its centre.
+        let one = oon_sim::recording::room_standpoints(room, &nav, 100.0);
+        assert!(one.len() <= 1, "{}: {one:?}", room.id);
+        assert!(!points.is_empty(), "{}", room.id);
+        for p in &points {
+            let c = nav.grid.cell_at(*p).expect("on the grid");
+            assert!(nav.grid.is_free(c), "{}: {p} is not free", room.id);
+        }
+        if points.len() < 2 {
+            continue;
+        }
+        several += 1;
+        // Every free cell of the room's floor is within the spacing of a standpoint, which
+        // one standpoint in the middle does not always give.
+        let farthest = |standpoints: &[glam::Vec2]| {
+            let (lo, hi) = room.floor_polygon.iter().fold(
+                (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN)),
+                |(a, b), p| (a.min(*p), b.max(*p)),
+            );
+            let mut worst = 0.0f32;
+            let mut p = lo;
+            while p.y <= hi.y {
+                while p.x <= hi.x {
+                    let free = nav.grid.cell_at(p).is_some_and(|c| nav.grid.is_free(c));
+                    if free && oon_geom::polygon::contains(&room.floor_polygon, p) {
+                        let d = standpoints
+                            .iter()
+                            .map(|s| s.distance(p))
+                            .fold(f32::MAX, f32::min);
+                        worst = worst.max(d);
+                    }
+                    p.x += 0.1;
+                }
+                p = glam::Vec2::new(lo.x, p.y + 0.1);
+            }
+            worst
+        };
+        assert!(
+            farthest(&points) <= spacing,
+            "{}: {}",
+            room.id,
+            farthest(&points)
+        );
+        uncovered_by_one += usize::from(farthest(&one) > spacing);
+    }
+    assert!(several >= 1, "a room bigger than {spacing} m");
+    assert!(
+        uncovered_by_one >= 1,
+        "a room its middle alone does not cover"
+    );
+    // The tour stands at every standpoint of every room it reaches.
+    let start = doorway(&s, &nav);
+    let tour = oon_sim::recording::coverage_tour(&s, &nav, start, spacing);
+    let legs: usize = tour.iter().map(|(_, l)| l.len()).sum();
+    let standpoints: usize = s
+        .rooms
+        .iter()
+        .map(|r| oon_sim::recording::room_standpoints(r, &nav, spacing).len())
+        .sum();
+    assert_eq!(legs, standpoints);
 }
