@@ -469,6 +469,7 @@ pub struct Scan {
 /// ([`crate::SimRobot::look_around_tilted`]). `on_room` is told
 /// each room as it is started; every observation goes to `sink` as it is taken, so a long
 /// scan is never held in memory.
+#[allow(clippy::too_many_arguments)]
 pub fn scan(
     robot: &mut crate::SimRobot<'_>,
     scene: &crate::Scene,
