@@ -1285,12 +1285,17 @@ mod tests {
         }]
     }
 
+    /// [`small_cube`] from six cameras 1 cm apart, each frame with its object ids.
+    fn small_cube_views() -> Vec<(RgbdFrame, Vec<u32>)> {
+        (0..6)
+            .map(|k| view(Vec3::new(0.0, 0.01 * k as f32, 0.5), &small_cube()))
+            .collect()
+    }
+
     #[test]
     fn a_small_thing_seen_in_several_frames_is_an_object_though_no_frame_alone_makes_one() {
         let cfg = MappingConfig::default();
-        let frames: Vec<(RgbdFrame, Vec<u32>)> = (0..6)
-            .map(|k| view(Vec3::new(0.0, 0.01 * k as f32, 0.5), &small_cube()))
-            .collect();
+        let frames = small_cube_views();
         let dets = |ids: &[u32]| detections(ids, &[("pen", 0)]);
         let (points, _, _) =
             Fusion::new(&cfg).detection_points(&frames[0].0, &dets(&frames[0].1)[0].detection.mask);
@@ -1340,9 +1345,7 @@ mod tests {
         // A navigation goal's visits: the pen in one frame of each visit, every visit's
         // other frames (more than twice `merge_every_frames`) showing nothing of it.
         let cfg = MappingConfig::default();
-        let frames: Vec<(RgbdFrame, Vec<u32>)> = (0..6)
-            .map(|k| view(Vec3::new(0.0, 0.01 * k as f32, 0.5), &small_cube()))
-            .collect();
+        let frames = small_cube_views();
         let dets = |ids: &[u32]| detections(ids, &[("pen", 0)]);
         let pooled_in = |mut pool: Fusion| {
             for (k, (f, ids)) in frames.iter().enumerate() {

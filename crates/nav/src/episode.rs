@@ -1004,8 +1004,8 @@ impl<'a> Navigator<'a> {
                 .object(found)
                 .map(|o| o.bbox.center.truncate());
             // `path_near` falls back to the plain approach when no cell is near the centre;
-            // with no cell within reach, the robot goes as close as it can.
-            // (the path, whether it ends within reach)
+            // with no cell within reach, the robot goes as close as it can. (The path, and
+            // whether it ends within reach.)
             let approach = |p: &GridPlanner<'_>| {
                 match centre {
                     Some(c) => p.path_near(found, c),

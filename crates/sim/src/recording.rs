@@ -383,17 +383,12 @@ pub fn room_standpoints(
         nav.nearest_free(centre, 2.0)
             .map(|c| nav.grid.cell_center(c))
     };
-    let (lo, hi) = poly.iter().fold(
-        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
+    let Some((lo, hi)) = oon_geom::polygon::bounds(poly.iter().copied()) else {
+        return centre_cell().into_iter().collect();
+    };
     let size = hi - lo;
     let cells = |side: f32| (side / spacing_m).ceil().max(1.0) as usize;
-    let (nx, ny) = if size.is_finite() {
-        (cells(size.x), cells(size.y))
-    } else {
-        (1, 1)
-    };
+    let (nx, ny) = (cells(size.x), cells(size.y));
     if nx * ny <= 1 {
         return centre_cell().into_iter().collect();
     }

@@ -539,16 +539,13 @@ fn a_big_room_is_scanned_from_standpoints_that_cover_its_floor() {
         // Every free cell of the room's floor is within the spacing of a standpoint, which
         // one standpoint in the middle does not always give.
         let farthest = |standpoints: &[glam::Vec2]| {
-            let (lo, hi) = room.floor_polygon.iter().fold(
-                (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN)),
-                |(a, b), p| (a.min(*p), b.max(*p)),
-            );
+            let (lo, hi) = polygon::bounds(room.floor_polygon.iter().copied()).expect("a floor");
             let mut worst = 0.0f32;
             let mut p = lo;
             while p.y <= hi.y {
                 while p.x <= hi.x {
                     let free = nav.grid.cell_at(p).is_some_and(|c| nav.grid.is_free(c));
-                    if free && oon_geom::polygon::contains(&room.floor_polygon, p) {
+                    if free && polygon::contains(&room.floor_polygon, p) {
                         let d = standpoints
                             .iter()
                             .map(|s| s.distance(p))
