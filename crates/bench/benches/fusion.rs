@@ -14,7 +14,8 @@ use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
 use oon_config::{AssetHome, Config};
-use oon_embed::{CachedEncoder, SbertEncoder, TextEncoder};
+use oon_core::TextEncoder;
+use oon_embed::{CachedEncoder, SbertEncoder};
 use oon_geom::{PinholeIntrinsics, camera::backproject_depth};
 use oon_mapping::{Detection, FeaturedDetection, Fusion, RgbdFrame};
 use oon_sim::{HouseGenerator, HousePriors, NavGrid, Perception, Renderer, camera_pose};

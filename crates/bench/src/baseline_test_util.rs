@@ -1,8 +1,8 @@
 //! Hand-made map objects, scene objects and a fake text encoder for unit tests only.
 
 use glam::Vec3;
+use oon_core::{EmbedError, Embedding, TextEncoder};
 use oon_crsg::{Layer, ObjectNode};
-use oon_embed::{EmbedError, Embedding, TextEncoder};
 use oon_geom::Obb;
 use oon_mapping::CaptionCount;
 

@@ -10,8 +10,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use oon_config::files::FileError;
-use oon_llm::names::type_phrase;
-use oon_llm::{Commonsense, CommonsenseError};
+use oon_core::names::type_phrase;
+use oon_core::{Commonsense, CommonsenseError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Deserialize)]

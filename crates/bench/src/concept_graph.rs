@@ -19,9 +19,9 @@
 
 use glam::Vec3;
 use oon_config::QueryConfig;
+use oon_core::{TextEncoder, cosine};
 use oon_crsg::query::ParsedQuery;
 use oon_crsg::{Crsg, CrsgError, ObjectNode};
-use oon_embed::{TextEncoder, cosine};
 use oon_sim::NavGrid;
 
 /// The ConceptGraphs-style object-list query over one map.

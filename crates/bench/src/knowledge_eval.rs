@@ -15,8 +15,8 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
+use oon_core::{Commonsense, CommonsenseError};
 use oon_kb::{KnowledgeBase, Source};
-use oon_llm::{Commonsense, CommonsenseError};
 use rand::SeedableRng;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand_chacha::ChaCha8Rng;

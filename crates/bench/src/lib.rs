@@ -13,6 +13,7 @@ pub mod concept_graph;
 pub mod failure;
 mod goal_levels;
 mod graph_eval;
+mod image_check;
 pub mod knowledge_eval;
 mod map_eval;
 mod mapping_run;
@@ -30,6 +31,7 @@ pub use concept_graph::ObjectListQuery;
 pub use failure::{Failure, FailureStage};
 pub use goal_levels::{GroupRates, LevelRates, level_header, level_rows};
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
+pub use image_check::LlmImageCheck;
 pub use knowledge_eval::{
     FiveWayScore, HeldOut, PairQuestion, PairedScore, held_out_questions, score_five_way,
     score_pairs,

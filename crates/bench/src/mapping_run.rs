@@ -2,9 +2,9 @@
 //! into an instance map, and score the map and the graph built from it against the truth.
 
 use oon_config::Config;
+use oon_core::Commonsense;
+use oon_core::{EmbedError, TextEncoder};
 use oon_crsg::{CrsgBuilder, CrsgError};
-use oon_embed::{EmbedError, TextEncoder};
-use oon_llm::Commonsense;
 use oon_mapping::{Fusion, FusionError, InstanceMap, Mapper};
 use oon_sim::{GtMapBuilder, NavGrid, Scene, SimRobot, SimRobotError};
 use serde::Serialize;

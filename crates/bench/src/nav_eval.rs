@@ -5,9 +5,9 @@
 //! threads.
 
 use oon_config::Config;
+use oon_core::Commonsense;
+use oon_core::TextEncoder;
 use oon_crsg::{Crsg, CrsgBuilder};
-use oon_embed::TextEncoder;
-use oon_llm::Commonsense;
 use oon_nav::Method;
 use oon_sim::{NavGrid, Scene, TaskGenerator, TaskSequence};
 use rand::{Rng, SeedableRng};

@@ -5,10 +5,10 @@
 
 use glam::Vec2;
 use oon_config::Config;
+use oon_core::Commonsense;
+use oon_core::{ImageEncoder, TextEncoder};
 use oon_crsg::{Crsg, Layer};
-use oon_embed::{ImageEncoder, TextEncoder};
 use oon_geom::plan::FieldCache;
-use oon_llm::Commonsense;
 use oon_nav::episode::TraceRecord;
 use oon_nav::{
     Action, ColourCheck, EndReason, Goal, GoalInput, GoalLook, GoalWatch, ImageCheck, LookupPath,

@@ -19,8 +19,8 @@
 
 use glam::Vec2;
 use oon_config::{PaperConfig, QueryConfig};
+use oon_core::TextEncoder;
 use oon_crsg::{Crsg, CrsgError, QueryEngine};
-use oon_embed::TextEncoder;
 use oon_sim::{NavGrid, ObjectQuery, QueryKind, Scene};
 use serde::{Deserialize, Serialize};
 

@@ -29,10 +29,10 @@ use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 use glam::Vec2;
 use oon_config::QueryConfig;
+use oon_core::TextEncoder;
+use oon_core::names::normalize_caption;
 use oon_crsg::query::ParsedQuery;
 use oon_crsg::{Crsg, CrsgError};
-use oon_embed::TextEncoder;
-use oon_llm::names::normalize_caption;
 
 /// Labels VLMaps always scores besides the map's categories (its default prompt list ends in
 /// "other", and "floor" and "wall" are in every label set its paper shows).
@@ -466,7 +466,7 @@ mod tests {
             .encode("something to drink from")
             .expect("fake");
         let on = |x: f32, y: f32| {
-            oon_embed::cosine(&need, grid.feature_at(Vec2::new(x, y)).expect("occupied"))
+            oon_core::cosine(&need, grid.feature_at(Vec2::new(x, y)).expect("occupied"))
         };
         assert!(on(2.5, 0.5) > 0.2 && on(0.5, 0.5) == 0.0);
     }

@@ -11,8 +11,8 @@ use std::sync::OnceLock;
 use glam::Vec3;
 use oon_bench::{NavHouse, run_sequence, scan_house};
 use oon_config::Config;
+use oon_core::{Commonsense, CommonsenseError};
 use oon_crsg::Crsg;
-use oon_llm::{Commonsense, CommonsenseError};
 use oon_nav::episode::TraceRecord;
 use oon_nav::{
     ColourCheck, EndReason, Goal, GoalEnd, GoalInput, GoalLook, Method, Models, Navigator, Reason,
@@ -420,14 +420,14 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
 
 /// A fake image encoder for this test: the mean colour of the crop as a feature.
 struct FakeClip;
-impl oon_embed::ImageEncoder for FakeClip {
+impl oon_core::ImageEncoder for FakeClip {
     fn dim(&self) -> usize {
         3
     }
     fn encode_images(
         &self,
-        images: &[oon_embed::RgbImageRef<'_>],
-    ) -> Result<Vec<oon_embed::Embedding>, oon_embed::EmbedError> {
+        images: &[oon_core::RgbImageRef<'_>],
+    ) -> Result<Vec<oon_core::Embedding>, oon_core::EmbedError> {
         Ok(images
             .iter()
             .map(|im| {
@@ -705,7 +705,7 @@ fn a_category_goal_is_not_met_by_one_out_of_reach_while_others_may_be_reachable(
         position_in_world: house.nav.grid.cell_center(beside),
         yaw: 0.0,
     };
-    let text = format!("a {}", oon_llm::names::type_phrase(&kind));
+    let text = format!("a {}", oon_core::names::type_phrase(&kind));
     let prior: &dyn Commonsense = &m.prior;
     let check = ColourCheck::new(&cfg.nav);
     let models = Models {

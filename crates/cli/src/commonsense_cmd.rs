@@ -352,7 +352,7 @@ fn held_out_scores(
     ctx: &AppContext,
     backends: &[String],
     llm_model: &Option<String>,
-    encoder: std::sync::Arc<dyn oon_embed::TextEncoder>,
+    encoder: std::sync::Arc<dyn oon_core::TextEncoder>,
     limit: usize,
     seed: u64,
 ) -> anyhow::Result<Vec<HeldOutScore>> {
@@ -376,7 +376,7 @@ fn held_out_scores(
         };
         for set in &sets {
             let own;
-            let backend: &dyn oon_llm::Commonsense = match &shared {
+            let backend: &dyn oon_core::Commonsense = match &shared {
                 Some(s) => s.as_ref(),
                 None => {
                     own = models::knowledge_backend(

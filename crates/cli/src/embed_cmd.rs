@@ -1,7 +1,8 @@
 //! `openobject-nav embed …`: SBERT embeddings and cosine similarities.
 
 use clap::Args;
-use oon_embed::{SbertEncoder, TextEncoder, cosine};
+use oon_core::{TextEncoder, cosine};
+use oon_embed::SbertEncoder;
 use serde::Serialize;
 
 use crate::AppContext;

@@ -2,7 +2,8 @@
 
 use std::sync::Arc;
 
-use oon_embed::{CachedEncoder, SbertEncoder, TextEncoder};
+use oon_core::TextEncoder;
+use oon_embed::{CachedEncoder, SbertEncoder};
 use oon_llm::ProcthorPrior;
 
 use crate::AppContext;
@@ -81,7 +82,7 @@ pub struct LlmArgs {
 /// model of the image check when there is one (the OpenAI-compatible backend).
 pub struct LlmBackend {
     /// The commonsense questions.
-    pub commonsense: Arc<dyn oon_llm::Commonsense>,
+    pub commonsense: Arc<dyn oon_core::Commonsense>,
     /// The image comparisons of verification.
     pub images: Option<Arc<oon_llm::OpenAiBackend>>,
     /// The knowledge-base backend, when it is the one chosen (for `--explain`).
@@ -91,10 +92,10 @@ pub struct LlmBackend {
 impl LlmBackend {
     /// Verification's image check by the vision chat model (the paper's GPT-4o comparison),
     /// when one is configured (`--llm openai`); `None`: the offline colour check does it.
-    pub fn image_check(&self, cfg: &oon_config::Config) -> Option<oon_nav::LlmImageCheck<'_>> {
+    pub fn image_check(&self, cfg: &oon_config::Config) -> Option<oon_bench::LlmImageCheck<'_>> {
         self.images
             .as_deref()
-            .map(|b| oon_nav::LlmImageCheck::new(b, cfg.mapping.crop_padding))
+            .map(|b| oon_bench::LlmImageCheck::new(b, cfg.mapping.crop_padding))
     }
 }
 
@@ -136,7 +137,7 @@ pub fn commonsense_backend(
         });
     }
     let procthor = Arc::new(commonsense(ctx, encoder.clone())?);
-    let prior: Arc<dyn oon_llm::Commonsense> = procthor.clone();
+    let prior: Arc<dyn oon_core::Commonsense> = procthor.clone();
     match cfg.backend.as_str() {
         "prior" => Ok(LlmBackend {
             commonsense: prior,

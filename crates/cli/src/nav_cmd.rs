@@ -161,7 +161,7 @@ fn true_target(
     truth: &Crsg,
     ctx: &AppContext,
     text: &str,
-    encoder: &dyn oon_embed::TextEncoder,
+    encoder: &dyn oon_core::TextEncoder,
 ) -> anyhow::Result<String> {
     let engine = QueryEngine::new(truth, encoder, &ctx.config.query);
     let hits = engine.text(text)?;
@@ -290,7 +290,7 @@ fn navigate(
     let llm_check = llm.image_check(cfg);
     let backends = oon_bench::Backends {
         text: encoder.as_ref(),
-        image: clip.as_ref().map(|c| c as &dyn oon_embed::ImageEncoder),
+        image: clip.as_ref().map(|c| c as &dyn oon_core::ImageEncoder),
         commonsense: llm.commonsense.as_ref(),
         image_check: llm_check.as_ref().map(|c| c as &dyn oon_nav::ImageCheck),
     };

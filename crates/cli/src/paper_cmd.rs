@@ -154,7 +154,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let encoder = models::text_encoder(ctx)?;
     let backend = models::commonsense_backend(ctx, &args.llm, encoder.clone())?;
-    let commonsense: Arc<dyn oon_llm::Commonsense> = backend.commonsense.clone();
+    let commonsense: Arc<dyn oon_core::Commonsense> = backend.commonsense.clone();
     let settings = RunSettings {
         quick: args.quick,
         seed: args.seed,

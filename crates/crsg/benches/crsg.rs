@@ -8,8 +8,9 @@ use std::sync::{Arc, OnceLock};
 
 use glam::{Vec2, Vec3};
 use oon_config::{AssetHome, Config};
+use oon_core::TextEncoder;
 use oon_crsg::{Crsg, CrsgBuilder, QueryEngine};
-use oon_embed::{CachedEncoder, SbertEncoder, TextEncoder};
+use oon_embed::{CachedEncoder, SbertEncoder};
 use oon_geom::Obb;
 use oon_llm::ProcthorPrior;
 use oon_mapping::{CaptionCount, InstanceMap, MapObject, caption_feature};

@@ -24,7 +24,7 @@
 //! crate's fusion over one frame).
 
 use oon_config::CrsgConfig;
-use oon_embed::cosine;
+use oon_core::cosine;
 use oon_geom::bbox::Obb;
 use oon_geom::{PinholeIntrinsics, Pose};
 

@@ -3,8 +3,8 @@
 use std::collections::BTreeMap;
 
 use oon_config::CrsgConfig;
-use oon_embed::{TextEncoder, cosine};
-use oon_llm::Commonsense;
+use oon_core::Commonsense;
+use oon_core::{TextEncoder, cosine};
 use oon_mapping::InstanceMap;
 use serde::Serialize;
 

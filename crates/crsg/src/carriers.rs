@@ -8,8 +8,8 @@
 //! ([`CarrierDetector::big_enough`], decided by the graph builder with Eq. 5).
 
 use oon_config::CrsgConfig;
-use oon_embed::{TextEncoder, cosine};
-use oon_llm::Commonsense;
+use oon_core::Commonsense;
+use oon_core::{TextEncoder, cosine};
 use serde::Serialize;
 
 use crate::{CrsgError, ObjectNode};

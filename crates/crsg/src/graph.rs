@@ -23,10 +23,10 @@ pub enum CrsgError {
     File(#[from] oon_config::files::FileError),
     /// The text encoder failed.
     #[error("text encoder: {0}")]
-    Encoder(#[from] oon_embed::EmbedError),
+    Encoder(#[from] oon_core::EmbedError),
     /// The commonsense backend failed.
     #[error("commonsense: {0}")]
-    Commonsense(#[from] oon_llm::CommonsenseError),
+    Commonsense(#[from] oon_core::CommonsenseError),
 }
 
 /// Which layer an object node is in.

@@ -9,8 +9,8 @@
 //! Image goals rank objects by the cosine of a CLIP feature against their V_F.
 
 use oon_config::QueryConfig;
-use oon_embed::{TextEncoder, cosine};
-use oon_llm::names::type_phrase;
+use oon_core::names::type_phrase;
+use oon_core::{TextEncoder, cosine};
 use serde::Serialize;
 
 use crate::{Crsg, CrsgError, Layer, ObjectNode};
@@ -77,7 +77,7 @@ pub fn is_on(r: &str) -> bool {
 pub fn room_features(
     graph: &Crsg,
     encoder: &dyn TextEncoder,
-) -> Result<Vec<(u32, Vec<f32>)>, oon_embed::EmbedError> {
+) -> Result<Vec<(u32, Vec<f32>)>, oon_core::EmbedError> {
     if graph.rooms.is_empty() {
         return Ok(Vec::new());
     }
@@ -217,8 +217,8 @@ mod tests {
         fn encode_batch(
             &self,
             _: &[&str],
-        ) -> Result<Vec<oon_embed::Embedding>, oon_embed::EmbedError> {
-            Err(oon_embed::EmbedError::Tokenizer(
+        ) -> Result<Vec<oon_core::Embedding>, oon_core::EmbedError> {
+            Err(oon_core::EmbedError::Tokenizer(
                 "not used by image queries".into(),
             ))
         }
@@ -278,7 +278,7 @@ mod tests {
         fn encode_batch(
             &self,
             texts: &[&str],
-        ) -> Result<Vec<oon_embed::Embedding>, oon_embed::EmbedError> {
+        ) -> Result<Vec<oon_core::Embedding>, oon_core::EmbedError> {
             Ok(texts
                 .iter()
                 .map(|t| {
@@ -296,7 +296,7 @@ mod tests {
                             _ => v[5] += 1.0,
                         }
                     }
-                    oon_embed::normalize(&mut v);
+                    oon_core::normalize(&mut v);
                     v
                 })
                 .collect())

@@ -6,7 +6,8 @@ use std::sync::OnceLock;
 
 use divan::counter::ItemsCount;
 use oon_config::{AssetHome, EmbedConfig};
-use oon_embed::{SbertEncoder, TextEncoder};
+use oon_core::TextEncoder;
+use oon_embed::SbertEncoder;
 
 const CAPTIONS: [&str; 32] = [
     "black cup",

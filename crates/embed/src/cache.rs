@@ -3,7 +3,7 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
 
-use crate::{EmbedError, Embedding, TextEncoder};
+use oon_core::{EmbedError, Embedding, TextEncoder};
 
 /// Wraps an encoder so that each distinct text is encoded once per process. Batches only send
 /// the texts not seen before to the inner encoder.

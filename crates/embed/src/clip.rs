@@ -21,7 +21,9 @@ use candle_transformers::models::clip::{
 use serde::Deserialize;
 use tokenizers::{PaddingParams, PaddingStrategy, Tokenizer, TruncationParams};
 
-use crate::{EmbedError, Embedding, TextEncoder, normalize};
+use oon_core::{EmbedError, Embedding, ImageEncoder, RgbImageRef, TextEncoder, normalize};
+
+use crate::CandleResult;
 
 /// Per-channel mean of OpenAI CLIP's training images (RGB, in [0, 1]).
 pub const CLIP_MEAN: [f32; 3] = [0.481_454_66, 0.457_827_5, 0.408_210_73];
@@ -32,76 +34,6 @@ pub const CLIP_STD: [f32; 3] = [0.268_629_54, 0.261_302_6, 0.275_777_1];
 const EOS_TOKEN: &str = "<|endoftext|>";
 /// Inputs that go through a tower in one forward pass unless set otherwise.
 const DEFAULT_BATCH_SIZE: usize = 16;
-
-/// An owned 8-bit sRGB image, row-major, `width * height` pixels.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RgbImage {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Pixels, row by row from the top-left corner, `[r, g, b]` each.
-    pub pixels: Vec<[u8; 3]>,
-}
-
-impl RgbImage {
-    /// An image of one colour.
-    pub fn filled(width: u32, height: u32, rgb: [u8; 3]) -> Self {
-        Self {
-            width,
-            height,
-            pixels: vec![rgb; width as usize * height as usize],
-        }
-    }
-
-    /// A borrowed view of this image.
-    pub fn view(&self) -> RgbImageRef<'_> {
-        RgbImageRef {
-            width: self.width,
-            height: self.height,
-            pixels: &self.pixels,
-        }
-    }
-}
-
-/// A borrowed 8-bit sRGB image, row-major, `width * height` pixels: what
-/// [`ImageEncoder::encode_images`] takes, so callers need not copy their buffers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct RgbImageRef<'a> {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Pixels, row by row from the top-left corner, `[r, g, b]` each.
-    pub pixels: &'a [[u8; 3]],
-}
-
-impl RgbImageRef<'_> {
-    fn check(&self) -> Result<(usize, usize), EmbedError> {
-        let (w, h) = (self.width as usize, self.height as usize);
-        if w == 0 || h == 0 {
-            return Err(EmbedError::Image(format!("empty image ({w}x{h})")));
-        }
-        if self.pixels.len() != w * h {
-            return Err(EmbedError::Image(format!(
-                "a {w}x{h} image needs {} pixels, got {}",
-                w * h,
-                self.pixels.len()
-            )));
-        }
-        Ok((w, h))
-    }
-}
-
-/// Something that turns images into unit-length vectors whose dot product is their cosine
-/// similarity.
-pub trait ImageEncoder: Send + Sync {
-    /// Length of every vector this encoder returns.
-    fn dim(&self) -> usize;
-
-    /// Encodes a batch of images, one vector per image, in input order.
-    fn encode_images(&self, images: &[RgbImageRef<'_>]) -> Result<Vec<Embedding>, EmbedError>;
-}
 
 // ---------------------------------------------------------------------------------------
 // config.json (Hugging Face `CLIPConfig`)
@@ -439,11 +371,12 @@ impl ClipEncoder {
         for image in images {
             pixels.extend(self.preprocess(*image)?);
         }
-        let pixels = Tensor::from_vec(pixels, (images.len(), 3, s, s), &self.device)?;
+        let pixels = Tensor::from_vec(pixels, (images.len(), 3, s, s), &self.device).model()?;
         let features = self
             .visual_projection
-            .forward(&self.vision_model.forward(&pixels)?)?;
-        Ok(unit_rows(&features)?)
+            .forward(&self.vision_model.forward(&pixels).model()?)
+            .model()?;
+        unit_rows(&features).model()
     }
 
     /// Encodes one batch of texts in a single forward pass of the text tower.
@@ -487,16 +420,20 @@ impl ClipEncoder {
             pool_at.push(at);
             ids.extend_from_slice(row);
         }
-        let ids = Tensor::from_vec(ids, (n, len), &self.device)?;
-        let hidden = self.text_model.forward_with_mask(&ids, usize::MAX)?; // (n, len, dim)
+        let ids = Tensor::from_vec(ids, (n, len), &self.device).model()?;
+        let hidden = self
+            .text_model
+            .forward_with_mask(&ids, usize::MAX)
+            .model()?; // (n, len, dim)
         let pooled = pool_at
             .iter()
             .enumerate()
             .map(|(b, &at)| hidden.i((b, at))?.unsqueeze(0))
-            .collect::<candle_core::Result<Vec<_>>>()?;
-        let pooled = Tensor::cat(&pooled, 0)?; // (n, dim)
-        let features = self.text_projection.forward(&pooled)?;
-        Ok(unit_rows(&features)?)
+            .collect::<candle_core::Result<Vec<_>>>()
+            .model()?;
+        let pooled = Tensor::cat(&pooled, 0).model()?; // (n, dim)
+        let features = self.text_projection.forward(&pooled).model()?;
+        unit_rows(&features).model()
     }
 }
 
@@ -551,7 +488,7 @@ impl TextEncoder for ClipEncoder {
 ///   left when the difference is `2k + 1` with `k` odd).
 /// - `value = (byte / 255 - mean[c]) / std[c]`, in `f32`.
 pub fn preprocess_clip(image: RgbImageRef<'_>, size: usize) -> Result<Vec<f32>, EmbedError> {
-    let (w, h) = image.check()?;
+    let (w, h) = image.checked_size()?;
     if size == 0 {
         return Err(EmbedError::Image("target size is 0".to_owned()));
     }

@@ -1,10 +1,10 @@
-//! Text and image encoders for openobject-nav.
+//! Text and image encoders for openobject-nav: the models behind `oon-core`'s
+//! [`oon_core::TextEncoder`] (text in, unit-length vector out) and [`oon_core::ImageEncoder`].
 //!
-//! [`TextEncoder`] is the interface the rest of the system sees: text in, unit-length vector
-//! out. [`SbertEncoder`] is all-MiniLM-L6-v2 (Sentence-BERT) run through candle on the CPU;
+//! [`SbertEncoder`] is all-MiniLM-L6-v2 (Sentence-BERT) run through candle on the CPU;
 //! [`CachedEncoder`] wraps any encoder so a text is encoded once per process.
-//! [`ImageEncoder`] is the same for images; [`ClipEncoder`] is OpenAI CLIP through candle and
-//! implements both, with image and text vectors in one space.
+//! [`ClipEncoder`] is OpenAI CLIP through candle and implements both, with image and text
+//! vectors in one space.
 //!
 //! This crate knows nothing of what the embeddings are for.
 
@@ -12,94 +12,20 @@ mod cache;
 mod clip;
 mod sbert;
 
-use std::path::PathBuf;
-
 pub use cache::CachedEncoder;
-pub use clip::{
-    CLIP_MEAN, CLIP_STD, ClipEncoder, ImageEncoder, RgbImage, RgbImageRef, preprocess_clip,
-};
+pub use clip::{CLIP_MEAN, CLIP_STD, ClipEncoder, preprocess_clip};
 pub use sbert::SbertEncoder;
 
-/// Errors from loading or running a text or image encoder.
-#[derive(Debug, thiserror::Error)]
-pub enum EmbedError {
-    /// A model file is missing or unreadable.
-    #[error("cannot read model file {path}: {reason}")]
-    ModelFile {
-        /// The file.
-        path: PathBuf,
-        /// Why it could not be used.
-        reason: String,
-    },
-    /// The tokenizer rejected an input or could not be configured.
-    #[error("tokenizer: {0}")]
-    Tokenizer(String),
-    /// An input image is empty or its pixel buffer does not match its size.
-    #[error("image: {0}")]
-    Image(String),
-    /// The model's tensors are not what the architecture expects, or a computation failed.
-    #[error("model: {0}")]
-    Model(#[from] candle_core::Error),
+use oon_core::EmbedError;
+
+/// A candle result as an [`EmbedError::Model`] (the interface crate knows no candle).
+pub(crate) trait CandleResult<T> {
+    /// The value, or the candle error as [`EmbedError::Model`].
+    fn model(self) -> Result<T, EmbedError>;
 }
 
-/// A unit-length embedding vector.
-pub type Embedding = Vec<f32>;
-
-/// Something that turns texts into unit-length vectors whose dot product is their cosine
-/// similarity.
-pub trait TextEncoder: Send + Sync {
-    /// Length of every vector this encoder returns.
-    fn dim(&self) -> usize;
-
-    /// Encodes a batch of texts, one vector per text, in input order.
-    fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, EmbedError>;
-
-    /// Encodes one text.
-    fn encode(&self, text: &str) -> Result<Embedding, EmbedError> {
-        let mut v = self.encode_batch(&[text])?;
-        v.pop()
-            .ok_or_else(|| EmbedError::Tokenizer("encoder returned no vector".to_owned()))
-    }
-}
-
-/// Cosine similarity of two vectors (0 when either is zero or their lengths differ).
-pub fn cosine(a: &[f32], b: &[f32]) -> f32 {
-    if a.len() != b.len() {
-        return 0.0;
-    }
-    let (mut dot, mut na, mut nb) = (0f32, 0f32, 0f32);
-    for (x, y) in a.iter().zip(b) {
-        dot += x * y;
-        na += x * x;
-        nb += y * y;
-    }
-    if na == 0.0 || nb == 0.0 {
-        0.0
-    } else {
-        dot / (na.sqrt() * nb.sqrt())
-    }
-}
-
-/// Scales a vector to unit length in place (a zero vector stays zero).
-pub fn normalize(v: &mut [f32]) {
-    let n = v.iter().map(|x| x * x).sum::<f32>().sqrt();
-    if n > 0.0 {
-        v.iter_mut().for_each(|x| *x /= n);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn cosine_basics() {
-        assert!((cosine(&[1.0, 0.0], &[1.0, 0.0]) - 1.0).abs() < 1e-6);
-        assert_eq!(cosine(&[1.0, 0.0], &[0.0, 1.0]), 0.0);
-        assert_eq!(cosine(&[0.0, 0.0], &[0.0, 1.0]), 0.0);
-        assert_eq!(cosine(&[1.0], &[0.0, 1.0]), 0.0);
-        let mut v = vec![3.0, 4.0];
-        normalize(&mut v);
-        assert!((v[0] - 0.6).abs() < 1e-6);
+impl<T> CandleResult<T> for candle_core::Result<T> {
+    fn model(self) -> Result<T, EmbedError> {
+        self.map_err(|e| EmbedError::Model(e.to_string()))
     }
 }

@@ -9,7 +9,9 @@ use candle_transformers::models::bert::{BertModel, Config as BertConfig};
 use oon_config::EmbedConfig;
 use tokenizers::{PaddingParams, PaddingStrategy, Tokenizer, TruncationParams};
 
-use crate::{EmbedError, Embedding, TextEncoder};
+use oon_core::{EmbedError, Embedding, TextEncoder};
+
+use crate::CandleResult;
 
 /// A Sentence-BERT encoder loaded from a local Hugging Face-format folder holding
 /// `config.json`, `tokenizer.json` and `model.safetensors`.
@@ -67,7 +69,7 @@ impl SbertEncoder {
             path: weights_path.clone(),
             reason: e.to_string(),
         })?;
-        let model = BertModel::load(vb, &bert_cfg)?;
+        let model = BertModel::load(vb, &bert_cfg).model()?;
         tracing::debug!(dir = %dir.display(), dim = bert_cfg.hidden_size, "loaded SBERT");
         Ok(Self {
             model,
@@ -95,18 +97,29 @@ impl SbertEncoder {
             ids.extend_from_slice(e.get_ids());
             mask.extend_from_slice(e.get_attention_mask());
         }
-        let ids = Tensor::from_vec(ids, (n, len), &self.device)?;
-        let mask = Tensor::from_vec(mask, (n, len), &self.device)?;
-        let token_type_ids = ids.zeros_like()?;
-        let hidden = self.model.forward(&ids, &token_type_ids, Some(&mask))?; // (n, len, dim)
+        let ids = Tensor::from_vec(ids, (n, len), &self.device).model()?;
+        let mask = Tensor::from_vec(mask, (n, len), &self.device).model()?;
+        let token_type_ids = ids.zeros_like().model()?;
+        let hidden = self
+            .model
+            .forward(&ids, &token_type_ids, Some(&mask))
+            .model()?; // (n, len, dim)
         // Mean over the real tokens only.
-        let mask_f = mask.to_dtype(DType::F32)?.unsqueeze(2)?; // (n, len, 1)
-        let summed = hidden.broadcast_mul(&mask_f)?.sum(1)?; // (n, dim)
-        let counts = mask_f.sum(1)?.clamp(1e-9, f64::MAX)?; // (n, 1)
-        let mean = summed.broadcast_div(&counts)?;
-        let norms = mean.sqr()?.sum_keepdim(1)?.sqrt()?.clamp(1e-12, f64::MAX)?;
-        let unit = mean.broadcast_div(&norms)?;
-        Ok(unit.to_vec2::<f32>()?)
+        let mask_f = mask.to_dtype(DType::F32).model()?.unsqueeze(2).model()?; // (n, len, 1)
+        let summed = hidden.broadcast_mul(&mask_f).model()?.sum(1).model()?; // (n, dim)
+        let counts = mask_f.sum(1).model()?.clamp(1e-9, f64::MAX).model()?; // (n, 1)
+        let mean = summed.broadcast_div(&counts).model()?;
+        let norms = mean
+            .sqr()
+            .model()?
+            .sum_keepdim(1)
+            .model()?
+            .sqrt()
+            .model()?
+            .clamp(1e-12, f64::MAX)
+            .model()?;
+        let unit = mean.broadcast_div(&norms).model()?;
+        unit.to_vec2::<f32>().model()
     }
 }
 

@@ -9,10 +9,8 @@ use std::path::Path;
 use candle_core::{DType, Device, Tensor};
 use candle_nn::VarBuilder;
 use candle_transformers::models::clip::ClipModel;
-use oon_embed::{
-    CLIP_MEAN, CLIP_STD, ClipEncoder, EmbedError, ImageEncoder, RgbImage, RgbImageRef, TextEncoder,
-    cosine,
-};
+use oon_core::{EmbedError, ImageEncoder, RgbImage, RgbImageRef, TextEncoder, cosine};
+use oon_embed::{CLIP_MEAN, CLIP_STD, ClipEncoder};
 
 const V_HIDDEN: usize = 32;
 const T_HIDDEN: usize = 32;
@@ -499,7 +497,7 @@ fn matches_candle_clip_model() {
         .and_then(|t| t.to_vec2::<f32>())
         .expect("candle image features")
         .remove(0);
-    oon_embed::normalize(&mut want);
+    oon_core::normalize(&mut want);
     let got = enc.encode_images(&[img.view()]).expect("encodes").remove(0);
     assert!(
         max_abs_diff(&got, &want) < 1e-5,
@@ -514,7 +512,7 @@ fn matches_candle_clip_model() {
         .and_then(|t| t.to_vec2::<f32>())
         .expect("candle text features")
         .remove(0);
-    oon_embed::normalize(&mut want);
+    oon_core::normalize(&mut want);
     let got = enc.encode("red cup on the table").expect("encodes");
     assert!(
         max_abs_diff(&got, &want) < 1e-5,

@@ -2,7 +2,8 @@
 //! Needs the model in the asset home: `scripts/fetch-assets.sh`.
 
 use oon_config::{AssetHome, EmbedConfig};
-use oon_embed::{CachedEncoder, SbertEncoder, TextEncoder, cosine};
+use oon_core::{TextEncoder, cosine};
+use oon_embed::{CachedEncoder, SbertEncoder};
 
 fn encoder() -> SbertEncoder {
     let home = AssetHome::resolve(None);

@@ -16,6 +16,7 @@
 
 pub mod bddl;
 pub mod procthor;
+pub mod procthor_data;
 pub mod sexpr;
 pub mod twc;
 pub mod words;

@@ -33,26 +33,9 @@ pub fn plain(text: &str) -> String {
         .join(" ")
 }
 
-/// The words of a CamelCase type name, lower case: `CounterTop` → "counter top", `TVStand` →
-/// "tv stand", `CD` → "cd", `HousePlant` → "house plant" (`_` as a space).
+/// The words of a CamelCase type name ([`oon_core::names::type_phrase`]).
 pub fn camel_words(type_name: &str) -> String {
-    let chars: Vec<char> = type_name.chars().collect();
-    let mut out = String::with_capacity(type_name.len() + 4);
-    for (i, &c) in chars.iter().enumerate() {
-        if i > 0 && c.is_uppercase() {
-            let prev = chars[i - 1];
-            let next_lower = chars.get(i + 1).is_some_and(|n| n.is_lowercase());
-            if prev.is_lowercase() || prev.is_ascii_digit() || (prev.is_uppercase() && next_lower) {
-                out.push(' ');
-            }
-        }
-        if c == '_' {
-            out.push(' ');
-        } else {
-            out.extend(c.to_lowercase());
-        }
-    }
-    out
+    oon_core::names::type_phrase(type_name)
 }
 
 /// Names the sources give one kind, each with the name the table uses (WordNet's synonyms

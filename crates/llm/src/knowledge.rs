@@ -21,13 +21,13 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
 
 use oon_config::CommonsenseConfig;
-use oon_embed::{Embedding, TextEncoder, cosine};
+use oon_core::{Embedding, TextEncoder, cosine};
 use oon_kb::KnowledgeBase;
 use oon_kb::words::{canonical, spelling_key};
 
-use crate::names::normalize_caption;
 use crate::prior::ProcthorPrior;
-use crate::{Commonsense, CommonsenseError};
+use oon_core::names::normalize_caption;
+use oon_core::{Commonsense, CommonsenseError};
 
 /// A caption resolved to a kind of a vocabulary.
 #[derive(Debug, Clone, PartialEq)]
@@ -394,7 +394,7 @@ mod tests {
         fn dim(&self) -> usize {
             WORDS.len() + 1
         }
-        fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, oon_embed::EmbedError> {
+        fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, oon_core::EmbedError> {
             Ok(texts
                 .iter()
                 .map(|t| {
@@ -403,7 +403,7 @@ mod tests {
                         .map(|w| f32::from(u8::from(t.split(' ').any(|x| x == *w))))
                         .collect();
                     v.push(0.1);
-                    oon_embed::normalize(&mut v);
+                    oon_core::normalize(&mut v);
                     v
                 })
                 .collect())

@@ -72,8 +72,8 @@ pub struct Llama {
     sin: Tensor,
 }
 
-fn run_error(e: candle_core::Error) -> crate::CommonsenseError {
-    crate::CommonsenseError::Model(e.to_string())
+fn run_error(e: candle_core::Error) -> oon_core::CommonsenseError {
+    oon_core::CommonsenseError::Model(e.to_string())
 }
 
 impl Llama {
@@ -287,7 +287,7 @@ impl Llama {
         &self,
         prefix: &Prefix,
         tokens: &[u32],
-    ) -> Result<(Tensor, Prefix), crate::CommonsenseError> {
+    ) -> Result<(Tensor, Prefix), oon_core::CommonsenseError> {
         let parents: Vec<Option<usize>> = (0..tokens.len()).map(|i| i.checked_sub(1)).collect();
         let (hidden, kv) = self.run(prefix, tokens, &parents).map_err(run_error)?;
         Ok((
@@ -309,7 +309,7 @@ impl Llama {
         prefix: &Prefix,
         tokens: &[u32],
         parents: &[Option<usize>],
-    ) -> Result<Tensor, crate::CommonsenseError> {
+    ) -> Result<Tensor, oon_core::CommonsenseError> {
         self.run(prefix, tokens, parents)
             .map(|(hidden, _)| hidden)
             .map_err(run_error)
@@ -419,7 +419,7 @@ impl Llama {
     }
 
     /// Next-token log-probabilities for hidden states `[.., width]`: `[.., vocab]`, f32.
-    pub fn log_probs(&self, hidden: &Tensor) -> Result<Tensor, crate::CommonsenseError> {
+    pub fn log_probs(&self, hidden: &Tensor) -> Result<Tensor, oon_core::CommonsenseError> {
         let logits = self
             .output
             .forward(hidden)

@@ -32,8 +32,8 @@ use tokenizers::{AddedToken, Tokenizer};
 
 use crate::cache::ResponseCache;
 use crate::llama::{Llama, Prefix};
-use crate::names::type_phrase;
-use crate::{Commonsense, CommonsenseError};
+use oon_core::names::type_phrase;
+use oon_core::{Commonsense, CommonsenseError};
 
 /// Why a GGUF model could not be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -536,7 +536,7 @@ impl Commonsense for LocalLlm {
         object_captions: &[&str],
         room_types: &[String],
     ) -> Result<usize, CommonsenseError> {
-        crate::require_room_types(room_types)?;
+        oon_core::commonsense::require_room_types(room_types)?;
         let kinds: Vec<String> = room_types.iter().map(|r| type_phrase(r)).collect();
         let things: Vec<String> = object_captions.iter().map(|c| with_article(c)).collect();
         let things = things.join(", ");
@@ -544,6 +544,6 @@ impl Commonsense for LocalLlm {
         let q = format!("Which type of room has {things}?");
         let options: Vec<String> = kinds.iter().map(|k| format!(" {k}.")).collect();
         let s = self.score_options(&self.prompt(&q, "It is the"), &options)?;
-        Ok(crate::best_index(&s))
+        Ok(oon_core::commonsense::best_index(&s))
     }
 }

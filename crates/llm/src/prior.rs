@@ -5,11 +5,11 @@ use std::path::Path;
 use std::sync::{Arc, Mutex, PoisonError};
 
 use oon_config::CommonsenseConfig;
-use oon_embed::{Embedding, TextEncoder, cosine};
+use oon_core::{Embedding, TextEncoder, cosine};
 
-use crate::names::{normalize_caption, type_phrase};
-use crate::procthor_data::{PlacementAnnotations, load_receptacles};
-use crate::{Commonsense, CommonsenseError};
+use oon_core::names::{normalize_caption, type_phrase};
+use oon_core::{Commonsense, CommonsenseError};
+use oon_kb::procthor_data::{PlacementAnnotations, load_receptacles};
 
 /// One known object type.
 struct KnownType {
@@ -259,7 +259,7 @@ impl Commonsense for ProcthorPrior {
         object_captions: &[&str],
         room_types: &[String],
     ) -> Result<usize, CommonsenseError> {
-        crate::require_room_types(room_types)?;
+        oon_core::commonsense::require_room_types(room_types)?;
         // Naive Bayes over the objects' room annotations (0 never, 1 sometimes, 2 often).
         let eps = self.cfg.smoothing;
         let mut log_score = vec![0f32; room_types.len()];

@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 use candle_core::quantized::gguf_file::{self, Value};
 use candle_core::quantized::{GgmlDType, QTensor};
 use candle_core::{Device, Tensor};
-use oon_llm::{CacheMode, Commonsense, LocalLlm, ResponseCache};
+use oon_core::Commonsense;
+use oon_llm::{CacheMode, LocalLlm, ResponseCache};
 
 const DIM: usize = 64;
 const HEADS: u32 = 4;

@@ -8,7 +8,8 @@ mod common;
 use std::path::PathBuf;
 
 use oon_config::{AssetHome, LlmConfig};
-use oon_llm::{CacheMode, Commonsense, LocalLlm, LocalModelError, ResponseCache};
+use oon_core::Commonsense;
+use oon_llm::{CacheMode, LocalLlm, LocalModelError, ResponseCache};
 
 fn model_file() -> PathBuf {
     let home = AssetHome::resolve(None);

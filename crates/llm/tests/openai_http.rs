@@ -9,8 +9,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use oon_config::LlmConfig;
-use oon_embed::RgbImage;
-use oon_llm::{CacheMode, Commonsense, CommonsenseError, OpenAiBackend, ResponseCache};
+use oon_core::RgbImage;
+use oon_core::{Commonsense, CommonsenseError};
+use oon_llm::{CacheMode, OpenAiBackend, ResponseCache};
 use serde_json::{Value, json};
 
 /// What the test server answers to one request.

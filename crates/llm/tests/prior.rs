@@ -4,8 +4,9 @@
 use std::sync::Arc;
 
 use oon_config::{AssetHome, CommonsenseConfig, EmbedConfig};
+use oon_core::Commonsense;
 use oon_embed::{CachedEncoder, SbertEncoder};
-use oon_llm::{Commonsense, ProcthorPrior};
+use oon_llm::ProcthorPrior;
 
 fn prior() -> ProcthorPrior {
     let home = AssetHome::resolve(None);

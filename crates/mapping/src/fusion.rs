@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 
 use glam::Vec3;
 use oon_config::MappingConfig;
-use oon_embed::{Embedding, cosine, normalize};
+use oon_core::{Embedding, cosine, normalize};
 use oon_geom::{Aabb, Dbscan, DepthToWorld, Obb, VoxelSet, voxel::voxel_downsample};
 
 use crate::{CaptionCount, Detection, InstanceMap, MapObject, RgbdFrame};

@@ -4,7 +4,7 @@ use std::collections::HashSet;
 use std::path::Path;
 
 use glam::Vec3;
-use oon_embed::{EmbedError, Embedding, TextEncoder, normalize};
+use oon_core::{EmbedError, Embedding, TextEncoder, normalize};
 use oon_geom::Obb;
 use serde::{Deserialize, Serialize};
 

@@ -4,7 +4,7 @@
 //! the run goes on.
 
 use oon_config::MappingConfig;
-use oon_embed::{EmbedError, ImageEncoder, RgbImage, TextEncoder};
+use oon_core::{EmbedError, ImageEncoder, RgbImage, TextEncoder};
 
 use crate::fusion::{FeaturedDetection, FrameStats, Fusion};
 use crate::{InstanceMap, RgbdSource, Segmenter};
@@ -184,7 +184,7 @@ impl<'a> Mapper<'a> {
 mod tests {
     use super::*;
     use crate::{Detection, RgbdFrame};
-    use oon_embed::{Embedding, RgbImageRef};
+    use oon_core::{Embedding, RgbImageRef};
     use oon_geom::{PinholeIntrinsics, Pose};
 
     /// A fake text encoder for this unit test: a 2-vector from the text's length.

@@ -16,11 +16,11 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use glam::{Vec2, Vec3};
 use oon_config::Config;
+use oon_core::Commonsense;
+use oon_core::{EmbedError, ImageEncoder, TextEncoder};
 use oon_crsg::{Adapter, CameraView, Crsg, ObjectNode};
-use oon_embed::{EmbedError, ImageEncoder, TextEncoder};
 use oon_geom::plan::FieldCache;
 use oon_geom::{Cell, OccupancyGrid};
-use oon_llm::Commonsense;
 use oon_mapping::{FeaturedDetection, Fusion, Mapper, RgbdFrame};
 use serde::Serialize;
 

@@ -30,4 +30,4 @@ pub use planner::GridPlanner;
 pub use policy::{Action, Candidate, Decision, MdpState, Policy, Reason};
 pub use robot::{Observation, Robot, RobotPose, Traversal};
 pub use target::{GoalInput, LookupPath, Target, TargetLookup, category_of};
-pub use verify::{ColourCheck, GoalLook, ImageCheck, LlmImageCheck, SeenView, Verification};
+pub use verify::{ColourCheck, GoalLook, ImageCheck, SeenView, Verification};

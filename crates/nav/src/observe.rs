@@ -9,8 +9,8 @@
 
 use glam::Vec2;
 use oon_config::NavConfig;
+use oon_core::{EmbedError, TextEncoder, cosine};
 use oon_crsg::{AdaptReport, Crsg};
-use oon_embed::{EmbedError, TextEncoder, cosine};
 
 use crate::policy::{Candidate, MdpState, StepOutcome};
 use crate::target::{GoalWords, Target};

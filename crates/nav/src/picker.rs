@@ -7,8 +7,8 @@
 
 use std::collections::BTreeSet;
 
+use oon_core::Commonsense;
 use oon_crsg::Crsg;
-use oon_llm::Commonsense;
 
 use crate::policy::CarrierPicker;
 
@@ -130,7 +130,7 @@ impl CarrierPicker for NearestPicker {
 mod tests {
     use super::*;
     use crate::test_nodes::FakeCommonsense;
-    use oon_llm::CommonsenseError;
+    use oon_core::CommonsenseError;
 
     #[test]
     fn the_random_picker_is_seeded_and_picks_among_the_carriers() {

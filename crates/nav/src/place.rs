@@ -14,9 +14,9 @@
 use std::collections::BTreeSet;
 
 use oon_config::QueryConfig;
+use oon_core::{EmbedError, Embedding, TextEncoder, cosine};
 use oon_crsg::Crsg;
 use oon_crsg::query::{ParsedQuery, is_on, room_features};
-use oon_embed::{EmbedError, Embedding, TextEncoder, cosine};
 
 /// One anchor of the goal: its SBERT feature, whether a room can satisfy it, and the score a
 /// carrier or room must reach.

@@ -12,9 +12,9 @@
 //! captions. [`LookupPath`] says which ran.
 
 use oon_config::QueryConfig;
+use oon_core::{Embedding, TextEncoder, cosine};
 use oon_crsg::query::ParsedQuery;
 use oon_crsg::{Crsg, CrsgError, ObjectNode, QueryEngine, QueryHit};
-use oon_embed::{Embedding, TextEncoder, cosine};
 
 use crate::place::GoalPlace;
 use crate::policy::Candidate;
@@ -104,7 +104,7 @@ pub fn kind_words(text: &str) -> String {
         .filter(|(i, w)| {
             let w = w.to_lowercase();
             *i == last
-                || !(oon_llm::names::COLOURS.iter().any(|(c, _)| *c == w)
+                || !(oon_core::names::COLOURS.iter().any(|(c, _)| *c == w)
                     || MATERIALS.contains(&w.as_str()))
         })
         .map(|(_, w)| *w)
@@ -120,7 +120,7 @@ impl GoalWords {
         description: &str,
         encoder: &dyn TextEncoder,
         relation_words: &[String],
-    ) -> Result<Self, oon_embed::EmbedError> {
+    ) -> Result<Self, oon_core::EmbedError> {
         let object = match goal {
             GoalInput::Text(t) => object_phrase(t, relation_words),
             GoalInput::ImageClip(_) | GoalInput::ImageCaptions(_) => strip_article(description),
@@ -149,7 +149,7 @@ impl GoalWords {
         o: &ObjectNode,
         encoder: &dyn TextEncoder,
         top: usize,
-    ) -> Result<f32, oon_embed::EmbedError> {
+    ) -> Result<f32, oon_core::EmbedError> {
         let captions = o.top_captions(top);
         let features = if captions.is_empty() {
             Vec::new()
@@ -177,7 +177,7 @@ impl GoalWords {
         &self,
         captions: &[&str],
         encoder: &dyn TextEncoder,
-    ) -> Result<Option<f32>, oon_embed::EmbedError> {
+    ) -> Result<Option<f32>, oon_core::EmbedError> {
         let kinds: Vec<String> = captions
             .iter()
             .map(|c| kind_words(c))
@@ -205,7 +205,7 @@ impl GoalWords {
         o: &ObjectNode,
         encoder: &dyn TextEncoder,
         top: usize,
-    ) -> Result<f32, oon_embed::EmbedError> {
+    ) -> Result<f32, oon_core::EmbedError> {
         match self.kind_fit(&o.top_captions(top), encoder)? {
             Some(kind) => Ok(kind),
             None => self.similarity(o, encoder, top),
@@ -256,7 +256,7 @@ impl OthersOfKind {
         query: &QueryConfig,
         nav: &oon_config::NavConfig,
         top_captions: usize,
-    ) -> Result<Self, oon_embed::EmbedError> {
+    ) -> Result<Self, oon_core::EmbedError> {
         let mut out = Self {
             others: Vec::new(),
             colours: Vec::new(),
@@ -314,7 +314,7 @@ fn kind_at_places<'g>(
     query: &QueryConfig,
     nav: &oon_config::NavConfig,
     top_captions: usize,
-) -> Result<Vec<(&'g ObjectNode, bool)>, oon_embed::EmbedError> {
+) -> Result<Vec<(&'g ObjectNode, bool)>, oon_core::EmbedError> {
     let GoalInput::Text(text) = goal else {
         return Ok(Vec::new());
     };
@@ -372,7 +372,7 @@ pub fn relational_node(
     query: &QueryConfig,
     nav: &oon_config::NavConfig,
     top_captions: usize,
-) -> Result<Option<u32>, oon_embed::EmbedError> {
+) -> Result<Option<u32>, oon_core::EmbedError> {
     let at_place: Vec<&ObjectNode> =
         kind_at_places(goal, words, scanned, encoder, query, nav, top_captions)?
             .into_iter()

@@ -1,10 +1,10 @@
 //! Hand-built graph nodes and a fake text encoder for this crate's unit tests.
 
 use glam::Vec3;
+use oon_core::{Commonsense, CommonsenseError};
+use oon_core::{EmbedError, Embedding, TextEncoder};
 use oon_crsg::{Layer, ObjectNode};
-use oon_embed::{EmbedError, Embedding, TextEncoder};
 use oon_geom::Obb;
-use oon_llm::{Commonsense, CommonsenseError};
 use oon_mapping::CaptionCount;
 
 /// A node: a carrier when `carrier` is `None`, else an object on it; an upright box at
@@ -61,7 +61,7 @@ impl TextEncoder for FakeEncoder {
                         v[1] += 0.6;
                     }
                 }
-                oon_embed::normalize(&mut v);
+                oon_core::normalize(&mut v);
                 v
             })
             .collect())
@@ -85,7 +85,7 @@ impl TextEncoder for FakeVocabularyEncoder {
                     .map(|w| f32::from(u8::from(t.split(' ').any(|x| x == *w))))
                     .collect();
                 v.push(0.1);
-                oon_embed::normalize(&mut v);
+                oon_core::normalize(&mut v);
                 v
             })
             .collect())

@@ -17,9 +17,8 @@
 //! check abstains, the text check stands in.
 
 use oon_config::NavConfig;
-use oon_embed::RgbImage;
-use oon_llm::names::COLOURS;
-use oon_llm::{Commonsense, OpenAiBackend};
+use oon_core::RgbImage;
+use oon_core::names::COLOURS;
 use oon_mapping::RgbdFrame;
 
 /// Which checks decide whether an object is the target.
@@ -267,41 +266,6 @@ impl ImageCheck for ColourCheck {
         let goal_rgb = Self::goal_colour(goal)?;
         let seen_rgb = self.seen_colour(seen)?;
         Some(self.score(goal_rgb, seen_rgb))
-    }
-}
-
-/// The paper's image check: a vision chat model (GPT-4o there; any OpenAI-compatible
-/// server) compares the crop of the object's best view with the goal picture, or with the
-/// goal's words when the goal is text. One request per object and visit; no answer (the
-/// server failed, or answered nonsense twice) leaves the text check alone.
-pub struct LlmImageCheck<'a> {
-    backend: &'a OpenAiBackend,
-    padding: f32,
-    name: String,
-}
-
-impl<'a> LlmImageCheck<'a> {
-    /// A check asking `backend`, cropping with `crop_padding` (the mapping config's).
-    pub fn new(backend: &'a OpenAiBackend, crop_padding: f32) -> Self {
-        Self {
-            backend,
-            padding: crop_padding,
-            name: format!("llm-image:{}", backend.name()),
-        }
-    }
-}
-
-impl ImageCheck for LlmImageCheck<'_> {
-    fn name(&self) -> &str {
-        &self.name
-    }
-
-    fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32> {
-        let k = &seen.frame.intrinsics;
-        let crop =
-            oon_mapping::crop_rgb(k.width, k.height, &seen.frame.rgb, seen.mask, self.padding);
-        self.backend
-            .compare_images(&goal.description, goal.picture.as_ref(), &crop)
     }
 }
 

@@ -1,8 +1,8 @@
 //! Words for an object's looks: colour names, material adjectives, and the captions a
 //! captioner would give.
 
-use oon_llm::names::type_phrase;
-pub use oon_llm::names::{COLOURS, colour_name};
+use oon_core::names::type_phrase;
+pub use oon_core::names::{COLOURS, colour_name};
 
 use crate::SceneObject;
 

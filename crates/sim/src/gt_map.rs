@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 use oon_config::GtMapConfig;
-use oon_embed::{EmbedError, TextEncoder};
+use oon_core::{EmbedError, TextEncoder};
 use oon_geom::{Aabb, Obb};
 use oon_mapping::{CaptionCount, InstanceMap, MapObject, caption_feature};
 

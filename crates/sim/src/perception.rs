@@ -12,8 +12,8 @@
 
 use glam::Vec2;
 use oon_config::PerceptionConfig;
+use oon_core::names::type_phrase;
 use oon_geom::polygon;
-use oon_llm::names::type_phrase;
 use oon_mapping::Detection;
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};

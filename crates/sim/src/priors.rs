@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use oon_llm::procthor_data::{PlacementAnnotations, load_receptacles};
+use oon_kb::procthor_data::{PlacementAnnotations, load_receptacles};
 
 use crate::SceneError;
 use crate::people::PeoplePlacements;

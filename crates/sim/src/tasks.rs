@@ -15,9 +15,9 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use glam::{Vec2, Vec3};
 use oon_config::{RobotConfig, TasksConfig};
+use oon_core::names::type_phrase;
 use oon_geom::plan::GeodesicField;
 use oon_geom::{Cell, PinholeIntrinsics, Pose};
-use oon_llm::names::type_phrase;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -10,7 +10,7 @@ use std::collections::BTreeSet;
 
 use common::{house, priors};
 use oon_config::Config;
-use oon_llm::names::type_phrase;
+use oon_core::names::type_phrase;
 use oon_sim::attributes::{colour_name, material_adjective};
 use oon_sim::procthor::import_house;
 use oon_sim::{GoalKind, NavGrid, Scene, SceneObject, TaskGenerator, TaskSequence};

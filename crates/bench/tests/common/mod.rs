@@ -4,7 +4,8 @@
 use std::sync::{Arc, OnceLock};
 
 use oon_config::{AssetHome, Config};
-use oon_embed::{CachedEncoder, SbertEncoder, TextEncoder};
+use oon_core::TextEncoder;
+use oon_embed::{CachedEncoder, SbertEncoder};
 use oon_llm::ProcthorPrior;
 use oon_sim::HousePriors;
 

@@ -1,0 +1,21 @@
+//! The interfaces of openobject-nav and the plain data they pass, at the bottom of the crate
+//! graph and knowing no backend.
+//!
+//! - [`TextEncoder`] / [`ImageEncoder`]: text or images in, unit-length [`Embedding`]s out
+//!   ([`cosine`], [`normalize`]); the candle models that implement them are in `oon-embed`.
+//! - [`Commonsense`]: the three questions the paper asks an LLM; the prior, the knowledge
+//!   base, the local model and the OpenAI client that answer them are in `oon-llm`.
+//! - [`RgbImage`] / [`RgbImageRef`]: 8-bit sRGB images.
+//! - [`names`]: the words for object types and the named colours captions use.
+//!
+//! No candle, tokenizers or HTTP client: `oon-nav` and `oon-sim` name these traits and build
+//! without those (CI checks it with `cargo tree`).
+
+pub mod commonsense;
+mod embedding;
+mod image;
+pub mod names;
+
+pub use commonsense::{Commonsense, CommonsenseError};
+pub use embedding::{EmbedError, Embedding, ImageEncoder, TextEncoder, cosine, normalize};
+pub use image::{RgbImage, RgbImageRef};
