@@ -34,13 +34,8 @@ pub enum CompareError {
         reason: String,
     },
     /// A method name the program does not know.
-    #[error("unknown method {name:?}: use one of {known}")]
-    UnknownMethod {
-        /// The name given.
-        name: String,
-        /// The names known.
-        known: String,
-    },
+    #[error(transparent)]
+    UnknownMethod(#[from] oon_nav::UnknownMethod),
     /// The method has no sequence record in the file.
     #[error("{file}: no sequence run by {method} (the file has: {present})")]
     Absent {
@@ -96,18 +91,6 @@ pub fn read_run_records(file: &Path) -> Result<Vec<RunRecord>, CompareError> {
         }
     }
     Ok(out)
-}
-
-/// The method called `name`.
-pub fn method_named(name: &str) -> Result<Method, CompareError> {
-    Method::from_name(name).ok_or_else(|| CompareError::UnknownMethod {
-        name: name.to_owned(),
-        known: Method::ALL
-            .iter()
-            .map(|m| m.name())
-            .collect::<Vec<_>>()
-            .join(", "),
-    })
 }
 
 /// One house's (or all houses') comparison.
@@ -274,7 +257,7 @@ mod tests {
                 .contains("runs.jsonl:7: not a sequence record"),
             "{e}"
         );
-        assert!(method_named("bogus").is_err());
+        assert!("bogus".parse::<Method>().is_err());
         let f = file(dir.path());
         let records = read_run_records(&f).expect("reads");
         let e = compare(&f, &records, Method::Ours, Method::Oracle).expect_err("absent");

@@ -43,8 +43,8 @@ pub use nav_eval::{
     make_sequences, run_all, run_jobs, scan_house, summaries, summaries_by_house, summarize,
 };
 pub use nav_run::{
-    Backends, GoalResult, NavRunError, SequenceRun, goal_input, goal_objects, reached_object,
-    run_methods, run_sequence,
+    Backends, GoalResult, NavRunError, RunRates, SequenceRun, goal_input, goal_objects,
+    reached_object, run_methods, run_sequence,
 };
 pub use paired::{DIFFERENCE_COLUMNS, PairedDifference, PairedMetric, paired};
 pub use query_eval::{QueryAnswer, QueryMethod, QueryMethods, QueryRecord, judge, run_queries};

@@ -111,6 +111,32 @@ pub struct SequenceRun {
     pub graph: Crsg,
 }
 
+/// One run's rates over its goals: the share met (SR), the share met by the very instance
+/// asked for, and the mean SPL; 0 for a run with no goals.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RunRates {
+    /// Success rate.
+    pub sr: f32,
+    /// Instance success rate.
+    pub instance_sr: f32,
+    /// Mean success weighted by path length.
+    pub spl: f32,
+}
+
+impl SequenceRun {
+    /// Its [`RunRates`].
+    pub fn rates(&self) -> RunRates {
+        let n = self.goals.len().max(1) as f32;
+        let share =
+            |met: fn(&GoalResult) -> bool| self.goals.iter().filter(|g| met(g)).count() as f32 / n;
+        RunRates {
+            sr: share(|g| g.success),
+            instance_sr: share(|g| g.instance_success),
+            spl: self.goals.iter().map(|g| g.spl).sum::<f32>() / n,
+        }
+    }
+}
+
 /// A robot that remembers where it went.
 struct Tracked<'r, R> {
     inner: &'r mut R,
@@ -618,6 +644,31 @@ mod tests {
     use super::*;
 
     use crate::baseline_test_util::scene_mug as mug;
+
+    #[test]
+    fn a_runs_rates_are_shares_of_its_goals_and_zero_without_goals() {
+        use crate::paired::tests::goal;
+        let mut run = SequenceRun {
+            method: Method::Ours,
+            goals: vec![
+                goal(true, 0.5),
+                goal(false, 0.0),
+                goal(true, 1.0),
+                goal(true, 0.3),
+            ],
+            paths: Vec::new(),
+            accepted: Vec::new(),
+            trace: Vec::new(),
+            graph: Crsg::new("test"),
+        };
+        run.goals[2].instance_success = false;
+        let r = run.rates();
+        assert_eq!((r.sr, r.instance_sr), (0.75, 0.5));
+        assert!((r.spl - 0.45).abs() < 1e-6, "{}", r.spl);
+        run.goals.clear();
+        let none = run.rates();
+        assert_eq!((none.sr, none.instance_sr, none.spl), (0.0, 0.0, 0.0));
+    }
 
     #[test]
     fn a_wrong_accepts_detail_says_what_the_scans_graph_held() {

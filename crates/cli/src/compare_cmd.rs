@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use oon_bench::compare::{CompareRow, Comparison, compare, method_named, read_run_records};
+use oon_bench::compare::{CompareRow, Comparison, compare, read_run_records};
 
 use crate::table::Table;
 
@@ -25,8 +25,8 @@ pub struct CompareArgs {
 
 /// Runs `bench compare`.
 pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
-    let a = method_named(&args.a)?;
-    let b = method_named(&args.b)?;
+    let a: oon_nav::Method = args.a.parse()?;
+    let b: oon_nav::Method = args.b.parse()?;
     let records = read_run_records(&args.results)?;
     let c = compare(&args.results, &records, a, b)?;
     if args.json {

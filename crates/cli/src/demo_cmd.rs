@@ -66,14 +66,7 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
         "--goals {}: give 1 to 10",
         args.goals
     );
-    let method = Method::from_name(&args.method).with_context(|| {
-        let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
-        format!(
-            "unknown method {:?}: use one of {}",
-            args.method,
-            names.join(", ")
-        )
-    })?;
+    let method: Method = args.method.parse()?;
     let mut cfg = ctx.config.clone();
     cfg.tasks.goals_min = args.goals;
     cfg.tasks.goals_max = args.goals;
@@ -229,9 +222,7 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     }
     spin.finish_and_clear();
 
-    let n = run.goals.len().max(1) as f32;
-    let sr = run.goals.iter().filter(|g| g.success).count() as f32 / n;
-    let spl = run.goals.iter().map(|g| g.spl).sum::<f32>() / n;
+    let oon_bench::RunRates { sr, spl, .. } = run.rates();
     let seconds = started.elapsed().as_secs_f64();
     let metrics = json!({
         "house": scene.name,

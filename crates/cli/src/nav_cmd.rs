@@ -140,18 +140,11 @@ pub fn run(args: NavigateArgs, ctx: &AppContext) -> anyhow::Result<()> {
     let (Some(scene), Some(graph)) = (&args.scene, &args.graph) else {
         bail!("navigate needs --scene and --graph (or the bench subcommand)");
     };
-    let method = parse_method(&args.method)?;
+    let method: Method = args.method.parse()?;
     if args.goals.is_empty() && args.image_goals.is_empty() {
         bail!("give at least one --goal TEXT or --image-goal PNG");
     }
     navigate(ctx, scene, graph, &args, method)
-}
-
-fn parse_method(name: &str) -> anyhow::Result<Method> {
-    Method::from_name(name).with_context(|| {
-        let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
-        format!("unknown method {name:?}: use one of {}", names.join(", "))
-    })
 }
 
 /// The scene object a text goal means: the best hit of the same query on the ground-truth
@@ -330,10 +323,11 @@ pub fn write_jsonl<T: serde::Serialize>(
 }
 
 fn print_run(run: &SequenceRun, json: bool, quiet: bool) -> anyhow::Result<()> {
-    let n = run.goals.len().max(1) as f32;
-    let sr = run.goals.iter().filter(|g| g.success).count() as f32 / n;
-    let instance_sr = run.goals.iter().filter(|g| g.instance_success).count() as f32 / n;
-    let spl = run.goals.iter().map(|g| g.spl).sum::<f32>() / n;
+    let oon_bench::RunRates {
+        sr,
+        instance_sr,
+        spl,
+    } = run.rates();
     if json {
         let doc = serde_json::json!({
             "goals": run.goals, "sr": sr, "instance_sr": instance_sr, "spl": spl,
@@ -408,7 +402,7 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
     } else {
         methods
             .iter()
-            .map(|m| parse_method(m))
+            .map(|m| m.parse::<Method>().map_err(anyhow::Error::from))
             .collect::<anyhow::Result<_>>()?
     };
     let priors = crate::sim_cmd::load_priors(ctx)?;

@@ -98,11 +98,6 @@ impl Method {
         }
     }
 
-    /// The method called `name`.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == name)
-    }
-
     fn verification(self) -> Verification {
         match self {
             Method::OursText => Verification::TextOnly,
@@ -118,6 +113,28 @@ impl Method {
     /// Whether observations change the navigator's graph (all but the paper's no-update).
     pub fn adapts(self) -> bool {
         self != Method::NoUpdate
+    }
+}
+
+/// A method name no method has ([`Method`]'s `FromStr`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown method {name:?}: use one of {}", Method::ALL.map(Method::name).join(", "))]
+pub struct UnknownMethod {
+    /// The name given.
+    pub name: String,
+}
+
+impl std::str::FromStr for Method {
+    type Err = UnknownMethod;
+
+    /// The method called `name` ([`Method::name`]).
+    fn from_str(name: &str) -> Result<Self, UnknownMethod> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| UnknownMethod {
+                name: name.to_owned(),
+            })
     }
 }
 
@@ -1846,9 +1863,13 @@ mod tests {
         };
         assert!(matches!(v.action, Action::Explore(_)));
         for m in Method::ALL {
-            assert_eq!(Method::from_name(m.name()), Some(m));
+            assert_eq!(m.name().parse::<Method>(), Ok(m));
         }
-        assert_eq!(Method::from_name("best"), None);
+        assert_eq!(
+            "best".parse::<Method>().unwrap_err().to_string(),
+            "unknown method \"best\": use one of ours, ours-text, ours-llm, only-carriers-random, \
+             only-carriers-llm, no-update, reset-each-goal, nearest-unexplored, oracle"
+        );
     }
 
     fn models_of<'a>(

@@ -22,7 +22,7 @@ pub mod verify;
 
 pub use episode::{
     Command, EndReason, Event, Goal, GoalEnd, GoalWatch, Method, Models, NavError, Navigator,
-    RunError, TraceRecord, Visit, run_goal, run_goal_watched,
+    RunError, TraceRecord, UnknownMethod, Visit, run_goal, run_goal_watched,
 };
 pub use observe::StepJudge;
 pub use picker::{CommonsensePicker, NearestPicker, RandomPicker};
