@@ -23,6 +23,7 @@ pub mod paired;
 pub mod paper;
 pub mod paper_report;
 mod query_eval;
+pub mod scan_run;
 pub mod vlmap;
 
 pub use cluster_bootstrap::{Cluster, RESAMPLES, cluster_estimate};
@@ -48,4 +49,5 @@ pub use nav_run::{
 };
 pub use paired::{DIFFERENCE_COLUMNS, PairedDifference, PairedMetric, paired};
 pub use query_eval::{QueryAnswer, QueryMethod, QueryMethods, QueryRecord, judge, run_queries};
+pub use scan_run::{ScanError, ScanOptions, ScannedHouse, rooms_to_scan, run_scan};
 pub use vlmap::{FeatureGrid, VlmapQuery};

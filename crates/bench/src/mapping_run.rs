@@ -2,24 +2,21 @@
 //! into an instance map, and score the map and the graph built from it against the truth.
 
 use oon_config::Config;
-use oon_core::Commonsense;
-use oon_core::{EmbedError, TextEncoder};
+use oon_core::{Commonsense, EmbedError, TextEncoder};
 use oon_crsg::{CrsgBuilder, CrsgError};
 use oon_mapping::{Fusion, FusionError, InstanceMap, Mapper};
-use oon_sim::{GtMapBuilder, NavGrid, Scene, SimRobot, SimRobotError};
+use oon_sim::{GtMapBuilder, NavGrid, Scene};
 use serde::Serialize;
 
+use crate::scan_run::{ScanError, ScanOptions, run_scan};
 use crate::{EdgeScore, MapEval, edge_score, evaluate_map};
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum MappingRunError {
-    /// The robot could not be placed.
+    /// The scan could not run.
     #[error(transparent)]
-    Robot(#[from] SimRobotError),
-    /// Writing a frame failed (only when recording).
-    #[error(transparent)]
-    File(#[from] oon_config::files::FileError),
+    Scan(#[from] ScanError),
     /// The text encoder failed.
     #[error(transparent)]
     Embed(#[from] EmbedError),
@@ -66,20 +63,19 @@ pub fn map_scene(
     commonsense: &dyn Commonsense,
 ) -> Result<MappingRun, MappingRunError> {
     let nav = NavGrid::from_scene(scene, cfg.grid.cell_m, cfg.robot.radius_m);
-    let mut perception = cfg.perception.clone();
-    perception.perfect |= perfect;
-    let mut robot = SimRobot::at_scan_start(scene, &nav, &cfg.robot, &perception)?;
-    robot.keep_seen_log(cfg.mapping.voxel_m);
     let mapper = Mapper::new(&cfg.mapping, encoder);
     let mut fusion = Fusion::new(&cfg.mapping);
     let mut failure: Option<MappingRunError> = None;
-    let scan = oon_sim::scan(
-        &mut robot,
+    let options = ScanOptions {
+        perfect,
+        keep_seen: true,
+        record_to: None,
+    };
+    let scanned = run_scan(
         scene,
         &nav,
-        8,
-        cfg.robot.scan_tilt_deg.to_radians(),
-        cfg.robot.scan_spacing_m,
+        cfg,
+        options,
         |_| (),
         |obs| {
             if failure.is_some() {
@@ -98,7 +94,7 @@ pub fn map_scene(
         return Err(e);
     }
     let map = fusion.finish(&format!("scan of {}", scene.name));
-    let eval = evaluate_map(&map, scene, robot.seen_log(), &cfg.map_eval);
+    let eval = evaluate_map(&map, scene, scanned.seen.as_ref(), &cfg.map_eval);
     let builder = CrsgBuilder::new(&cfg.crsg);
     let truth_map = GtMapBuilder::new(&cfg.gt_map).forward(scene, encoder)?;
     let (truth, _) = builder.forward(&truth_map, encoder, commonsense)?;
@@ -111,7 +107,7 @@ pub fn map_scene(
         rooms_true: scene.rooms.len(),
         house: scene.name.clone(),
         perfect,
-        frames: scan.observations,
+        frames: scanned.scan.observations,
         eval,
         edges,
         map,

@@ -54,6 +54,19 @@ pub struct RunRecord {
     pub goals: Vec<GoalResult>,
 }
 
+impl RunRecord {
+    /// The file name its decision trace goes to in a `--traces` folder:
+    /// `HOUSE-seqN-METHOD.jsonl`.
+    pub fn trace_file_name(&self) -> String {
+        format!(
+            "{}-seq{}-{}.jsonl",
+            self.house,
+            self.sequence,
+            self.method.name()
+        )
+    }
+}
+
 /// Runs every method on `sequences` (house index, sequence), the sequences in parallel and
 /// the methods of one together ([`crate::run_methods`]); `progress` is called after each
 /// sequence run. Records come in the order of `sequences`, then `methods`.

@@ -84,7 +84,7 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     let encoder = models::text_encoder(ctx)?;
     let llm = models::commonsense_backend(ctx, &args.llm, encoder.clone())?;
     let prior = models::commonsense(ctx, encoder.clone())?;
-    let priors = crate::sim_cmd::load_priors(ctx)?;
+    let priors = ctx.priors()?;
     // Refused before the scan, not after it.
     TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors).policy()?;
 
@@ -109,8 +109,12 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
         std::fs::remove_dir_all(&scan_dir)
             .with_context(|| format!("cannot replace the earlier scan {}", scan_dir.display()))?;
     }
-    let recorded =
-        crate::sim_cmd::record_scan(&scene, &nav, &cfg, (false, true), &scan_dir, hidden)?;
+    let options = oon_bench::ScanOptions {
+        perfect: false,
+        keep_seen: true,
+        record_to: Some(&scan_dir),
+    };
+    let recorded = crate::progress::scan_with_bar(&scene, &nav, &cfg, options, hidden)?;
     let frames = recorded.frames;
     let seen_log = recorded
         .seen
@@ -149,7 +153,7 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     let graph_eval = oon_bench::evaluate_graph(&scene, &graph)
         .with_context(|| format!("cannot score the graph of {}", scene.name))?;
     stage(&spin, "drawing the scene graph");
-    let dropped = crate::crsg_pictures::save_crsg(&graph, Some(&scene), &out.join("crsg.png"))?;
+    let dropped = oon_viz::crsg_pictures::save_crsg(&graph, Some(&scene), &out.join("crsg.png"))?;
     tracing::debug!(dropped, "graph labels that did not fit");
 
     // 5. The goals, objects moving between them.
@@ -177,9 +181,9 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     for i in 0..seq.goals.len() {
         let picture = seq
             .goal_image(i, &cfg.robot)
-            .map(|frame| crate::pictures::rgb_image(&frame));
+            .map(|frame| oon_viz::pictures::rgb_image(&frame));
         if let Some(p) = &picture {
-            crate::pictures::write_png(p, &out.join(format!("goal-{}-picture.png", i + 1)))?;
+            oon_viz::pictures::write_png(p, &out.join(format!("goal-{}-picture.png", i + 1)))?;
         }
         goal_pictures.push(picture);
     }
@@ -199,18 +203,18 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
         image_check: llm_check.as_ref().map(|c| c as &dyn oon_nav::ImageCheck),
     };
     let run = oon_bench::run_sequence(&seq, &graph, &nav, &cfg, method, backends)?;
-    crate::nav_cmd::write_jsonl(&out.join("trace.jsonl"), run.trace.iter())?;
+    oon_config::files::write_jsonl(&out.join("trace.jsonl"), run.trace.iter())?;
     run.graph.save(&out.join("crsg-after.json"))?;
     stage(&spin, "drawing the goals");
     for (i, result) in run.goals.iter().enumerate() {
-        let view = crate::crsg_pictures::GoalView {
+        let view = oon_viz::crsg_pictures::GoalView {
             index: i,
             result,
             path: run.paths.get(i).map_or(&[], Vec::as_slice),
             accepted: run.accepted.get(i).and_then(Option::as_ref),
             picture: goal_pictures.get(i).and_then(Option::as_ref),
         };
-        crate::crsg_pictures::save_goal(
+        oon_viz::crsg_pictures::save_goal(
             &seq,
             &nav,
             &[&run.graph, &graph],

@@ -3,10 +3,9 @@
 //! Every subcommand lives in its own module; this file parses arguments, sets up logging and
 //! turns errors into a message and a non-zero exit code.
 
-mod annotate;
 mod commonsense_cmd;
 mod compare_cmd;
-mod crsg_pictures;
+
 mod demo_cmd;
 mod embed_cmd;
 mod export_cmd;
@@ -16,7 +15,7 @@ mod map_cmd;
 mod models;
 mod nav_cmd;
 mod paper_cmd;
-mod pictures;
+
 mod progress;
 mod scene_cmd;
 mod sim_cmd;
@@ -103,7 +102,7 @@ enum Command {
     ///
     /// Example: openobject-nav bench paper --quick --out paper-quick
     #[command(subcommand)]
-    Bench(paper_cmd::BenchCommand),
+    Bench(BenchCommand),
     /// Encode texts with SBERT and print their pairwise cosine similarities.
     ///
     /// Example: openobject-nav embed "black cup" "a dark mug" "white cup"
@@ -113,6 +112,25 @@ enum Command {
     /// Example: openobject-nav config show > my.toml
     #[command(subcommand)]
     Config(ConfigCommand),
+}
+
+/// `bench` subcommands.
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// The paper's experiments: Table I (object queries on the offline map), Table II (long
+    /// sequences), Fig. 5 (SPL by goal index) and Table III (single-object navigation), with
+    /// 95% bootstrap intervals, as a Markdown and an HTML report in --out. Raw results go to
+    /// results.jsonl as they are made; running the same command again resumes.
+    ///
+    /// Example: openobject-nav bench paper --out paper-run --quick
+    Paper(paper_cmd::PaperArgs),
+    /// Two methods of a results file (`bench paper`'s results.jsonl or `navigate bench
+    /// --out`), per house and pooled: each method's SR, instance SR, SPL and Tasks_SR, and the
+    /// paired differences B − A over the sequences both ran, with 95% cluster-bootstrap
+    /// intervals.
+    ///
+    /// Example: openobject-nav bench compare runs.jsonl --a nearest-unexplored --b ours
+    Compare(compare_cmd::CompareArgs),
 }
 
 #[derive(Subcommand)]
@@ -131,6 +149,13 @@ pub struct AppContext {
     pub home: AssetHome,
     /// Whether to print only results.
     pub quiet: bool,
+}
+
+impl AppContext {
+    /// ProcTHOR's priors from the asset home.
+    pub fn priors(&self) -> anyhow::Result<oon_sim::HousePriors> {
+        Ok(oon_sim::HousePriors::from_home(&self.home)?)
+    }
 }
 
 fn init_logging(quiet: bool, verbose: u8) {
@@ -171,7 +196,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Query(args) => graph_cmd::query(args, &ctx),
         Command::Navigate(args) => nav_cmd::run(*args, &ctx),
         Command::Commonsense(cmd) => commonsense_cmd::run(cmd, &ctx),
-        Command::Bench(cmd) => paper_cmd::run(cmd, &ctx),
+        Command::Bench(BenchCommand::Paper(args)) => paper_cmd::paper(&ctx, &args),
+        Command::Bench(BenchCommand::Compare(args)) => compare_cmd::run(&args),
         Command::Config(ConfigCommand::Show) => {
             print!("{}", ctx.config.to_toml_string());
             Ok(())

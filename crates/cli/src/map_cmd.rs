@@ -220,7 +220,7 @@ fn eval(
 }
 
 fn bench(ctx: &AppContext, seeds: &[u64], procthor: bool, json: bool) -> anyhow::Result<()> {
-    let priors = crate::sim_cmd::load_priors(ctx)?;
+    let priors = ctx.priors()?;
     let mut scenes = Vec::new();
     for &seed in seeds {
         scenes.push(oon_sim::HouseGenerator::new(&ctx.config.house, &priors).forward(seed, None)?);

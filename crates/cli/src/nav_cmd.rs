@@ -1,7 +1,6 @@
 //! `openobject-nav navigate …`: goals run by the navigator in the simulator, and the
 //! navigation evaluation over generated houses.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
@@ -243,7 +242,7 @@ fn navigate(
     let graph = Crsg::load(graph_file)?;
     let encoder = models::text_encoder(ctx)?;
     let llm = models::commonsense_backend(ctx, &args.llm, encoder.clone())?;
-    let priors = crate::sim_cmd::load_priors(ctx)?;
+    let priors = ctx.priors()?;
     let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
     let truth_map = GtMapBuilder::new(&cfg.gt_map).forward(&scene, encoder.as_ref())?;
     let prior = models::commonsense(ctx, encoder.clone())?;
@@ -289,37 +288,12 @@ fn navigate(
     };
     let run = oon_bench::run_sequence(&seq, &graph, &nav, cfg, method, backends)?;
     if let Some(file) = &args.trace {
-        write_jsonl(file, run.trace.iter())?;
+        oon_config::files::write_jsonl(file, run.trace.iter())?;
     }
     if let Some(file) = &args.top_down {
-        crate::pictures::save_paths(&scene, &nav, &seq, &run, file)?;
+        oon_viz::pictures::save_paths(&scene, &nav, &seq, &run, file)?;
     }
     print_run(&run, args.json, ctx.quiet)
-}
-
-/// Where a sequence run's decision trace goes in a `--traces` folder:
-/// DIR/HOUSE-seqN-METHOD.jsonl.
-pub fn trace_file(dir: &Path, r: &RunRecord) -> PathBuf {
-    dir.join(format!(
-        "{}-seq{}-{}.jsonl",
-        r.house,
-        r.sequence,
-        r.method.name()
-    ))
-}
-
-/// Writes `records` as JSON lines, atomically.
-pub fn write_jsonl<T: serde::Serialize>(
-    file: &Path,
-    records: impl Iterator<Item = T>,
-) -> anyhow::Result<()> {
-    let mut bytes = Vec::new();
-    for r in records {
-        serde_json::to_writer(&mut bytes, &r)?;
-        bytes.write_all(b"\n")?;
-    }
-    oon_config::files::write_atomic(file, &bytes)
-        .with_context(|| format!("cannot write {}", file.display()))
 }
 
 fn print_run(run: &SequenceRun, json: bool, quiet: bool) -> anyhow::Result<()> {
@@ -405,7 +379,7 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
             .map(|m| m.parse::<Method>().map_err(anyhow::Error::from))
             .collect::<anyhow::Result<_>>()?
     };
-    let priors = crate::sim_cmd::load_priors(ctx)?;
+    let priors = ctx.priors()?;
     let encoder = models::text_encoder(ctx)?;
     // The configured backend (llm.backend) answers every commonsense question of the scan
     // and the navigation.
@@ -450,12 +424,12 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("creating the trace folder {}", dir.display()))?;
         for (r, run) in &runs {
-            write_jsonl(&trace_file(dir, r), run.trace.iter())?;
+            oon_config::files::write_jsonl(&dir.join(r.trace_file_name()), run.trace.iter())?;
         }
     }
     let records: Vec<RunRecord> = runs.into_iter().map(|(r, _)| r).collect();
     if let Some(file) = out {
-        write_jsonl(file, records.iter())?;
+        oon_config::files::write_jsonl(file, records.iter())?;
     }
     let refs: Vec<&RunRecord> = records.iter().collect();
     let (pooled, per_house) = oon_bench::summaries_by_house(&methods, &refs);

@@ -20,25 +20,6 @@ use serde::{Deserialize, Serialize};
 use crate::AppContext;
 use crate::models::{self, LlmArgs};
 
-/// `bench` subcommands.
-#[derive(clap::Subcommand)]
-pub enum BenchCommand {
-    /// The paper's experiments: Table I (object queries on the offline map), Table II (long
-    /// sequences), Fig. 5 (SPL by goal index) and Table III (single-object navigation), with
-    /// 95% bootstrap intervals, as a Markdown and an HTML report in --out. Raw results go to
-    /// results.jsonl as they are made; running the same command again resumes.
-    ///
-    /// Example: openobject-nav bench paper --out paper-run --quick
-    Paper(PaperArgs),
-    /// Two methods of a results file (`bench paper`'s results.jsonl or `navigate bench
-    /// --out`), per house and pooled: each method's SR, instance SR, SPL and Tasks_SR, and the
-    /// paired differences B − A over the sequences both ran, with 95% cluster-bootstrap
-    /// intervals.
-    ///
-    /// Example: openobject-nav bench compare runs.jsonl --a nearest-unexplored --b ours
-    Compare(crate::compare_cmd::CompareArgs),
-}
-
 /// `bench paper` options.
 #[derive(clap::Args)]
 pub struct PaperArgs {
@@ -75,14 +56,6 @@ struct RunSettings {
     seed: u64,
     backend: String,
     config: String,
-}
-
-/// Runs a `bench` subcommand.
-pub fn run(cmd: BenchCommand, ctx: &AppContext) -> anyhow::Result<()> {
-    match cmd {
-        BenchCommand::Paper(args) => paper(ctx, &args),
-        BenchCommand::Compare(args) => crate::compare_cmd::run(&args),
-    }
 }
 
 /// The records in `file` (none when it does not exist). A last line cut short (a run
@@ -139,7 +112,7 @@ impl Appender {
     }
 }
 
-fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
+pub fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let mut cfg = ctx.config.clone();
     if let Some(text) = &args.house_seeds {
@@ -185,7 +158,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
     }
 
     // The scenes, scanned and mapped (deterministic: a resumed run scans again).
-    let priors = crate::sim_cmd::load_priors(ctx)?;
+    let priors = ctx.priors()?;
     let mut scenes = Vec::new();
     let house_seeds: &[u64] = if args.quick {
         &p.generated_houses[..p.generated_houses.len().min(1)]
@@ -302,10 +275,11 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         backends,
         &|record: &RunRecord, run: &SequenceRun| {
             let traced = args.traces.as_ref().map_or(Ok(()), |dir| {
-                crate::nav_cmd::write_jsonl(
-                    &crate::nav_cmd::trace_file(dir, record),
+                oon_config::files::write_jsonl(
+                    &dir.join(record.trace_file_name()),
                     run.trace.iter(),
                 )
+                .map_err(anyhow::Error::from)
             });
             if let Err(e) =
                 traced.and_then(|()| appender.push(&PaperRecord::Sequence(record.clone())))
@@ -382,7 +356,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         for m in PAPER_METHODS {
             if let Some(run) = kept.get(&m) {
                 let file = format!("paths-{}.png", m.name());
-                crate::pictures::save_paths(
+                oon_viz::pictures::save_paths(
                     &house.scene,
                     &house.nav,
                     seq,
@@ -395,7 +369,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
     }
 
     let results = aggregate(&records, &names);
-    let series: Vec<crate::pictures::Series> = results
+    let series: Vec<oon_viz::pictures::Series> = results
         .fig5
         .iter()
         .map(|s| {
@@ -404,7 +378,7 @@ fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
         })
         .collect();
     let fig5 = "fig5-spl-by-goal.png".to_owned();
-    crate::pictures::save_line_plot(
+    oon_viz::pictures::save_line_plot(
         "SPL by goal index (95% bootstrap intervals)",
         "goal index in the sequence",
         "SPL",

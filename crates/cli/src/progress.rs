@@ -13,3 +13,32 @@ pub fn bar(len: u64, template: &str, hidden: bool) -> indicatif::ProgressBar {
     );
     bar
 }
+
+/// [`oon_bench::run_scan`] with a bar by room (hidden when `hidden`).
+pub fn scan_with_bar(
+    scene: &oon_sim::Scene,
+    nav: &oon_sim::NavGrid,
+    cfg: &oon_config::Config,
+    options: oon_bench::ScanOptions<'_>,
+    hidden: bool,
+) -> anyhow::Result<oon_bench::ScannedHouse> {
+    let rooms = oon_bench::rooms_to_scan(scene, nav, cfg)?;
+    let bar = bar(
+        rooms as u64,
+        "{bar:30} {pos}/{len} rooms scanned {msg} {elapsed}",
+        hidden,
+    );
+    let scanned = oon_bench::run_scan(
+        scene,
+        nav,
+        cfg,
+        options,
+        |room| {
+            bar.set_message(room.to_owned());
+            bar.inc(1);
+        },
+        |_| (),
+    )?;
+    bar.finish_and_clear();
+    Ok(scanned)
+}

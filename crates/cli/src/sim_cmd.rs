@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Subcommand;
-use oon_sim::{HouseGenerator, HousePriors};
+use oon_sim::HouseGenerator;
 
 use crate::AppContext;
 
@@ -106,79 +106,6 @@ pub enum SimCommand {
     },
 }
 
-/// A recorded scan: its frames, the tour, and what each frame showed (for evaluation).
-pub struct RecordedScan {
-    /// Frames written.
-    pub frames: usize,
-    /// Rooms visited and skipped.
-    pub scan: oon_sim::Scan,
-    /// What the frames showed.
-    pub seen: Option<oon_sim::SeenLog>,
-}
-
-/// Records the coverage tour of every room of `scene` into the dataset folder `dir` (8
-/// headings per room, a progress bar by room unless `hidden`), with the perception model of
-/// the config (`perfect`: without its errors); `keep_seen` keeps what each frame showed.
-pub fn record_scan(
-    scene: &oon_sim::Scene,
-    nav: &oon_sim::NavGrid,
-    cfg: &oon_config::Config,
-    (perfect, keep_seen): (bool, bool),
-    dir: &std::path::Path,
-    hidden: bool,
-) -> anyhow::Result<RecordedScan> {
-    let mut perception = cfg.perception.clone();
-    perception.perfect |= perfect;
-    let mut robot = oon_sim::SimRobot::at_scan_start(scene, nav, &cfg.robot, &perception)?;
-    if keep_seen {
-        robot.keep_seen_log(cfg.mapping.voxel_m);
-    }
-    let start = oon_nav::Robot::pose(&robot).position_in_world;
-    let k = oon_geom::PinholeIntrinsics::from_hfov(
-        cfg.robot.image_width,
-        cfg.robot.image_height,
-        cfg.robot.hfov_deg,
-    );
-    robot.record_into(oon_sim::RecordingWriter::create(dir, &k)?);
-    let rooms =
-        oon_sim::recording::coverage_tour(scene, nav, start, cfg.robot.scan_spacing_m).len();
-    let bar = crate::progress::bar(
-        rooms as u64,
-        "{bar:30} {pos}/{len} rooms scanned {msg} {elapsed}",
-        hidden,
-    );
-    let scan = oon_sim::scan(
-        &mut robot,
-        scene,
-        nav,
-        8,
-        cfg.robot.scan_tilt_deg.to_radians(),
-        cfg.robot.scan_spacing_m,
-        |room| {
-            bar.set_message(room.to_owned());
-            bar.inc(1);
-        },
-        |_| (),
-    )?;
-    bar.finish_and_clear();
-    if scan.rooms_skipped > 0 {
-        tracing::warn!(
-            skipped = scan.rooms_skipped,
-            "rooms with no reachable free floor near their centre were not visited"
-        );
-    }
-    Ok(RecordedScan {
-        frames: robot.take_recorder().map_or(0, |w| w.len()),
-        scan,
-        seen: robot.seen_log().cloned(),
-    })
-}
-
-/// ProcTHOR's priors from the asset home.
-pub fn load_priors(ctx: &AppContext) -> anyhow::Result<HousePriors> {
-    Ok(HousePriors::from_home(&ctx.home)?)
-}
-
 /// `sim tasks`: sequences, printed and optionally written with their goal pictures.
 fn tasks(
     ctx: &AppContext,
@@ -189,7 +116,7 @@ fn tasks(
     json: bool,
 ) -> anyhow::Result<()> {
     let scene = oon_sim::Scene::load(scene_file)?;
-    let priors = load_priors(ctx)?;
+    let priors = ctx.priors()?;
     let cfg = &ctx.config;
     let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
     let generator = oon_sim::TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors);
@@ -211,7 +138,7 @@ fn tasks(
             for i in 0..seq.goals.len() {
                 if let Some(frame) = seq.goal_image(i, &cfg.robot) {
                     let file = dir.join(format!("goal-{}-{}.png", seq.seed, i));
-                    crate::pictures::save_rgb(&frame, &file)?;
+                    oon_viz::pictures::save_rgb(&frame, &file)?;
                 }
                 // What the perception model makes of it, for `navigate --image-goal`.
                 // All its masks, big ones included (what the target rests on).
@@ -274,7 +201,7 @@ fn tasks(
 pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
     match cmd {
         SimCommand::Generate { seed, rooms, out } => {
-            let priors = load_priors(ctx)?;
+            let priors = ctx.priors()?;
             let scene = HouseGenerator::new(&ctx.config.house, &priors).forward(seed, rooms)?;
             scene.save(&out)?;
             if !ctx.quiet {
@@ -299,7 +226,12 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
             let scene = oon_sim::Scene::load(&scene)?;
             let cfg = &ctx.config;
             let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
-            let recorded = record_scan(&scene, &nav, cfg, (perfect, false), &out, ctx.quiet)?;
+            let options = oon_bench::ScanOptions {
+                perfect,
+                keep_seen: false,
+                record_to: Some(&out),
+            };
+            let recorded = crate::progress::scan_with_bar(&scene, &nav, cfg, options, ctx.quiet)?;
             let (frames, scan) = (recorded.frames, recorded.scan);
             if !ctx.quiet {
                 println!(
@@ -325,7 +257,7 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 ctx.config.grid.cell_m,
                 ctx.config.robot.radius_m,
             );
-            crate::pictures::save_top_down(&scene, &nav, scale.clamp(5.0, 200.0), &out)?;
+            oon_viz::pictures::save_top_down(&scene, &nav, scale.clamp(5.0, 200.0), &out)?;
             if !ctx.quiet {
                 println!("top-down map of {} -> {}", scene.name, out.display());
             }
@@ -352,7 +284,7 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
             let frame = renderer.forward(&k, &pose);
             let seen: std::collections::BTreeSet<u32> =
                 frame.instance.iter().copied().filter(|i| *i > 0).collect();
-            crate::pictures::save_rgb_depth(&frame, robot.depth_max_m, &out)?;
+            oon_viz::pictures::save_rgb_depth(&frame, robot.depth_max_m, &out)?;
             if !ctx.quiet {
                 let names: Vec<&str> = seen
                     .iter()

@@ -162,6 +162,28 @@ pub fn write_json<T: serde::Serialize>(
     })
 }
 
+/// Serialises each of `records` as one compact JSON line and writes them atomically.
+pub fn write_jsonl<T: serde::Serialize>(
+    file: &Path,
+    records: impl IntoIterator<Item = T>,
+) -> Result<(), FileError> {
+    let mut bytes = Vec::new();
+    for (i, r) in records.into_iter().enumerate() {
+        serde_json::to_writer(&mut bytes, &r).map_err(|e| {
+            FileError::invalid(
+                file,
+                format!("line {}", i + 1),
+                format!("cannot serialise: {e}"),
+            )
+        })?;
+        bytes.push(b'\n');
+    }
+    write_atomic(file, &bytes).map_err(|cause| FileError::Write {
+        file: file.to_owned(),
+        cause,
+    })
+}
+
 /// Checks a document's `format` tag and `version` against what this build reads.
 pub fn check_header(
     file: &Path,
@@ -224,6 +246,25 @@ mod tests {
         assert_eq!(std::fs::read(&path).expect("reads"), b"two");
         let entries = std::fs::read_dir(dir.join("sub")).expect("lists").count();
         assert_eq!(entries, 1, "no temporary file left behind");
+        std::fs::remove_dir_all(&dir).expect("cleans up");
+    }
+
+    #[test]
+    fn json_lines_are_one_compact_record_a_line_written_atomically() {
+        let dir = std::env::temp_dir().join(format!("oon-jsonl-{}", std::process::id()));
+        let path = dir.join("runs.jsonl");
+        write_jsonl(
+            &path,
+            [serde_json::json!({"a": 1}), serde_json::json!([2, 3])],
+        )
+        .expect("writes");
+        assert_eq!(
+            std::fs::read_to_string(&path).expect("reads"),
+            "{\"a\":1}\n[2,3]\n"
+        );
+        write_jsonl(&path, Vec::<u32>::new()).expect("replaces");
+        assert_eq!(std::fs::read(&path).expect("reads"), b"");
+        assert_eq!(std::fs::read_dir(&dir).expect("lists").count(), 1);
         std::fs::remove_dir_all(&dir).expect("cleans up");
     }
 

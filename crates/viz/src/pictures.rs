@@ -2,15 +2,16 @@
 
 use std::path::Path;
 
-use anyhow::Context;
 use glam::Vec2;
 use image::{Rgb, RgbImage};
 use oon_geom::grid::CellState;
 use oon_sim::{Frame, NavGrid, Scene};
 
+use crate::VizError;
+
 /// Writes the frame's colour image and its depth (near bright, far dark, no reading black)
 /// side by side, atomically.
-pub fn save_rgb_depth(frame: &Frame, depth_max_m: f32, out: &Path) -> anyhow::Result<()> {
+pub fn save_rgb_depth(frame: &Frame, depth_max_m: f32, out: &Path) -> Result<(), VizError> {
     let (w, h) = (frame.rgbd.intrinsics.width, frame.rgbd.intrinsics.height);
     let mut img = RgbImage::new(2 * w, h);
     for v in 0..h {
@@ -30,7 +31,7 @@ pub fn save_rgb_depth(frame: &Frame, depth_max_m: f32, out: &Path) -> anyhow::Re
 }
 
 /// Writes the frame's colour image alone (an image goal), atomically.
-pub fn save_rgb(frame: &Frame, out: &Path) -> anyhow::Result<()> {
+pub fn save_rgb(frame: &Frame, out: &Path) -> Result<(), VizError> {
     write_png(&rgb_image(frame), out)
 }
 
@@ -51,7 +52,7 @@ pub fn save_top_down(
     nav: &NavGrid,
     px_per_m: f32,
     out: &Path,
-) -> anyhow::Result<()> {
+) -> Result<(), VizError> {
     write_png(&top_down(scene, nav, px_per_m)?.0, out)
 }
 
@@ -84,8 +85,8 @@ pub fn top_down(
     scene: &Scene,
     nav: &NavGrid,
     px_per_m: f32,
-) -> anyhow::Result<(RgbImage, TopDown)> {
-    let (lo, hi) = scene.floor_bounds().context("the scene has no rooms")?;
+) -> Result<(RgbImage, TopDown), VizError> {
+    let (lo, hi) = scene.floor_bounds().ok_or_else(VizError::no_rooms)?;
     let margin = 0.3;
     let (lo, hi) = (lo - Vec2::splat(margin), hi + Vec2::splat(margin));
     let size = (hi - lo) * px_per_m;
@@ -236,7 +237,7 @@ pub fn save_paths(
     seq: &oon_sim::TaskSequence,
     run: &oon_bench::SequenceRun,
     out: &Path,
-) -> anyhow::Result<()> {
+) -> Result<(), VizError> {
     let px_per_m = 40.0;
     let (mut img, proj) = top_down(scene, nav, px_per_m)?;
     for (i, path) in run.paths.iter().enumerate() {
@@ -282,7 +283,7 @@ pub fn save_line_plot(
     y_label: &str,
     series: &[Series],
     out: &Path,
-) -> anyhow::Result<()> {
+) -> Result<(), VizError> {
     use plotters::prelude::*;
     crate::annotate::register_font()?;
     let (w, h) = (800u32, 500u32);
@@ -290,7 +291,7 @@ pub fn save_line_plot(
     let longest = series.iter().map(|s| s.1.len()).max().unwrap_or(1).max(1);
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let fail = |e: &dyn std::fmt::Display| anyhow::anyhow!("drawing {title}: {e}");
+        let fail = |e: &dyn std::fmt::Display| VizError::Draw(format!("{title}: {e}"));
         root.fill(&WHITE).map_err(|e| fail(&e))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 26))
@@ -353,18 +354,21 @@ pub fn save_line_plot(
             .map_err(|e| fail(&e))?;
         root.present().map_err(|e| fail(&e))?;
     }
-    let img = RgbImage::from_raw(w, h, buf).context("plot buffer size")?;
+    let img = RgbImage::from_raw(w, h, buf)
+        .ok_or_else(|| VizError::Draw("the plot's buffer does not fit its size".to_owned()))?;
     write_png(&img, out)
 }
 
 /// Encodes an image as PNG and writes it atomically.
-pub fn write_png(img: &RgbImage, out: &Path) -> anyhow::Result<()> {
+pub fn write_png(img: &RgbImage, out: &Path) -> Result<(), VizError> {
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),
         image::ImageFormat::Png,
     )
-    .context("cannot encode PNG")?;
-    oon_config::files::write_atomic(out, &bytes)
-        .with_context(|| format!("cannot write {}", out.display()))
+    .map_err(|e| VizError::Draw(format!("cannot encode PNG: {e}")))?;
+    oon_config::files::write_atomic(out, &bytes).map_err(|cause| VizError::Write {
+        file: out.to_owned(),
+        cause,
+    })
 }

@@ -6,13 +6,13 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::Context;
 use glam::Vec2;
 use image::{Rgb, RgbImage};
 use oon_crsg::{Crsg, Layer};
 use oon_nav::TraceRecord;
 use oon_sim::{NavGrid, Scene, TaskSequence};
 
+use crate::VizError;
 use crate::annotate::{Annotator, Rect, Swatch, legend};
 use crate::pictures::{disc, line, ring, room_colour, write_png};
 
@@ -225,7 +225,7 @@ fn room_entries(types: &[&str]) -> Vec<(Swatch, String)> {
 /// with their captions, the objects they carry as red dots with theirs (as many labels as fit
 /// without overlapping), the scene's walls when `scene` is given, a title and a legend.
 /// Returns how many labels did not fit.
-pub fn save_crsg(graph: &Crsg, scene: Option<&Scene>, out: &Path) -> anyhow::Result<usize> {
+pub fn save_crsg(graph: &Crsg, scene: Option<&Scene>, out: &Path) -> Result<usize, VizError> {
     let mut pts: Vec<Vec2> = graph
         .rooms
         .iter()
@@ -242,7 +242,7 @@ pub fn save_crsg(graph: &Crsg, scene: Option<&Scene>, out: &Path) -> anyhow::Res
         pts.extend([lo, hi]);
     }
     let (lo, hi) = oon_geom::polygon::bounds(pts)
-        .with_context(|| format!("the graph {} is empty", graph.source))?;
+        .ok_or_else(|| VizError::Nothing(format!("the graph {} is empty", graph.source)))?;
     let c = Canvas::new(lo, hi, 1000.0);
     let mut img = c.image();
     let mut ann = Annotator::new(img.width(), img.height());
@@ -462,13 +462,13 @@ pub fn save_goal(
     view: &GoalView<'_>,
     goals_in_run: usize,
     out: &Path,
-) -> anyhow::Result<()> {
+) -> Result<(), VizError> {
     let i = view.index;
     let scene = seq
         .scene_at(i)
-        .with_context(|| format!("the sequence has no goal {}", i + 1))?;
+        .ok_or_else(|| VizError::Nothing(format!("the sequence has no goal {}", i + 1)))?;
     let goal = &seq.goals[i];
-    let (lo, hi) = scene.floor_bounds().context("the scene has no rooms")?;
+    let (lo, hi) = scene.floor_bounds().ok_or_else(VizError::no_rooms)?;
     let c = Canvas::new(lo, hi, 1000.0);
     let mut img = c.image();
     // The house as the simulator has it now, as `sim map` draws it, copied below the title.

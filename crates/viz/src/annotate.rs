@@ -1,7 +1,6 @@
 //! Text on pictures: labels placed where they overlap nothing already placed, titles, and
 //! legends, drawn with the embedded font over a raster picture.
 
-use anyhow::Context;
 use image::{Rgb, RgbImage};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -10,14 +9,15 @@ use plotters::style::FontStyle;
 /// have none. Its licence is `assets/fonts/DejaVuSans-LICENSE.txt`.
 const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans-ASCII.ttf");
 
+use crate::VizError;
+
 /// Registers the embedded font as plotters' `sans-serif` (once per process).
-pub fn register_font() -> anyhow::Result<()> {
+pub fn register_font() -> Result<(), VizError> {
     static FONT_OK: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *FONT_OK.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
     });
-    anyhow::ensure!(ok, "the embedded font does not load");
-    Ok(())
+    if ok { Ok(()) } else { Err(VizError::Font) }
 }
 
 /// An axis-aligned pixel rectangle: left, top, width, height.
@@ -191,7 +191,7 @@ impl Annotator {
     }
 
     /// Draws every label onto `img` (a white, mostly opaque backdrop under each placed label).
-    pub fn draw(self, img: &mut RgbImage) -> anyhow::Result<()> {
+    pub fn draw(self, img: &mut RgbImage) -> Result<(), VizError> {
         register_font()?;
         for it in self.items.iter().filter(|it| it.backdrop) {
             let (w, h) = text_size(&it.text, it.size_px);
@@ -215,11 +215,10 @@ impl Annotator {
                 .into_font()
                 .color(&RGBColor(r, g, b));
             root.draw(&Text::new(printable(&it.text), it.at, style))
-                .map_err(|e| anyhow::anyhow!("drawing a label: {e}"))?;
+                .map_err(|e| VizError::Draw(format!("a label: {e}")))?;
         }
         root.present()
-            .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))
-            .context("labels")
+            .map_err(|e| VizError::Draw(format!("labels: {e}")))
     }
 }
 
