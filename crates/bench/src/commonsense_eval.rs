@@ -10,8 +10,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use oon_config::files::FileError;
-use oon_core::names::type_phrase;
-use oon_core::{Commonsense, CommonsenseError};
+use oon_core::{Commonsense, CommonsenseError, names::type_phrase};
 use serde::{Deserialize, Serialize};
 
 #[derive(Deserialize)]

@@ -5,8 +5,7 @@
 //! threads.
 
 use oon_config::Config;
-use oon_core::Commonsense;
-use oon_core::TextEncoder;
+use oon_core::{Commonsense, TextEncoder};
 use oon_crsg::{Crsg, CrsgBuilder};
 use oon_nav::Method;
 use oon_sim::{NavGrid, Scene, TaskGenerator, TaskSequence};

@@ -5,8 +5,7 @@
 
 use glam::Vec2;
 use oon_config::Config;
-use oon_core::Commonsense;
-use oon_core::{ImageEncoder, TextEncoder};
+use oon_core::{Commonsense, ImageEncoder, TextEncoder};
 use oon_crsg::{Crsg, Layer};
 use oon_geom::plan::FieldCache;
 use oon_nav::episode::TraceRecord;

@@ -29,8 +29,7 @@ use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 use glam::Vec2;
 use oon_config::QueryConfig;
-use oon_core::TextEncoder;
-use oon_core::names::normalize_caption;
+use oon_core::{TextEncoder, names::normalize_caption};
 use oon_crsg::query::ParsedQuery;
 use oon_crsg::{Crsg, CrsgError};
 

@@ -3,8 +3,7 @@
 use std::collections::BTreeMap;
 
 use oon_config::CrsgConfig;
-use oon_core::Commonsense;
-use oon_core::{TextEncoder, cosine};
+use oon_core::{Commonsense, TextEncoder, cosine};
 use oon_mapping::InstanceMap;
 use serde::Serialize;
 

@@ -8,8 +8,7 @@
 //! ([`CarrierDetector::big_enough`], decided by the graph builder with Eq. 5).
 
 use oon_config::CrsgConfig;
-use oon_core::Commonsense;
-use oon_core::{TextEncoder, cosine};
+use oon_core::{Commonsense, TextEncoder, cosine};
 use serde::Serialize;
 
 use crate::{CrsgError, ObjectNode};

@@ -9,8 +9,7 @@
 //! Image goals rank objects by the cosine of a CLIP feature against their V_F.
 
 use oon_config::QueryConfig;
-use oon_core::names::type_phrase;
-use oon_core::{TextEncoder, cosine};
+use oon_core::{TextEncoder, cosine, names::type_phrase};
 use serde::Serialize;
 
 use crate::{Crsg, CrsgError, Layer, ObjectNode};

@@ -21,13 +21,13 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
 
 use oon_config::CommonsenseConfig;
-use oon_core::{Embedding, TextEncoder, cosine};
+use oon_core::{
+    Commonsense, CommonsenseError, Embedding, TextEncoder, cosine, names::normalize_caption,
+};
 use oon_kb::KnowledgeBase;
 use oon_kb::words::{canonical, spelling_key};
 
 use crate::prior::ProcthorPrior;
-use oon_core::names::normalize_caption;
-use oon_core::{Commonsense, CommonsenseError};
 
 /// A caption resolved to a kind of a vocabulary.
 #[derive(Debug, Clone, PartialEq)]

@@ -32,8 +32,7 @@ use tokenizers::{AddedToken, Tokenizer};
 
 use crate::cache::ResponseCache;
 use crate::llama::{Llama, Prefix};
-use oon_core::names::type_phrase;
-use oon_core::{Commonsense, CommonsenseError};
+use oon_core::{Commonsense, CommonsenseError, names::type_phrase};
 
 /// Why a GGUF model could not be loaded.
 #[derive(Debug, thiserror::Error)]

@@ -14,11 +14,10 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 use oon_config::LlmConfig;
-use oon_core::RgbImage;
+use oon_core::{Commonsense, CommonsenseError, RgbImage};
 use serde_json::{Value, json};
 
 use crate::cache::ResponseCache;
-use oon_core::{Commonsense, CommonsenseError};
 
 /// Why a request got no usable answer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

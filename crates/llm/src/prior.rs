@@ -5,10 +5,11 @@ use std::path::Path;
 use std::sync::{Arc, Mutex, PoisonError};
 
 use oon_config::CommonsenseConfig;
-use oon_core::{Embedding, TextEncoder, cosine};
+use oon_core::{
+    Commonsense, CommonsenseError, Embedding, TextEncoder, cosine,
+    names::{normalize_caption, type_phrase},
+};
 
-use oon_core::names::{normalize_caption, type_phrase};
-use oon_core::{Commonsense, CommonsenseError};
 use oon_kb::procthor_data::{PlacementAnnotations, load_receptacles};
 
 /// One known object type.

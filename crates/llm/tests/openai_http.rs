@@ -9,8 +9,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use oon_config::LlmConfig;
-use oon_core::RgbImage;
-use oon_core::{Commonsense, CommonsenseError};
+use oon_core::{Commonsense, CommonsenseError, RgbImage};
 use oon_llm::{CacheMode, OpenAiBackend, ResponseCache};
 use serde_json::{Value, json};
 

@@ -16,8 +16,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use glam::{Vec2, Vec3};
 use oon_config::Config;
-use oon_core::Commonsense;
-use oon_core::{EmbedError, ImageEncoder, TextEncoder};
+use oon_core::{Commonsense, EmbedError, ImageEncoder, TextEncoder};
 use oon_crsg::{Adapter, CameraView, Crsg, ObjectNode};
 use oon_geom::plan::FieldCache;
 use oon_geom::{Cell, OccupancyGrid};

@@ -1,8 +1,7 @@
 //! Hand-built graph nodes and a fake text encoder for this crate's unit tests.
 
 use glam::Vec3;
-use oon_core::{Commonsense, CommonsenseError};
-use oon_core::{EmbedError, Embedding, TextEncoder};
+use oon_core::{Commonsense, CommonsenseError, EmbedError, Embedding, TextEncoder};
 use oon_crsg::{Layer, ObjectNode};
 use oon_geom::Obb;
 use oon_mapping::CaptionCount;

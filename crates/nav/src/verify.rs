@@ -17,8 +17,7 @@
 //! check abstains, the text check stands in.
 
 use oon_config::NavConfig;
-use oon_core::RgbImage;
-use oon_core::names::COLOURS;
+use oon_core::{RgbImage, names::COLOURS};
 use oon_mapping::RgbdFrame;
 
 /// Which checks decide whether an object is the target.
