@@ -8,7 +8,7 @@ use oon_config::Config;
 use oon_core::{Commonsense, ImageEncoder, TextEncoder};
 use oon_crsg::{Crsg, Layer};
 use oon_geom::plan::FieldCache;
-use oon_nav::episode::TraceRecord;
+use oon_nav::TraceRecord;
 use oon_nav::{
     Action, ColourCheck, EndReason, Goal, GoalInput, GoalLook, GoalWatch, ImageCheck, LookupPath,
     Method, Models, NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal,

@@ -13,7 +13,7 @@ use oon_bench::{NavHouse, run_sequence, scan_house};
 use oon_config::Config;
 use oon_core::{Commonsense, CommonsenseError};
 use oon_crsg::Crsg;
-use oon_nav::episode::TraceRecord;
+use oon_nav::TraceRecord;
 use oon_nav::{
     ColourCheck, EndReason, Goal, GoalEnd, GoalInput, GoalLook, Method, Models, Navigator, Reason,
     RobotPose, run_goal,

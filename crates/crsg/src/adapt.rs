@@ -47,11 +47,20 @@ pub struct CameraView<'a> {
     pub depth_m: &'a [f32],
 }
 
+/// An observed object matched to a carrier of the graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CarrierMatch {
+    /// Index of the observed object.
+    pub observed: usize,
+    /// The graph carrier's id.
+    pub carrier: u32,
+}
+
 /// What one adaptation step changed.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct AdaptReport {
-    /// (index of the observed object, graph carrier id) for every matched carrier.
-    pub matched_carriers: Vec<(usize, u32)>,
+    /// Every matched carrier.
+    pub matched_carriers: Vec<CarrierMatch>,
     /// Every carrier seen: the matched ones, then those the segmenter missed in this view but
     /// that an observed object rests on (`h` of Eq. 5).
     pub seen_carriers: Vec<u32>,
@@ -201,15 +210,22 @@ impl Adapter {
                         .then(a.0.cmp(&b.0))
                 });
             if let Some((id, _, _)) = best
-                && !report.matched_carriers.iter().any(|m| m.1 == id)
+                && !report.matched_carriers.iter().any(|m| m.carrier == id)
             {
-                report.matched_carriers.push((i, id));
+                report.matched_carriers.push(CarrierMatch {
+                    observed: i,
+                    carrier: id,
+                });
             }
         }
         // A carrier's box grows to hold what a view saw of it: the scan may have seen one end
         // of a bed, whose other end then holds pillows on no carrier.
         if c.adapt_grow_carriers {
-            for &(i, id) in &report.matched_carriers {
+            for &CarrierMatch {
+                observed: i,
+                carrier: id,
+            } in &report.matched_carriers
+            {
                 if let Ok(k) = graph.objects.binary_search_by_key(&id, |n| n.id) {
                     let carrier = &mut graph.objects[k];
                     if let Some(b) = grown(&carrier.bbox, &observed[i], c.adapt_max_size_ratio) {
@@ -219,8 +235,8 @@ impl Adapter {
             }
         }
         let support = Support::new(c);
-        let as_carrier: Vec<usize> = report.matched_carriers.iter().map(|m| m.0).collect();
-        report.seen_carriers = report.matched_carriers.iter().map(|m| m.1).collect();
+        let as_carrier: Vec<usize> = report.matched_carriers.iter().map(|m| m.observed).collect();
+        report.seen_carriers = report.matched_carriers.iter().map(|m| m.carrier).collect();
         // Each other observed object goes to its best carrier by `h` (as the graph was built);
         // a carrier the segmenter missed in this view is still seen when something observed
         // rests on it (the carrier layer is furniture, which stays put).
@@ -505,7 +521,13 @@ mod tests {
             &looking_at(0.0, &mut depth),
             0.0,
         );
-        assert_eq!(r.matched_carriers, [(0, 1)]);
+        assert_eq!(
+            r.matched_carriers,
+            [CarrierMatch {
+                observed: 0,
+                carrier: 1
+            }]
+        );
         assert_eq!(r.removed, [(3, 1)]);
         assert!(g.object(3).is_none() && g.carried_by(1).count() == 0);
         // Then table B, with the mug.
@@ -515,7 +537,13 @@ mod tests {
             &looking_at(6.0, &mut depth),
             0.0,
         );
-        assert_eq!(r.matched_carriers, [(0, 2)]);
+        assert_eq!(
+            r.matched_carriers,
+            [CarrierMatch {
+                observed: 0,
+                carrier: 2
+            }]
+        );
         assert_eq!(r.added, [(4, 2)]);
         assert_eq!(r.seen, [(1, 4)], "observed object 1 became node 4");
         let on_b: Vec<u32> = g.carried_by(2).map(|o| o.id).collect();
@@ -664,7 +692,13 @@ mod tests {
             &view,
             0.0,
         );
-        assert_eq!(r.matched_carriers, [(0, 1)]);
+        assert_eq!(
+            r.matched_carriers,
+            [CarrierMatch {
+                observed: 0,
+                carrier: 1
+            }]
+        );
         assert_eq!(r.added, [(3, 1)], "the mug, on table A");
         let a = g.object(1).expect("table A").bbox;
         assert!(
@@ -708,7 +742,13 @@ mod tests {
             &looking_at(6.0, &mut depth),
             0.0,
         );
-        assert_eq!(r.matched_carriers, [(0, 2)]);
+        assert_eq!(
+            r.matched_carriers,
+            [CarrierMatch {
+                observed: 0,
+                carrier: 2
+            }]
+        );
         assert!(r.removed.is_empty() && g.object(3).is_some());
         // Something unlike a table where table A stands is no table: no match.
         let chair = captioned(
@@ -768,7 +808,13 @@ mod tests {
         );
         let mut depth = Vec::new();
         let r = adapter.forward(&mut g, &[end_of_it], &looking_at(0.0, &mut depth), 0.0);
-        assert_eq!(r.matched_carriers, [(0, 5)]);
+        assert_eq!(
+            r.matched_carriers,
+            [CarrierMatch {
+                observed: 0,
+                carrier: 5
+            }]
+        );
     }
 
     #[test]
@@ -798,7 +844,13 @@ mod tests {
             &looking_at(0.0, &mut depth),
             0.0,
         );
-        assert_eq!(r.matched_carriers, [(0, 1)]);
+        assert_eq!(
+            r.matched_carriers,
+            [CarrierMatch {
+                observed: 0,
+                carrier: 1
+            }]
+        );
         assert!(r.kept.is_empty(), "{r:?}");
         assert_eq!(
             (r.added.as_slice(), r.removed.as_slice()),

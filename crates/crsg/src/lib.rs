@@ -17,7 +17,7 @@ pub mod query;
 pub mod rooms;
 pub mod support;
 
-pub use adapt::{AdaptReport, Adapter, CameraView};
+pub use adapt::{AdaptReport, Adapter, CameraView, CarrierMatch};
 pub use build::CrsgBuilder;
 pub use graph::{
     CRSG_FORMAT, CRSG_VERSION, Crsg, CrsgError, Layer, ObjectNode, RoomNode, SupportKind,

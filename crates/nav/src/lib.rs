@@ -4,30 +4,34 @@
 //! implements over its own transport, so the same episode loop drives both; and the paper's
 //! fixed-policy MDP ([`policy`]: state, actions, π with the priority of Eq. 6, the
 //! transitions of Eq. 7–8), the target lookup ([`target`]), what a step tells the
-//! transition ([`observe`]), verification ([`verify`]), and the event-driven episode loop
-//! with the baselines ([`episode`]).
+//! transition ([`observe`]), verification ([`verify`]), the methods ([`method`]), the
+//! robot protocol's events and commands ([`protocol`]), the decision trace ([`trace`]), and
+//! the event-driven episode loop ([`episode`]).
 
 pub mod episode;
 pub mod inspect;
+pub mod method;
 pub mod observe;
 pub mod picker;
 pub mod place;
 pub mod planner;
 pub mod policy;
+pub mod protocol;
 mod robot;
 pub mod target;
 #[cfg(test)]
 mod test_nodes;
+pub mod trace;
 pub mod verify;
 
-pub use episode::{
-    Command, EndReason, Event, Goal, GoalEnd, GoalWatch, Method, Models, NavError, Navigator,
-    RunError, TraceRecord, UnknownMethod, Visit, run_goal, run_goal_watched,
-};
+pub use episode::{GoalWatch, Models, NavError, Navigator, RunError, run_goal, run_goal_watched};
+pub use method::{Method, UnknownMethod};
 pub use observe::StepJudge;
 pub use picker::{CommonsensePicker, NearestPicker, RandomPicker};
 pub use planner::GridPlanner;
 pub use policy::{Action, Candidate, Decision, MdpState, Policy, Reason};
+pub use protocol::{Command, EndReason, Event, Goal, GoalEnd, Visit};
 pub use robot::{Observation, Robot, RobotPose, Traversal};
 pub use target::{GoalInput, LookupPath, Target, TargetLookup, category_of};
+pub use trace::TraceRecord;
 pub use verify::{ColourCheck, GoalLook, ImageCheck, SeenView, Verification};

@@ -190,7 +190,12 @@ mod tests {
         };
         let state = MdpState::initial(Vec2::ZERO, [1, 2, 3], Vec::new());
         let report = AdaptReport {
-            matched_carriers: vec![(0, 1), (1, 2), (2, 3)],
+            matched_carriers: (0..3)
+                .map(|i| oon_crsg::CarrierMatch {
+                    observed: i,
+                    carrier: i as u32 + 1,
+                })
+                .collect(),
             seen_carriers: vec![1, 2, 3],
             ..AdaptReport::default()
         };
