@@ -49,5 +49,5 @@ pub use nav_run::{
 };
 pub use paired::{DIFFERENCE_COLUMNS, PairedDifference, PairedMetric, paired};
 pub use query_eval::{QueryAnswer, QueryMethod, QueryMethods, QueryRecord, judge, run_queries};
-pub use scan_run::{ScanError, ScanOptions, ScannedHouse, rooms_to_scan, run_scan};
+pub use scan_run::{ScanError, ScanOptions, ScannedHouse, run_scan};
 pub use vlmap::{FeatureGrid, VlmapQuery};

@@ -76,7 +76,7 @@ pub fn map_scene(
         &nav,
         cfg,
         options,
-        |_| (),
+        |_, _| (),
         |obs| {
             if failure.is_some() {
                 return;

@@ -45,22 +45,15 @@ pub struct ScannedHouse {
     pub seen: Option<SeenLog>,
 }
 
-/// The number of rooms [`run_scan`] visits (for a progress bar).
-pub fn rooms_to_scan(scene: &Scene, nav: &NavGrid, cfg: &Config) -> Result<usize, ScanError> {
-    let start = oon_sim::scan_start(scene, nav)
-        .ok_or_else(|| SimRobotError::NoStart(scene.name.clone()))?;
-    Ok(oon_sim::recording::coverage_tour(scene, nav, start, cfg.robot.scan_spacing_m).len())
-}
-
 /// Scans `scene` as `options` say with the `[robot]` and `[perception]` settings of `cfg`:
-/// `on_room` is told each room as it is started, `on_observation` gets every observation as
-/// it is taken.
+/// `on_room` is told each room as it is started (with the number of rooms of the tour),
+/// `on_observation` gets every observation as it is taken.
 pub fn run_scan(
     scene: &Scene,
     nav: &NavGrid,
     cfg: &Config,
     options: ScanOptions<'_>,
-    on_room: impl FnMut(&str),
+    on_room: impl FnMut(&str, usize),
     on_observation: impl FnMut(Observation),
 ) -> Result<ScannedHouse, ScanError> {
     let mut perception = cfg.perception.clone();

@@ -22,9 +22,8 @@ pub fn scan_with_bar(
     options: oon_bench::ScanOptions<'_>,
     hidden: bool,
 ) -> anyhow::Result<oon_bench::ScannedHouse> {
-    let rooms = oon_bench::rooms_to_scan(scene, nav, cfg)?;
     let bar = bar(
-        rooms as u64,
+        0,
         "{bar:30} {pos}/{len} rooms scanned {msg} {elapsed}",
         hidden,
     );
@@ -33,7 +32,8 @@ pub fn scan_with_bar(
         nav,
         cfg,
         options,
-        |room| {
+        |room, rooms| {
+            bar.set_length(rooms as u64);
             bar.set_message(room.to_owned());
             bar.inc(1);
         },

@@ -7,7 +7,7 @@ use std::path::Path;
 use oon_config::files::FileError;
 use serde::Deserialize;
 
-use crate::words::camel_words;
+use oon_core::names::type_phrase;
 
 #[derive(Deserialize)]
 struct Count {
@@ -40,8 +40,8 @@ pub fn load(file: &Path) -> Result<Vec<Placed>, FileError> {
             }
             if c.count > 0.0 {
                 out.push(Placed {
-                    object: camel_words(&object),
-                    receptacle: camel_words(&receptacle),
+                    object: type_phrase(&object),
+                    receptacle: type_phrase(&receptacle),
                     count: c.count,
                 });
             }

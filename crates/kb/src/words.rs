@@ -33,11 +33,6 @@ pub fn plain(text: &str) -> String {
         .join(" ")
 }
 
-/// The words of a CamelCase type name ([`oon_core::names::type_phrase`]).
-pub fn camel_words(type_name: &str) -> String {
-    oon_core::names::type_phrase(type_name)
-}
-
 /// Names the sources give one kind, each with the name the table uses (WordNet's synonyms
 /// where BEHAVIOR writes a synset's first lemma and ProcTHOR or TextWorld another).
 pub const SYNONYMS: [(&str, &str); 9] = [
@@ -82,8 +77,8 @@ mod tests {
         assert_eq!(instance_synset("jar.n.01_2"), "jar.n.01");
         assert_eq!(instance_synset("?jar.n.01"), "jar.n.01");
         assert_eq!(instance_synset("jar.n.01"), "jar.n.01");
-        assert_eq!(camel_words("TVStand"), "tv stand");
-        assert_eq!(camel_words("CounterTop"), "counter top");
+        assert_eq!(oon_core::names::type_phrase("TVStand"), "tv stand");
+        assert_eq!(oon_core::names::type_phrase("CounterTop"), "counter top");
         assert_eq!(plain("TV  remote_control"), "tv remote control");
         assert_eq!(canonical("electric refrigerator"), "fridge");
         assert_eq!(canonical("sink"), "sink");

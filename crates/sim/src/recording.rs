@@ -462,7 +462,7 @@ pub struct Scan {
 /// room (one, or one per `spacing_m` cell of a big room: [`room_standpoints`]), level and then,
 /// when `tilt_rad` > 0, tilted down by it at the headings between
 /// ([`crate::SimRobot::look_around_tilted`]). `on_room` is told
-/// each room as it is started; every observation goes to `sink` as it is taken, so a long
+/// each room as it is started, with the number of rooms of the tour; every observation goes to `sink` as it is taken, so a long
 /// scan is never held in memory.
 #[allow(clippy::too_many_arguments)]
 pub fn scan(
@@ -472,7 +472,7 @@ pub fn scan(
     look_steps: usize,
     tilt_rad: f32,
     spacing_m: f32,
-    mut on_room: impl FnMut(&str),
+    mut on_room: impl FnMut(&str, usize),
     mut sink: impl FnMut(oon_nav::Observation),
 ) -> Result<Scan, FileError> {
     use oon_nav::Robot;
@@ -482,8 +482,10 @@ pub fn scan(
         rooms_visited: 0,
         rooms_skipped: 0,
     };
-    for (room, mut legs) in coverage_tour(scene, nav, start, spacing_m) {
-        on_room(&room);
+    let tour = coverage_tour(scene, nav, start, spacing_m);
+    let rooms = tour.len();
+    for (room, mut legs) in tour {
+        on_room(&room, rooms);
         if legs.is_empty() {
             if robot.pose().position_in_world.distance(start) > 0.0 {
                 out.rooms_skipped += 1;
