@@ -1,0 +1,33 @@
+//! One file per config section, each declared once with [`crate::declare::section!`].
+
+mod commonsense;
+mod crsg;
+mod embed;
+mod grid;
+mod gt_map;
+mod house;
+mod llm;
+mod map_eval;
+mod mapping;
+mod nav;
+mod paper;
+mod perception;
+mod query;
+mod robot;
+mod tasks;
+
+pub use commonsense::CommonsenseConfig;
+pub use crsg::CrsgConfig;
+pub use embed::EmbedConfig;
+pub use grid::GridConfig;
+pub use gt_map::GtMapConfig;
+pub use house::HouseConfig;
+pub use llm::LlmConfig;
+pub use map_eval::MapEvalConfig;
+pub use mapping::MappingConfig;
+pub use nav::NavConfig;
+pub use paper::PaperConfig;
+pub use perception::PerceptionConfig;
+pub use query::QueryConfig;
+pub use robot::RobotConfig;
+pub use tasks::TasksConfig;
