@@ -68,7 +68,7 @@ fn fixture() -> &'static Fixture {
         let priors = HousePriors::from_home(&home).unwrap_or_else(|e| panic!("{e}"));
         let cfg = Config::default();
         let scene = HouseGenerator::new(&cfg.house, &priors)
-            .forward(1, Some(8))
+            .generate(1, Some(8))
             .unwrap_or_else(|e| panic!("{e}"));
         let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
         let renderer = Renderer::new(&scene, &cfg.robot);
@@ -99,8 +99,8 @@ fn fixture() -> &'static Fixture {
                     step as f32 * std::f32::consts::FRAC_PI_4,
                     cfg.robot.camera_height_m,
                 );
-                let frame = renderer.forward(&k, &pose);
-                let mut dets = perception.forward(&scene, &frame, frames.len() as u64);
+                let frame = renderer.render(&k, &pose);
+                let mut dets = perception.detect(&scene, &frame, frames.len() as u64);
                 dets.sort_by_key(|d| std::cmp::Reverse(d.mask.len()));
                 dets.truncate(DETECTIONS);
                 top_up(&mut dets, &frame);
@@ -143,9 +143,7 @@ fn fuse(b: divan::Bencher) {
         .bench(|| {
             let mut fusion = Fusion::new(&cfg);
             for (frame, dets) in &f.frames {
-                fusion
-                    .forward(frame, dets)
-                    .unwrap_or_else(|e| panic!("{e}"));
+                fusion.fuse(frame, dets).unwrap_or_else(|e| panic!("{e}"));
             }
             fusion.finish("bench")
         });

@@ -32,7 +32,7 @@ impl ImageCheck for LlmImageCheck<'_> {
         &self.name
     }
 
-    fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32> {
+    fn score_view(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32> {
         let k = &seen.frame.intrinsics;
         let crop =
             oon_mapping::crop_rgb(k.width, k.height, &seen.frame.rgb, seen.mask, self.padding);

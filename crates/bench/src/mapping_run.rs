@@ -84,7 +84,7 @@ pub fn map_scene(
             let fused = mapper
                 .featurize(&obs.frame, obs.detections.to_vec())
                 .map_err(MappingRunError::from)
-                .and_then(|dets| Ok(fusion.forward(&obs.frame, &dets)?));
+                .and_then(|dets| Ok(fusion.fuse(&obs.frame, &dets)?));
             if let Err(e) = fused {
                 failure = Some(e);
             }
@@ -96,9 +96,9 @@ pub fn map_scene(
     let map = fusion.finish(&format!("scan of {}", scene.name));
     let eval = evaluate_map(&map, scene, scanned.seen.as_ref(), &cfg.map_eval);
     let builder = CrsgBuilder::new(&cfg.crsg);
-    let truth_map = GtMapBuilder::new(&cfg.gt_map).forward(scene, encoder)?;
-    let (truth, _) = builder.forward(&truth_map, encoder, commonsense)?;
-    let (found, _) = builder.forward(&map, encoder, commonsense)?;
+    let truth_map = GtMapBuilder::new(&cfg.gt_map).build(scene, encoder)?;
+    let (truth, _) = builder.build(&truth_map, encoder, commonsense)?;
+    let (found, _) = builder.build(&map, encoder, commonsense)?;
     let edges = edge_score(&found, &truth, &eval);
     let rooms = crate::graph_eval::match_rooms(scene, &found);
     Ok(MappingRun {

@@ -35,7 +35,7 @@ pub fn scan_house(
     commonsense: &dyn Commonsense,
 ) -> Result<NavHouse, MappingRunError> {
     let run = map_scene(&scene, cfg, false, text, commonsense)?;
-    let (graph, _) = CrsgBuilder::new(&cfg.crsg).forward(&run.map, text, commonsense)?;
+    let (graph, _) = CrsgBuilder::new(&cfg.crsg).build(&run.map, text, commonsense)?;
     let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
     Ok(NavHouse { scene, nav, graph })
 }
@@ -184,7 +184,7 @@ pub fn make_sequences(
     let mut out = Vec::new();
     for (h, house) in houses.iter().enumerate() {
         for k in 0..count as u64 {
-            match generator.forward(&house.scene, &house.nav, seed + k) {
+            match generator.generate(&house.scene, &house.nav, seed + k) {
                 Ok(s) => out.push((h, s)),
                 Err(e) => {
                     tracing::warn!(house = %house.scene.name, seed = seed + k, %e, "no sequence")

@@ -34,10 +34,10 @@ fn build(scene: &Scene) -> Crsg {
     let m = models();
     let cfg = Config::default();
     let map = GtMapBuilder::new(&cfg.gt_map)
-        .forward(scene, m.encoder.as_ref())
+        .build(scene, m.encoder.as_ref())
         .expect("map");
     CrsgBuilder::new(&cfg.crsg)
-        .forward(&map, m.encoder.as_ref(), &m.prior)
+        .build(&map, m.encoder.as_ref(), &m.prior)
         .expect("graph")
         .0
 }
@@ -181,17 +181,17 @@ fn builds_from_a_saved_instance_map_too() {
     let scene = import_house(&house("procthor_train_1.json"), &m.priors.assets).expect("imports");
     let cfg = Config::default();
     let map = GtMapBuilder::new(&cfg.gt_map)
-        .forward(&scene, m.encoder.as_ref())
+        .build(&scene, m.encoder.as_ref())
         .expect("map");
     let dir = tempfile::tempdir().expect("tempdir");
     let file = dir.path().join("map.json");
     map.save(&file).expect("saves");
     let loaded = oon_mapping::InstanceMap::load(&file).expect("loads");
     let (g1, _) = CrsgBuilder::new(&cfg.crsg)
-        .forward(&map, m.encoder.as_ref(), &m.prior)
+        .build(&map, m.encoder.as_ref(), &m.prior)
         .expect("graph");
     let (g2, _) = CrsgBuilder::new(&cfg.crsg)
-        .forward(&loaded, m.encoder.as_ref(), &m.prior)
+        .build(&loaded, m.encoder.as_ref(), &m.prior)
         .expect("graph");
     assert_eq!(g1, g2);
 }

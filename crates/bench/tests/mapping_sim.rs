@@ -39,7 +39,7 @@ fn scans_of_generated_and_procthor_houses_map_their_objects() {
         .into_iter()
         .map(|seed| {
             HouseGenerator::new(&cfg.house, priors)
-                .forward(seed, None)
+                .generate(seed, None)
                 .expect("generates")
         })
         .collect();

@@ -27,11 +27,11 @@ fn house() -> &'static (NavHouse, TaskSequence) {
         let cfg = Config::default();
         let m = common::models();
         let scene = HouseGenerator::new(&cfg.house, &m.priors)
-            .forward(1, None)
+            .generate(1, None)
             .expect("generates");
         let house = scan_house(scene, &cfg, m.encoder.as_ref(), &m.prior).expect("maps");
         let seq = TaskGenerator::new(&cfg.tasks, &cfg.robot, &m.priors)
-            .forward(&house.scene, &house.nav, 1)
+            .generate(&house.scene, &house.nav, 1)
             .expect("tasks");
         (house, seq)
     })
@@ -453,7 +453,7 @@ fn image_goals_go_by_clip_when_an_image_encoder_is_given_else_by_captions() {
     let (seq, i) = (1..20)
         .find_map(|seed| {
             let s = TaskGenerator::new(&cfg.tasks, &cfg.robot, &m.priors)
-                .forward(&house.scene, &house.nav, seed)
+                .generate(&house.scene, &house.nav, seed)
                 .ok()?;
             let i = s
                 .goals
@@ -484,10 +484,10 @@ impl oon_nav::ImageCheck for CountingCheck {
         "counting"
     }
 
-    fn forward(&self, goal: &GoalLook, seen: &oon_nav::SeenView<'_>) -> Option<f32> {
+    fn score_view(&self, goal: &GoalLook, seen: &oon_nav::SeenView<'_>) -> Option<f32> {
         self.calls
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        self.inner.forward(goal, seen)
+        self.inner.score_view(goal, seen)
     }
 }
 

@@ -97,7 +97,9 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
             let assets = oon_sim::procthor::AssetDatabase::load(&db)?;
             oon_sim::procthor::import_house(file, &assets)?
         }
-        None => oon_sim::HouseGenerator::new(&cfg.house, &priors).forward(args.seed, args.rooms)?,
+        None => {
+            oon_sim::HouseGenerator::new(&cfg.house, &priors).generate(args.seed, args.rooms)?
+        }
     };
     scene.save(&out.join("scene.json"))?;
     let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
@@ -145,7 +147,7 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     let spin = crate::progress::bar(0, "{spinner} {msg} {elapsed}", hidden);
     spin.enable_steady_tick(std::time::Duration::from_millis(120));
     stage(&spin, "building the scene graph");
-    let (graph, _) = CrsgBuilder::new(&cfg.crsg).forward(&map, encoder.as_ref(), &prior)?;
+    let (graph, _) = CrsgBuilder::new(&cfg.crsg).build(&map, encoder.as_ref(), &prior)?;
     graph.save(&out.join("crsg.json"))?;
     let tree = graph.render_tree();
     oon_config::files::write_atomic(&out.join("crsg.txt"), tree.as_bytes())
@@ -159,7 +161,7 @@ pub fn run(args: DemoArgs, ctx: &AppContext) -> anyhow::Result<()> {
     // 5. The goals, objects moving between them.
     stage(&spin, "making the goals");
     let seq = TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors)
-        .forward(&scene, &nav, args.seed)
+        .generate(&scene, &nav, args.seed)
         .map_err(|e| match e {
             oon_sim::TaskError::TooFewTargets { .. } | oon_sim::TaskError::NoStart => {
                 anyhow::anyhow!(

@@ -83,13 +83,13 @@ pub fn run(cmd: GraphCommand, ctx: &AppContext) -> anyhow::Result<()> {
             let map = match (scene, map) {
                 (Some(scene), _) => {
                     let scene = Scene::load(&scene)?;
-                    GtMapBuilder::new(&ctx.config.gt_map).forward(&scene, encoder.as_ref())?
+                    GtMapBuilder::new(&ctx.config.gt_map).build(&scene, encoder.as_ref())?
                 }
                 (None, Some(map)) => InstanceMap::load(&map)?,
                 (None, None) => anyhow::bail!("give --scene or --map"),
             };
             let (graph, _report) =
-                CrsgBuilder::new(&ctx.config.crsg).forward(&map, encoder.as_ref(), &commonsense)?;
+                CrsgBuilder::new(&ctx.config.crsg).build(&map, encoder.as_ref(), &commonsense)?;
             graph.save(&out)?;
             if !ctx.quiet {
                 println!(

@@ -223,7 +223,7 @@ fn bench(ctx: &AppContext, seeds: &[u64], procthor: bool, json: bool) -> anyhow:
     let priors = ctx.priors()?;
     let mut scenes = Vec::new();
     for &seed in seeds {
-        scenes.push(oon_sim::HouseGenerator::new(&ctx.config.house, &priors).forward(seed, None)?);
+        scenes.push(oon_sim::HouseGenerator::new(&ctx.config.house, &priors).generate(seed, None)?);
     }
     if procthor {
         let file = oon_config::data_dir().join("procthor-houses/procthor_train_1.json");

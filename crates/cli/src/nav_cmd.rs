@@ -244,9 +244,9 @@ fn navigate(
     let llm = models::commonsense_backend(ctx, &args.llm, encoder.clone())?;
     let priors = ctx.priors()?;
     let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
-    let truth_map = GtMapBuilder::new(&cfg.gt_map).forward(&scene, encoder.as_ref())?;
+    let truth_map = GtMapBuilder::new(&cfg.gt_map).build(&scene, encoder.as_ref())?;
     let prior = models::commonsense(ctx, encoder.clone())?;
-    let (truth, _) = CrsgBuilder::new(&cfg.crsg).forward(&truth_map, encoder.as_ref(), &prior)?;
+    let (truth, _) = CrsgBuilder::new(&cfg.crsg).build(&truth_map, encoder.as_ref(), &prior)?;
     let mut goals = Vec::new();
     for text in &args.goals {
         // "a mug": any mug counts (scored against every mug in the house).
@@ -389,7 +389,7 @@ fn bench(ctx: &AppContext, args: &BenchArgs) -> anyhow::Result<()> {
     let bar = progress(house_seeds.len() as u64, "houses scanned", hidden);
     let mut built: Vec<NavHouse> = Vec::new();
     for &h in &house_seeds {
-        let scene = oon_sim::HouseGenerator::new(&cfg.house, &priors).forward(h, None)?;
+        let scene = oon_sim::HouseGenerator::new(&cfg.house, &priors).generate(h, None)?;
         bar.set_message(scene.name.clone());
         built.push(oon_bench::scan_house(
             scene,

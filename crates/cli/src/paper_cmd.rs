@@ -167,7 +167,7 @@ pub fn paper(ctx: &AppContext, args: &PaperArgs) -> anyhow::Result<()> {
     };
     let rooms = args.quick.then_some(p.quick_house_rooms);
     for &seed in house_seeds {
-        scenes.push(oon_sim::HouseGenerator::new(&cfg.house, &priors).forward(seed, rooms)?);
+        scenes.push(oon_sim::HouseGenerator::new(&cfg.house, &priors).generate(seed, rooms)?);
     }
     if p.procthor_house && !args.quick {
         let file = oon_config::data_dir().join("procthor-houses/procthor_train_1.json");

@@ -121,7 +121,7 @@ fn tasks(
     let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
     let generator = oon_sim::TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors);
     let seqs = (seed..seed + sequences)
-        .map(|s| generator.forward(&scene, &nav, s))
+        .map(|s| generator.generate(&scene, &nav, s))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| anyhow::anyhow!("{}: {e}", scene_file.display()))?;
     let doc = serde_json::json!({
@@ -202,7 +202,7 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
     match cmd {
         SimCommand::Generate { seed, rooms, out } => {
             let priors = ctx.priors()?;
-            let scene = HouseGenerator::new(&ctx.config.house, &priors).forward(seed, rooms)?;
+            let scene = HouseGenerator::new(&ctx.config.house, &priors).generate(seed, rooms)?;
             scene.save(&out)?;
             if !ctx.quiet {
                 let carried = scene.objects.iter().filter(|o| o.parent.is_some()).count();
@@ -281,7 +281,7 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 yaw.to_radians(),
                 robot.camera_height_m,
             );
-            let frame = renderer.forward(&k, &pose);
+            let frame = renderer.render(&k, &pose);
             let seen: std::collections::BTreeSet<u32> =
                 frame.instance.iter().copied().filter(|i| *i > 0).collect();
             oon_viz::pictures::save_rgb_depth(&frame, robot.depth_max_m, &out)?;

@@ -224,19 +224,34 @@ mod relation_tests {
     fn fields_that_disagree_with_each_other_are_named() {
         for (text, field) in [
             ("[robot]\ndepth_min_m = 6.0\n", "robot.depth_min_m"),
-            ("[robot]\nlight_kelvin_min = 7000.0\n", "robot.light_kelvin_min"),
+            (
+                "[robot]\nlight_kelvin_min = 7000.0\n",
+                "robot.light_kelvin_min",
+            ),
             ("[house]\nrooms_min = 13\n", "house.rooms_min"),
             ("[house]\ndoor_width_m = 1.7\n", "house.door_width_m"),
             ("[tasks]\ngoals_min = 6\n", "tasks.goals_min"),
-            ("[tasks]\nimage_view_min_m = 2.0\n", "tasks.image_view_min_m"),
+            (
+                "[tasks]\nimage_view_min_m = 2.0\n",
+                "tasks.image_view_min_m",
+            ),
             ("[crsg]\nwall_band_min_m = 9.0\n", "crsg.wall_band_min_m"),
-            ("[nav]\ncolour_shading_min = 2.0\n", "nav.colour_shading_min"),
-            ("[mapping]\nworld_up = [0.0, 0.0, 0.0]\n", "mapping.world_up"),
+            (
+                "[nav]\ncolour_shading_min = 2.0\n",
+                "nav.colour_shading_min",
+            ),
+            (
+                "[mapping]\nworld_up = [0.0, 0.0, 0.0]\n",
+                "mapping.world_up",
+            ),
             ("[mapping]\ndepth_min_m = 5.0\n", "mapping.depth_min_m"),
         ] {
             let err = Config::from_toml_str(text, "x.toml").unwrap_err();
             let msg = err.to_string();
-            assert!(msg.contains(field) && msg.contains("x.toml"), "{text}: {msg}");
+            assert!(
+                msg.contains(field) && msg.contains("x.toml"),
+                "{text}: {msg}"
+            );
         }
     }
 

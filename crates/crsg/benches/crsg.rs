@@ -66,7 +66,7 @@ fn fixture() -> &'static Fixture {
         for n in [200, 2000] {
             let map = synthetic_map(n, encoder.as_ref());
             let (g, _) = CrsgBuilder::new(&cfg.crsg)
-                .forward(&map, encoder.as_ref(), &prior)
+                .build(&map, encoder.as_ref(), &prior)
                 .unwrap_or_else(|e| panic!("{e}"));
             println!(
                 "synthetic map of {} objects: {} rooms, {} carriers, {} carried",
@@ -205,7 +205,7 @@ fn build(b: divan::Bencher, n: usize) {
     let map = &f.maps[&n];
     b.bench(|| {
         CrsgBuilder::new(&f.cfg.crsg)
-            .forward(map, f.encoder.as_ref(), &f.prior)
+            .build(map, f.encoder.as_ref(), &f.prior)
             .unwrap_or_else(|e| panic!("{e}"))
     });
 }

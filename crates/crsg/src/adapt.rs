@@ -179,7 +179,7 @@ impl Adapter {
 
     /// Updates `graph` with `observed` (objects seen in one view, world frame) seen through
     /// `view`; `floor_z` is the floor height the graph was built with.
-    pub fn forward(
+    pub fn adapt(
         &self,
         graph: &mut Crsg,
         observed: &[ObjectNode],
@@ -246,7 +246,7 @@ impl Adapter {
             .collect();
         let refs: Vec<&ObjectNode> = others.iter().map(|&i| &observed[i]).collect();
         let mut on: Vec<(usize, u32, crate::SupportKind)> = support
-            .forward(&carriers, &refs, floor_z)
+            .assign(&carriers, &refs, floor_z)
             .into_iter()
             .zip(&others)
             .filter_map(|(m, &i)| m.map(|(ci, kind)| (i, carriers[ci].id, kind)))
@@ -294,7 +294,7 @@ impl Adapter {
             let new_refs: Vec<&ObjectNode> = furniture.iter().map(|&i| &observed[i]).collect();
             let rest_refs: Vec<&ObjectNode> = rest.iter().map(|&i| &observed[i]).collect();
             let placed: Vec<(usize, usize, crate::SupportKind)> = support
-                .forward(&new_refs, &rest_refs, floor_z)
+                .assign(&new_refs, &rest_refs, floor_z)
                 .into_iter()
                 .zip(&rest)
                 .filter_map(|(m, &i)| m.map(|(k, kind)| (i, k, kind)))
@@ -515,7 +515,7 @@ mod tests {
         let adapter = Adapter::new(&CrsgConfig::default());
         // The robot sees table A, empty.
         let mut depth = Vec::new();
-        let r = adapter.forward(
+        let r = adapter.adapt(
             &mut g,
             &[seen_table(0.0)],
             &looking_at(0.0, &mut depth),
@@ -531,7 +531,7 @@ mod tests {
         assert_eq!(r.removed, [(3, 1)]);
         assert!(g.object(3).is_none() && g.carried_by(1).count() == 0);
         // Then table B, with the mug.
-        let r = adapter.forward(
+        let r = adapter.adapt(
             &mut g,
             &[seen_table(6.0), seen_mug(6.1)],
             &looking_at(6.0, &mut depth),
@@ -550,7 +550,7 @@ mod tests {
         assert_eq!(on_b, [4]);
         assert_eq!(g.object(4).map(|o| o.layer), Some(Layer::Object));
         // Seen again: kept, not added twice.
-        let r = adapter.forward(
+        let r = adapter.adapt(
             &mut g,
             &[seen_table(6.0), seen_mug(6.12)],
             &looking_at(6.0, &mut depth),
@@ -579,12 +579,8 @@ mod tests {
         let mut depth = Vec::new();
         let view = looking_at(3.0, &mut depth);
         let mut g = graph();
-        let r = Adapter::new(&CrsgConfig::default()).forward(
-            &mut g,
-            &[side_table(), mug()],
-            &view,
-            0.0,
-        );
+        let r =
+            Adapter::new(&CrsgConfig::default()).adapt(&mut g, &[side_table(), mug()], &view, 0.0);
         assert_eq!(r.added_carriers, [4]);
         assert!(r.seen_carriers.contains(&4));
         assert_eq!(g.object(4).map(|o| o.layer), Some(Layer::Carrier));
@@ -596,19 +592,19 @@ mod tests {
             ..CrsgConfig::default()
         };
         let mut g = graph();
-        let r = Adapter::new(&cfg).forward(&mut g, &[side_table(), mug()], &view, 0.0);
+        let r = Adapter::new(&cfg).adapt(&mut g, &[side_table(), mug()], &view, 0.0);
         assert!(r.added_carriers.is_empty() && r.added.is_empty());
         // Alone (holding nothing seen), or standing within a known carrier's box (a part of
         // table A seen oddly), furniture is not added.
         let mut g = graph();
-        let r = Adapter::new(&CrsgConfig::default()).forward(&mut g, &[side_table()], &view, 0.0);
+        let r = Adapter::new(&CrsgConfig::default()).adapt(&mut g, &[side_table()], &view, 0.0);
         assert!(r.added_carriers.is_empty());
         let mut part_of_a = side_table();
         part_of_a.bbox.center = Vec3::new(0.3, 0.0, 0.3);
         let mut on_part = mug();
         on_part.bbox.center = Vec3::new(0.3, 0.0, 0.65);
         let r =
-            Adapter::new(&CrsgConfig::default()).forward(&mut g, &[part_of_a, on_part], &view, 0.0);
+            Adapter::new(&CrsgConfig::default()).adapt(&mut g, &[part_of_a, on_part], &view, 0.0);
         assert!(r.added_carriers.is_empty());
     }
 
@@ -641,7 +637,7 @@ mod tests {
         }];
         seen.source_id = Some("Pillow|black".into());
         let mut depth = Vec::new();
-        let r = Adapter::new(&CrsgConfig::default()).forward(
+        let r = Adapter::new(&CrsgConfig::default()).adapt(
             &mut g,
             &[seen_table(0.0), seen],
             &looking_at(0.0, &mut depth),
@@ -686,7 +682,7 @@ mod tests {
         let mut depth = Vec::new();
         let view = looking_at(0.0, &mut depth);
         let mut g = half_known();
-        let r = Adapter::new(&CrsgConfig::default()).forward(
+        let r = Adapter::new(&CrsgConfig::default()).adapt(
             &mut g,
             &[whole.clone(), mug.clone()],
             &view,
@@ -711,7 +707,7 @@ mod tests {
             ..CrsgConfig::default()
         };
         let mut g = half_known();
-        let r = Adapter::new(&cfg).forward(&mut g, &[whole.clone(), mug.clone()], &view, 0.0);
+        let r = Adapter::new(&cfg).adapt(&mut g, &[whole.clone(), mug.clone()], &view, 0.0);
         assert!(r.added.is_empty(), "{:?}", r.added);
         // A view of something far bigger near A (a wall's worth) matches nothing it could
         // grow A into.
@@ -719,7 +715,7 @@ mod tests {
         let mut huge = whole;
         huge.bbox = Obb::upright(Vec3::new(0.0, 0.0, 0.375), Vec3::new(6.0, 0.8, 0.75), 0.0);
         huge.points_in_world = huge.bbox.surface_points(0.05, 500);
-        Adapter::new(&CrsgConfig::default()).forward(&mut g, &[huge], &view, 0.0);
+        Adapter::new(&CrsgConfig::default()).adapt(&mut g, &[huge], &view, 0.0);
         assert!(g.object(1).expect("table A").bbox.size().x < 0.6);
     }
 
@@ -732,11 +728,11 @@ mod tests {
         let mut view = looking_at(0.0, &mut depth);
         let near = vec![1.0; view.depth_m.len()];
         view.depth_m = &near;
-        let r = adapter.forward(&mut g, &[seen_table(0.0)], &view, 0.0);
+        let r = adapter.adapt(&mut g, &[seen_table(0.0)], &view, 0.0);
         assert!(r.removed.is_empty());
         assert!(g.object(3).is_some());
         // Looking away from A (at B): nothing about A changes.
-        let r = adapter.forward(
+        let r = adapter.adapt(
             &mut g,
             &[seen_table(6.0)],
             &looking_at(6.0, &mut depth),
@@ -755,7 +751,7 @@ mod tests {
             test_node(100, Vec3::new(0.0, 0.0, 0.4), Vec3::new(0.5, 0.5, 0.8)),
             MUG.to_vec(),
         );
-        let r = adapter.forward(&mut g, &[chair], &looking_at(0.0, &mut depth), 0.0);
+        let r = adapter.adapt(&mut g, &[chair], &looking_at(0.0, &mut depth), 0.0);
         assert!(r.matched_carriers.is_empty());
     }
 
@@ -769,7 +765,7 @@ mod tests {
         let mut view = looking_at(0.0, &mut depth);
         let at_mug = vec![2.05; view.depth_m.len()];
         view.depth_m = &at_mug;
-        let r = adapter.forward(&mut g, &[seen_table(0.0)], &view, 0.0);
+        let r = adapter.adapt(&mut g, &[seen_table(0.0)], &view, 0.0);
         assert!(r.removed.is_empty(), "{r:?}");
         assert!(g.object(3).is_some());
     }
@@ -780,7 +776,7 @@ mod tests {
         let mut g = graph();
         let mut depth = Vec::new();
         // Only the mug on table B was detected, not the table.
-        let r = adapter.forward(&mut g, &[seen_mug(6.1)], &looking_at(6.0, &mut depth), 0.0);
+        let r = adapter.adapt(&mut g, &[seen_mug(6.1)], &looking_at(6.0, &mut depth), 0.0);
         assert!(r.matched_carriers.is_empty());
         assert_eq!(r.seen_carriers, [2]);
         assert_eq!(r.added, [(4, 2)], "added once, on its one best carrier");
@@ -807,7 +803,7 @@ mod tests {
             TABLE.to_vec(),
         );
         let mut depth = Vec::new();
-        let r = adapter.forward(&mut g, &[end_of_it], &looking_at(0.0, &mut depth), 0.0);
+        let r = adapter.adapt(&mut g, &[end_of_it], &looking_at(0.0, &mut depth), 0.0);
         assert_eq!(
             r.matched_carriers,
             [CarrierMatch {
@@ -828,7 +824,7 @@ mod tests {
             test_node(100, Vec3::new(0.0, 0.0, 0.5), Vec3::new(3.0, 2.4, 1.0)),
             TABLE.to_vec(),
         );
-        let r = adapter.forward(&mut g, &[huge], &looking_at(0.0, &mut depth), 0.0);
+        let r = adapter.adapt(&mut g, &[huge], &looking_at(0.0, &mut depth), 0.0);
         assert!(r.matched_carriers.is_empty(), "{r:?}");
         // Table A seen with a mug-like thing where the mug is listed but far bigger (a
         // vase): the listed mug is not it; the vase is added and the mug, whose place the
@@ -838,7 +834,7 @@ mod tests {
             test_node(101, Vec3::new(0.1, 0.0, 0.95), Vec3::new(0.3, 0.3, 0.4)),
             MUG.to_vec(),
         );
-        let r = adapter.forward(
+        let r = adapter.adapt(
             &mut g,
             &[seen_table(0.0), vase],
             &looking_at(0.0, &mut depth),
@@ -862,7 +858,7 @@ mod tests {
             test_node(101, Vec3::new(0.08, 0.0, 0.8), Vec3::new(0.05, 0.1, 0.1)),
             MUG.to_vec(),
         );
-        let r = adapter.forward(
+        let r = adapter.adapt(
             &mut g,
             &[seen_table(0.0), half_mug],
             &looking_at(0.0, &mut depth),

@@ -36,7 +36,7 @@ impl CrsgBuilder {
 
     /// Builds the graph: doors by caption, rooms from walls and doors, the carrier layer
     /// (Eq. 2–4), the object layer (Eq. 5), room membership and room types.
-    pub fn forward(
+    pub fn build(
         &self,
         map: &InstanceMap,
         encoder: &dyn TextEncoder,
@@ -65,7 +65,7 @@ impl CrsgBuilder {
             .filter(|n| n.layer == Layer::Door)
             .map(|n| n.bbox)
             .collect();
-        let segmentation = RoomSegmenter::new(cfg).forward(
+        let segmentation = RoomSegmenter::new(cfg).segment(
             &map.structure.wall_points_in_world,
             &map.structure.floor_points_in_world,
             floor_z,
@@ -76,7 +76,7 @@ impl CrsgBuilder {
         let candidates: Vec<&ObjectNode> =
             nodes.iter().filter(|n| n.layer != Layer::Door).collect();
         let detector = CarrierDetector::new(cfg);
-        let mut decisions = detector.forward(&candidates, floor_z, encoder, commonsense)?;
+        let mut decisions = detector.detect(&candidates, floor_z, encoder, commonsense)?;
         for d in decisions.iter().filter(|d| d.is_carrier) {
             if let Ok(i) = nodes.binary_search_by_key(&d.id, |n| n.id) {
                 nodes[i].layer = Layer::Carrier;
@@ -90,7 +90,7 @@ impl CrsgBuilder {
         let carriers: Vec<&ObjectNode> =
             nodes.iter().filter(|n| n.layer == Layer::Carrier).collect();
         let others: Vec<&ObjectNode> = nodes.iter().filter(|n| n.layer == Layer::Object).collect();
-        let assignment = Support::new(cfg).forward(&carriers, &others, floor_z);
+        let assignment = Support::new(cfg).assign(&carriers, &others, floor_z);
         let edges: Vec<(u32, u32, crate::SupportKind)> = others
             .iter()
             .zip(&assignment)
@@ -181,7 +181,7 @@ impl CrsgBuilder {
                 nodes.iter().filter(|n| n.layer == Layer::Carrier).collect();
             let others: Vec<&ObjectNode> =
                 nodes.iter().filter(|n| n.layer == Layer::Object).collect();
-            let held = support.forward(&carriers, &others, floor_z);
+            let held = support.assign(&carriers, &others, floor_z);
             let floating_nodes: Vec<&ObjectNode> =
                 floating.iter().map(|&(_, i)| &nodes[i]).collect();
             // What no carrier holds rests on them, the floating candidates themselves aside.
@@ -193,7 +193,7 @@ impl CrsgBuilder {
                 .collect();
             let mut holds = vec![false; floating.len()];
             for (ci, _) in support
-                .forward(&floating_nodes, &loose, floor_z)
+                .assign(&floating_nodes, &loose, floor_z)
                 .into_iter()
                 .flatten()
             {

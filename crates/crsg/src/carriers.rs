@@ -59,7 +59,7 @@ impl CarrierDetector {
     }
 
     /// One decision per object, in input order.
-    pub fn forward(
+    pub fn detect(
         &self,
         objects: &[&ObjectNode],
         floor_z: f32,

@@ -81,7 +81,7 @@ impl RoomSegmenter {
     /// (unseen: outside, or behind a window), and when no door is known, rooms are split
     /// where the free space narrows below a doorway (erosion by `room_split_radius_m`, then
     /// the cores grown back breadth-first).
-    pub fn forward(
+    pub fn segment(
         &self,
         wall_points_in_world: &[Vec3],
         floor_points_in_world: &[Vec3],
@@ -489,10 +489,10 @@ mod tests {
         }
         let cfg = CrsgConfig::default();
         // Without the door, the gap joins the two halves into one room.
-        let one = RoomSegmenter::new(&cfg).forward(&walls, &[], 0.0, &[]);
+        let one = RoomSegmenter::new(&cfg).segment(&walls, &[], 0.0, &[]);
         assert_eq!(one.rooms.len(), 1);
         let door = Obb::upright(Vec3::new(4.0, 2.0, 1.0), Vec3::new(0.04, 1.0, 2.0), 0.0);
-        let seg = RoomSegmenter::new(&cfg).forward(&walls, &[], 0.0, &[door]);
+        let seg = RoomSegmenter::new(&cfg).segment(&walls, &[], 0.0, &[door]);
         assert_eq!(seg.rooms.len(), 2);
         for r in &seg.rooms {
             assert!((r.area_m2 - 16.0).abs() < 1.0, "{}", r.area_m2);
@@ -535,11 +535,11 @@ mod tests {
         // Walls alone: the hole joins the house to the outside, no room at all.
         assert!(
             RoomSegmenter::new(&cfg)
-                .forward(&walls, &[], 0.0, &[])
+                .segment(&walls, &[], 0.0, &[])
                 .rooms
                 .is_empty()
         );
-        let seg = RoomSegmenter::new(&cfg).forward(&walls, &floor, 0.0, &[]);
+        let seg = RoomSegmenter::new(&cfg).segment(&walls, &floor, 0.0, &[]);
         assert_eq!(seg.rooms.len(), 2, "{:?}", seg.rooms);
         for r in &seg.rooms {
             assert!((r.area_m2 - 16.0).abs() < 1.5, "{}", r.area_m2);
@@ -553,13 +553,13 @@ mod tests {
             room_split_radius_m: 0.0,
             ..cfg
         })
-        .forward(&walls, &floor, 0.0, &[]);
+        .segment(&walls, &floor, 0.0, &[]);
         assert_eq!(joined.rooms.len(), 1);
     }
 
     #[test]
     fn no_walls_no_rooms() {
-        let seg = RoomSegmenter::new(&CrsgConfig::default()).forward(&[], &[], 0.0, &[]);
+        let seg = RoomSegmenter::new(&CrsgConfig::default()).segment(&[], &[], 0.0, &[]);
         assert!(seg.rooms.is_empty());
         assert_eq!(seg.room_at(Vec2::ZERO, 1.0), None);
     }

@@ -96,7 +96,7 @@ impl Support {
 
     /// For each object, its carrier (an index into `carriers`) and how it rests there, or
     /// `None` when no carrier carries it. Inverted, this is `C(Oj)` for every carrier.
-    pub fn forward(
+    pub fn assign(
         &self,
         carriers: &[&ObjectNode],
         objects: &[&ObjectNode],
@@ -179,7 +179,7 @@ mod tests {
         let cup_on_table = node(2, Vec3::new(0.5, 0.3, 0.80), Vec3::splat(0.1));
         let bowl_on_seat = node(3, Vec3::new(0.5, 0.3, 0.5), Vec3::new(0.15, 0.15, 0.08));
         let carriers = [&t, &chair];
-        let got = s.forward(&carriers, &[&cup_on_table, &bowl_on_seat], 0.0);
+        let got = s.assign(&carriers, &[&cup_on_table, &bowl_on_seat], 0.0);
         assert_eq!(
             got[0],
             Some((0, SupportKind::OnTop)),

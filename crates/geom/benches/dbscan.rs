@@ -32,7 +32,7 @@ fn main() {
 fn grid(b: divan::Bencher) {
     let points = box_surface(Vec3::new(0.8, 0.5, 0.4), 0.025);
     let dbscan = Dbscan::new(0.1, 10);
-    b.bench(|| dbscan.forward(&points));
+    b.bench(|| dbscan.cluster(&points));
 }
 
 /// Baseline: the same clustering with kd-tree neighbour queries.
@@ -40,5 +40,5 @@ fn grid(b: divan::Bencher) {
 fn kd_tree(b: divan::Bencher) {
     let points = box_surface(Vec3::new(0.8, 0.5, 0.4), 0.025);
     let dbscan = Dbscan::new(0.1, 10);
-    b.bench(|| dbscan.forward_kd_tree(&points));
+    b.bench(|| dbscan.cluster_kd_tree(&points));
 }

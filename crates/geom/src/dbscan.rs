@@ -208,21 +208,21 @@ impl Dbscan {
     /// order of each cluster's lowest core point index, and a border point near several
     /// clusters belongs to the lowest-numbered: what the classic expansion gives when it
     /// grows each cluster whole from the lowest unvisited core point (the reference,
-    /// [`Self::forward_kd_tree`], does exactly that).
-    pub fn forward(&self, points: &[Vec3]) -> Vec<Option<usize>> {
+    /// [`Self::cluster_kd_tree`], does exactly that).
+    pub fn cluster(&self, points: &[Vec3]) -> Vec<Option<usize>> {
         if self.min_points == 0 {
             // Every point, even a non-finite one, is then a core point: the classic
             // expansion's corner case, left to it.
-            return self.forward_kd_tree(points);
+            return self.cluster_kd_tree(points);
         }
         let max_cells = (points.len().saturating_mul(MAX_CUBES_PER_POINT)).max(SMALL_BOX);
-        self.forward_within(points, max_cells)
+        self.cluster_within(points, max_cells)
     }
 
-    /// [`Self::forward`] on a box of at most `max_cells` cubes, else by the kd-tree.
-    fn forward_within(&self, points: &[Vec3], max_cells: usize) -> Vec<Option<usize>> {
+    /// [`Self::cluster`] on a box of at most `max_cells` cubes, else by the kd-tree.
+    fn cluster_within(&self, points: &[Vec3], max_cells: usize) -> Vec<Option<usize>> {
         let Some(cubes) = Cubes::new(points, self.eps_m, max_cells) else {
-            return self.forward_kd_tree(points);
+            return self.cluster_kd_tree(points);
         };
         let near = |i: u32, j: u32| {
             points[i as usize].distance_squared(points[j as usize]) <= cubes.radius_sq
@@ -334,9 +334,9 @@ impl Dbscan {
     }
 
     /// The same clustering by the classic expansion, each point's neighbours found by a
-    /// kd-tree radius query: slower than [`Self::forward`], and the independent reference it
+    /// kd-tree radius query: slower than [`Self::cluster`], and the independent reference it
     /// is tested and benchmarked against.
-    pub fn forward_kd_tree(&self, points: &[Vec3]) -> Vec<Option<usize>> {
+    pub fn cluster_kd_tree(&self, points: &[Vec3]) -> Vec<Option<usize>> {
         let index = PointIndex::new(points);
         cluster(points.len(), self.min_points, |i, out| {
             out.clear();
@@ -349,7 +349,7 @@ impl Dbscan {
     /// The points of the largest cluster (ties go to the lower label); empty when every point
     /// is noise.
     pub fn largest_cluster(&self, points: &[Vec3]) -> Vec<Vec3> {
-        let labels = self.forward(points);
+        let labels = self.cluster(points);
         let k = labels.iter().flatten().max().map_or(0, |m| m + 1);
         let mut sizes = vec![0usize; k];
         for l in labels.iter().flatten() {
@@ -436,7 +436,7 @@ mod tests {
         let mut pts = blob(Vec3::ZERO, 50, 0.02);
         pts.extend(blob(Vec3::new(5.0, 0.0, 0.0), 30, 0.02));
         pts.push(Vec3::new(-9.0, 9.0, 9.0));
-        let labels = Dbscan::new(0.05, 5).forward(&pts);
+        let labels = Dbscan::new(0.05, 5).cluster(&pts);
         assert!(labels[..50].iter().all(|l| *l == Some(0)));
         assert!(labels[50..80].iter().all(|l| *l == Some(1)));
         assert_eq!(labels[80], None);
@@ -455,12 +455,12 @@ mod tests {
                 pts[3] = Vec3::NAN; // never a neighbour, always noise
             }
             let dbscan = Dbscan::new(eps, min_points);
-            let reference = dbscan.forward_kd_tree(&pts);
-            proptest::prop_assert_eq!(&dbscan.forward(&pts), &reference);
-            // The box of cubes however sparse (`forward` falls back to the kd-tree for a
+            let reference = dbscan.cluster_kd_tree(&pts);
+            proptest::prop_assert_eq!(&dbscan.cluster(&pts), &reference);
+            // The box of cubes however sparse (`cluster` falls back to the kd-tree for a
             // sparse one; below 3 cm a box of 1 m has millions of cubes, too slow to test).
             if min_points > 0 && eps >= 0.03 {
-                proptest::prop_assert_eq!(&dbscan.forward_within(&pts, usize::MAX), &reference);
+                proptest::prop_assert_eq!(&dbscan.cluster_within(&pts, usize::MAX), &reference);
             }
         }
 
@@ -487,7 +487,7 @@ mod tests {
             }
             pts.extend(specks.iter().map(|s| Vec3::from_array(*s)));
             let dbscan = Dbscan::new(0.1, min_points);
-            proptest::prop_assert_eq!(dbscan.forward(&pts), dbscan.forward_kd_tree(&pts));
+            proptest::prop_assert_eq!(dbscan.cluster(&pts), dbscan.cluster_kd_tree(&pts));
         }
     }
 
@@ -503,8 +503,8 @@ mod tests {
             Vec3::new(0.13, 0.0, 0.0),
         ];
         let dbscan = Dbscan::new(0.1, 4);
-        assert_eq!(dbscan.forward(&pts), vec![Some(0); 6]);
-        assert_eq!(dbscan.forward_kd_tree(&pts), vec![Some(0); 6]);
+        assert_eq!(dbscan.cluster(&pts), vec![Some(0); 6]);
+        assert_eq!(dbscan.cluster_kd_tree(&pts), vec![Some(0); 6]);
     }
 
     #[test]
@@ -513,13 +513,13 @@ mod tests {
         let dbscan = Dbscan::new(0.1, 1);
         assert!(Cubes::new(&pts, 0.1, 1 << 15).is_none());
         assert!(Cubes::new(&pts, 0.1, usize::MAX).is_some());
-        assert_eq!(dbscan.forward(&pts), (0..20).map(Some).collect::<Vec<_>>());
+        assert_eq!(dbscan.cluster(&pts), (0..20).map(Some).collect::<Vec<_>>());
     }
 
     #[test]
     fn all_noise_gives_empty_cluster() {
         let pts = [Vec3::ZERO, Vec3::X * 10.0];
         assert!(Dbscan::new(0.1, 3).largest_cluster(&pts).is_empty());
-        assert!(Dbscan::new(0.1, 3).forward(&[]).is_empty());
+        assert!(Dbscan::new(0.1, 3).cluster(&[]).is_empty());
     }
 }

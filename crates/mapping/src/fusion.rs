@@ -292,7 +292,7 @@ pub struct Fusion {
     /// its structure points: the walls are found only if some object needs them (the last
     /// frame only: for fusing one frame).
     deferred_walls: Option<(RgbdFrame, Vec<bool>)>,
-    /// Whether [`Fusion::forward`] defers the structure points so.
+    /// Whether [`Fusion::fuse`] defers the structure points so.
     defer_walls: bool,
     /// Detections too small to be objects alone (fewer than `min_points` points), pooled
     /// with the ones like them (overlapping, alike) over frames, each with its evidence (the
@@ -377,7 +377,7 @@ impl Fusion {
     }
 
     /// Fuses one frame and its detections.
-    pub fn forward(
+    pub fn fuse(
         &mut self,
         frame: &RgbdFrame,
         detections: &[FeaturedDetection],
@@ -677,14 +677,14 @@ impl Fusion {
         let mut fusion = Fusion::new(&one);
         fusion.keep_floor = false;
         fusion.defer_walls = true;
-        fusion.forward(frame, detections)?;
+        fusion.fuse(frame, detections)?;
         // Each detection's points were denoised as it came in: only merging is left.
         let (map, origins) = fusion.finish_with_origins("one frame", false);
         Ok(origins.into_iter().zip(map.objects).collect())
     }
 
     /// Pools the detections of one more frame that are too small to be objects alone (see
-    /// [`Fusion::forward`]) with the earlier frames' — one visit's, for a robot looking at a
+    /// [`Fusion::fuse`]) with the earlier frames' — one visit's, for a robot looking at a
     /// carrier from several headings — and returns the pooled fragments that became objects
     /// in this frame, each with the index of this frame's detection that completed it.
     /// Detections big enough alone, or with a mask outside the frame, are left out.
@@ -1065,7 +1065,7 @@ mod tests {
         for &y in views {
             let (frame, ids) = view(Vec3::new(0.0, y, 0.5), &boxes());
             fusion
-                .forward(&frame, &detections(&ids, captions))
+                .fuse(&frame, &detections(&ids, captions))
                 .expect("fuses");
         }
         let stats = fusion.stats();
@@ -1121,7 +1121,7 @@ mod tests {
             let (frame, ids) = view(Vec3::new(0.0, y, 0.5), &boxes());
             let caption = if i < 2 { ("red box", 0) } else { ("lamp", 2) };
             fusion
-                .forward(&frame, &detections(&ids, &[caption]))
+                .fuse(&frame, &detections(&ids, &[caption]))
                 .expect("fuses");
         }
         assert_eq!(fusion.len(), 2);
@@ -1153,7 +1153,7 @@ mod tests {
             };
         }
         depth[0] = f32::INFINITY;
-        let stats = fusion.forward(&frame, &dets).expect("fuses");
+        let stats = fusion.fuse(&frame, &dets).expect("fuses");
         assert_eq!(
             stats.invalid_depth_pixels,
             mask.len().div_ceil(3) + (mask.len() + 1) / 3
@@ -1185,17 +1185,17 @@ mod tests {
             clip_feature: None,
         };
         let stats = fusion
-            .forward(&frame, &[det(all), det(vec![0, 1, 2])])
+            .fuse(&frame, &[det(all), det(vec![0, 1, 2])])
             .expect("fuses");
         assert_eq!((stats.too_large, stats.too_small, stats.created), (1, 1, 0));
         let err = fusion
-            .forward(&frame, &[det(vec![K.pixel_count() as u32])])
+            .fuse(&frame, &[det(vec![K.pixel_count() as u32])])
             .expect_err("outside");
         assert!(matches!(err, FusionError::MaskOutside { .. }), "{err}");
         let mut short = frame.clone();
         std::sync::Arc::make_mut(&mut short.depth_m).pop();
         assert!(matches!(
-            fusion.forward(&short, &[]),
+            fusion.fuse(&short, &[]),
             Err(FusionError::FrameSize { .. })
         ));
     }
@@ -1227,8 +1227,8 @@ mod tests {
         eager.keep_floor = false;
         deferred.keep_floor = false;
         deferred.defer_walls = true;
-        eager.forward(&frame, &dets).expect("fuses");
-        deferred.forward(&frame, &dets).expect("fuses");
+        eager.fuse(&frame, &dets).expect("fuses");
+        deferred.fuse(&frame, &dets).expect("fuses");
         assert!(
             deferred.vertical.1.is_empty(),
             "nothing found before it is needed"
@@ -1310,7 +1310,7 @@ mod tests {
         // A scan of six frames: one object, with every detection.
         let mut scan = Fusion::new(&cfg);
         for (f, ids) in &frames {
-            scan.forward(f, &dets(ids)).expect("fuses");
+            scan.fuse(f, &dets(ids)).expect("fuses");
         }
         let map = scan.finish("scan");
         assert_eq!(map.objects.len(), 1);

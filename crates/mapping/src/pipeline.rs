@@ -160,7 +160,7 @@ impl<'a> Mapper<'a> {
             let fused = match outcome {
                 Ok((frame, dets)) => {
                     let featured = self.featurize(&frame, dets)?;
-                    fusion.forward(&frame, &featured).map_err(|e| e.to_string())
+                    fusion.fuse(&frame, &featured).map_err(|e| e.to_string())
                 }
                 Err(reason) => Err(reason),
             };

@@ -92,7 +92,7 @@ fn decide_goto(b: divan::Bencher) {
         grid: &g,
         field: &field,
     };
-    b.bench(|| policy.forward(&s, &paths, &mut First));
+    b.bench(|| policy.act(&s, &paths, &mut First));
 }
 
 /// Rule 3: no candidate; 500 carriers checked for reachability, the pick validated.
@@ -104,7 +104,7 @@ fn decide_explore(b: divan::Bencher) {
         grid: &g,
         field: &field,
     };
-    b.bench(|| policy.forward(&s, &paths, &mut First));
+    b.bench(|| policy.act(&s, &paths, &mut First));
 }
 
 /// Baseline: the geodesic field from the robot's cell.

@@ -253,7 +253,7 @@ impl<'a> Navigator<'a> {
     }
 
     /// Handles one event; a `Step` always gets a command.
-    pub fn forward(&mut self, event: Event) -> Result<Option<Command>, NavError> {
+    pub fn handle(&mut self, event: Event) -> Result<Option<Command>, NavError> {
         match event {
             Event::Goal(goal) => self.start(goal).map(|()| None),
             Event::Observation(obs) => self.observe(obs).map(|()| None),
@@ -288,7 +288,7 @@ impl<'a> Navigator<'a> {
             &self.cfg.query,
             self.cfg.nav.target_min_score,
         );
-        let mut target = lookup.forward(&goal.input)?;
+        let mut target = lookup.find(&goal.input)?;
         // A relational goal names its target by where the scan saw it ("the book on the side
         // table", since moved): it is looked up in the scan's graph, and is that node now if
         // the graph still holds it.
@@ -324,7 +324,7 @@ impl<'a> Navigator<'a> {
                 &self.cfg.query,
                 self.cfg.nav.target_min_score,
             )
-            .forward(relation)?;
+            .find(relation)?;
             // A text goal's scan node is the one of the goal's kind the scan saw at the goal's
             // place, not a best match of another kind or at another place. (An image goal's
             // picture shows its target: its resting place only ranks the scan's matches.)
@@ -627,7 +627,7 @@ impl<'a> Navigator<'a> {
             // Matched into this visit's view of the scan's graph, never into the graph.
             self.visit_view.get_or_insert_with(|| self.graph.clone())
         };
-        let report = self.adapter.forward(seen_in, nodes, &view, self.floor_z);
+        let report = self.adapter.adapt(seen_in, nodes, &view, self.floor_z);
         let seen_in: &Crsg = seen_in;
         let Some(run) = self.run.as_mut() else {
             return Ok(());
@@ -888,11 +888,11 @@ impl<'a> Navigator<'a> {
                 let seed = self.seed
                     ^ (run.index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
                     ^ run.actions as u64;
-                let d = policy.forward(&run.state, planner, &mut RandomPicker::new(seed));
+                let d = policy.act(&run.state, planner, &mut RandomPicker::new(seed));
                 (d, Some("random".to_owned()), None)
             }
             Method::NearestUnexplored => (
-                policy.forward(&run.state, planner, &mut NearestPicker),
+                policy.act(&run.state, planner, &mut NearestPicker),
                 None,
                 None,
             ),
@@ -904,7 +904,7 @@ impl<'a> Navigator<'a> {
                     self.cfg.crsg.carrier_top_captions,
                 )
                 .at_place(run.place.clone());
-                let d = policy.forward(&run.state, planner, &mut picker as &mut dyn CarrierPicker);
+                let d = policy.act(&run.state, planner, &mut picker as &mut dyn CarrierPicker);
                 let asked = matches!(d.reason, Reason::Commonsense | Reason::NearestFallback);
                 (
                     d,
@@ -1003,7 +1003,7 @@ impl<'a> Navigator<'a> {
             .map(|&id| {
                 let score = run.best_views.get(&id).and_then(|(frame, mask)| {
                     let view = SeenView { frame, mask };
-                    self.models.image_check.forward(&run.look, &view)
+                    self.models.image_check.score_view(&run.look, &view)
                 });
                 (id, score)
             })
@@ -1182,14 +1182,14 @@ pub fn run_goal_watched<R: Robot>(
     watch: &mut impl GoalWatch,
 ) -> Result<(GoalEnd, f32), RunError<R::Error>> {
     let written = navigator.trace.len();
-    navigator.forward(Event::Goal(goal))?;
+    navigator.handle(Event::Goal(goal))?;
     watch.started(navigator, &navigator.trace[written..]);
     let mut travelled = 0.0f32;
     let mut visiting: Option<Action> = None;
     loop {
         let written = navigator.trace.len();
         let command = navigator
-            .forward(Event::Step(robot.pose()))?
+            .handle(Event::Step(robot.pose()))?
             .ok_or(NavError::NoGoal)?;
         // The step concluded the visit before it.
         if let Some(action) = visiting.take() {
@@ -1204,18 +1204,18 @@ pub fn run_goal_watched<R: Robot>(
                     .map_err(RunError::Robot)?;
                 travelled += t.distance_m;
                 for obs in t.observations {
-                    navigator.forward(Event::Observation(obs.clone()))?;
+                    navigator.handle(Event::Observation(obs.clone()))?;
                     watch.observed(navigator, &obs);
                 }
                 if v.look_steps > 0 {
                     for obs in robot.look_around(v.look_steps).map_err(RunError::Robot)? {
-                        navigator.forward(Event::Observation(obs.clone()))?;
+                        navigator.handle(Event::Observation(obs.clone()))?;
                         watch.observed(navigator, &obs);
                     }
                 }
                 for &p in &v.look_at_in_world {
                     let obs = robot.look_at(p).map_err(RunError::Robot)?;
-                    navigator.forward(Event::Observation(obs.clone()))?;
+                    navigator.handle(Event::Observation(obs.clone()))?;
                     watch.observed(navigator, &obs);
                 }
             }
@@ -1314,16 +1314,16 @@ mod tests {
         };
         let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
         assert!(matches!(
-            nav.forward(Event::Step(pose(0.5))),
+            nav.handle(Event::Step(pose(0.5))),
             Err(NavError::NoGoal)
         ));
         assert!(
-            nav.forward(Event::Goal(goal("red mug")))
+            nav.handle(Event::Goal(goal("red mug")))
                 .expect("starts")
                 .is_none()
         );
         // Rule 2: the listed mug.
-        let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(0.5))).expect("steps") else {
+        let Some(Command::Visit(v)) = nav.handle(Event::Step(pose(0.5))).expect("steps") else {
             panic!("expected a visit");
         };
         assert!(matches!(v.action, Action::Goto(c) if c.object == 3));
@@ -1334,12 +1334,12 @@ mod tests {
         );
         // Nothing seen there: carrier 1 is explored, the picker names nothing, the nearest
         // unexplored reachable carrier (2) is explored; the unreachable one is set aside.
-        let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(end.x))).expect("steps") else {
+        let Some(Command::Visit(v)) = nav.handle(Event::Step(pose(end.x))).expect("steps") else {
             panic!("expected a visit");
         };
         assert_eq!(v.action, Action::Explore(2));
         let end2 = v.path_in_world.last().copied().expect("a path");
-        let Some(Command::Finish(done)) = nav.forward(Event::Step(pose(end2.x))).expect("steps")
+        let Some(Command::Finish(done)) = nav.handle(Event::Step(pose(end2.x))).expect("steps")
         else {
             panic!("expected the end");
         };
@@ -1394,10 +1394,10 @@ mod tests {
         let commonsense = FakeCommonsense(Ok(99));
         let models = models_of(&FakeEncoder, &commonsense, &check);
         let mut nav = Navigator::new(cfg, Method::Ours, models, &grid, graph, 0);
-        nav.forward(Event::Goal(goal("red mug"))).expect("starts");
+        nav.handle(Event::Goal(goal("red mug"))).expect("starts");
         let mut at = 0.5;
         let mut explored = Vec::new();
-        while let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(at))).expect("steps") {
+        while let Some(Command::Visit(v)) = nav.handle(Event::Step(pose(at))).expect("steps") {
             explored.push(v.action.explored_carrier());
             at = v.path_in_world.last().copied().expect("a path").x;
         }
@@ -1484,9 +1484,9 @@ mod tests {
         let commonsense = FakeCommonsense(Ok(99));
         let models = models_of(&FakeEncoder, &commonsense, &check);
         let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
-        nav.forward(Event::Goal(goal("the red mug on the book")))
+        nav.handle(Event::Goal(goal("the red mug on the book")))
             .expect("starts");
-        let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(0.5))).expect("steps") else {
+        let Some(Command::Visit(v)) = nav.handle(Event::Step(pose(0.5))).expect("steps") else {
             panic!("expected a visit");
         };
         assert!(
@@ -1506,9 +1506,9 @@ mod tests {
         let (_, graph) = world_with_a_shelf();
         let models = models_of(&FakeEncoder, &commonsense, &check);
         let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
-        nav.forward(Event::Goal(goal("the red mug on the table")))
+        nav.handle(Event::Goal(goal("the red mug on the table")))
             .expect("starts");
-        let Some(Command::Visit(v)) = nav.forward(Event::Step(pose(0.5))).expect("steps") else {
+        let Some(Command::Visit(v)) = nav.handle(Event::Step(pose(0.5))).expect("steps") else {
             panic!("expected a visit");
         };
         assert!(
@@ -1538,8 +1538,8 @@ mod tests {
                 look: GoalLook::from_words("red mug", &[]),
                 resting_on: resting_on.map(str::to_owned),
             };
-            nav.forward(Event::Goal(goal)).expect("starts");
-            match nav.forward(Event::Step(pose(0.5))).expect("steps") {
+            nav.handle(Event::Goal(goal)).expect("starts");
+            match nav.handle(Event::Step(pose(0.5))).expect("steps") {
                 Some(Command::Visit(v)) => match v.action {
                     Action::Goto(c) => Some(c.object),
                     _ => None,
@@ -1565,14 +1565,14 @@ mod tests {
         };
         let mut oracle = Navigator::new(&cfg, Method::Oracle, models, &grid, graph.clone(), 0);
         assert!(matches!(
-            oracle.forward(Event::Goal(goal("red mug"))),
+            oracle.handle(Event::Goal(goal("red mug"))),
             Err(NavError::Oracle)
         ));
         // Without candidates, the first action explores a carrier even though the mug is
         // listed.
         let mut only = Navigator::new(&cfg, Method::OnlyCarriersLlm, models, &grid, graph, 0);
-        only.forward(Event::Goal(goal("red mug"))).expect("starts");
-        let Some(Command::Visit(v)) = only.forward(Event::Step(pose(0.5))).expect("steps") else {
+        only.handle(Event::Goal(goal("red mug"))).expect("starts");
+        let Some(Command::Visit(v)) = only.handle(Event::Step(pose(0.5))).expect("steps") else {
             panic!("expected a visit");
         };
         assert!(matches!(v.action, Action::Explore(_)));

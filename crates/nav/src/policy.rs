@@ -189,7 +189,7 @@ impl Policy {
     }
 
     /// `a_t = π(S_t)`.
-    pub fn forward(
+    pub fn act(
         &self,
         s: &MdpState,
         paths: &dyn PathLengths,
@@ -394,14 +394,14 @@ mod tests {
     fn rule_1_stops_when_found_or_nothing_is_left() {
         let mut s = state(vec![cand(21, 2, 0.9, 1.0)]);
         s.found = Some(21);
-        let d = policy().forward(&s, &paths(), &mut FakePicker(None));
+        let d = policy().act(&s, &paths(), &mut FakePicker(None));
         assert_eq!((d.action, d.reason), (Action::Stop, Reason::Found));
         let empty = MdpState::initial(Vec2::ZERO, [], vec![cand(21, 2, 0.9, 1.0)]);
         assert!(
             empty.candidates.is_empty(),
             "CT holds candidates on unexplored carriers only"
         );
-        let d = policy().forward(&empty, &paths(), &mut FakePicker(Some(1)));
+        let d = policy().act(&empty, &paths(), &mut FakePicker(Some(1)));
         assert_eq!((d.action, d.reason), (Action::Stop, Reason::NothingLeft));
     }
 
@@ -410,7 +410,7 @@ mod tests {
         // 21 is more similar but 3 m farther: P_R(11) = 3·0.7·e^-0.1/3 = 0.633,
         // P_R(21) = 3·0.9·e^-0.1/6 = 0.407.
         let s = state(vec![cand(21, 2, 0.9, 1.0), cand(11, 1, 0.7, 1.0)]);
-        let d = policy().forward(&s, &paths(), &mut FakePicker(Some(3)));
+        let d = policy().act(&s, &paths(), &mut FakePicker(Some(3)));
         assert_eq!(d.action, Action::Goto(cand(11, 1, 0.7, 1.0)));
         assert_eq!(d.reason, Reason::HighestPriority);
         assert_eq!(d.ranked.len(), 2);
@@ -418,19 +418,19 @@ mod tests {
         assert_eq!(d.ranked[1].path_m, 5.0);
         // Seen from far away, the same similarity counts for less.
         let s = state(vec![cand(21, 2, 0.9, 1.0), cand(11, 1, 0.7, 40.0)]);
-        let d = policy().forward(&s, &paths(), &mut FakePicker(None));
+        let d = policy().act(&s, &paths(), &mut FakePicker(None));
         assert_eq!(d.action, Action::Goto(cand(21, 2, 0.9, 1.0)));
     }
 
     #[test]
     fn rule_2_sets_unreachable_candidates_aside() {
         let s = state(vec![cand(99, 2, 0.99, 1.0), cand(21, 2, 0.6, 1.0)]);
-        let d = policy().forward(&s, &paths(), &mut FakePicker(None));
+        let d = policy().act(&s, &paths(), &mut FakePicker(None));
         assert_eq!(d.action, Action::Goto(cand(21, 2, 0.6, 1.0)));
         assert_eq!(d.unreachable, [99]);
         // Only unreachable candidates: rule 3 takes over.
         let s = state(vec![cand(99, 2, 0.99, 1.0)]);
-        let d = policy().forward(&s, &paths(), &mut FakePicker(Some(3)));
+        let d = policy().act(&s, &paths(), &mut FakePicker(Some(3)));
         assert_eq!(
             (d.action, d.reason),
             (Action::Explore(3), Reason::Commonsense)
@@ -440,14 +440,14 @@ mod tests {
     #[test]
     fn rule_3_explores_the_commonsense_carrier_or_the_nearest() {
         let s = state(Vec::new());
-        let d = policy().forward(&s, &paths(), &mut FakePicker(Some(3)));
+        let d = policy().act(&s, &paths(), &mut FakePicker(Some(3)));
         assert_eq!(
             (d.action, d.reason),
             (Action::Explore(3), Reason::Commonsense)
         );
         // An answer naming no unexplored carrier, or none at all: the nearest.
         for answer in [Some(77), None] {
-            let d = policy().forward(&s, &paths(), &mut FakePicker(answer));
+            let d = policy().act(&s, &paths(), &mut FakePicker(answer));
             assert_eq!(
                 (d.action, d.reason),
                 (Action::Explore(1), Reason::NearestFallback)
@@ -456,11 +456,11 @@ mod tests {
         // An unreachable carrier is never offered nor taken.
         let mut s = state(Vec::new());
         s.unexplored.insert(8);
-        let d = policy().forward(&s, &paths(), &mut FakePicker(Some(8)));
+        let d = policy().act(&s, &paths(), &mut FakePicker(Some(8)));
         assert_eq!(d.action, Action::Explore(1));
         assert_eq!(d.unreachable, [8]);
         let only_far = MdpState::initial(Vec2::ZERO, [8], Vec::new());
-        let d = policy().forward(&only_far, &paths(), &mut FakePicker(Some(8)));
+        let d = policy().act(&only_far, &paths(), &mut FakePicker(Some(8)));
         assert_eq!(
             (d.action, d.reason),
             (Action::Stop, Reason::NothingReachable)
@@ -568,9 +568,7 @@ mod tests {
         );
         assert_eq!(done.found, Some(21));
         assert_eq!(
-            policy()
-                .forward(&done, &paths(), &mut FakePicker(None))
-                .action,
+            policy().act(&done, &paths(), &mut FakePicker(None)).action,
             Action::Stop
         );
         // Stop changes nothing.

@@ -469,7 +469,7 @@ impl<'a> TargetLookup<'a> {
     }
 
     /// `O_target` for `goal`.
-    pub fn forward(&self, goal: &GoalInput) -> Result<Target, CrsgError> {
+    pub fn find(&self, goal: &GoalInput) -> Result<Target, CrsgError> {
         let engine = QueryEngine::new(self.graph, self.encoder, &self.cfg);
         let (hits, path, fallback) = match goal {
             GoalInput::Text(t) => {
@@ -563,7 +563,7 @@ mod tests {
         let g = graph();
         let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
         let t = lookup
-            .forward(&GoalInput::Text("red mug".into()))
+            .find(&GoalInput::Text("red mug".into()))
             .expect("looks up");
         assert_eq!((t.object_id, t.path), (Some(1), LookupPath::Text));
         let ids: Vec<u32> = lookup
@@ -615,7 +615,7 @@ mod tests {
             .push(node(4, "mug", Some(0), Some(vec![1.0, 0.0])));
         let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
         let t = lookup
-            .forward(&GoalInput::Text("a mug".into()))
+            .find(&GoalInput::Text("a mug".into()))
             .expect("looks up");
         // The reference is "mug", not the first-ranked instance: the red mug and the plain
         // one score alike, and both are candidates.
@@ -632,7 +632,7 @@ mod tests {
         );
         // "the red mug" keeps the red mug's own feature.
         let t = lookup
-            .forward(&GoalInput::Text("red mug".into()))
+            .find(&GoalInput::Text("red mug".into()))
             .expect("looks up");
         assert_eq!(t.object_id, Some(1));
         assert_ne!(t.reference, FakeEncoder.encode("mug").expect("encodes"));
@@ -643,11 +643,11 @@ mod tests {
         let g = graph();
         let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
         let t = lookup
-            .forward(&GoalInput::ImageClip(vec![0.1, 1.0]))
+            .find(&GoalInput::ImageClip(vec![0.1, 1.0]))
             .expect("looks up");
         assert_eq!((t.object_id, t.path), (Some(3), LookupPath::Clip));
         let t = lookup
-            .forward(&GoalInput::ImageCaptions(vec![
+            .find(&GoalInput::ImageCaptions(vec![
                 "book".into(),
                 "red book".into(),
             ]))
@@ -660,7 +660,7 @@ mod tests {
         let g = Crsg::new("empty");
         let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
         let t = lookup
-            .forward(&GoalInput::Text("red mug".into()))
+            .find(&GoalInput::Text("red mug".into()))
             .expect("looks up");
         assert_eq!(t.object_id, None);
         assert_eq!(t.reference, FakeEncoder.encode("red mug").expect("encodes"));
@@ -673,7 +673,7 @@ mod tests {
         let g = graph();
         let lookup = TargetLookup::new(&g, &FakeEncoder, &QueryConfig::default(), 0.45);
         let t = lookup
-            .forward(&GoalInput::Text("giraffe".into()))
+            .find(&GoalInput::Text("giraffe".into()))
             .expect("looks up");
         assert!(!t.hits.is_empty(), "the query still ranks everything");
         assert_eq!(t.object_id, None);

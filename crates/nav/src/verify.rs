@@ -184,7 +184,7 @@ pub trait ImageCheck: Send + Sync {
     fn name(&self) -> &str;
 
     /// How much `seen` looks like the goal.
-    fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32>;
+    fn score_view(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32>;
 }
 
 /// The offline image check: seen colour against the goal's colour, both white-balanced.
@@ -261,7 +261,7 @@ impl ImageCheck for ColourCheck {
         "colour"
     }
 
-    fn forward(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32> {
+    fn score_view(&self, goal: &GoalLook, seen: &SeenView<'_>) -> Option<f32> {
         let goal_rgb = Self::goal_colour(goal)?;
         let seen_rgb = self.seen_colour(seen)?;
         Some(self.score(goal_rgb, seen_rgb))
@@ -328,8 +328,8 @@ mod tests {
                 frame: &frame,
                 mask: &mask,
             };
-            let w = check.forward(&white, &seen).expect("a colour");
-            let o = check.forward(&orange, &seen).expect("a colour");
+            let w = check.score_view(&white, &seen).expect("a colour");
+            let o = check.score_view(&orange, &seen).expect("a colour");
             assert!(w > 0.9 && o < 0.2, "{light:?}: white {w}, orange {o}");
         }
         // Unbalanced, the warm white is nearer orange than white.
@@ -402,11 +402,11 @@ mod tests {
             frame: &frame,
             mask: &[2, 3],
         };
-        assert!(check.forward(&red, &red_px).is_some_and(|v| v > 0.9));
-        assert!(check.forward(&red, &dark_px).is_some_and(|v| v < 0.1));
-        assert_eq!(check.forward(&GoalLook::default(), &red_px), None);
+        assert!(check.score_view(&red, &red_px).is_some_and(|v| v > 0.9));
+        assert!(check.score_view(&red, &dark_px).is_some_and(|v| v < 0.1));
+        assert_eq!(check.score_view(&GoalLook::default(), &red_px), None);
         assert_eq!(
-            check.forward(
+            check.score_view(
                 &red,
                 &SeenView {
                     frame: &frame,

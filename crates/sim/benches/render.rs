@@ -47,7 +47,7 @@ fn render(b: divan::Bencher, (w, h): (u32, u32)) {
     let k = PinholeIntrinsics::from_hfov(w, h, robot.hfov_deg);
     let pose = camera_pose(Vec2::new(12.0, 7.0), 3.0, robot.camera_height_m);
     b.counter(divan::counter::ItemsCount::new(1usize))
-        .bench(|| f.renderer.forward(&k, &pose));
+        .bench(|| f.renderer.render(&k, &pose));
 }
 
 /// The same frame by the reference ray caster.
@@ -70,7 +70,7 @@ fn generate_10_rooms(b: divan::Bencher) {
     b.bench_local(|| {
         seed += 1;
         HouseGenerator::new(&cfg, &f.priors)
-            .forward(seed, Some(10))
+            .generate(seed, Some(10))
             .unwrap_or_else(|e| panic!("{e}"))
     });
 }

@@ -47,7 +47,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     );
     let mut samples = Vec::new();
     for seed in SEEDS {
-        let scene = generator.forward(seed, None)?;
+        let scene = generator.generate(seed, None)?;
         let nav = NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
         let renderer = Renderer::new(&scene, &cfg.robot);
         for (i, o) in scene.objects.iter().enumerate() {
@@ -69,7 +69,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                     }
                     let to = at - from;
                     let pose = camera_pose(from, to.y.atan2(to.x), cfg.robot.camera_height_m);
-                    let frame = renderer.forward(&k, &pose);
+                    let frame = renderer.render(&k, &pose);
                     let mask: Vec<u32> = (0..frame.instance.len() as u32)
                         .filter(|&p| frame.instance[p as usize] == i as u32 + 1)
                         .collect();

@@ -127,7 +127,7 @@ impl<'a> HouseGenerator<'a> {
 
     /// The house of `seed`, with `rooms` rooms (or a seeded number between `rooms_min` and
     /// `rooms_max`).
-    pub fn forward(&self, seed: u64, rooms: Option<usize>) -> Result<Scene, GenerateError> {
+    pub fn generate(&self, seed: u64, rooms: Option<usize>) -> Result<Scene, GenerateError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let k = rooms
             .unwrap_or_else(|| rng.random_range(self.cfg.rooms_min..=self.cfg.rooms_max))

@@ -22,7 +22,7 @@ impl GtMapBuilder {
     }
 
     /// The map of `scene`; captions are encoded with `encoder`.
-    pub fn forward(
+    pub fn build(
         &self,
         scene: &Scene,
         encoder: &dyn TextEncoder,

@@ -46,7 +46,7 @@ impl Perception {
     }
 
     /// The detections of `frame` of `scene`; `frame_seed` seeds this frame's noise.
-    pub fn forward(&self, scene: &Scene, frame: &Frame, frame_seed: u64) -> Vec<Detection> {
+    pub fn detect(&self, scene: &Scene, frame: &Frame, frame_seed: u64) -> Vec<Detection> {
         let c = &self.cfg;
         let mut rng =
             ChaCha8Rng::seed_from_u64(c.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ frame_seed);
@@ -270,8 +270,8 @@ impl oon_mapping::Segmenter for SimSegmenter<'_> {
     ) -> Result<Vec<Detection>, oon_mapping::SegmentError> {
         let rendered = self
             .renderer
-            .forward(&frame.intrinsics, &frame.world_from_camera);
+            .render(&frame.intrinsics, &frame.world_from_camera);
         let seed = crate::view_seed(&frame.world_from_camera);
-        Ok(self.perception.forward(self.scene, &rendered, seed))
+        Ok(self.perception.detect(self.scene, &rendered, seed))
     }
 }

@@ -3,7 +3,7 @@
 //!
 //! The scene becomes boxes: small objects' boxes, furniture as the parts of its
 //! [`crate::furniture`] form, and each wall split into solid pieces around its door and window
-//! holes; the floor and ceiling are planes inside the rooms. [`Renderer::forward`] rasterises
+//! holes; the floor and ceiling are planes inside the rooms. [`Renderer::render`] rasterises
 //! the boxes' faces into a z-buffer; [`Renderer::ray_cast`] casts a ray per pixel through a
 //! bounding volume hierarchy instead, slower, and kept as the independent reference the
 //! rasteriser is tested against. Objects inside a solid box (a closed fridge's contents) are
@@ -350,7 +350,7 @@ impl Renderer {
 
     /// Renders a frame from `world_from_camera` (OpenCV camera frame: x right, y down, z
     /// forward) by rasterising the boxes into a z-buffer, then the floor and ceiling per pixel.
-    pub fn forward(&self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
+    pub fn render(&self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
         let k = intrinsics;
         let camera_in_world = Vec3A::from(world_from_camera.translation);
         let world_from_camera_rot = Mat3A::from(world_from_camera.rotation_matrix());
@@ -429,7 +429,7 @@ impl Renderer {
     }
 
     /// The same frame by casting one ray per pixel through a bounding volume hierarchy: slower
-    /// than [`Self::forward`], and the independent reference it is tested against.
+    /// than [`Self::render`], and the independent reference it is tested against.
     pub fn ray_cast(&self, intrinsics: &PinholeIntrinsics, world_from_camera: &Pose) -> Frame {
         let mut stack = Vec::with_capacity(64);
         let mut scratch = Scratch::default();

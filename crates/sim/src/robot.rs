@@ -318,11 +318,9 @@ impl<'a> SimRobot<'a> {
         if let Some(c) = cache {
             c.misses.set(c.misses.get() + 1);
         }
-        let mut frame = self.renderer.forward(&self.intrinsics, &pose);
+        let mut frame = self.renderer.render(&self.intrinsics, &pose);
         frame.rgbd.time_s = self.time_s;
-        let detections = self
-            .perception
-            .forward(self.scene, &frame, view_seed(&pose));
+        let detections = self.perception.detect(self.scene, &frame, view_seed(&pose));
         if let Some(log) = self.seen.as_mut() {
             log.add(&frame.rgbd, &frame.instance);
         }

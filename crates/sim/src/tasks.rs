@@ -275,7 +275,7 @@ impl TaskSequence {
         }
         let frame = self.goal_image(i, robot)?;
         let detections =
-            crate::Perception::new(perception).forward(&self.scanned, &frame, frame_index);
+            crate::Perception::new(perception).detect(&self.scanned, &frame, frame_index);
         // The segmenter's big masks, which mapping drops, kept apart for what the target
         // rests on (perceived in a second pass, so the detections' noise stays as it was).
         let all = oon_config::PerceptionConfig {
@@ -284,7 +284,7 @@ impl TaskSequence {
         };
         let n_pixels = frame.instance.len() as f32;
         let background = crate::Perception::new(&all)
-            .forward(&self.scanned, &frame, frame_index)
+            .detect(&self.scanned, &frame, frame_index)
             .into_iter()
             .filter(|d| d.mask.len() as f32 > perception.max_mask_fraction * n_pixels)
             .collect();
@@ -302,7 +302,7 @@ impl TaskSequence {
         let view = self.goals.get(i)?.image_view?;
         let renderer = Renderer::new(&self.scanned, robot);
         let k = PinholeIntrinsics::from_hfov(robot.image_width, robot.image_height, robot.hfov_deg);
-        Some(renderer.forward(&k, &view.world_from_camera()))
+        Some(renderer.render(&k, &view.world_from_camera()))
     }
 }
 
@@ -360,7 +360,7 @@ impl<'a> TaskGenerator<'a> {
     }
 
     /// The sequence of `seed` in `scene` (as scanned), on its navigable grid `nav`.
-    pub fn forward(
+    pub fn generate(
         &self,
         scene: &Scene,
         nav: &NavGrid,
@@ -431,7 +431,7 @@ impl<'a> TaskGenerator<'a> {
 
     /// A sequence of the given goals (their kinds, texts and targets as given; distractors
     /// and changes are filled in) from a seeded start, with the house changing between goals
-    /// as [`TaskGenerator::forward`] changes it.
+    /// as [`TaskGenerator::generate`] changes it.
     pub fn with_goals(
         &self,
         scene: &Scene,
@@ -684,7 +684,7 @@ impl<'a> TaskGenerator<'a> {
                     continue;
                 }
                 let eye = at.extend(r.camera_height_m);
-                let f = renderer.forward(&k_small, &look_at_pose(eye, look_at));
+                let f = renderer.render(&k_small, &look_at_pose(eye, look_at));
                 if f.instance.get(small_centre) != Some(&instance) {
                     continue;
                 }
@@ -700,7 +700,7 @@ impl<'a> TaskGenerator<'a> {
             return None;
         }
         let k = PinholeIntrinsics::from_hfov(r.image_width, r.image_height, r.hfov_deg);
-        let f = renderer.forward(&k, &look_at_pose(eye, look_at));
+        let f = renderer.render(&k, &look_at_pose(eye, look_at));
         let target_pixels = f.instance.iter().filter(|&&i| i == instance).count();
         let centred = f.instance.get(centre_of(r.image_width, r.image_height)) == Some(&instance);
         (centred && target_pixels >= self.cfg.image_view_min_pixels).then_some(ImageView {

@@ -281,13 +281,13 @@ fn people_moves_need_the_file() {
     let s = house(5, Some(5));
     let nav = NavGrid::from_scene(&s, cfg.grid.cell_m, cfg.robot.radius_m);
     let e = TaskGenerator::new(&cfg.tasks, &cfg.robot, &bare)
-        .forward(&s, &nav, 1)
+        .generate(&s, &nav, 1)
         .expect_err("no placements");
     assert!(matches!(e, TaskError::NoPeoplePlacements(_)));
     assert!(e.to_string().contains("placements.csv"), "{e}");
     cfg.tasks.move_policy = "uniform".into();
     TaskGenerator::new(&cfg.tasks, &cfg.robot, &bare)
-        .forward(&s, &nav, 1)
+        .generate(&s, &nav, 1)
         .expect("uniform moves need no file");
 }
 

@@ -11,7 +11,7 @@ use oon_sim::{Perception, Renderer, camera_pose};
 fn frame_at(s: &oon_sim::Scene, x: f32) -> oon_sim::Frame {
     let r = Renderer::new(s, &depth_to(5.0));
     let k = PinholeIntrinsics::from_hfov(160, 120, 79.0);
-    r.forward(&k, &camera_pose(Vec2::new(x, 3.0), 0.0, 0.88))
+    r.render(&k, &camera_pose(Vec2::new(x, 3.0), 0.0, 0.88))
 }
 
 fn with_mug() -> oon_sim::Scene {
@@ -32,7 +32,7 @@ fn perfect_perception_reports_every_visible_object_truthfully() {
         perfect: true,
         ..PerceptionConfig::default()
     };
-    let dets = Perception::new(&cfg).forward(&s, &f, 0);
+    let dets = Perception::new(&cfg).detect(&s, &f, 0);
     let ids: Vec<&str> = dets.iter().filter_map(|d| d.source_id.as_deref()).collect();
     assert_eq!(ids, ["cube", "mug"], "{dets:?}");
     let mug = &dets[1];
@@ -59,7 +59,7 @@ fn misses_and_caption_errors_grow_with_distance() {
         let (mut seen, mut right) = (0, 0);
         for i in 0..300 {
             if let Some(d) = p
-                .forward(&s, &f, i)
+                .detect(&s, &f, i)
                 .into_iter()
                 .find(|d| d.source_id.as_deref() == Some("mug"))
             {
@@ -94,11 +94,11 @@ fn same_seed_same_detections_and_false_positives_carry_no_id() {
         ..PerceptionConfig::default()
     };
     let p = Perception::new(&cfg);
-    assert_eq!(p.forward(&s, &f, 7), p.forward(&s, &f, 7));
+    assert_eq!(p.detect(&s, &f, 7), p.detect(&s, &f, 7));
     let mut fp = 0;
     for i in 0..50 {
         fp += p
-            .forward(&s, &f, i)
+            .detect(&s, &f, i)
             .iter()
             .filter(|d| d.source_id.is_none())
             .count();
@@ -106,7 +106,7 @@ fn same_seed_same_detections_and_false_positives_carry_no_id() {
     assert!(fp > 10, "{fp} false positives in 50 frames at rate 1");
     cfg.seed = 1;
     let other = Perception::new(&cfg);
-    assert!((0..20).any(|i| other.forward(&s, &f, i) != p.forward(&s, &f, i)));
+    assert!((0..20).any(|i| other.detect(&s, &f, i) != p.detect(&s, &f, i)));
 }
 
 /// The default camera, seeing depths from 0.1 m to `max_m`.

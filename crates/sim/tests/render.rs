@@ -14,7 +14,7 @@ type Render = fn(&Renderer, &PinholeIntrinsics, &Pose) -> Frame;
 
 /// Both ways of rendering, named.
 const RENDERERS: [(&str, Render); 2] = [
-    ("raster", Renderer::forward),
+    ("raster", Renderer::render),
     ("ray cast", Renderer::ray_cast),
 ];
 
@@ -107,7 +107,7 @@ fn raster_agrees_with_ray_casting_in_a_generated_house() {
         let f = (i as f32 + 0.5) / 24.0;
         let at = lo + (hi - lo) * Vec2::new(f, (f * 7.3).fract());
         let pose = camera_pose(at, i as f32 * 1.1, 0.88);
-        let a = r.forward(&k, &pose);
+        let a = r.render(&k, &pose);
         let b = r.ray_cast(&k, &pose);
         for j in 0..a.instance.len() {
             pixels += 1;
@@ -162,7 +162,7 @@ fn things_on_open_shelves_are_seen_and_things_in_closed_furniture_are_not() {
             .rotation,
             Vec3::new(3.0, 1.0, board + 0.1),
         );
-        for render in [Renderer::forward, Renderer::ray_cast] {
+        for render in [Renderer::render, Renderer::ray_cast] {
             let f = render(&r, &k, &pose);
             assert_eq!(f.instance.contains(&2), seen, "{furniture}");
             assert!(f.instance.contains(&1), "{furniture} itself is seen");
@@ -205,7 +205,7 @@ fn two_rooms(colour: [f32; 3]) -> oon_sim::Scene {
 /// `x0`, looking along +y.
 fn centre_colour(r: &Renderer, x0: f32, dx: f32) -> [u8; 3] {
     let k = PinholeIntrinsics::from_hfov(64, 48, 60.0);
-    let f = r.forward(
+    let f = r.render(
         &k,
         &camera_pose(
             Vec2::new(x0 + 2.0 + dx, 0.5),
@@ -247,11 +247,11 @@ fn the_same_view_renders_bit_identically_and_exposure_changes_between_views() {
     let k = PinholeIntrinsics::from_hfov(96, 72, 79.0);
     let (lo, hi) = s.floor_bounds().expect("floors");
     let pose = camera_pose((lo + hi) * 0.5, 0.7, 0.88);
-    let a = r1.forward(&k, &pose);
-    assert_eq!(a, r1.forward(&k, &pose), "twice with one renderer");
+    let a = r1.render(&k, &pose);
+    assert_eq!(a, r1.render(&k, &pose), "twice with one renderer");
     assert_eq!(
         a,
-        r2.forward(&k, &pose),
+        r2.render(&k, &pose),
         "with another renderer of the scene"
     );
     // A grey box seen from two places: its face's colour follows each view's exposure.
@@ -319,7 +319,7 @@ fn the_colour_check_accepts_the_right_colour_word_under_the_lights() {
                 continue;
             };
             let to = at - from;
-            let f = r.forward(
+            let f = r.render(
                 &k,
                 &camera_pose(from, to.y.atan2(to.x), cfg.robot.camera_height_m),
             );
@@ -336,7 +336,7 @@ fn the_colour_check_accepts_the_right_colour_word_under_the_lights() {
             };
             for (name, _) in COLOURS {
                 let goal = GoalLook::from_words(&format!("the {name} thing"), &[]);
-                let score = check.forward(&goal, &seen).expect("a colour word");
+                let score = check.score_view(&goal, &seen).expect("a colour word");
                 let accepted = score > cfg.nav.success_score;
                 if name == colour_name(rgb) {
                     right += usize::from(accepted);

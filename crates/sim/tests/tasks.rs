@@ -19,7 +19,7 @@ fn sequence(scene: &Scene, seed: u64) -> TaskSequence {
     let cfg = Config::default();
     let nav = NavGrid::from_scene(scene, cfg.grid.cell_m, cfg.robot.radius_m);
     TaskGenerator::new(&cfg.tasks, &cfg.robot, priors())
-        .forward(scene, &nav, seed)
+        .generate(scene, &nav, seed)
         .expect("a sequence")
 }
 

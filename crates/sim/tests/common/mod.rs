@@ -80,6 +80,6 @@ pub fn priors() -> &'static HousePriors {
 /// The generated house of `seed`.
 pub fn house(seed: u64, rooms: Option<usize>) -> Scene {
     HouseGenerator::new(&Config::default().house, priors())
-        .forward(seed, rooms)
+        .generate(seed, rooms)
         .expect("generates")
 }
