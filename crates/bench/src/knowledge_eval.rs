@@ -199,6 +199,17 @@ pub fn score_pairs(
     })
 }
 
+/// One backend's scores on one source's held-out questions.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct HeldOutScore {
+    /// The source whose objects were held out.
+    pub source: String,
+    /// Five-way questions: the right receptacle among four wrong ones.
+    pub five_way: FiveWayScore,
+    /// Paired questions: two objects, two receptacles.
+    pub paired: PairedScore,
+}
+
 /// How a backend did on five-way questions, with intervals.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FiveWayScore {

@@ -13,6 +13,7 @@ pub mod concept_graph;
 pub mod failure;
 mod goal_levels;
 mod graph_eval;
+pub mod house_seeds;
 mod image_check;
 pub mod knowledge_eval;
 mod map_eval;
@@ -34,8 +35,8 @@ pub use goal_levels::{GroupRates, LevelRates, level_header, level_rows};
 pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_rooms};
 pub use image_check::LlmImageCheck;
 pub use knowledge_eval::{
-    FiveWayScore, HeldOut, PairQuestion, PairedScore, held_out_questions, score_five_way,
-    score_pairs,
+    FiveWayScore, HeldOut, HeldOutScore, PairQuestion, PairedScore, held_out_questions,
+    score_five_way, score_pairs,
 };
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};
@@ -44,8 +45,8 @@ pub use nav_eval::{
     make_sequences, run_all, run_jobs, scan_house, summaries, summaries_by_house, summarize,
 };
 pub use nav_run::{
-    Backends, GoalResult, NavRunError, RunRates, SequenceRun, goal_input, goal_objects,
-    reached_object, run_methods, run_sequence,
+    GoalResult, NavRunError, RunRates, SequenceRun, goal_input, goal_objects, reached_object,
+    run_methods, run_sequence,
 };
 pub use paired::{DIFFERENCE_COLUMNS, PairedDifference, PairedMetric, paired};
 pub use query_eval::{QueryAnswer, QueryMethod, QueryMethods, QueryRecord, judge, run_queries};

@@ -85,7 +85,7 @@ pub fn run_all(
             methods: every.clone(),
         })
         .collect();
-    let backends = crate::Backends {
+    let backends = oon_nav::Models {
         text,
         image: None,
         commonsense,
@@ -114,7 +114,7 @@ pub fn run_jobs(
     sequences: &[(usize, TaskSequence)],
     jobs: &[SequenceJob],
     cfg: &Config,
-    backends: crate::Backends<'_>,
+    backends: oon_nav::Models<'_>,
     done: &(dyn Fn(&RunRecord, &SequenceRun) + Sync),
 ) -> Result<Vec<RunRecord>, NavRunError> {
     run_parallel(houses, sequences, jobs, cfg, backends, &|record, run| {
@@ -130,7 +130,7 @@ fn run_parallel<T: Send>(
     sequences: &[(usize, TaskSequence)],
     jobs: &[SequenceJob],
     cfg: &Config,
-    backends: crate::Backends<'_>,
+    backends: oon_nav::Models<'_>,
     keep: &(dyn Fn(RunRecord, SequenceRun) -> T + Sync),
 ) -> Result<Vec<T>, NavRunError> {
     let made: Vec<Vec<T>> = jobs
@@ -151,7 +151,7 @@ fn run_job(
     sequences: &[(usize, TaskSequence)],
     job: &SequenceJob,
     cfg: &Config,
-    backends: crate::Backends<'_>,
+    backends: oon_nav::Models<'_>,
 ) -> Result<Vec<(RunRecord, SequenceRun)>, NavRunError> {
     let (h, seq) = &sequences[job.sequence];
     let house = &houses[*h];

@@ -5,13 +5,13 @@
 
 use glam::Vec2;
 use oon_config::Config;
-use oon_core::{Commonsense, ImageEncoder, TextEncoder};
+use oon_core::ImageEncoder;
 use oon_crsg::{Crsg, Layer};
 use oon_geom::plan::FieldCache;
 use oon_nav::TraceRecord;
 use oon_nav::{
-    Action, ColourCheck, EndReason, Goal, GoalInput, GoalLook, GoalWatch, ImageCheck, LookupPath,
-    Method, Models, NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal,
+    Action, DerivationCache, EndReason, Goal, GoalInput, GoalLook, GoalWatch, LookupPath, Method,
+    Models, NavError, Navigator, Observation, Robot, RobotPose, RunError, Traversal,
     run_goal_watched,
 };
 use oon_sim::{
@@ -167,19 +167,6 @@ impl<R: Robot> Robot for Tracked<'_, R> {
     }
 }
 
-/// The models and backends a run uses.
-#[derive(Clone, Copy)]
-pub struct Backends<'a> {
-    /// SBERT.
-    pub text: &'a dyn TextEncoder,
-    /// CLIP, when configured: image goals are then looked up by CLIP.
-    pub image: Option<&'a dyn ImageEncoder>,
-    /// Rule 3's commonsense backend.
-    pub commonsense: &'a dyn Commonsense,
-    /// The image check of verification; `None`: the offline [`ColourCheck`].
-    pub image_check: Option<&'a dyn ImageCheck>,
-}
-
 /// Goal `i` of `seq` as the robot is given it: the text, or the goal picture — its CLIP
 /// feature when `image` is given, else what the segmenter + captioner made of it (its
 /// captions) — with the target's pixels for the colour check: the object in the middle of
@@ -255,8 +242,8 @@ struct VisitWatch<'s> {
 }
 
 impl GoalWatch for VisitWatch<'_> {
-    fn observed(&mut self, navigator: &Navigator<'_>, observation: &Observation) {
-        let made = observation.derived_objects().unwrap_or_default();
+    fn observed(&mut self, navigator: &Navigator<'_>, _observation: &Observation) {
+        let made = navigator.last_fused();
         if !failure::nodes_of(made, self.scene, self.counted).is_empty()
             || !failure::nodes_of(navigator.last_pooled(), self.scene, self.counted).is_empty()
         {
@@ -303,7 +290,7 @@ impl GoalWatch for VisitWatch<'_> {
 /// The objects of `scene` that goal `g` counts as reached: the target alone for an instance
 /// goal; the target and every other object of its category in the house when the goal is
 /// given (its `distractor_ids`) for a category goal.
-pub fn goal_objects<'s>(scene: &'s Scene, g: &oon_sim::Goal) -> Vec<&'s SceneObject> {
+pub fn goal_objects<'s>(scene: &'s Scene, g: &oon_sim::TaskGoal) -> Vec<&'s SceneObject> {
     scene.objects.iter().filter(|o| g.counts(&o.id)).collect()
 }
 
@@ -331,16 +318,17 @@ pub fn run_sequence(
     nav: &NavGrid,
     cfg: &Config,
     method: Method,
-    backends: Backends<'_>,
+    models: Models<'_>,
 ) -> Result<SequenceRun, NavRunError> {
-    let mut runs = run_methods(seq, graph, nav, cfg, &[(method, usize::MAX)], backends)?;
+    let mut runs = run_methods(seq, graph, nav, cfg, &[(method, usize::MAX)], models)?;
     Ok(runs.remove(0))
 }
 
 /// Runs `seq` with several methods, each for its first `goals` goals, goal by goal: every
 /// method does goal 1, then every method still going does goal 2, and so on. The robots of
 /// one goal share a [`FrameCache`] (the house does not change within a goal), so a view one
-/// method has seen is not rendered, perceived and fused again for the next, and all share a
+/// method has seen is not rendered and perceived again for the next, and its navigators a
+/// [`DerivationCache`], so it is not featurised and fused again either; all share a
 /// [`FieldCache`] of the grid's geodesic fields; each run is the same as [`run_sequence`] of
 /// its method alone. Runs come in the order of `methods`.
 pub fn run_methods(
@@ -349,27 +337,22 @@ pub fn run_methods(
     nav: &NavGrid,
     cfg: &Config,
     methods: &[(Method, usize)],
-    backends: Backends<'_>,
+    models: Models<'_>,
 ) -> Result<Vec<SequenceRun>, NavRunError> {
-    let colour = ColourCheck::new(&cfg.nav);
-    let models = Models {
-        text: backends.text,
-        image: backends.image,
-        commonsense: backends.commonsense,
-        image_check: backends.image_check.unwrap_or(&colour),
-    };
     let start = RobotPose {
         position_in_world: seq.start_in_world,
         yaw: seq.start_yaw,
     };
     let fields = FieldCache::new(&nav.grid, cfg.grid.field_cache_fields);
+    let derivations = DerivationCache::new(cfg, &models);
     let mut runs: Vec<MethodRun<'_>> = methods
         .iter()
         .map(|&(method, goals)| MethodRun {
             method,
             goals_wanted: goals,
             navigator: Navigator::new(cfg, method, models, &nav.grid, graph.clone(), seq.seed)
-                .with_field_cache(&fields),
+                .with_field_cache(&fields)
+                .with_derivation_cache(&derivations),
             pose: start,
             goals: Vec::new(),
             paths: Vec::new(),
@@ -383,8 +366,10 @@ pub fn run_methods(
         if runs.iter().all(|r| r.goals_wanted <= i) {
             break;
         }
-        let given = goal_input(seq, i, cfg, backends.image);
+        let given = goal_input(seq, i, cfg, models.image);
         let cache = FrameCache::new(scene, cfg.robot.frame_cache_views);
+        // Its views are the goal's: what was derived from the last goal's is not seen again.
+        derivations.clear();
         let goal = GoalToRun {
             scene,
             given: given.as_ref(),
@@ -411,7 +396,7 @@ pub fn run_methods(
 struct GoalToRun<'s> {
     scene: &'s oon_sim::Scene,
     given: Option<&'s Goal>,
-    goal: &'s oon_sim::Goal,
+    goal: &'s oon_sim::TaskGoal,
 }
 
 /// One method's run through a sequence, so far.
@@ -696,7 +681,7 @@ mod tests {
         let mut bowl = mug("Bowl|1", 5.2);
         bowl.object_type = "Bowl".to_owned();
         scene.objects.push(bowl);
-        let mut goal = oon_sim::Goal {
+        let mut goal = oon_sim::TaskGoal {
             kind: GoalKind::Category,
             text: Some("a mug".to_owned()),
             image_view: None,

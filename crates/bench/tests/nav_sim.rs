@@ -89,7 +89,7 @@ fn methods_run_a_sequence_scored_against_the_truth_and_reproducibly() {
         .trace
         .iter()
         .filter_map(|t| match t {
-            TraceRecord::Decision { action, .. } => Some(action.kind),
+            TraceRecord::Decision { action, .. } => Some(action.kind.name()),
             _ => None,
         })
         .collect();
@@ -233,7 +233,7 @@ fn decisions(trace: &[TraceRecord]) -> Vec<(&'static str, Reason, Option<String>
                 unreachable,
                 ..
             } => Some((
-                action.kind,
+                action.kind.name(),
                 *reason,
                 picker_failure.clone(),
                 unreachable.clone(),
@@ -256,12 +256,11 @@ fn run_one(
 ) -> (GoalEnd, Vec<TraceRecord>, Crsg) {
     let m = common::models();
     let (house, _) = house();
-    let check = ColourCheck::new(&cfg.nav);
     let models = Models {
         text: m.encoder.as_ref(),
         image: None,
         commonsense,
-        image_check: &check,
+        image_check: None,
     };
     let mut nav = Navigator::new(cfg, method, models, &house.nav.grid, graph, 1);
     let mut robot =
@@ -406,7 +405,10 @@ fn goals_that_cannot_be_found_and_bad_answers_end_cleanly() {
         TraceRecord::Decision { action, .. } => Some(action.clone()),
         _ => None,
     });
-    assert_eq!(first.map(|a| (a.kind, a.id)), Some(("goto", Some(*listed))));
+    assert_eq!(
+        first.map(|a| (a.kind.name(), a.id)),
+        Some(("goto", Some(*listed)))
+    );
     assert!(
         graph.object(*listed).is_none(),
         "seen gone, removed from the graph: {end:?}"
@@ -506,7 +508,7 @@ fn the_image_check_looks_once_per_object_and_visit() {
         &house.nav,
         &cfg,
         Method::Ours,
-        oon_bench::Backends {
+        oon_nav::Models {
             text: m.encoder.as_ref(),
             image: None,
             commonsense: &m.prior,
@@ -707,12 +709,11 @@ fn a_category_goal_is_not_met_by_one_out_of_reach_while_others_may_be_reachable(
     };
     let text = format!("a {}", oon_core::names::type_phrase(&kind));
     let prior: &dyn Commonsense = &m.prior;
-    let check = ColourCheck::new(&cfg.nav);
     let models = Models {
         text: m.encoder.as_ref(),
         image: None,
         commonsense: prior,
-        image_check: &check,
+        image_check: None,
     };
     let mut nav = Navigator::new(
         &cfg,

@@ -1,13 +1,11 @@
 //! `openobject-nav commonsense …`: ask the commonsense backend one carrier-choice question,
 //! or measure it on AI2-THOR's hand-made scenes.
 
-use std::time::Instant;
-
 use clap::Subcommand;
 
 use crate::AppContext;
-use crate::models::{self, LlmArgs};
-use crate::table::Table;
+use crate::models::LlmArgs;
+use oon_viz::table::Table;
 
 /// The `commonsense` subcommands.
 #[derive(Subcommand)]
@@ -87,33 +85,16 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
             json,
             explain,
         } => {
-            let encoder = models::text_encoder(ctx)?;
-            let chosen = models::commonsense_backend(ctx, &llm, encoder)?;
-            let backend = chosen.commonsense;
-            let explanations = match (&chosen.knowledge, explain) {
-                (_, false) => None,
-                (Some(kb), true) => Some(
-                    carriers
-                        .iter()
-                        .map(|c| kb.explain(&object, std::slice::from_ref(c)))
-                        .collect::<Result<Vec<_>, _>>()?,
-                ),
-                (None, true) => anyhow::bail!(
-                    "--explain: the {} backend gives no reasons; use --llm kb",
-                    backend.name()
-                ),
-            };
-            let options: Vec<Vec<String>> = carriers.iter().map(|c| vec![c.clone()]).collect();
-            let t0 = Instant::now();
-            let scores = backend.rank_carriers_in_room(&object, &options, room.as_deref())?;
-            let latency_ms = t0.elapsed().as_secs_f64() * 1000.0;
-            let mut ranking: Vec<(usize, String, f32)> = carriers
-                .into_iter()
-                .zip(scores)
-                .enumerate()
-                .map(|(i, (c, s))| (i, c, s))
-                .collect();
-            ranking.sort_by(|a, b| b.2.total_cmp(&a.2).then(a.0.cmp(&b.0)));
+            let r = oon_pipeline::commonsense::rank(
+                &ctx.home,
+                &ctx.config,
+                &llm.choice(),
+                &object,
+                &carriers,
+                room.as_deref(),
+                explain,
+            )?;
+            let (ranking, explanations, latency_ms) = (&r.ranked, &r.explanations, r.latency_ms);
             let why = |i: usize| explanations.as_ref().map(|e| &e[i]);
             if json {
                 let doc = serde_json::json!({
@@ -121,7 +102,7 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                         Some(e) => serde_json::json!({"carrier": c, "score": s, "explanation": e}),
                         None => serde_json::json!({"carrier": c, "score": s}),
                     }).collect::<Vec<_>>(),
-                    "backend": backend.name(),
+                    "backend": r.backend,
                     "latency_ms": latency_ms,
                 });
                 println!("{}", serde_json::to_string_pretty(&doc)?);
@@ -146,7 +127,7 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                         t.confidence,
                         pooled.join(", ")
                     );
-                    for (i, c, _) in &ranking {
+                    for (i, c, _) in ranking {
                         let Some(e) = why(*i) else { continue };
                         let votes: Vec<String> = e
                             .votes
@@ -172,54 +153,28 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                     }
                 }
                 if !ctx.quiet {
-                    println!("{} in {latency_ms:.1} ms", backend.name());
+                    println!("{} in {latency_ms:.1} ms", r.backend);
                 }
             }
             Ok(())
         }
         CommonsenseCommand::Sources { json } => {
-            let kb = models::knowledge_base(ctx)?;
-            let mut rows = Vec::new();
-            let count = |source: Option<oon_kb::Source>| {
-                let mine: Vec<&oon_kb::Row> = kb
-                    .rows()
-                    .iter()
-                    .filter(|r| source.is_none_or(|s| r.source == s))
-                    .collect();
-                let objects: std::collections::BTreeSet<&str> =
-                    mine.iter().map(|r| r.object.as_str()).collect();
-                let receptacles: std::collections::BTreeSet<&str> =
-                    mine.iter().map(|r| r.receptacle.as_str()).collect();
-                (
-                    source.map_or("all", oon_kb::Source::name),
-                    mine.len(),
-                    objects.len(),
-                    receptacles.len(),
-                )
-            };
-            for s in oon_kb::Source::ALL {
-                rows.push(count(Some(s)));
-            }
-            rows.push(count(None));
+            let rows = oon_pipeline::commonsense::kb_sources(&ctx.home, &ctx.config)?;
             if json {
-                let doc: Vec<serde_json::Value> = rows
-                    .iter()
-                    .map(|(s, n, o, r)| {
-                        serde_json::json!({"source": s, "rows": n, "object_kinds": o, "receptacle_kinds": r})
-                    })
-                    .collect();
+                // Through a Value: keys print sorted, as the json! documents do.
+                let doc = serde_json::to_value(&rows)?;
                 println!("{}", serde_json::to_string_pretty(&doc)?);
             } else {
                 let mut t = Table::new(&["source", "rows", "object kinds", "receptacle kinds"])
                     .right(1)
                     .right(2)
                     .right(3);
-                for (s, n, o, r) in rows {
+                for r in rows {
                     t.row(vec![
-                        s.to_owned(),
-                        n.to_string(),
-                        o.to_string(),
-                        r.to_string(),
+                        r.source.to_owned(),
+                        r.rows.to_string(),
+                        r.object_kinds.to_string(),
+                        r.receptacle_kinds.to_string(),
                     ]);
                 }
                 print!("{}", t.render());
@@ -234,173 +189,35 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
             llm_model,
             json,
         } => {
-            let file = ctx
-                .home
-                .require(ctx.home.procthor_db("ai2thor-object-metadata.json"))?;
-            let mut questions = oon_bench::load_questions(&file)?;
-            if let Some(n) = limit {
-                questions.truncate(n);
-            }
-            let encoder = models::text_encoder(ctx)?;
-            let mut scores = Vec::new();
-            for b in &backend {
-                let args = LlmArgs {
-                    llm: Some(b.clone()),
-                    llm_model: llm_model.clone(),
-                    llm_cache: None,
-                };
-                let backend = models::commonsense_backend(ctx, &args, encoder.clone())?.commonsense;
-                let bar = crate::progress::bar(
-                    questions.len() as u64,
-                    "{wide_bar} {pos}/{len}",
-                    ctx.quiet || json,
-                );
-                let s = oon_bench::score_backend(backend.as_ref(), &questions, &|k| {
-                    bar.set_position(k as u64);
-                })?;
-                bar.finish_and_clear();
-                scores.push(s);
-            }
-            let held = if held_out > 0 {
-                held_out_scores(ctx, &backend, &llm_model, encoder, held_out, seed)?
-            } else {
-                Vec::new()
+            let options = oon_pipeline::commonsense::CommonsenseEvalOptions {
+                backends: backend,
+                held_out,
+                seed,
+                limit,
+                llm_model,
             };
+            let bars = crate::progress::Bars::new(ctx.quiet || json);
+            let eval = oon_pipeline::commonsense::run_commonsense_eval(
+                &ctx.home,
+                &ctx.config,
+                &options,
+                &bars,
+            )?;
+            let (scores, held) = (&eval.ai2thor, &eval.held_out);
             if json {
-                let doc = serde_json::json!({"ai2thor": scores, "held_out": held});
+                let doc = serde_json::to_value(&eval)?;
                 println!("{}", serde_json::to_string_pretty(&doc)?);
                 return Ok(());
             }
             println!("AI2-THOR scenes (which receptacle type of its scene holds each object):");
-            let mut t = Table::new(&[
-                "backend",
-                "questions",
-                "top-1",
-                "chance top-1",
-                "top-3",
-                "chance top-3",
-                "latency mean (ms)",
-                "latency median (ms)",
-            ]);
-            for i in 1..8 {
-                t = t.right(i);
-            }
-            for s in &scores {
-                t.row(vec![
-                    s.backend.clone(),
-                    s.questions.to_string(),
-                    format!("{:.3}", s.top1),
-                    format!("{:.3}", s.chance_top1),
-                    format!("{:.3}", s.top3),
-                    format!("{:.3}", s.chance_top3),
-                    format!("{:.3}", s.latency_ms_mean),
-                    format!("{:.3}", s.latency_ms_median),
-                ]);
-            }
-            print!("{}", t.render());
+            print!("{}", oon_viz::tables::ai2thor_table(scores));
             if !held.is_empty() {
                 println!(
                     "\nHeld-out object knowledge (per source, the objects only it knows; the kb backend built from the other sources):"
                 );
-                let ci =
-                    |e: &oon_bench::Estimate| format!("{:.3} [{:.3}, {:.3}]", e.mean, e.lo, e.hi);
-                let mut t = Table::new(&[
-                    "backend",
-                    "source",
-                    "five-way",
-                    "top-1",
-                    "top-3",
-                    "chance top-1",
-                    "pairs",
-                    "paired (chance 0.5)",
-                    "latency (ms)",
-                ]);
-                for i in [2, 3, 4, 5, 6, 7, 8] {
-                    t = t.right(i);
-                }
-                for h in &held {
-                    t.row(vec![
-                        h.five_way.backend.clone(),
-                        h.source.clone(),
-                        h.five_way.questions.to_string(),
-                        ci(&h.five_way.top1),
-                        ci(&h.five_way.top3),
-                        format!("{:.3}", h.five_way.chance_top1),
-                        h.paired.pairs.to_string(),
-                        ci(&h.paired.accuracy),
-                        format!("{:.3}", h.five_way.latency_ms_mean),
-                    ]);
-                }
-                print!("{}", t.render());
+                print!("{}", oon_viz::tables::held_out_table(held));
             }
             Ok(())
         }
     }
-}
-
-/// One backend's scores on one source's held-out questions.
-#[derive(serde::Serialize)]
-struct HeldOutScore {
-    source: String,
-    five_way: oon_bench::FiveWayScore,
-    paired: oon_bench::PairedScore,
-}
-
-/// Each backend on each source's held-out questions. The kb backend is built afresh without
-/// the source asked about.
-fn held_out_scores(
-    ctx: &AppContext,
-    backends: &[String],
-    llm_model: &Option<String>,
-    encoder: std::sync::Arc<dyn oon_core::TextEncoder>,
-    limit: usize,
-    seed: u64,
-) -> anyhow::Result<Vec<HeldOutScore>> {
-    let kb = models::knowledge_base(ctx)?;
-    let sets: Vec<oon_bench::HeldOut> = oon_kb::Source::ALL
-        .iter()
-        .map(|s| oon_bench::held_out_questions(&kb, *s, limit, seed))
-        .collect();
-    let procthor = std::sync::Arc::new(models::commonsense(ctx, encoder.clone())?);
-    let mut out = Vec::new();
-    for b in backends {
-        let shared = if b == "kb" {
-            None
-        } else {
-            let args = LlmArgs {
-                llm: Some(b.clone()),
-                llm_model: llm_model.clone(),
-                llm_cache: None,
-            };
-            Some(models::commonsense_backend(ctx, &args, encoder.clone())?.commonsense)
-        };
-        for set in &sets {
-            let own;
-            let backend: &dyn oon_core::Commonsense = match &shared {
-                Some(s) => s.as_ref(),
-                None => {
-                    own = models::knowledge_backend(
-                        ctx,
-                        kb.without(set.source),
-                        procthor.clone(),
-                        encoder.clone(),
-                    )?;
-                    &own
-                }
-            };
-            let five_way = oon_bench::score_five_way(backend, &set.five_way, seed)?;
-            let paired = oon_bench::score_pairs(backend, &set.paired, seed)?;
-            tracing::info!(
-                backend = b,
-                source = set.source.name(),
-                "held-out questions asked"
-            );
-            out.push(HeldOutScore {
-                source: set.source.name().to_owned(),
-                five_way,
-                paired,
-            });
-        }
-    }
-    Ok(out)
 }

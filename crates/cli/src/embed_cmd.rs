@@ -6,7 +6,7 @@ use oon_embed::SbertEncoder;
 use serde::Serialize;
 
 use crate::AppContext;
-use crate::table::Table;
+use oon_viz::table::Table;
 
 /// Arguments of `embed`.
 #[derive(Args)]

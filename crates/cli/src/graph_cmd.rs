@@ -5,12 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use oon_crsg::{Crsg, CrsgBuilder, QueryEngine};
-use oon_mapping::InstanceMap;
-use oon_sim::{GtMapBuilder, Scene};
-use serde::Serialize;
+use oon_crsg::{Crsg, QueryEngine};
+use oon_sim::Scene;
 
-use crate::table::Table;
 use crate::{AppContext, models};
 
 /// Graph subcommands.
@@ -78,19 +75,12 @@ pub struct QueryArgs {
 pub fn run(cmd: GraphCommand, ctx: &AppContext) -> anyhow::Result<()> {
     match cmd {
         GraphCommand::Build { scene, map, out } => {
-            let encoder = models::text_encoder(ctx)?;
-            let commonsense = models::commonsense(ctx, encoder.clone())?;
-            let map = match (scene, map) {
-                (Some(scene), _) => {
-                    let scene = Scene::load(&scene)?;
-                    GtMapBuilder::new(&ctx.config.gt_map).build(&scene, encoder.as_ref())?
-                }
-                (None, Some(map)) => InstanceMap::load(&map)?,
+            let source = match (scene, map) {
+                (Some(scene), _) => oon_pipeline::graph::GraphSource::Scene(scene),
+                (None, Some(map)) => oon_pipeline::graph::GraphSource::Map(map),
                 (None, None) => anyhow::bail!("give --scene or --map"),
             };
-            let (graph, _report) =
-                CrsgBuilder::new(&ctx.config.crsg).build(&map, encoder.as_ref(), &commonsense)?;
-            graph.save(&out)?;
+            let graph = oon_pipeline::graph::build_graph(&ctx.home, &ctx.config, &source, &out)?;
             if !ctx.quiet {
                 println!(
                     "built {}: {} rooms, {} carriers, {} carried objects, {} objects in all -> {}",
@@ -107,7 +97,7 @@ pub fn run(cmd: GraphCommand, ctx: &AppContext) -> anyhow::Result<()> {
         GraphCommand::Show { graph, json } => {
             let graph = Crsg::load(&graph)?;
             if json {
-                println!("{}", serde_json::to_string_pretty(&tree_json(&graph))?);
+                println!("{}", serde_json::to_string_pretty(&graph.tree_json())?);
             } else {
                 print!("{}", graph.render_tree());
             }
@@ -123,39 +113,7 @@ pub fn run(cmd: GraphCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 println!("{}", serde_json::to_string_pretty(&eval)?);
                 return Ok(());
             }
-            let mut t = Table::new(&["metric", "value"]).right(1);
-            for (k, v) in [
-                ("edge precision", format!("{:.3}", eval.edge_precision)),
-                ("edge recall", format!("{:.3}", eval.edge_recall)),
-                ("carrier recall", format!("{:.3}", eval.carrier_recall)),
-                ("room IoU (mean)", format!("{:.3}", eval.room_iou_mean)),
-                (
-                    "room type accuracy",
-                    format!("{:.3}", eval.room_type_accuracy),
-                ),
-                (
-                    "rooms found / true",
-                    format!("{} / {}", eval.rooms_found, eval.rooms_true),
-                ),
-                (
-                    "edges found / true",
-                    format!("{} / {}", eval.edges_found, eval.edges_true),
-                ),
-            ] {
-                t.row(vec![k.to_owned(), v]);
-            }
-            print!("{}", t.render());
-            let mut r = Table::new(&["room", "type", "found", "found type", "IoU"]).right(4);
-            for m in &eval.rooms {
-                r.row(vec![
-                    m.true_id.clone(),
-                    m.true_type.clone(),
-                    m.found_id.map_or("-".into(), |i| i.to_string()),
-                    m.found_type.clone().unwrap_or_else(|| "-".into()),
-                    format!("{:.3}", m.iou),
-                ]);
-            }
-            print!("\n{}", r.render());
+            print!("{}", oon_viz::tables::graph_eval_table(&eval));
             for (label, edges) in [
                 ("missed", &eval.missed_edges),
                 ("spurious", &eval.spurious_edges),
@@ -185,74 +143,6 @@ pub fn query(args: QueryArgs, ctx: &AppContext) -> anyhow::Result<()> {
         println!("{}", serde_json::json!({ "results": hits }));
         return Ok(());
     }
-    let mut t = Table::new(&["#", "object", "carrier", "room", "score"])
-        .right(0)
-        .right(4);
-    for (i, h) in hits.iter().enumerate() {
-        t.row(vec![
-            (i + 1).to_string(),
-            format!("{} #{}", h.caption, h.object_id),
-            h.carrier_caption
-                .as_ref()
-                .zip(h.carrier_id)
-                .map_or("-".into(), |(c, id)| format!("{c} #{id}")),
-            h.room_type
-                .as_ref()
-                .zip(h.room_id)
-                .map_or("-".into(), |(t, id)| format!("{t} #{id}")),
-            format!("{:.3}", h.score),
-        ]);
-    }
-    print!("{}", t.render());
+    print!("{}", oon_viz::tables::query_table(&hits));
     Ok(())
-}
-
-#[derive(Serialize)]
-struct TreeObject<'a> {
-    id: u32,
-    caption: &'a str,
-}
-
-#[derive(Serialize)]
-struct TreeCarrier<'a> {
-    id: u32,
-    caption: &'a str,
-    carried: Vec<TreeObject<'a>>,
-}
-
-fn tree_json(g: &Crsg) -> serde_json::Value {
-    let carrier = |c: &'_ oon_crsg::ObjectNode| -> serde_json::Value {
-        serde_json::json!(TreeCarrier {
-            id: c.id,
-            caption: c.caption(),
-            carried: g
-                .carried_by(c.id)
-                .map(|k| TreeObject {
-                    id: k.id,
-                    caption: k.caption()
-                })
-                .collect(),
-        })
-    };
-    let mut rooms: Vec<serde_json::Value> = g
-        .rooms
-        .iter()
-        .map(|r| {
-            serde_json::json!({
-                "id": r.id, "type": r.room_type, "area_m2": r.area_m2,
-                "carriers": g.carriers().filter(|c| c.room == Some(r.id)).map(carrier).collect::<Vec<_>>(),
-            })
-        })
-        .collect();
-    let outside: Vec<serde_json::Value> = g
-        .carriers()
-        .filter(|c| c.room.is_none())
-        .map(carrier)
-        .collect();
-    if !outside.is_empty() {
-        rooms.push(
-            serde_json::json!({ "id": null, "type": null, "area_m2": null, "carriers": outside }),
-        );
-    }
-    serde_json::json!({ "source": g.source, "rooms": rooms })
 }

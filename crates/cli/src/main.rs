@@ -1,25 +1,22 @@
 //! `openobject-nav`: the command line of openobject-nav.
 //!
-//! Every subcommand lives in its own module; this file parses arguments, sets up logging and
-//! turns errors into a message and a non-zero exit code.
+//! Every subcommand lives in its own module, which parses its arguments, calls one library
+//! function (most of them `oon_pipeline`'s) and prints what it returns; this file sets up
+//! logging and turns errors into a message and a non-zero exit code.
 
 mod commonsense_cmd;
 mod compare_cmd;
-
 mod demo_cmd;
 mod embed_cmd;
 mod export_cmd;
 mod graph_cmd;
-mod house_seeds;
 mod map_cmd;
 mod models;
 mod nav_cmd;
 mod paper_cmd;
-
 mod progress;
 mod scene_cmd;
 mod sim_cmd;
-mod table;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

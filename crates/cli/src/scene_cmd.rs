@@ -8,7 +8,6 @@ use oon_sim::Scene;
 use oon_sim::procthor::{AssetDatabase, import_house};
 
 use crate::AppContext;
-use crate::table::Table;
 
 /// Scene subcommands.
 #[derive(Subcommand)]
@@ -77,7 +76,7 @@ pub fn run(cmd: SceneCommand, ctx: &AppContext) -> anyhow::Result<()> {
             if json {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
             } else {
-                print!("{}", render_summary(&loaded, &summary));
+                print!("{}", oon_viz::tables::scene_summary(&loaded, &summary));
             }
             Ok(())
         }
@@ -89,73 +88,4 @@ fn looks_like_procthor(path: &std::path::Path) -> bool {
         .ok()
         .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
         .is_some_and(|v| v.get("format").is_none() && v.get("proceduralParameters").is_some())
-}
-
-fn render_summary(scene: &Scene, s: &oon_sim::SceneSummary) -> String {
-    let mut out = String::new();
-    let carried = s.objects.iter().filter(|o| o.parent.is_some()).count();
-    out.push_str(&format!(
-        "{}{}\n{} rooms, {} walls, {} doors, {} windows, {} objects ({} furniture, {} carried)\n\n",
-        s.name,
-        scene
-            .source
-            .as_ref()
-            .map(|x| format!(" ({x})"))
-            .unwrap_or_default(),
-        s.rooms.len(),
-        s.walls,
-        s.doors,
-        s.windows,
-        s.objects.len(),
-        s.objects.len() - carried,
-        carried
-    ));
-    let mut rooms = Table::new(&["room", "type", "area m²", "objects"])
-        .right(2)
-        .right(3);
-    for r in &s.rooms {
-        let n = s
-            .objects
-            .iter()
-            .filter(|o| o.room.as_deref() == Some(r.id.as_str()))
-            .count();
-        rooms.row(vec![
-            r.id.clone(),
-            r.room_type.clone(),
-            format!("{:.2}", r.area_m2),
-            n.to_string(),
-        ]);
-    }
-    out.push_str(&rooms.render());
-    let total: usize = s.carriers.iter().map(|c| c.children.len()).sum();
-    out.push_str(&format!(
-        "\n{} carriers hold {} objects:\n",
-        s.carriers.len(),
-        total
-    ));
-    for c in &s.carriers {
-        let mut kinds: Vec<(String, usize)> = Vec::new();
-        for k in &c.children {
-            let t = scene
-                .object(k)
-                .map_or("?", |o| o.object_type.as_str())
-                .to_owned();
-            match kinds.iter_mut().find(|(n, _)| *n == t) {
-                Some((_, count)) => *count += 1,
-                None => kinds.push((t, 1)),
-            }
-        }
-        let list: Vec<String> = kinds
-            .into_iter()
-            .map(|(t, n)| if n > 1 { format!("{t} ×{n}") } else { t })
-            .collect();
-        out.push_str(&format!(
-            "  {} ({}, {}): {}\n",
-            c.id,
-            c.object_type,
-            c.children.len(),
-            list.join(", ")
-        ));
-    }
-    out
 }

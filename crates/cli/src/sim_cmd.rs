@@ -115,81 +115,12 @@ fn tasks(
     out: Option<&std::path::Path>,
     json: bool,
 ) -> anyhow::Result<()> {
-    let scene = oon_sim::Scene::load(scene_file)?;
-    let priors = ctx.priors()?;
-    let cfg = &ctx.config;
-    let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
-    let generator = oon_sim::TaskGenerator::new(&cfg.tasks, &cfg.robot, &priors);
-    let seqs = (seed..seed + sequences)
-        .map(|s| generator.generate(&scene, &nav, s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", scene_file.display()))?;
-    let doc = serde_json::json!({
-        "format": "openobject-nav-tasks",
-        "version": 1,
-        "scene": scene.name,
-        "sequences": seqs,
-    });
-    if let Some(dir) = out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", dir.display()))?;
-        oon_config::files::write_json(&dir.join("tasks.json"), &doc, true)?;
-        for seq in &seqs {
-            for i in 0..seq.goals.len() {
-                if let Some(frame) = seq.goal_image(i, &cfg.robot) {
-                    let file = dir.join(format!("goal-{}-{}.png", seq.seed, i));
-                    oon_viz::pictures::save_rgb(&frame, &file)?;
-                }
-                // What the perception model makes of it, for `navigate --image-goal`.
-                // All its masks, big ones included (what the target rests on).
-                if let Some(p) = seq.goal_picture(i, &cfg.robot, &cfg.perception) {
-                    let detections = dir.join(format!("goal-{}-{}", seq.seed, i));
-                    std::fs::create_dir_all(&detections).map_err(|e| {
-                        anyhow::anyhow!("{}: cannot create: {e}", detections.display())
-                    })?;
-                    oon_mapping::FileSegmenter::new(&detections).write(
-                        0,
-                        p.width,
-                        p.height,
-                        &[p.detections, p.background].concat(),
-                    )?;
-                }
-            }
-        }
-    }
+    let (seqs, doc) =
+        oon_pipeline::sim::make_tasks(&ctx.home, &ctx.config, scene_file, seed, sequences, out)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else if !ctx.quiet {
-        let mut t = crate::table::Table::new(&[
-            "seq",
-            "goal",
-            "kind",
-            "given as",
-            "target",
-            "distractors",
-            "changes",
-        ])
-        .right(5)
-        .right(6);
-        for seq in &seqs {
-            for (i, g) in seq.goals.iter().enumerate() {
-                let given = match (&g.text, &g.image_view) {
-                    (Some(text), _) => format!("{text:?}"),
-                    (None, Some(_)) => format!("goal-{}-{i}.png", seq.seed),
-                    (None, None) => String::new(),
-                };
-                t.row(vec![
-                    seq.seed.to_string(),
-                    i.to_string(),
-                    format!("{:?}", g.kind).to_lowercase(),
-                    given,
-                    g.label.clone(),
-                    g.distractor_ids.len().to_string(),
-                    g.changes_before.len().to_string(),
-                ]);
-            }
-        }
-        print!("{}", t.render());
+        print!("{}", oon_viz::tables::tasks_table(&seqs));
         if let Some(dir) = out {
             println!("-> {}", dir.join("tasks.json").display());
         }

@@ -1213,11 +1213,10 @@ fn export_ply_dot_and_rerun_from_a_demo() {
     assert!(text.contains("[label=\"carries\"]"));
     // A malformed trace is refused with its line, whatever the build.
     let bad = dir.path().join("bad.jsonl");
-    std::fs::write(
-        &bad,
-        "{\"event\":\"goal\",\"goal\":0,\"description\":\"x\"}\nnot json\n",
-    )
-    .expect("write");
+    // The demo's first record, then a line that is none.
+    let written = std::fs::read_to_string(demo.join("trace.jsonl")).expect("the demo's trace");
+    let first = written.lines().next().expect("a first record");
+    std::fs::write(&bad, format!("{first}\nnot json\n")).expect("write");
     let rrd = dir.path().join("x.rrd");
     let o = run(bin()
         .args(["export", "rerun", "--graph"])
@@ -1228,7 +1227,11 @@ fn export_ply_dot_and_rerun_from_a_demo() {
         .arg(&rrd));
     assert!(!o.status.success());
     assert!(stderr(&o).contains("bad.jsonl"), "{}", stderr(&o));
-    assert!(stderr(&o).contains("line 2: not JSON"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("line 2: not a trace record"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!rrd.exists());
     let o = run(bin()
         .args(["export", "rerun", "--graph"])

@@ -273,6 +273,44 @@ impl Crsg {
         Ok(())
     }
 
+    /// The tree building → rooms → carriers → carried objects as JSON: `{"source", "rooms":
+    /// [{"id", "type", "area_m2", "carriers": [{"id", "caption", "carried": [{"id",
+    /// "caption"}]}]}]}`, carriers in no room under a last room whose fields are null.
+    pub fn tree_json(&self) -> serde_json::Value {
+        let carrier = |c: &ObjectNode| -> serde_json::Value {
+            let carried: Vec<serde_json::Value> = self
+                .carried_by(c.id)
+                .map(|k| serde_json::json!({"id": k.id, "caption": k.caption()}))
+                .collect();
+            serde_json::json!({"id": c.id, "caption": c.caption(), "carried": carried})
+        };
+        let mut rooms: Vec<serde_json::Value> = self
+            .rooms
+            .iter()
+            .map(|r| {
+                let carriers: Vec<serde_json::Value> = self
+                    .carriers()
+                    .filter(|c| c.room == Some(r.id))
+                    .map(carrier)
+                    .collect();
+                serde_json::json!({
+                    "id": r.id, "type": r.room_type, "area_m2": r.area_m2, "carriers": carriers,
+                })
+            })
+            .collect();
+        let outside: Vec<serde_json::Value> = self
+            .carriers()
+            .filter(|c| c.room.is_none())
+            .map(carrier)
+            .collect();
+        if !outside.is_empty() {
+            rooms.push(
+                serde_json::json!({ "id": null, "type": null, "area_m2": null, "carriers": outside }),
+            );
+        }
+        serde_json::json!({ "source": self.source, "rooms": rooms })
+    }
+
     /// The tree building → rooms → carriers → carried objects, as indented text.
     pub fn render_tree(&self) -> String {
         let mut out = format!(

@@ -91,7 +91,7 @@ pub fn room_features(
 }
 
 /// One ranked answer.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct QueryHit {
     /// The object.
     pub object_id: u32,

@@ -262,13 +262,8 @@ mod tests {
     fn a_recording_is_written_whole_and_holds_what_was_logged() {
         let dir = tempfile::tempdir().expect("tempdir");
         let out = dir.path().join("g.rrd");
-        let trace = crate::trace::parse_trace(
-            r#"{"event":"goal","goal":0,"description":"the red mug"}
-{"event":"decision","goal":0,"step":0,"robot_in_world":[3.0,1.0],"action":{"kind":"explore","id":2,"caption":"kitchen counter"},"reason":"commonsense"}
-{"event":"end","found":3}
-"#,
-        )
-        .expect("trace");
+        let trace =
+            crate::trace::parse_trace(&crate::trace::tests::written_trace()).expect("trace");
         let stats = save(&crate::test_graph(), None, Some(&trace), &out).expect("saved");
         assert_eq!(
             stats,

@@ -1,10 +1,10 @@
 //! Reading a decision trace back (`navigate --trace`, `demo`): the JSON lines the navigator
-//! writes (`oon_nav::TraceRecord`), as much of them as a viewer needs.
+//! writes, read by the type that writes them (`oon_nav::TraceRecord`), and as much of them as
+//! a viewer needs.
 
-use serde_json::Value;
+use oon_nav::TraceRecord;
 
 use crate::ExportError;
-
 /// One decision of the trace: where the robot was and what it chose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TraceDecision {
@@ -35,26 +35,8 @@ pub struct Trace {
     pub found: Vec<Option<u32>>,
 }
 
-fn field<'a>(v: &'a Value, name: &str, line: usize) -> Result<&'a Value, ExportError> {
-    v.get(name).ok_or_else(|| ExportError::Trace {
-        line,
-        reason: format!("no field `{name}`"),
-    })
-}
-
-fn index(v: &Value, name: &str, line: usize) -> Result<usize, ExportError> {
-    field(v, name, line)?
-        .as_u64()
-        .map(|x| x as usize)
-        .ok_or_else(|| ExportError::Trace {
-            line,
-            reason: format!("`{name}` is not a whole number"),
-        })
-}
-
-/// Parses trace text (JSON lines). Lines of kinds a viewer does not need (`outcome`) are
-/// checked to be JSON objects with an `event` and otherwise skipped; blank lines are
-/// ignored.
+/// Parses trace text (JSON lines of [`TraceRecord`]s); blank lines are ignored. A line that
+/// is not one is an error naming the line and what is wrong.
 pub fn parse_trace(text: &str) -> Result<Trace, ExportError> {
     let mut trace = Trace::default();
     for (i, raw) in text.lines().enumerate() {
@@ -62,101 +44,128 @@ pub fn parse_trace(text: &str) -> Result<Trace, ExportError> {
         if raw.trim().is_empty() {
             continue;
         }
-        let v: Value = serde_json::from_str(raw).map_err(|e| ExportError::Trace {
+        let record: TraceRecord = serde_json::from_str(raw).map_err(|e| ExportError::Trace {
             line,
-            reason: format!("not JSON: {e}"),
+            reason: format!("not a trace record: {e}"),
         })?;
-        let event = field(&v, "event", line)?
-            .as_str()
-            .ok_or_else(|| ExportError::Trace {
-                line,
-                reason: "`event` is not a string".to_owned(),
-            })?;
-        match event {
-            "goal" => {
-                let goal = index(&v, "goal", line)?;
-                let text = field(&v, "description", line)?
-                    .as_str()
-                    .unwrap_or_default()
-                    .to_owned();
+        match record {
+            TraceRecord::Goal {
+                goal, description, ..
+            } => {
                 if trace.goals.len() <= goal {
                     trace.goals.resize(goal + 1, String::new());
                     trace.found.resize(goal + 1, None);
                 }
-                trace.goals[goal] = text;
+                trace.goals[goal] = description;
             }
-            "decision" => {
-                let at = field(&v, "robot_in_world", line)?;
-                let xy = at
-                    .as_array()
-                    .filter(|a| a.len() == 2)
-                    .and_then(|a| Some([a[0].as_f64()? as f32, a[1].as_f64()? as f32]))
-                    .filter(|p| p.iter().all(|c| c.is_finite()))
-                    .ok_or_else(|| ExportError::Trace {
+            TraceRecord::Decision {
+                goal,
+                step,
+                robot_in_world,
+                action,
+                reason,
+                ..
+            } => {
+                if !robot_in_world.iter().all(|c| c.is_finite()) {
+                    return Err(ExportError::Trace {
                         line,
                         reason: "`robot_in_world` is not two finite numbers".to_owned(),
-                    })?;
-                let action = field(&v, "action", line)?;
+                    });
+                }
                 trace.decisions.push(TraceDecision {
-                    goal: index(&v, "goal", line)?,
-                    step: index(&v, "step", line)?,
-                    robot_in_world: xy,
-                    action: field(action, "kind", line)?
-                        .as_str()
-                        .unwrap_or_default()
-                        .to_owned(),
-                    action_id: action
-                        .get("id")
-                        .and_then(Value::as_u64)
-                        .and_then(|x| u32::try_from(x).ok()),
-                    action_caption: action
-                        .get("caption")
-                        .and_then(Value::as_str)
-                        .map(str::to_owned),
-                    reason: v
-                        .get("reason")
-                        .and_then(Value::as_str)
-                        .unwrap_or_default()
-                        .to_owned(),
+                    goal,
+                    step,
+                    robot_in_world,
+                    action: action.kind.name().to_owned(),
+                    action_id: action.id,
+                    action_caption: action.caption,
+                    reason: serde_json::to_value(reason)
+                        .ok()
+                        .and_then(|v| v.as_str().map(str::to_owned))
+                        .unwrap_or_default(),
                 });
             }
-            "end" => {
-                // `End(GoalEnd)` is written flattened: its goal index is that of the last
-                // goal record.
-                let found = v
-                    .get("found")
-                    .and_then(Value::as_u64)
-                    .and_then(|x| u32::try_from(x).ok());
+            // An end record's goal is that of the last goal record.
+            TraceRecord::End(end) => {
                 if let Some(last) = trace.found.last_mut() {
-                    *last = found;
+                    *last = end.found;
                 }
             }
-            "outcome" => {}
-            other => {
-                return Err(ExportError::Trace {
-                    line,
-                    reason: format!("unknown event {other:?} (goal, decision, outcome or end)"),
-                });
-            }
+            TraceRecord::Outcome { .. } => {}
         }
     }
     Ok(trace)
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
+    use oon_nav::{
+        ActionKind, EndReason, GoalEnd, LookupPath, Method, Reason, TraceAction, TraceRecord,
+    };
+
     use super::*;
 
-    const TRACE: &str = r#"{"event":"goal","goal":0,"description":"the red mug","lookup":"text","target":3,"target_caption":"red mug","carriers":2,"candidates":[3],"method":"ours"}
-{"event":"decision","goal":0,"step":0,"robot_in_world":[5.0,1.5],"unexplored":2,"candidates":[],"unreachable":[],"action":{"kind":"explore","id":2,"caption":"kitchen counter"},"reason":"commonsense","picker":null,"picker_failure":null}
-{"event":"outcome","goal":0,"step":0,"observations":8,"added":[],"removed":[],"observed_carriers":[2],"verified":[[3,0.9]],"found":3}
-
-{"event":"end","found":3,"reason":"found","actions":1,"explorations":1,"lookup":"text"}
-"#;
+    /// A trace as the navigator writes it: one goal, one decision, its outcome, the end.
+    pub(crate) fn written_trace() -> String {
+        let records = [
+            TraceRecord::Goal {
+                goal: 0,
+                description: "the red mug".to_owned(),
+                lookup: LookupPath::Text,
+                target: Some(3),
+                target_caption: Some("red mug".to_owned()),
+                hits: Vec::new(),
+                carriers: 2,
+                candidates: vec![3],
+                others: Vec::new(),
+                place: Vec::new(),
+                method: Method::Ours,
+            },
+            TraceRecord::Decision {
+                goal: 0,
+                step: 0,
+                robot_in_world: [5.0, 1.5],
+                unexplored: 2,
+                candidates: Vec::new(),
+                unreachable: Vec::new(),
+                action: TraceAction {
+                    kind: ActionKind::Explore,
+                    id: Some(2),
+                    caption: Some("kitchen counter".to_owned()),
+                },
+                reason: Reason::Commonsense,
+                picker: None,
+                picker_failure: None,
+            },
+            TraceRecord::Outcome {
+                goal: 0,
+                step: 0,
+                observations: 8,
+                added: Vec::new(),
+                removed: Vec::new(),
+                observed_carriers: vec![2],
+                verified: vec![(3, 0.9)],
+                found: Some(3),
+            },
+            TraceRecord::End(GoalEnd {
+                found: Some(3),
+                reason: EndReason::Found,
+                actions: 1,
+                explorations: 1,
+                lookup: LookupPath::Text,
+            }),
+        ];
+        let lines: Vec<String> = records
+            .iter()
+            .map(|r| serde_json::to_string(r).expect("a record serialises"))
+            .collect();
+        // A blank line between records is allowed.
+        format!("{}\n{}\n{}\n\n{}\n", lines[0], lines[1], lines[2], lines[3])
+    }
 
     #[test]
     fn a_trace_gives_goals_decisions_and_what_was_found() {
-        let t = parse_trace(TRACE).expect("parses");
+        let t = parse_trace(&written_trace()).expect("parses");
         assert_eq!(t.goals, vec!["the red mug".to_owned()]);
         assert_eq!(t.found, vec![Some(3)]);
         assert_eq!(t.decisions.len(), 1);
@@ -171,24 +180,39 @@ mod tests {
 
     #[test]
     fn malformed_lines_name_their_line_and_reason() {
+        let decision = written_trace()
+            .lines()
+            .nth(1)
+            .expect("a decision")
+            .to_owned();
         let cases = [
-            ("{\"event\":\"goal\"", "line 1: not JSON"),
-            ("{\"goal\":0}", "line 1: no field `event`"),
             (
-                "\n{\"event\":\"teleport\"}",
-                "line 2: unknown event \"teleport\"",
+                "{\"event\":\"goal\"".to_owned(),
+                "line 1: not a trace record",
             ),
             (
-                "{\"event\":\"decision\",\"goal\":0,\"step\":0,\"robot_in_world\":[1.0],\"action\":{\"kind\":\"stop\"}}",
+                "{\"goal\":0}".to_owned(),
+                "line 1: not a trace record: missing field `event`",
+            ),
+            (
+                "\n{\"event\":\"teleport\"}".to_owned(),
+                "line 2: not a trace record: unknown variant `teleport`",
+            ),
+            (
+                decision.replace("[5.0,1.5]", "[1.0]"),
+                "line 1: not a trace record: invalid length 1",
+            ),
+            (
+                decision.replace("\"goal\":0", "\"goal\":-1"),
+                "line 1: not a trace record: invalid value: integer `-1`",
+            ),
+            (
+                decision.replace("[5.0,1.5]", "[1e39,1.5]"),
                 "line 1: `robot_in_world` is not two finite numbers",
-            ),
-            (
-                "{\"event\":\"decision\",\"goal\":-1,\"step\":0,\"robot_in_world\":[1.0,2.0],\"action\":{\"kind\":\"stop\"}}",
-                "line 1: `goal` is not a whole number",
             ),
         ];
         for (text, want) in cases {
-            let e = parse_trace(text).expect_err(text).to_string();
+            let e = parse_trace(&text).expect_err(&text).to_string();
             assert!(e.contains(want), "{text:?}: {e}");
         }
     }

@@ -13,6 +13,7 @@
 //! Every decision and outcome is a [`TraceRecord`].
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 use oon_config::Config;
@@ -22,6 +23,7 @@ use oon_geom::plan::FieldCache;
 use oon_geom::{Cell, OccupancyGrid};
 use oon_mapping::{FeaturedDetection, Fusion, Mapper, RgbdFrame};
 
+use crate::derivation::{DerivationCache, DerivedView};
 use crate::inspect::Inspection;
 use crate::observe::StepJudge;
 use crate::picker::{CommonsensePicker, NearestPicker, RandomPicker};
@@ -29,7 +31,7 @@ use crate::place::GoalPlace;
 use crate::planner::GridPlanner;
 use crate::policy::StepOutcome;
 use crate::policy::{Action, Candidate, CarrierPicker, Decision, MdpState, Policy, Reason};
-use crate::robot::{DerivedView, Observation, Robot, RobotPose};
+use crate::robot::{Observation, Robot, RobotPose};
 use crate::target::{
     GoalInput, GoalWords, OthersOfKind, Target, TargetLookup, is_relational, strip_article,
 };
@@ -37,7 +39,7 @@ use crate::verify::{ColourCheck, GoalLook, ImageCheck, SeenView, Verification};
 
 use crate::method::Method;
 use crate::protocol::{Command, EndReason, Event, Goal, GoalEnd, Visit};
-use crate::trace::{TraceAction, TraceCandidate, TraceRecord};
+use crate::trace::{ActionKind, TraceAction, TraceCandidate, TraceRecord};
 
 /// What can stop the navigator.
 #[derive(Debug, thiserror::Error)]
@@ -56,17 +58,17 @@ pub enum NavError {
     Oracle,
 }
 
-/// The models and backends the navigator uses.
+/// The models and backends a navigator (and every run of the benchmark) uses.
 #[derive(Clone, Copy)]
 pub struct Models<'a> {
     /// SBERT (wrap it in a cache: captions repeat).
     pub text: &'a dyn TextEncoder,
-    /// CLIP, when configured.
+    /// CLIP, when configured: image goals are then looked up by CLIP.
     pub image: Option<&'a dyn ImageEncoder>,
     /// Rule 3's backend.
     pub commonsense: &'a dyn Commonsense,
-    /// The image check of verification.
-    pub image_check: &'a dyn ImageCheck,
+    /// The image check of verification; `None`: the offline [`ColourCheck`] of `[nav]`.
+    pub image_check: Option<&'a dyn ImageCheck>,
 }
 
 struct GoalRun {
@@ -122,6 +124,8 @@ pub struct Navigator<'a> {
     mapper: Mapper<'a>,
     adapter: Adapter,
     judge: StepJudge,
+    /// The offline image check, used when [`Models::image_check`] is `None`.
+    colour_check: ColourCheck,
     policy: Policy,
     graph: Crsg,
     scanned: Crsg,
@@ -145,24 +149,10 @@ pub struct Navigator<'a> {
     skipped_frames: usize,
     /// Geodesic fields shared with other navigators on the same grid, if given.
     fields: Option<&'a FieldCache<'a>>,
-    /// Identifies what derives an observation's objects here (mapping settings, graph voxel,
-    /// the models' addresses): navigators with equal fingerprints share [`DerivedView`]s.
-    fingerprint: u64,
-}
-
-/// The in-process identity of what [`Navigator::derive`] depends on.
-fn derivation_fingerprint(cfg: &Config, models: &Models<'_>) -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    // Debug prints every float exactly (shortest round trip): equal text, equal settings.
-    format!("{:?}", cfg.mapping).hash(&mut h);
-    cfg.crsg.graph_voxel_m.to_bits().hash(&mut h);
-    std::ptr::from_ref(models.text).cast::<()>().hash(&mut h);
-    models
-        .image
-        .map(|i| std::ptr::from_ref(i).cast::<()>())
-        .hash(&mut h);
-    h.finish()
+    /// Derived views shared with other navigators of the same settings and models, if given.
+    derivations: Option<&'a DerivationCache<'a>>,
+    /// What was derived from the last observation.
+    last_derived: Option<Arc<DerivedView>>,
 }
 
 /// The floor height of a graph: the median bottom of its carriers (furniture stands on the
@@ -204,6 +194,7 @@ impl<'a> Navigator<'a> {
             mapper,
             adapter: Adapter::new(&cfg.crsg),
             judge: StepJudge::new(&cfg.nav),
+            colour_check: ColourCheck::new(&cfg.nav),
             policy: Policy::new(&cfg.nav),
             floor_z: floor_of(&graph),
             scanned: graph.clone(),
@@ -217,7 +208,8 @@ impl<'a> Navigator<'a> {
             run: None,
             trace: Vec::new(),
             skipped_frames: 0,
-            fingerprint: derivation_fingerprint(cfg, &models),
+            derivations: None,
+            last_derived: None,
             fields: None,
         }
     }
@@ -226,6 +218,17 @@ impl<'a> Navigator<'a> {
     /// shared with other navigators, instead of computing each itself.
     pub fn with_field_cache(mut self, fields: &'a FieldCache<'a>) -> Self {
         self.fields = Some(fields);
+        self
+    }
+
+    /// Shares what it derives from observations (features, one-frame fusion) through
+    /// `cache` with the other navigators given it, when the cache was made for this one's
+    /// settings and models ([`DerivationCache::serves`]); else derives alone.
+    pub fn with_derivation_cache(mut self, cache: &'a DerivationCache<'a>) -> Self {
+        if !cache.serves(&self.cfg, &self.models) {
+            tracing::warn!("a derivation cache made for other settings or models is not used");
+        }
+        self.derivations = Some(cache);
         self
     }
 
@@ -239,10 +242,18 @@ impl<'a> Navigator<'a> {
         std::mem::take(&mut self.trace)
     }
 
+    /// The objects one-frame fusion made of the last observation (each with the
+    /// ground-truth `source_id` its detection carried, for evaluation: what fusion kept of
+    /// each detection); none when it was skipped.
+    pub fn last_fused(&self) -> &[ObjectNode] {
+        self.last_derived
+            .as_ref()
+            .map_or(&[], |d| d.nodes.as_slice())
+    }
+
     /// The objects the last observation completed by pooling small detections over the
     /// visit (a pen seen in several frames; each with its detections' `source_id`, for
-    /// evaluation), beside what one-frame fusion made of it
-    /// ([`Observation::derived_objects`]).
+    /// evaluation), beside what one-frame fusion made of it ([`Self::last_fused`]).
     pub fn last_pooled(&self) -> &[ObjectNode] {
         &self.last_pooled
     }
@@ -535,7 +546,6 @@ impl<'a> Navigator<'a> {
             .map(|(i, d)| (captioned[i], d))
             .unzip();
         Ok(Some(DerivedView {
-            made_by: self.fingerprint,
             time_s: obs.frame.time_s,
             origins,
             nodes,
@@ -546,33 +556,26 @@ impl<'a> Navigator<'a> {
 
     fn observe(&mut self, obs: Observation) -> Result<(), NavError> {
         self.last_pooled.clear();
-        let cell = &obs.derived.0;
-        let mut own = None;
-        let derived: &DerivedView = match cell.get() {
-            Some(d) if d.made_by == self.fingerprint => d,
-            filled => {
+        let slot = self
+            .derivations
+            .filter(|c| c.serves(&self.cfg, &self.models))
+            .map(|c| c.slot(&obs));
+        let derived: Arc<DerivedView> = match slot.as_ref().and_then(|s| s.get()) {
+            Some(d) => d.clone(),
+            None => {
                 let Some(d) = self.derive(&obs)? else {
                     self.skipped_frames += 1;
+                    self.last_derived = None;
                     return Ok(());
                 };
-                if filled.is_some() {
-                    own.insert(d)
-                } else {
-                    // The first navigator to see it shares what it derived.
-                    let shared = cell.get_or_init(|| d);
-                    if shared.made_by == self.fingerprint {
-                        shared
-                    } else {
-                        // Filled at the same moment by a navigator with other settings.
-                        let Some(d) = self.derive(&obs)? else {
-                            self.skipped_frames += 1;
-                            return Ok(());
-                        };
-                        own.insert(d)
-                    }
+                // The first navigator to derive it shares what it derived.
+                match &slot {
+                    Some(slot) => slot.get_or_init(|| Arc::new(d)).clone(),
+                    None => Arc::new(d),
                 }
             }
         };
+        self.last_derived = Some(derived.clone());
         // Made at another moment: only the time the objects were last seen differs.
         let retimed: Vec<ObjectNode>;
         let nodes: &[ObjectNode] = if derived.time_s == obs.frame.time_s {
@@ -965,15 +968,14 @@ impl<'a> Navigator<'a> {
         let Some((frame, mask)) = run.best_views.get(&id) else {
             return false;
         };
-        let check = ColourCheck::new(&self.cfg.nav);
-        let Some(seen) = check.seen_colour(&SeenView { frame, mask }) else {
+        let Some(seen) = self.colour_check.seen_colour(&SeenView { frame, mask }) else {
             return false;
         };
         let like = run
             .others
             .colours
             .iter()
-            .any(|c| check.score(*c, seen) > self.cfg.nav.success_score);
+            .any(|c| self.colour_check.score(*c, seen) > self.cfg.nav.success_score);
         tracing::debug!(id, ?seen, colours = ?run.others.colours, like, "colour of another of the kind");
         like
     }
@@ -1003,7 +1005,10 @@ impl<'a> Navigator<'a> {
             .map(|&id| {
                 let score = run.best_views.get(&id).and_then(|(frame, mask)| {
                     let view = SeenView { frame, mask };
-                    self.models.image_check.score_view(&run.look, &view)
+                    self.models
+                        .image_check
+                        .unwrap_or(&self.colour_check)
+                        .score_view(&run.look, &view)
                 });
                 (id, score)
             })
@@ -1072,17 +1077,17 @@ impl<'a> Navigator<'a> {
         let caption = |id: u32| self.graph.object(id).map(|o| o.caption().to_owned());
         let action = match d.action {
             Action::Stop => TraceAction {
-                kind: "stop",
+                kind: ActionKind::Stop,
                 id: None,
                 caption: None,
             },
             Action::Explore(cr) => TraceAction {
-                kind: "explore",
+                kind: ActionKind::Explore,
                 id: Some(cr),
                 caption: caption(cr),
             },
             Action::Goto(ct) => TraceAction {
-                kind: "goto",
+                kind: ActionKind::Goto,
                 id: Some(ct.object),
                 caption: caption(ct.object),
             },
@@ -1163,8 +1168,8 @@ pub trait GoalWatch {
     /// [`TraceRecord::Goal`]).
     fn started(&mut self, _navigator: &Navigator<'_>, _trace: &[TraceRecord]) {}
     /// The navigator has just taken in `observation` (what one-frame fusion made of it is
-    /// readable through [`Observation::derived_objects`], what the visit's pooling completed
-    /// with it through [`Navigator::last_pooled`]).
+    /// readable through [`Navigator::last_fused`], what the visit's pooling completed with it
+    /// through [`Navigator::last_pooled`]).
     fn observed(&mut self, _navigator: &Navigator<'_>, _observation: &Observation) {}
     /// The navigator concluded the visit made for `action` (verified what it saw, crossed
     /// off its carrier); `trace` holds the records that step wrote.
@@ -1310,7 +1315,7 @@ mod tests {
             text: &FakeEncoder,
             image: None,
             commonsense: &commonsense,
-            image_check: &check,
+            image_check: Some(&check),
         };
         let mut nav = Navigator::new(&cfg, Method::Ours, models, &grid, graph, 0);
         assert!(matches!(
@@ -1561,7 +1566,7 @@ mod tests {
             text: &FakeEncoder,
             image: None,
             commonsense: &commonsense,
-            image_check: &check,
+            image_check: Some(&check),
         };
         let mut oracle = Navigator::new(&cfg, Method::Oracle, models, &grid, graph.clone(), 0);
         assert!(matches!(
@@ -1595,7 +1600,7 @@ mod tests {
             text,
             image: None,
             commonsense,
-            image_check,
+            image_check: Some(image_check),
         }
     }
 
@@ -1614,23 +1619,22 @@ mod tests {
         let cfg = Config::default();
         let check = ColourCheck::new(&cfg.nav);
         let commonsense = FakeCommonsense(Ok(0));
-        let encoders = [FakeSizedEncoder(1), FakeSizedEncoder(2)];
-        let fingerprint = |cfg: &Config, text: &FakeSizedEncoder| {
-            derivation_fingerprint(cfg, &models_of(text, &commonsense, &check))
-        };
-        let base = fingerprint(&cfg, &encoders[0]);
-        assert_eq!(base, fingerprint(&cfg, &encoders[0]));
+        static ENCODERS: [FakeSizedEncoder; 2] = [FakeSizedEncoder(1), FakeSizedEncoder(2)];
+        let encoders = &ENCODERS;
+        let models = |text: &'static FakeSizedEncoder| models_of(text, &commonsense, &check);
+        let cache = DerivationCache::new(&cfg, &models(&encoders[0]));
+        assert!(cache.serves(&cfg, &models(&encoders[0])));
         let mut coarser = cfg.clone();
         coarser.mapping.voxel_m *= 2.0;
-        assert_ne!(base, fingerprint(&coarser, &encoders[0]));
+        assert!(!cache.serves(&coarser, &models(&encoders[0])));
         let mut graph_voxel = cfg.clone();
         graph_voxel.crsg.graph_voxel_m *= 2.0;
-        assert_ne!(base, fingerprint(&graph_voxel, &encoders[0]));
+        assert!(!cache.serves(&graph_voxel, &models(&encoders[0])));
         // Another encoder object (which might be another model) is another derivation.
-        assert_ne!(base, fingerprint(&cfg, &encoders[1]));
+        assert!(!cache.serves(&cfg, &models(&encoders[1])));
         // What policy and verification use is not part of it: methods share views.
         let mut policy = cfg.clone();
         policy.nav.success_score = 0.9;
-        assert_eq!(base, fingerprint(&policy, &encoders[0]));
+        assert!(cache.serves(&policy, &models(&encoders[0])));
     }
 }

@@ -8,6 +8,7 @@
 //! robot protocol's events and commands ([`protocol`]), the decision trace ([`trace`]), and
 //! the event-driven episode loop ([`episode`]).
 
+mod derivation;
 pub mod episode;
 pub mod inspect;
 pub mod method;
@@ -24,6 +25,7 @@ mod test_nodes;
 pub mod trace;
 pub mod verify;
 
+pub use derivation::DerivationCache;
 pub use episode::{GoalWatch, Models, NavError, Navigator, RunError, run_goal, run_goal_watched};
 pub use method::{Method, UnknownMethod};
 pub use observe::StepJudge;
@@ -33,5 +35,5 @@ pub use policy::{Action, Candidate, Decision, MdpState, Policy, Reason};
 pub use protocol::{Command, EndReason, Event, Goal, GoalEnd, Visit};
 pub use robot::{Observation, Robot, RobotPose, Traversal};
 pub use target::{GoalInput, LookupPath, Target, TargetLookup, category_of};
-pub use trace::TraceRecord;
+pub use trace::{ActionKind, TraceAction, TraceCandidate, TraceRecord};
 pub use verify::{ColourCheck, GoalLook, ImageCheck, SeenView, Verification};

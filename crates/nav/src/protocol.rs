@@ -67,7 +67,7 @@ pub enum EndReason {
 }
 
 /// The end of a goal.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct GoalEnd {
     /// The object found (graph id), if any.
     pub found: Option<u32>,

@@ -1,7 +1,7 @@
 //! The decision trace: one [`TraceRecord`] per goal looked up, decision made, outcome
-//! verified and goal ended (JSON lines).
+//! verified and goal ended (JSON lines, written and read back by the same types).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::method::Method;
 use crate::policy::Reason;
@@ -9,7 +9,7 @@ use crate::protocol::GoalEnd;
 use crate::target::LookupPath;
 
 /// A candidate in a trace record.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TraceCandidate {
     /// Object id.
     pub object: u32,
@@ -27,11 +27,34 @@ pub struct TraceCandidate {
     pub priority: f32,
 }
 
+/// What kind of action a trace record's is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionKind {
+    /// The goal is over.
+    Stop,
+    /// Explore a carrier.
+    Explore,
+    /// Go to a candidate.
+    Goto,
+}
+
+impl ActionKind {
+    /// Its name in the trace: `stop`, `explore` or `goto`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Stop => "stop",
+            Self::Explore => "explore",
+            Self::Goto => "goto",
+        }
+    }
+}
+
 /// The action in a trace record.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TraceAction {
-    /// `stop`, `explore` or `goto`.
-    pub kind: &'static str,
+    /// Stop, explore or go to.
+    pub kind: ActionKind,
     /// The carrier explored, or the candidate's object.
     pub id: Option<u32>,
     /// Its caption.
@@ -39,7 +62,7 @@ pub struct TraceAction {
 }
 
 /// One line of the decision trace.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum TraceRecord {
     /// A goal was looked up.

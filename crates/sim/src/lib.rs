@@ -46,4 +46,6 @@ pub use scene::{
 };
 pub use seen::SeenLog;
 pub use sightings::{Sighting, Sightings};
-pub use tasks::{Goal, GoalKind, GoalLevel, GoalPicture, TaskError, TaskGenerator, TaskSequence};
+pub use tasks::{
+    GoalKind, GoalLevel, GoalPicture, TaskError, TaskGenerator, TaskGoal, TaskSequence,
+};

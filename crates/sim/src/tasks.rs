@@ -112,9 +112,10 @@ impl ImageView {
     }
 }
 
-/// One goal of a sequence.
+/// One goal of a task sequence, with the ground truth it is scored by (the target, what
+/// moved). The robot is given only what `oon_nav::Goal` holds: the text, or the picture.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Goal {
+pub struct TaskGoal {
     /// Text, relational, image or category.
     pub kind: GoalKind,
     /// The instruction for text, relational and category goals.
@@ -142,7 +143,7 @@ pub struct TaskSequence {
     /// Its heading at the start, radians.
     pub start_yaw: f32,
     /// The goals, in order.
-    pub goals: Vec<Goal>,
+    pub goals: Vec<TaskGoal>,
     /// The house as scanned, and as it is when each goal is given.
     #[serde(skip)]
     scanned: Scene,
@@ -219,7 +220,7 @@ impl GoalPicture {
     }
 }
 
-impl Goal {
+impl TaskGoal {
     /// Whether standing by object `id` meets the goal: the target itself, or for a category
     /// goal also any other object of its category in the house when the goal is given.
     pub fn counts(&self, id: &str) -> bool {
@@ -231,7 +232,7 @@ impl Goal {
 
 impl TaskSequence {
     /// Whether goal `i` is met where the sequence starts: an object it counts
-    /// ([`Goal::counts`]) lies, in the house as that goal is given, within `radius_m` of the
+    /// ([`TaskGoal::counts`]) lies, in the house as that goal is given, within `radius_m` of the
     /// start (the success test's footprint distance).
     pub fn met_at_start(&self, i: usize, radius_m: f32) -> bool {
         let (Some(goal), Some(scene)) = (self.goals.get(i), self.scenes.get(i)) else {
@@ -388,7 +389,7 @@ impl<'a> TaskGenerator<'a> {
         kinds.shuffle(&mut rng);
         let renderer = Renderer::new(scene, self.robot);
         // The first candidates that can be named uniquely (or shown), in the kinds drawn.
-        let mut goals: Vec<Goal> = Vec::with_capacity(n);
+        let mut goals: Vec<TaskGoal> = Vec::with_capacity(n);
         for ti in candidates {
             if goals.len() == n {
                 break;
@@ -408,7 +409,7 @@ impl<'a> TaskGenerator<'a> {
         // A first goal met where the robot stands (a category's other instance within the
         // success radius of the start, say) asks nothing: the goals are rotated until the
         // first one is not (the others start where a method stopped, so they stay).
-        let make = |goals: &[Goal]| {
+        let make = |goals: &[TaskGoal]| {
             self.sequence(
                 scene,
                 nav,
@@ -437,7 +438,7 @@ impl<'a> TaskGenerator<'a> {
         scene: &Scene,
         nav: &NavGrid,
         seed: u64,
-        goals: Vec<Goal>,
+        goals: Vec<TaskGoal>,
     ) -> Result<TaskSequence, TaskError> {
         self.policy()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7A5C_0F5E_u64.rotate_left(17));
@@ -474,7 +475,7 @@ impl<'a> TaskGenerator<'a> {
         scene: &Scene,
         nav: &NavGrid,
         seed: u64,
-        mut goals: Vec<Goal>,
+        mut goals: Vec<TaskGoal>,
         (start_cell, start_yaw): (Cell, f32),
         field: &GeodesicField,
     ) -> TaskSequence {
@@ -598,7 +599,7 @@ impl<'a> TaskGenerator<'a> {
         ti: usize,
         kind: GoalKind,
         rng: &mut ChaCha8Rng,
-    ) -> Option<Goal> {
+    ) -> Option<TaskGoal> {
         let o = &scene.objects[ti];
         let order: &[GoalKind] = match kind {
             GoalKind::Text => &[GoalKind::Text, GoalKind::Relational, GoalKind::Image],
@@ -607,7 +608,7 @@ impl<'a> TaskGenerator<'a> {
             GoalKind::Category => &[GoalKind::Category],
         };
         let on_carrier_first = rng.random_bool(0.5);
-        let mut goal = Goal {
+        let mut goal = TaskGoal {
             kind: GoalKind::Text,
             text: None,
             image_view: None,

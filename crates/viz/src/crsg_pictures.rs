@@ -400,7 +400,7 @@ fn inset(img: &mut RgbImage, ann: &mut Annotator, picture: &RgbImage, below: Rec
 
 /// One visit of a goal: what the robot went to and where it stood when the visit ended.
 struct VisitMark {
-    kind: &'static str,
+    kind: oon_nav::ActionKind,
     caption: String,
     ended_at: Vec2,
 }
@@ -635,7 +635,7 @@ pub fn save_goal(
     }
     for &(n, x, y) in &marks {
         let v = &visits[n];
-        let what = if v.kind == "explore" {
+        let what = if v.kind == oon_nav::ActionKind::Explore {
             "explore"
         } else {
             "go to"

@@ -8,6 +8,8 @@
 pub mod annotate;
 pub mod crsg_pictures;
 pub mod pictures;
+pub mod table;
+pub mod tables;
 
 use std::path::PathBuf;
 

@@ -23,8 +23,8 @@ impl Models {
     /// The backends of a run with these models: SBERT, no image encoder, the prior, and the
     /// offline colour check (`image_check: None`).
     #[allow(dead_code)] // not every test binary runs sequences
-    pub fn backends(&self) -> oon_bench::Backends<'_> {
-        oon_bench::Backends {
+    pub fn backends(&self) -> oon_nav::Models<'_> {
+        oon_nav::Models {
             text: self.encoder.as_ref(),
             image: None,
             commonsense: &self.prior,

@@ -1,5 +1,5 @@
-//! `--house-seeds`: which generated houses a benchmark runs, as a range `A..B` (both ends
-//! included; `A..=B` is the same) or a comma list `3,7,42`.
+//! Which generated houses a benchmark runs (the CLI's `--house-seeds`): a range `A..B` (both
+//! ends included; `A..=B` is the same) or a comma list `3,7,42`.
 
 /// The seeds `text` names, in order, without repeats.
 pub fn parse(text: &str) -> Result<Vec<u64>, String> {

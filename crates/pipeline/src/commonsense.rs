@@ -1,0 +1,239 @@
+//! The commonsense jobs: one carrier-choice question asked of a backend ([`rank`]), the
+//! knowledge base's sources counted ([`kb_sources`]), and the backends measured on
+//! AI2-THOR's scenes and on each source's held-out objects ([`run_commonsense_eval`]).
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use oon_config::{AssetHome, Config};
+use oon_core::{Commonsense, TextEncoder};
+
+use oon_bench::HeldOutScore;
+
+use crate::models::{self, LlmChoice};
+use crate::{PipelineError, Progress};
+
+/// A ranking of carriers for an object.
+pub struct Ranking {
+    /// The backend's name.
+    pub backend: String,
+    /// `(index in the question, carrier, score)`, best first (ties in question order).
+    pub ranked: Vec<(usize, String, f32)>,
+    /// The knowledge base's reasons per carrier, in question order, when asked for.
+    pub explanations: Option<Vec<oon_llm::Explanation>>,
+    /// The question's latency, milliseconds.
+    pub latency_ms: f64,
+}
+
+/// Asks the backend of `choice` where `object` is likeliest among `carriers` (in `room`,
+/// when given); with `explain`, the knowledge base says why (only the `kb` backend can).
+pub fn rank(
+    home: &AssetHome,
+    cfg: &Config,
+    choice: &LlmChoice,
+    object: &str,
+    carriers: &[String],
+    room: Option<&str>,
+    explain: bool,
+) -> Result<Ranking, PipelineError> {
+    let encoder = models::text_encoder(home, cfg)?;
+    let chosen = models::commonsense_backend(home, cfg, choice, encoder)?;
+    let backend = chosen.commonsense;
+    let explanations = match (&chosen.knowledge, explain) {
+        (_, false) => None,
+        (Some(kb), true) => Some(
+            carriers
+                .iter()
+                .map(|c| kb.explain(object, std::slice::from_ref(c)))
+                .collect::<Result<Vec<_>, _>>()?,
+        ),
+        (None, true) => {
+            return Err(PipelineError::Option(format!(
+                "--explain: the {} backend gives no reasons; use --llm kb",
+                backend.name()
+            )));
+        }
+    };
+    let options: Vec<Vec<String>> = carriers.iter().map(|c| vec![c.clone()]).collect();
+    let t0 = Instant::now();
+    let scores = backend.rank_carriers_in_room(object, &options, room)?;
+    let latency_ms = t0.elapsed().as_secs_f64() * 1000.0;
+    let mut ranked: Vec<(usize, String, f32)> = carriers
+        .iter()
+        .cloned()
+        .zip(scores)
+        .enumerate()
+        .map(|(i, (c, s))| (i, c, s))
+        .collect();
+    ranked.sort_by(|a, b| b.2.total_cmp(&a.2).then(a.0.cmp(&b.0)));
+    Ok(Ranking {
+        backend: backend.name().to_owned(),
+        ranked,
+        explanations,
+        latency_ms,
+    })
+}
+
+/// How much one source of the knowledge base holds.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SourceCount {
+    /// The source's name, or `all`.
+    pub source: &'static str,
+    /// Its rows.
+    pub rows: usize,
+    /// Object kinds among them.
+    pub object_kinds: usize,
+    /// Receptacle kinds among them.
+    pub receptacle_kinds: usize,
+}
+
+/// Rows, object kinds and receptacle kinds of each source of the knowledge base, then of all.
+pub fn kb_sources(home: &AssetHome, cfg: &Config) -> Result<Vec<SourceCount>, PipelineError> {
+    let kb = models::knowledge_base(home, cfg)?;
+    let count = |source: Option<oon_kb::Source>| {
+        let mine: Vec<&oon_kb::Row> = kb
+            .rows()
+            .iter()
+            .filter(|r| source.is_none_or(|s| r.source == s))
+            .collect();
+        let objects: std::collections::BTreeSet<&str> =
+            mine.iter().map(|r| r.object.as_str()).collect();
+        let receptacles: std::collections::BTreeSet<&str> =
+            mine.iter().map(|r| r.receptacle.as_str()).collect();
+        SourceCount {
+            source: source.map_or("all", oon_kb::Source::name),
+            rows: mine.len(),
+            object_kinds: objects.len(),
+            receptacle_kinds: receptacles.len(),
+        }
+    };
+    let mut rows: Vec<SourceCount> = oon_kb::Source::ALL
+        .iter()
+        .map(|s| count(Some(*s)))
+        .collect();
+    rows.push(count(None));
+    Ok(rows)
+}
+
+/// What [`run_commonsense_eval`] measures.
+#[derive(Debug, Clone)]
+pub struct CommonsenseEvalOptions {
+    /// The backends (`kb`, `prior`, `local`, `openai`).
+    pub backends: Vec<String>,
+    /// Held-out questions per source and kind (0: none).
+    pub held_out: usize,
+    /// Seed of the held-out questions and the options' order.
+    pub seed: u64,
+    /// Ask only the first this many AI2-THOR questions.
+    pub limit: Option<usize>,
+    /// The model of the `local` or `openai` backend.
+    pub llm_model: Option<String>,
+}
+
+/// The commonsense evaluation's scores.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CommonsenseEval {
+    /// Per backend, on AI2-THOR's scenes.
+    pub ai2thor: Vec<oon_bench::CommonsenseScore>,
+    /// Per backend and source, on the held-out objects.
+    pub held_out: Vec<HeldOutScore>,
+}
+
+/// Measures each backend on AI2-THOR's scenes (which receptacle type of its scene holds each
+/// object) and on each source's held-out objects.
+pub fn run_commonsense_eval(
+    home: &AssetHome,
+    cfg: &Config,
+    options: &CommonsenseEvalOptions,
+    progress: &dyn Progress,
+) -> Result<CommonsenseEval, PipelineError> {
+    let file = home.require(home.procthor_db("ai2thor-object-metadata.json"))?;
+    let mut questions = oon_bench::load_questions(&file)?;
+    if let Some(n) = options.limit {
+        questions.truncate(n);
+    }
+    let encoder = models::text_encoder(home, cfg)?;
+    let mut ai2thor = Vec::new();
+    for b in &options.backends {
+        let backend = backend_named(home, cfg, b, options, encoder.clone())?;
+        progress.begin("questions", questions.len() as u64);
+        let s = oon_bench::score_backend(backend.as_ref(), &questions, &|k| {
+            progress.set_position(k as u64);
+        })?;
+        progress.end();
+        ai2thor.push(s);
+    }
+    let held_out = if options.held_out > 0 {
+        held_out_scores(home, cfg, options, encoder)?
+    } else {
+        Vec::new()
+    };
+    Ok(CommonsenseEval { ai2thor, held_out })
+}
+
+fn backend_named(
+    home: &AssetHome,
+    cfg: &Config,
+    name: &str,
+    options: &CommonsenseEvalOptions,
+    encoder: Arc<dyn TextEncoder>,
+) -> Result<Arc<dyn Commonsense>, PipelineError> {
+    let choice = LlmChoice {
+        backend: Some(name.to_owned()),
+        model: options.llm_model.clone(),
+        cache: None,
+    };
+    Ok(models::commonsense_backend(home, cfg, &choice, encoder)?.commonsense)
+}
+
+/// Each backend on each source's held-out questions. The kb backend is built afresh without
+/// the source asked about.
+fn held_out_scores(
+    home: &AssetHome,
+    cfg: &Config,
+    options: &CommonsenseEvalOptions,
+    encoder: Arc<dyn TextEncoder>,
+) -> Result<Vec<HeldOutScore>, PipelineError> {
+    let kb = models::knowledge_base(home, cfg)?;
+    let sets: Vec<oon_bench::HeldOut> = oon_kb::Source::ALL
+        .iter()
+        .map(|s| oon_bench::held_out_questions(&kb, *s, options.held_out, options.seed))
+        .collect();
+    let procthor = Arc::new(models::procthor_prior(home, cfg, encoder.clone())?);
+    let mut out = Vec::new();
+    for b in &options.backends {
+        let shared = if b == "kb" {
+            None
+        } else {
+            Some(backend_named(home, cfg, b, options, encoder.clone())?)
+        };
+        for set in &sets {
+            let own;
+            let backend: &dyn Commonsense = match &shared {
+                Some(s) => s.as_ref(),
+                None => {
+                    own = models::knowledge_backend(
+                        cfg,
+                        kb.without(set.source),
+                        procthor.clone(),
+                        encoder.clone(),
+                    )?;
+                    &own
+                }
+            };
+            let five_way = oon_bench::score_five_way(backend, &set.five_way, options.seed)?;
+            let paired = oon_bench::score_pairs(backend, &set.paired, options.seed)?;
+            tracing::info!(
+                backend = b,
+                source = set.source.name(),
+                "held-out questions asked"
+            );
+            out.push(HeldOutScore {
+                source: set.source.name().to_owned(),
+                five_way,
+                paired,
+            });
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,183 @@
+//! Loading the models and data the jobs share from the asset home: SBERT, the commonsense
+//! backends (ProcTHOR's prior, the knowledge base, a local GGUF model, an OpenAI-compatible
+//! server) and the simulator's house priors.
+
+use std::sync::Arc;
+
+use oon_config::{AssetHome, Config};
+use oon_core::TextEncoder;
+use oon_embed::{CachedEncoder, SbertEncoder};
+use oon_llm::ProcthorPrior;
+
+use crate::PipelineError;
+
+/// The SBERT encoder from the asset home, behind an embedding cache.
+pub fn text_encoder(home: &AssetHome, cfg: &Config) -> Result<Arc<dyn TextEncoder>, PipelineError> {
+    let dir = home.sbert_dir();
+    for f in ["config.json", "tokenizer.json", "model.safetensors"] {
+        home.require(dir.join(f))?;
+    }
+    let enc = SbertEncoder::new(&dir, &cfg.embed)?;
+    Ok(Arc::new(CachedEncoder::new(enc)))
+}
+
+/// The offline commonsense backend (ProcTHOR's receptacle and placement data).
+pub fn procthor_prior(
+    home: &AssetHome,
+    cfg: &Config,
+    encoder: Arc<dyn TextEncoder>,
+) -> Result<ProcthorPrior, PipelineError> {
+    let receptacles = home.require(home.procthor_db("receptacles.json"))?;
+    let placement = home.require(home.procthor_db("placement-annotations.json"))?;
+    Ok(ProcthorPrior::load(
+        &receptacles,
+        &placement,
+        encoder,
+        &cfg.commonsense,
+    )?)
+}
+
+/// The knowledge base of where things are kept, from the sources in the asset home.
+pub fn knowledge_base(
+    home: &AssetHome,
+    cfg: &Config,
+) -> Result<oon_kb::KnowledgeBase, PipelineError> {
+    Ok(oon_kb::KnowledgeBase::load(
+        home.root(),
+        f64::from(cfg.commonsense.kb_prior_weight),
+    )?)
+}
+
+/// The knowledge-base backend over `kb`, the ProcTHOR prior answering carrier and room
+/// questions.
+pub fn knowledge_backend(
+    cfg: &Config,
+    kb: oon_kb::KnowledgeBase,
+    prior: Arc<ProcthorPrior>,
+    encoder: Arc<dyn TextEncoder>,
+) -> Result<oon_llm::KnowledgeBackend, PipelineError> {
+    Ok(oon_llm::KnowledgeBackend::new(
+        kb,
+        prior,
+        encoder,
+        &cfg.commonsense,
+    )?)
+}
+
+/// The simulator's house priors (ProcTHOR's asset database and receptacles).
+pub fn house_priors(home: &AssetHome) -> Result<oon_sim::HousePriors, PipelineError> {
+    Ok(oon_sim::HousePriors::from_home(home)?)
+}
+
+/// Which commonsense backend to use, over the config's `[llm]` (the CLI's `--llm`,
+/// `--llm-model` and `--llm-cache`); `None` keeps the config's.
+#[derive(Debug, Clone, Default)]
+pub struct LlmChoice {
+    /// `kb`, `prior`, `local` or `openai`.
+    pub backend: Option<String>,
+    /// For openai the model's name, for local a GGUF file.
+    pub model: Option<String>,
+    /// The response cache: `off`, `read` or `write`.
+    pub cache: Option<String>,
+}
+
+/// The LLM backend chosen: what answers the commonsense questions, and the vision chat
+/// model of the image check when there is one (the OpenAI-compatible backend).
+pub struct LlmBackend {
+    /// The commonsense questions.
+    pub commonsense: Arc<dyn oon_core::Commonsense>,
+    /// The image comparisons of verification.
+    pub images: Option<Arc<oon_llm::OpenAiBackend>>,
+    /// The knowledge-base backend, when it is the one chosen (for `--explain`).
+    pub knowledge: Option<Arc<oon_llm::KnowledgeBackend>>,
+}
+
+impl LlmBackend {
+    /// Verification's image check by the vision chat model (the paper's GPT-4o comparison),
+    /// when one is configured (`openai`); `None`: the offline colour check does it.
+    pub fn image_check(&self, cfg: &Config) -> Option<oon_bench::LlmImageCheck<'_>> {
+        self.images
+            .as_deref()
+            .map(|b| oon_bench::LlmImageCheck::new(b, cfg.mapping.crop_padding))
+    }
+}
+
+/// The backend `choice` (over the config) asks for.
+pub fn commonsense_backend(
+    home: &AssetHome,
+    config: &Config,
+    choice: &LlmChoice,
+    encoder: Arc<dyn TextEncoder>,
+) -> Result<LlmBackend, PipelineError> {
+    let mut cfg = config.llm.clone();
+    if let Some(b) = &choice.backend {
+        cfg.backend.clone_from(b);
+    }
+    if let Some(m) = &choice.model {
+        cfg.model.clone_from(m);
+    }
+    if let Some(c) = &choice.cache {
+        cfg.cache.clone_from(c);
+    }
+    let mode = oon_llm::CacheMode::parse(&cfg.cache).map_err(PipelineError::Option)?;
+    let dir = if cfg.cache_dir.is_empty() {
+        home.root().join("llm-cache")
+    } else {
+        std::path::PathBuf::from(&cfg.cache_dir)
+    };
+    let cache = mode.map(|m| oon_llm::ResponseCache::new(&dir, m));
+    if cfg.backend == "local" {
+        if let Some(m) = &choice.model {
+            cfg.local_model.clone_from(m);
+        }
+        let file = oon_llm::LocalLlm::model_path(&cfg, home.root());
+        let file = home.require(file)?;
+        return Ok(LlmBackend {
+            commonsense: Arc::new(
+                oon_llm::LocalLlm::new(&file, cache)?.with_pmi(cfg.local_scoring == "pmi"),
+            ),
+            images: None,
+            knowledge: None,
+        });
+    }
+    let procthor = Arc::new(procthor_prior(home, config, encoder.clone())?);
+    let prior: Arc<dyn oon_core::Commonsense> = procthor.clone();
+    match cfg.backend.as_str() {
+        "prior" => Ok(LlmBackend {
+            commonsense: prior,
+            images: None,
+            knowledge: None,
+        }),
+        "kb" => {
+            let kb = Arc::new(knowledge_backend(
+                config,
+                knowledge_base(home, config)?,
+                procthor,
+                encoder,
+            )?);
+            Ok(LlmBackend {
+                commonsense: kb.clone(),
+                images: None,
+                knowledge: Some(kb),
+            })
+        }
+        "openai" => {
+            let base_url =
+                std::env::var("OPENAI_BASE_URL").unwrap_or_else(|_| cfg.base_url.clone());
+            let key = std::env::var(&cfg.api_key_env)
+                .ok()
+                .filter(|k| !k.is_empty());
+            let backend = Arc::new(oon_llm::OpenAiBackend::new(
+                &cfg, &base_url, key, prior, cache,
+            ));
+            Ok(LlmBackend {
+                commonsense: backend.clone(),
+                images: Some(backend),
+                knowledge: None,
+            })
+        }
+        other => Err(PipelineError::Option(format!(
+            "--llm {other:?}: use kb, prior, local or openai"
+        ))),
+    }
+}
