@@ -7,14 +7,23 @@
 //!   base, the local model and the OpenAI client that answer them are in `oon-llm`.
 //! - [`RgbImage`] / [`RgbImageRef`]: 8-bit sRGB images.
 //! - [`names`]: the words for object types and the named colours captions use.
+//! - [`frame`]: an RGB-D frame with its pose and the detections in it; [`protocol`]: the robot
+//!   protocol — [`protocol::Observation`], the [`protocol::Robot`] trait, the
+//!   [`protocol::Event`]s a driver sends a navigator and the [`protocol::Command`]s it
+//!   answers; [`trace`]: the decision trace's records, which serialise and read back;
+//!   [`method`]: the navigation methods by name.
 //!
 //! No candle, tokenizers or HTTP client: `oon-nav` and `oon-sim` name these traits and build
 //! without those (CI checks it with `cargo tree`).
 
 pub mod commonsense;
 mod embedding;
+pub mod frame;
 mod image;
+pub mod method;
 pub mod names;
+pub mod protocol;
+pub mod trace;
 
 pub use commonsense::{Commonsense, CommonsenseError};
 pub use embedding::{EmbedError, Embedding, ImageEncoder, TextEncoder, cosine, normalize};

@@ -54,7 +54,7 @@ fn navigation_and_the_simulator_build_without_model_or_http_backends() {
 const ARROWS: [(&str, &[&str]); 15] = [
     ("oon-config", &[]),
     ("oon-geom", &[]),
-    ("oon-core", &["oon-config"]),
+    ("oon-core", &["oon-config", "oon-geom"]),
     ("oon-mapping", &["oon-config", "oon-core", "oon-geom"]),
     (
         "oon-crsg",

@@ -10,7 +10,6 @@
 
 use oon_config::QueryConfig;
 use oon_core::{TextEncoder, cosine, names::type_phrase};
-use serde::Serialize;
 
 use crate::{Crsg, CrsgError, Layer, ObjectNode};
 
@@ -90,24 +89,7 @@ pub fn room_features(
     Ok(graph.rooms.iter().map(|r| r.id).zip(f).collect())
 }
 
-/// One ranked answer.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
-pub struct QueryHit {
-    /// The object.
-    pub object_id: u32,
-    /// Its most frequent caption.
-    pub caption: String,
-    /// Its carrier, if carried.
-    pub carrier_id: Option<u32>,
-    /// The carrier's caption.
-    pub carrier_caption: Option<String>,
-    /// Its room.
-    pub room_id: Option<u32>,
-    /// The room's type.
-    pub room_type: Option<String>,
-    /// The score (higher is better).
-    pub score: f32,
-}
+pub use oon_core::trace::QueryHit;
 
 /// Answers goals against one graph.
 pub struct QueryEngine<'a> {

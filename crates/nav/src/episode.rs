@@ -670,7 +670,7 @@ impl<'a> Navigator<'a> {
         // Each object seen is checked once, at the visit's end, on its best view: the frame
         // that showed most of it (nearest, least hidden), where colours and shapes are
         // clearest; a glimpse from afar does not drag an average down.
-        let wants_image = self.method.verification() != Verification::TextOnly;
+        let wants_image = crate::method::verification_of(self.method) != Verification::TextOnly;
         for &(i, id) in &report.seen {
             run.checked.insert(id);
             if !wants_image {
@@ -1020,7 +1020,7 @@ impl<'a> Navigator<'a> {
             &checked,
             &run.target,
             &run.words,
-            self.method.verification(),
+            crate::method::verification_of(self.method),
             self.models.text,
             self.cfg.crsg.carrier_top_captions,
         )?;

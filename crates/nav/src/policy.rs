@@ -18,20 +18,8 @@ use std::collections::BTreeSet;
 
 use glam::Vec2;
 use oon_config::NavConfig;
-
-/// A candidate target `O_tj ∈ CT_t`: an object on an unexplored carrier that may be the
-/// target.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Candidate {
-    /// The object's graph id.
-    pub object: u32,
-    /// The carrier it is on.
-    pub carrier: u32,
-    /// `ss`: its SBERT similarity to the target.
-    pub similarity: f32,
-    /// `d̃`: the mean camera depth it was seen at, metres.
-    pub mean_depth_m: f32,
-}
+pub use oon_core::protocol::{Action, Candidate};
+pub use oon_core::trace::Reason;
 
 /// The MDP state `S_t`.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,46 +59,6 @@ impl MdpState {
             visited: BTreeSet::new(),
         }
     }
-}
-
-/// An action `a_t`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Action {
-    /// The task is over: found, or nothing is left to explore.
-    Stop,
-    /// Go to an unexplored carrier and look at what it carries.
-    Explore(u32),
-    /// Go to a candidate (and so to its carrier) and look.
-    Goto(Candidate),
-}
-
-impl Action {
-    /// The carrier the action explores: an Explore's, or the Goto candidate's carrier `cr1`.
-    pub fn explored_carrier(&self) -> Option<u32> {
-        match self {
-            Action::Stop => None,
-            Action::Explore(cr) => Some(*cr),
-            Action::Goto(ct) => Some(ct.carrier),
-        }
-    }
-}
-
-/// Why the policy chose its action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Reason {
-    /// `F_t = 1`.
-    Found,
-    /// `CR_t = ∅`.
-    NothingLeft,
-    /// Every unexplored carrier is out of reach.
-    NothingReachable,
-    /// Rule 2: the candidate of highest `P_R`.
-    HighestPriority,
-    /// Rule 3: the commonsense picker's carrier.
-    Commonsense,
-    /// Rule 3, but the picker named no unexplored reachable carrier: the nearest one.
-    NearestFallback,
 }
 
 /// A candidate with its planned path length and priority.

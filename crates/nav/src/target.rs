@@ -16,32 +16,11 @@ use oon_core::{Embedding, TextEncoder, cosine};
 use oon_crsg::query::ParsedQuery;
 use oon_crsg::{Crsg, CrsgError, ObjectNode, QueryEngine, QueryHit};
 
+pub use oon_core::protocol::{GoalInput, LookupPath};
+
 use crate::place::GoalPlace;
 use crate::policy::Candidate;
 use crate::verify::GoalLook;
-
-/// A navigation goal as the lookup takes it.
-#[derive(Debug, Clone, PartialEq)]
-pub enum GoalInput {
-    /// "the black mug", "the mug on the dining table".
-    Text(String),
-    /// An image goal's CLIP feature.
-    ImageClip(Embedding),
-    /// An image goal's captions, from the segmenter + captioner (most likely first).
-    ImageCaptions(Vec<String>),
-}
-
-/// Which way the goal was matched.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LookupPath {
-    /// SBERT of the goal text, relations scored with the carrier and room.
-    Text,
-    /// CLIP of the goal image against the objects' CLIP features.
-    Clip,
-    /// SBERT of the goal image's captions.
-    Captions,
-}
 
 /// The result of a lookup.
 #[derive(Debug, Clone, PartialEq)]

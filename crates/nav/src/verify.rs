@@ -17,7 +17,7 @@
 //! check abstains, the text check stands in.
 
 use oon_config::NavConfig;
-use oon_core::{RgbImage, names::COLOURS};
+pub use oon_core::protocol::{GoalLook, median_rgb};
 use oon_mapping::RgbdFrame;
 
 /// Which checks decide whether an object is the target.
@@ -41,86 +41,6 @@ impl Verification {
             (Self::ImageOnly, Some(i)) => i,
         }
     }
-}
-
-/// What the goal looks like, for image checks.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct GoalLook {
-    /// The goal in words: the goal text, or the goal picture's caption.
-    pub description: String,
-    /// Its colour, sRGB in [0, 1], when known.
-    pub colour_rgb: Option<[f32; 3]>,
-    /// The white of the picture `colour_rgb` was read from ([`frame_white`]), which the
-    /// colour is balanced by; `None` when the colour is a surface's own (from a word).
-    pub white_rgb: Option<[f32; 3]>,
-    /// The goal picture's crop of the target, for image goals.
-    pub picture: Option<RgbImage>,
-}
-
-impl GoalLook {
-    /// From words: the colour of the first colour word in `texts` (tried in order: the goal,
-    /// then the target's captions).
-    pub fn from_words(description: &str, texts: &[&str]) -> Self {
-        let colour_rgb = std::iter::once(description)
-            .chain(texts.iter().copied())
-            .find_map(colour_word);
-        Self {
-            description: description.to_owned(),
-            colour_rgb,
-            white_rgb: None,
-            picture: None,
-        }
-    }
-
-    /// From a goal picture described as `description` (its caption): the colour of the
-    /// caption's colour word, else the median colour of the target's `pixels` in it,
-    /// balanced by `white_rgb`, the white of the whole picture ([`frame_white`]).
-    ///
-    /// The word comes first because a goal picture is a close-up: the target fills it and
-    /// its carrier the rest, so the picture's brightest surroundings are rarely white (a
-    /// yellow pillow on a brown sofa balanced by the sofa reads as green, and the true
-    /// pillow then fails the check). The colour check is fitted to words.
-    pub fn from_picture(
-        description: &str,
-        pixels: &[[u8; 3]],
-        white_rgb: Option<[f32; 3]>,
-        picture: RgbImage,
-    ) -> Self {
-        let (colour_rgb, white_rgb) = match colour_word(description) {
-            Some(word) => (Some(word), None),
-            None => (median_rgb(pixels), white_rgb),
-        };
-        Self {
-            description: description.to_owned(),
-            colour_rgb,
-            white_rgb,
-            picture: Some(picture),
-        }
-    }
-}
-
-/// The colour named by a word of `text`, if any.
-fn colour_word(text: &str) -> Option<[f32; 3]> {
-    text.split(|c: char| !c.is_alphanumeric())
-        .map(str::to_lowercase)
-        .find_map(|w| {
-            let w = if w == "grey" { "gray".to_owned() } else { w };
-            COLOURS.iter().find(|(n, _)| *n == w).map(|(_, c)| *c)
-        })
-}
-
-/// Per-channel median of `pixels`, in [0, 1].
-pub fn median_rgb(pixels: &[[u8; 3]]) -> Option<[f32; 3]> {
-    if pixels.is_empty() {
-        return None;
-    }
-    let mut out = [0.0; 3];
-    for (ch, o) in out.iter_mut().enumerate() {
-        let mut v: Vec<u8> = pixels.iter().map(|p| p[ch]).collect();
-        v.sort_unstable();
-        *o = f32::from(v[v.len() / 2]) / 255.0;
-    }
-    Some(out)
 }
 
 /// The white of a picture: per channel, the `quantile` (in [0, 1]) of its `pixels` but
@@ -270,6 +190,9 @@ impl ImageCheck for ColourCheck {
 
 #[cfg(test)]
 mod tests {
+    use oon_core::RgbImage;
+    use oon_core::names::COLOURS;
+
     use super::*;
 
     fn rgb(name: &str) -> [f32; 3] {
