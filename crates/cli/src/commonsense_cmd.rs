@@ -98,9 +98,9 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
             let why = |i: usize| explanations.as_ref().map(|e| &e[i]);
             if json {
                 let doc = serde_json::json!({
-                    "ranking": ranking.iter().map(|(i, c, s)| match why(*i) {
-                        Some(e) => serde_json::json!({"carrier": c, "score": s, "explanation": e}),
-                        None => serde_json::json!({"carrier": c, "score": s}),
+                    "ranking": ranking.iter().map(|r| match why(r.index) {
+                        Some(e) => serde_json::json!({"carrier": r.carrier, "score": r.score, "explanation": e}),
+                        None => serde_json::json!({"carrier": r.carrier, "score": r.score}),
                     }).collect::<Vec<_>>(),
                     "backend": r.backend,
                     "latency_ms": latency_ms,
@@ -108,8 +108,12 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 println!("{}", serde_json::to_string_pretty(&doc)?);
             } else {
                 let mut t = Table::new(&["rank", "carrier", "score"]).right(0).right(2);
-                for (rank, (_, c, s)) in ranking.iter().enumerate() {
-                    t.row(vec![(rank + 1).to_string(), c.clone(), format!("{s:.4}")]);
+                for (rank, r) in ranking.iter().enumerate() {
+                    t.row(vec![
+                        (rank + 1).to_string(),
+                        r.carrier.clone(),
+                        format!("{:.4}", r.score),
+                    ]);
                 }
                 print!("{}", t.render());
                 if let Some(first) = explanations.as_ref().and_then(|e| e.first()) {
@@ -127,8 +131,9 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                         t.confidence,
                         pooled.join(", ")
                     );
-                    for (i, c, _) in ranking {
-                        let Some(e) = why(*i) else { continue };
+                    for r in ranking {
+                        let c = &r.carrier;
+                        let Some(e) = why(r.index) else { continue };
                         let votes: Vec<String> = e
                             .votes
                             .iter()

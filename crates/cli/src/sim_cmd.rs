@@ -115,8 +115,10 @@ fn tasks(
     out: Option<&std::path::Path>,
     json: bool,
 ) -> anyhow::Result<()> {
-    let (seqs, doc) =
-        oon_pipeline::sim::make_tasks(&ctx.home, &ctx.config, scene_file, seed, sequences, out)?;
+    let oon_pipeline::sim::TaskFiles {
+        sequences: seqs,
+        document: doc,
+    } = oon_pipeline::sim::make_tasks(&ctx.home, &ctx.config, scene_file, seed, sequences, out)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else if !ctx.quiet {

@@ -129,8 +129,7 @@ mod tests {
                 crate::files::write_atomic(&path, want.as_bytes()).expect("rewrite the reference");
             }
             panic!(
-                "{} was not current with crates/config/src/sections/*.rs{}",
-                path.display(),
+                "docs/configuration.md was not current with crates/config/src/sections/*.rs{}",
                 if std::env::var_os("CI").is_none() {
                     "; it has been rewritten: review and commit it"
                 } else {

@@ -13,12 +13,23 @@ use oon_bench::HeldOutScore;
 use crate::models::{self, LlmChoice};
 use crate::{PipelineError, Progress};
 
+/// One carrier of a ranking.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RankedCarrier {
+    /// Its index among the carriers asked about.
+    pub index: usize,
+    /// The carrier as given.
+    pub carrier: String,
+    /// The backend's score (higher is likelier).
+    pub score: f32,
+}
+
 /// A ranking of carriers for an object.
 pub struct Ranking {
     /// The backend's name.
     pub backend: String,
-    /// `(index in the question, carrier, score)`, best first (ties in question order).
-    pub ranked: Vec<(usize, String, f32)>,
+    /// The carriers, best first (ties in question order).
+    pub ranked: Vec<RankedCarrier>,
     /// The knowledge base's reasons per carrier, in question order, when asked for.
     pub explanations: Option<Vec<oon_llm::Explanation>>,
     /// The question's latency, milliseconds.
@@ -58,14 +69,18 @@ pub fn rank(
     let t0 = Instant::now();
     let scores = backend.rank_carriers_in_room(object, &options, room)?;
     let latency_ms = t0.elapsed().as_secs_f64() * 1000.0;
-    let mut ranked: Vec<(usize, String, f32)> = carriers
+    let mut ranked: Vec<RankedCarrier> = carriers
         .iter()
         .cloned()
         .zip(scores)
         .enumerate()
-        .map(|(i, (c, s))| (i, c, s))
+        .map(|(index, (carrier, score))| RankedCarrier {
+            index,
+            carrier,
+            score,
+        })
         .collect();
-    ranked.sort_by(|a, b| b.2.total_cmp(&a.2).then(a.0.cmp(&b.0)));
+    ranked.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.index.cmp(&b.index)));
     Ok(Ranking {
         backend: backend.name().to_owned(),
         ranked,

@@ -7,6 +7,14 @@ use oon_sim::TaskSequence;
 
 use crate::{PipelineError, io_error, models};
 
+/// Task sequences with the `tasks.json` document they make.
+pub struct TaskFiles {
+    /// The sequences.
+    pub sequences: Vec<TaskSequence>,
+    /// `tasks.json`'s contents.
+    pub document: serde_json::Value,
+}
+
 /// `sequences` task sequences of the house in `scene_file`, seeded `seed`, `seed + 1`, …,
 /// with the `tasks.json` document they make. With `out`, the document is written there with
 /// each image goal's picture (`goal-SEED-I.png`) and what the perception model makes of it
@@ -18,7 +26,7 @@ pub fn make_tasks(
     seed: u64,
     sequences: u64,
     out: Option<&Path>,
-) -> Result<(Vec<TaskSequence>, serde_json::Value), PipelineError> {
+) -> Result<TaskFiles, PipelineError> {
     let scene = oon_sim::Scene::load(scene_file)?;
     let priors = models::house_priors(home)?;
     let nav = oon_sim::NavGrid::from_scene(&scene, cfg.grid.cell_m, cfg.robot.radius_m);
@@ -61,5 +69,8 @@ pub fn make_tasks(
             }
         }
     }
-    Ok((seqs, doc))
+    Ok(TaskFiles {
+        sequences: seqs,
+        document: doc,
+    })
 }

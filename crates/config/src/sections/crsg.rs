@@ -1,30 +1,32 @@
 //! `[crsg]`: building the graph (paper Sec. III-B): its room, carrier and carried-object layers.
 
-use crate::declare::{FieldError, Relations, any, closed, non_empty, positive, section};
+use crate::declare::{
+    FieldError, Relations, any, closed, non_empty, non_negative, positive, section,
+};
 
 section! {
     /// Building the graph (paper Sec. III-B): its room, carrier and carried-object layers.
     pub struct CrsgConfig in "crsg" {
         /// Room layer: wall points from this height above the floor…
-        wall_band_min_m: f32 = 0.3, any();
+        wall_band_min_m: f32 = 0.3, non_negative();
         /// …up to this height are projected to the room grid.
-        wall_band_max_m: f32 = 2.0, any();
+        wall_band_max_m: f32 = 2.0, non_negative();
         /// Cell size of the room-segmentation grid, metres.
         room_cell_m: f32 = 0.05, positive();
         /// Adaptation: an observed object is a graph carrier when its centre is this close to the
         /// carrier's box in x–y (0 inside), metres …
-        adapt_carrier_distance_m: f32 = 0.6, any();
+        adapt_carrier_distance_m: f32 = 0.6, non_negative();
         /// … a carried object seen again when within this distance of where it is listed, metres …
-        adapt_object_distance_m: f32 = 0.3, any();
+        adapt_object_distance_m: f32 = 0.3, non_negative();
         /// … and both need at least this appearance similarity (CLIP, else SBERT).
-        adapt_min_similarity: f32 = 0.5, any();
+        adapt_min_similarity: f32 = 0.5, closed(-1.0, 1.0);
         /// … and sizes that agree: the larger box diagonal at most this many times the smaller (one
         /// view sees part of an object, so only roughly).
-        adapt_max_size_ratio: f32 = 2.5, any();
+        adapt_max_size_ratio: f32 = 2.5, positive();
         /// A listed object whose place the camera saw through (its centre in view, the depth there
         /// at least this far beyond its centre: what is behind it, not the object itself) without
         /// detecting it there is removed, metres.
-        adapt_visible_margin_m: f32 = 0.03, any();
+        adapt_visible_margin_m: f32 = 0.03, non_negative();
         /// Adaptation: a carrier matched by an observation grows its box (in its own axes) to hold
         /// what the observation saw of it (the scan may have seen one end of a bed), by at most
         /// `adapt_max_size_ratio` times its diagonal at once. Not in the paper.
@@ -44,14 +46,14 @@ section! {
         min_room_area_m2: f32 = 1.0, positive();
         /// With floor points, grid cells farther than this from seen floor are not free (never
         /// seen: outside, behind a window), metres.
-        room_known_radius_m: f32 = 0.3, any();
+        room_known_radius_m: f32 = 0.3, non_negative();
         /// When the map has no door objects, rooms are split where the free space is narrower than
         /// twice this (a doorway), metres; 0 turns the split off (the default is half of ProcTHOR's
         /// 0.9 m doors).
-        room_split_radius_m: f32 = 0.45, any();
+        room_split_radius_m: f32 = 0.45, non_negative();
         /// Objects whose centre falls on a wall cell are assigned to the nearest room within this
         /// distance, metres.
-        room_assign_radius_m: f32 = 0.5, any();
+        room_assign_radius_m: f32 = 0.5, non_negative();
         /// The room types the commonsense backend chooses from.
         room_types: Vec<String> = ["Kitchen", "LivingRoom", "Bedroom", "Bathroom"], non_empty();
         /// T̃ of Eq. 2: the text carriers are compared with.
@@ -63,12 +65,12 @@ section! {
         /// How many of an object's most frequent captions the commonsense filter sees.
         carrier_top_captions: usize = 3, any();
         /// `f` of Eq. 4: a carrier's x–y footprint is at least this, m².
-        carrier_min_footprint_m2: f32 = 0.08, any(), source "f (Eq. 4)";
+        carrier_min_footprint_m2: f32 = 0.08, non_negative(), source "f (Eq. 4)";
         /// `f` of Eq. 4: a carrier is at least this tall, metres.
-        carrier_min_height_m: f32 = 0.25, any(), source "f (Eq. 4)";
+        carrier_min_height_m: f32 = 0.25, non_negative(), source "f (Eq. 4)";
         /// `f` of Eq. 4: a carrier's bottom is at most this far above the floor (it stands on it),
         /// metres.
-        carrier_max_floor_gap_m: f32 = 0.1, any(), source "f (Eq. 4)";
+        carrier_max_floor_gap_m: f32 = 0.1, non_negative(), source "f (Eq. 4)";
         /// Furniture seen only from its top (legs too thin to map, its box floating above the
         /// floor) is a carrier when something rests on it: a candidate that passes Eq. 2–3, the
         /// commonsense filter and Eq. 4's size but not its floor contact becomes one when an object
@@ -76,24 +78,24 @@ section! {
         carrier_by_holding: bool = true, any(), source "not in the paper";
         /// `h` of Eq. 5, size: a carried object's footprint is at most this multiple of its
         /// carrier's (a television is often wider than the stand it stands on).
-        carried_max_footprint_ratio: f32 = 1.5, any(), source "h (Eq. 5) size";
+        carried_max_footprint_ratio: f32 = 1.5, positive(), source "h (Eq. 5) size";
         /// `h` of Eq. 5, closest distance between the two point sets, metres.
-        carried_max_distance_m: f32 = 0.1, any(), source "h (Eq. 5) distance";
+        carried_max_distance_m: f32 = 0.1, non_negative(), source "h (Eq. 5) distance";
         /// `h` of Eq. 5, overlap: at least this fraction of the carried object's x–y footprint lies
         /// over the carrier's.
         carried_min_xy_overlap: f32 = 0.5, closed(-1.0, 1.0), source "h (Eq. 5) overlap";
         /// `h` of Eq. 5, support "on top": the object's bottom is at most this far above the
         /// carrier's top, metres (ProcTHOR objects float up to 6 cm).
-        support_above_m: f32 = 0.08, any(), source "h (Eq. 5) support";
+        support_above_m: f32 = 0.08, non_negative(), source "h (Eq. 5) support";
         /// `h` of Eq. 5, support "on top": …and at most this far below it (a raised rim, a soft
         /// top).
-        support_below_m: f32 = 0.08, any(), source "h (Eq. 5) support";
+        support_below_m: f32 = 0.08, non_negative(), source "h (Eq. 5) support";
         /// `h` of Eq. 5, support "inside" (a shelf, a mattress below a headboard): the object's box
         /// lies within the carrier's, up to this margin, metres.
-        inside_margin_m: f32 = 0.05, any(), source "h (Eq. 5) support";
+        inside_margin_m: f32 = 0.05, non_negative(), source "h (Eq. 5) support";
         /// Objects whose bottom is within this of the floor stand on it and are not carried,
         /// metres.
-        carried_min_floor_gap_m: f32 = 0.02, any();
+        carried_min_floor_gap_m: f32 = 0.02, non_negative();
         /// Points kept per graph object are downsampled to this voxel, metres.
         graph_voxel_m: f32 = 0.05, positive();
     }

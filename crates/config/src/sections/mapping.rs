@@ -1,7 +1,7 @@
 //! `[mapping]`: rGB-D mapping: fusing detections into an instance map.
 
 use crate::declare::{
-    FieldError, Relations, above, any, at_least, closed, non_negative, positive, section,
+    FieldError, Relations, above, any, at_least, closed, non_negative, positive, section, unit,
 };
 
 section! {
@@ -43,11 +43,11 @@ section! {
         merge_every_frames: usize = 20, at_least(1.0), source "ConceptGraphs";
         /// Two objects merge when the share of the smaller one's points within one voxel of the
         /// other's exceeds this …
-        merge_overlap: f32 = 0.7, any(), source "ConceptGraphs";
+        merge_overlap: f32 = 0.7, unit(), source "ConceptGraphs";
         /// … and their CLIP cosine (when both have one) exceeds this …
-        merge_visual_similarity: f32 = 0.7, any(), source "ConceptGraphs";
+        merge_visual_similarity: f32 = 0.7, closed(-1.0, 1.0), source "ConceptGraphs";
         /// … and their caption (SBERT) cosine exceeds this.
-        merge_text_similarity: f32 = 0.7, any(), source "ConceptGraphs";
+        merge_text_similarity: f32 = 0.7, closed(-1.0, 1.0), source "ConceptGraphs";
         /// Objects made of fewer detections are dropped at the end.
         min_detections: usize = 3, any(), source "ConceptGraphs";
         /// Structure (floor and wall) points are taken from every n-th pixel, in both directions,
@@ -58,24 +58,24 @@ section! {
         /// A structure pixel's normal comes from its neighbours a stride away; when their depth
         /// differs by more than this share, they are on another surface and it gets none (a floor
         /// seen at a grazing angle changes as fast as the default).
-        structure_max_depth_jump: f32 = 0.15, any();
+        structure_max_depth_jump: f32 = 0.15, non_negative();
         /// The world frame's up direction (the default is the simulator's and imported houses'
         /// frame); it is normalised.
         world_up: [f32; 3] = [0.0, 0.0, 1.0], any();
         /// A structure point whose surface normal is this close to up (cosine) is horizontal.
-        horizontal_min_cos: f32 = 0.9, any();
+        horizontal_min_cos: f32 = 0.9, closed(-1.0, 1.0);
         /// … and one whose normal is at most this close to up (|cosine|) is vertical: a wall.
-        vertical_max_cos: f32 = 0.25, any();
+        vertical_max_cos: f32 = 0.25, closed(-1.0, 1.0);
         /// Horizontal points this close to the floor level (the lowest well-populated level) are
         /// floor, metres.
         floor_tolerance_m: f32 = 0.05, positive();
         /// Furniture seen from one side only is extended back to a wall behind it: only objects at
         /// least this tall, metres …
-        extrude_min_height_m: f32 = 0.3, any();
+        extrude_min_height_m: f32 = 0.3, non_negative();
         /// … at most this deep along the direction they were seen from, metres …
-        extrude_max_thickness_m: f32 = 0.3, any();
+        extrude_max_thickness_m: f32 = 0.3, non_negative();
         /// … by at most this much, metres …
-        extrude_max_m: f32 = 1.0, any();
+        extrude_max_m: f32 = 1.0, non_negative();
         /// … when at least this many wall points lie behind them.
         extrude_wall_min_points: usize = 5, at_least(1.0);
         /// A detection's image crop for CLIP is its mask's box grown by this share of its size on
