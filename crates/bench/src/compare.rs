@@ -1,5 +1,5 @@
 //! `bench compare`: two methods of one results file, per house and pooled — each method's
-//! numbers and the paired differences `b − a` ([`crate::paired`]) over the sequences both
+//! numbers and the paired differences `b − a` ([`mod@crate::paired`]) over the sequences both
 //! ran. Reads a `bench paper` `results.jsonl` (its sequence records; query records are
 //! skipped) or a `navigate bench --out` file (one [`RunRecord`] per line).
 

@@ -16,7 +16,7 @@
 //!
 //! Every rate comes with a 95% interval; navigation intervals are cluster-bootstrap intervals
 //! over sequences, stratified by scene ([`crate::cluster_bootstrap`]), and differences between
-//! methods are paired by sequence ([`crate::paired`]). The tables depend only on the records,
+//! methods are paired by sequence ([`mod@crate::paired`]). The tables depend only on the records,
 //! not on the order they were produced in.
 
 use std::collections::{BTreeMap, BTreeSet};

@@ -262,7 +262,7 @@ impl<const N: usize> Declared<Vec<String>> for [&'static str; N] {
 pub struct FieldInfo {
     /// The field's name in TOML.
     pub name: &'static str,
-    /// Its type as the reference names it ([`Value::KIND`]).
+    /// Its type as the reference names it (`number`, `integer`, `string`, `bool`, `list`).
     pub kind: &'static str,
     /// Its doc comment, a line per element.
     pub doc: &'static [&'static str],

@@ -6,7 +6,7 @@
 //! where the paper is silent, the values of the systems it builds on (ConceptGraphs, Habitat).
 //! Each field is declared once, in its section's file of [`sections`]: name, type, default,
 //! range, doc and its symbol in the paper. `docs/configuration.md` is generated from those
-//! declarations ([`reference`]), and a test keeps it current.
+//! declarations ([`mod@reference`]), and a test keeps it current.
 //!
 //! A TOML file only needs the fields it changes: every section and field has a default.
 //!

@@ -1,6 +1,6 @@
 //! Commonsense for openobject-nav: the three jobs the paper gives an LLM.
 //!
-//! [`Commonsense`] is the interface: is this object a carrier (furniture that holds things),
+//! [`oon_core::Commonsense`] is the interface: is this object a carrier (furniture that holds things),
 //! which of these carriers most likely holds a target, and what type of room holds these
 //! objects. [`ProcthorPrior`] answers offline from real data: ProcTHOR's `receptacles.json`
 //! (which object types were found on which receptacles, how often) and

@@ -91,9 +91,9 @@ fn over_top(bbox: &Obb, point: Vec3) -> bool {
     point.z > bbox.center.z + bbox.half_extents.z
 }
 
-/// The points where things would lie on a carrier with box `bbox`: a grid [`SPACING_M`]
-/// apart over its top and, for one at least [`TWO_LEVELS_MIN_HEIGHT_M`] tall, over the level
-/// halfway up; each [`LIFT_M`] above its level.
+/// The points where things would lie on a carrier with box `bbox`: a grid `SPACING_M`
+/// apart over its top and, for one at least `TWO_LEVELS_MIN_HEIGHT_M` tall, over the level
+/// halfway up; each `LIFT_M` above its level.
 pub fn sample_points(bbox: &Obb) -> Vec<Vec3> {
     let h = bbox.half_extents;
     let (nx, ny) = (

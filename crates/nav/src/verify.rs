@@ -9,7 +9,7 @@
 //!   frame's brightest surroundings, [`frame_white`], are taken to be white). It sees what
 //!   a wrong caption gets wrong ("a white mug" for the black one) and tells same-category
 //!   distractors apart by colour; it abstains when the goal names no colour. The paper's
-//!   is [`LlmImageCheck`]: a vision chat model compares the object's best view with the
+//!   is `oon_bench::LlmImageCheck`: a vision chat model compares the object's best view with the
 //!   goal picture (or words), once per object and visit.
 //!
 //! [`Verification`] says which checks count: both must agree (`ours`: the lower of the two

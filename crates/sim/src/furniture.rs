@@ -92,7 +92,7 @@ pub fn surfaces(furniture: &SceneObject) -> Vec<Surface> {
 /// [`surfaces`] of `furniture` carrying things whose bottoms (world z) are
 /// `carried_bottoms_m`: a seat or a basin floor is where [`parts`] draws it for them — an
 /// imported bed whose laptop lies on the mattress, above half the bed's height, carries on
-/// the mattress, not inside it — when that is more than [`SAME_HEIGHT_M`] from where it
+/// the mattress, not inside it — when that is more than `SAME_HEIGHT_M` from where it
 /// would be alone.
 pub fn surfaces_over(furniture: &SceneObject, carried_bottoms_m: &[f32]) -> Vec<Surface> {
     let (bottom, top) = furniture.bbox.z_interval();

@@ -56,8 +56,8 @@ type CachedView = (Observation, Option<Visible>);
 
 /// Observations of one unchanging scene by pose, shared by the robots of several methods
 /// walking through it (robots made with [`SimRobot::with_frame_cache`]): a view seen again is
-/// not rendered and perceived again, and what a navigator derived from it
-/// ([`oon_nav::Observation::derived`]) comes with it. An observation is a function of the
+/// not rendered and perceived again (navigators sharing an `oon_nav::DerivationCache` then
+/// derive from it once). An observation is a function of the
 /// scene and the camera pose only (its noise is seeded by [`view_seed`]), so a cache changes
 /// no result. It keeps at most `capacity` views, the first ones taken.
 pub struct FrameCache<'s> {

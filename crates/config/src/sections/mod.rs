@@ -1,4 +1,5 @@
-//! One file per config section, each declared once with [`crate::declare::section!`].
+//! One file per config section, each declared once with the `section!` macro of
+//! `declare.rs` (name, type, default, range, doc and paper symbol per field).
 
 mod commonsense;
 mod crsg;
