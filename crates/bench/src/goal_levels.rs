@@ -98,15 +98,14 @@ pub fn level_header() -> Vec<String> {
 /// One row per method: goals, SR and SPL of each level with their intervals, then SR / SPL
 /// of each instance kind (the category kind is the category level).
 pub fn level_rows(rates: &[LevelRates]) -> Vec<Vec<String>> {
-    let ci = |e: &Estimate| format!("{:.3} [{:.3}, {:.3}]", e.mean, e.lo, e.hi);
     rates
         .iter()
         .map(|r| {
             let mut row = vec![r.method.name().to_owned()];
             for g in &r.levels {
                 row.push(g.goals.to_string());
-                row.push(ci(&g.sr));
-                row.push(ci(&g.spl));
+                row.push(g.sr.cell(3));
+                row.push(g.spl.cell(3));
             }
             for (k, g) in GoalKind::ALL.iter().zip(&r.kinds) {
                 if k.level() == GoalLevel::Instance {

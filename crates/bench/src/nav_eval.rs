@@ -206,6 +206,19 @@ pub struct Estimate {
     pub hi: f32,
 }
 
+impl Estimate {
+    /// The estimate as a table cell, `mean [lo, hi]` with `digits` decimals.
+    pub fn cell(&self, digits: usize) -> String {
+        format!(
+            "{:.d$} [{:.d$}, {:.d$}]",
+            self.mean,
+            self.lo,
+            self.hi,
+            d = digits
+        )
+    }
+}
+
 /// The mean of `values` with a 95% percentile-bootstrap interval (1000 resamples, seeded),
 /// the values taken as independent (Table I's queries; navigation numbers are clustered by
 /// sequence, [`crate::cluster_estimate`]).

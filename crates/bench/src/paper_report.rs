@@ -48,10 +48,6 @@ struct Table {
     note: String,
 }
 
-fn ci(e: &crate::Estimate, digits: usize) -> String {
-    format!("{:.d$} [{:.d$}, {:.d$}]", e.mean, e.lo, e.hi, d = digits)
-}
-
 fn percent(v: f32) -> String {
     format!("{:.0}", 100.0 * v)
 }
@@ -93,7 +89,7 @@ fn tables(r: &PaperResults) -> Vec<Table> {
             .map(|row| {
                 let mut cells = vec![row.method.name().to_owned()];
                 cells.extend(row.per_scene.iter().map(|(ok, n)| format!("{ok}/{n}")));
-                cells.push(ci(&row.sr, 3));
+                cells.push(row.sr.cell(3));
                 cells.extend(row.by_kind.iter().map(|v| format!("{v:.2}")));
                 cells.push(
                     PAPER_TABLE1
@@ -165,9 +161,9 @@ fn tables(r: &PaperResults) -> Vec<Table> {
                     scene,
                     s.method.name().to_owned(),
                     s.goals.to_string(),
-                    ci(&s.spl, 3),
-                    ci(&s.sr, 3),
-                    ci(&s.instance_sr, 3),
+                    s.spl.cell(3),
+                    s.sr.cell(3),
+                    s.instance_sr.cell(3),
                     PAPER_TABLE3
                         .iter()
                         .find(|(m, _)| *m == s.method)
@@ -203,11 +199,11 @@ fn tables(r: &PaperResults) -> Vec<Table> {
                     s.method.name().to_owned(),
                     s.sequences.to_string(),
                     s.goals.to_string(),
-                    ci(&s.sr, 3),
-                    ci(&s.instance_sr, 3),
-                    ci(&s.spl, 3),
-                    ci(&s.spl_later, 3),
-                    ci(&s.tasks_sr_all, 3),
+                    s.sr.cell(3),
+                    s.instance_sr.cell(3),
+                    s.spl.cell(3),
+                    s.spl_later.cell(3),
+                    s.tasks_sr_all.cell(3),
                 ]
             })
             .collect(),
@@ -251,7 +247,7 @@ fn tables(r: &PaperResults) -> Vec<Table> {
             .map(|s| {
                 let mut cells = vec![s.method.name().to_owned()];
                 cells.extend(
-                    (0..longest).map(|i| s.spl.get(i).map_or("–".to_owned(), |e| ci(e, 2))),
+                    (0..longest).map(|i| s.spl.get(i).map_or("–".to_owned(), |e| e.cell(2))),
                 );
                 cells
             })

@@ -149,7 +149,8 @@ pub struct Navigator<'a> {
     skipped_frames: usize,
     /// Geodesic fields shared with other navigators on the same grid, if given.
     fields: Option<&'a FieldCache<'a>>,
-    /// Derived views shared with other navigators of the same settings and models, if given.
+    /// Derived views shared with other navigators of the same settings and models, if given
+    /// one that serves these.
     derivations: Option<&'a DerivationCache<'a>>,
     /// What was derived from the last observation.
     last_derived: Option<Arc<DerivedView>>,
@@ -225,10 +226,11 @@ impl<'a> Navigator<'a> {
     /// `cache` with the other navigators given it, when the cache was made for this one's
     /// settings and models ([`DerivationCache::serves`]); else derives alone.
     pub fn with_derivation_cache(mut self, cache: &'a DerivationCache<'a>) -> Self {
-        if !cache.serves(&self.cfg, &self.models) {
+        if cache.serves(&self.cfg, &self.models) {
+            self.derivations = Some(cache);
+        } else {
             tracing::warn!("a derivation cache made for other settings or models is not used");
         }
-        self.derivations = Some(cache);
         self
     }
 
@@ -556,10 +558,8 @@ impl<'a> Navigator<'a> {
 
     fn observe(&mut self, obs: Observation) -> Result<(), NavError> {
         self.last_pooled.clear();
-        let slot = self
-            .derivations
-            .filter(|c| c.serves(&self.cfg, &self.models))
-            .map(|c| c.slot(&obs));
+        // Only a cache that serves this navigator is kept (`with_derivation_cache`).
+        let slot = self.derivations.map(|c| c.slot(&obs));
         let derived: Arc<DerivedView> = match slot.as_ref().and_then(|s| s.get()) {
             Some(d) => d.clone(),
             None => {

@@ -4,7 +4,7 @@
 //! navigated with that graph while objects move between goals; pictures, the graph as JSON
 //! and as a tree, metrics and the decision trace.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use oon_bench::{MapEval, RunRates, ScanOptions, SequenceRun};
@@ -16,7 +16,7 @@ use oon_sim::{NavGrid, Scene, TaskGenerator};
 use serde_json::json;
 
 use crate::models::{self, LlmChoice};
-use crate::{PipelineError, Progress, io_error};
+use crate::{PipelineError, Progress, io_error, write};
 
 /// Which house the demo runs in.
 #[derive(Debug, Clone)]
@@ -289,8 +289,4 @@ pub fn run_demo(
 fn stage(progress: &dyn Progress, what: &str) {
     progress.message(what);
     tracing::info!("{what}");
-}
-
-fn write(path: &Path, bytes: &[u8]) -> Result<(), PipelineError> {
-    oon_config::files::write_atomic(path, bytes).map_err(|e| io_error("write", path, e))
 }

@@ -181,6 +181,11 @@ pub(crate) fn io_error(action: &'static str, path: &Path, source: std::io::Error
     }
 }
 
+/// Writes `bytes` to `path` atomically (temp file, then rename).
+pub(crate) fn write(path: &Path, bytes: &[u8]) -> Result<(), PipelineError> {
+    oon_config::files::write_atomic(path, bytes).map_err(|e| io_error("write", path, e))
+}
+
 /// [`oon_bench::run_scan`] telling `progress` each room ("rooms scanned").
 pub fn scan_with_progress(
     scene: &oon_sim::Scene,

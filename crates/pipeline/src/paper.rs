@@ -18,7 +18,7 @@ use oon_nav::Method;
 use serde::{Deserialize, Serialize};
 
 use crate::models::{self, LlmChoice};
-use crate::{PipelineError, Progress, io_error};
+use crate::{PipelineError, Progress, io_error, write};
 
 /// What `bench paper` runs.
 #[derive(Debug, Clone)]
@@ -408,8 +408,4 @@ pub fn run_paper(
         markdown: md,
         report,
     })
-}
-
-fn write(path: &Path, bytes: &[u8]) -> Result<(), PipelineError> {
-    oon_config::files::write_atomic(path, bytes).map_err(|e| io_error("write", path, e))
 }

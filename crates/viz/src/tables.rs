@@ -2,9 +2,7 @@
 //! front end prints the same ones.
 
 use oon_bench::failure::FailureCounts;
-use oon_bench::{
-    Estimate, GoalResult, LevelRates, MapEval, MappingRun, MethodSummary, SequenceRun,
-};
+use oon_bench::{GoalResult, LevelRates, MapEval, MappingRun, MethodSummary, SequenceRun};
 
 use crate::table::Table;
 
@@ -81,7 +79,6 @@ pub fn level_table(levels: &[LevelRates]) -> String {
 /// The evaluation table: SR, instance SR and SPL with 95% intervals, SPL of goal 1 and of
 /// goals 2–5, Tasks_SR.
 pub fn summary_table(summaries: &[MethodSummary]) -> String {
-    let ci = |e: &Estimate| format!("{:.3} [{:.3}, {:.3}]", e.mean, e.lo, e.hi);
     let mut t = Table::new(&[
         "method",
         "goals",
@@ -110,14 +107,14 @@ pub fn summary_table(summaries: &[MethodSummary]) -> String {
         t.row(vec![
             s.method.name().to_owned(),
             s.goals.to_string(),
-            ci(&s.sr),
-            ci(&s.instance_sr),
-            ci(&s.spl),
+            s.sr.cell(3),
+            s.instance_sr.cell(3),
+            s.spl.cell(3),
             format!("{:.3}", s.spl_by_goal.first().copied().unwrap_or(0.0)),
-            ci(&s.spl_later),
+            s.spl_later.cell(3),
             list(&s.spl_by_goal),
             list(&s.tasks_sr),
-            ci(&s.tasks_sr_all),
+            s.tasks_sr_all.cell(3),
             format!("{:.1}", s.path_length_mean),
             format!("{:.1}", s.explorations_mean),
         ]);
@@ -272,7 +269,6 @@ pub fn ai2thor_table(scores: &[oon_bench::CommonsenseScore]) -> String {
 /// Each backend on each source's held-out objects: five-way and paired accuracy with 95%
 /// intervals.
 pub fn held_out_table(held: &[oon_bench::HeldOutScore]) -> String {
-    let ci = |e: &oon_bench::Estimate| format!("{:.3} [{:.3}, {:.3}]", e.mean, e.lo, e.hi);
     let mut t = Table::new(&[
         "backend",
         "source",
@@ -292,11 +288,11 @@ pub fn held_out_table(held: &[oon_bench::HeldOutScore]) -> String {
             h.five_way.backend.clone(),
             h.source.clone(),
             h.five_way.questions.to_string(),
-            ci(&h.five_way.top1),
-            ci(&h.five_way.top3),
+            h.five_way.top1.cell(3),
+            h.five_way.top3.cell(3),
             format!("{:.3}", h.five_way.chance_top1),
             h.paired.pairs.to_string(),
-            ci(&h.paired.accuracy),
+            h.paired.accuracy.cell(3),
             format!("{:.3}", h.five_way.latency_ms_mean),
         ]);
     }
@@ -467,10 +463,6 @@ pub fn query_table(hits: &[oon_crsg::QueryHit]) -> String {
     t.render()
 }
 
-fn own(e: &Estimate) -> String {
-    format!("{:.3} [{:.3}, {:.3}]", e.mean, e.lo, e.hi)
-}
-
 fn comparison_rows(
     c: &oon_bench::compare::Comparison,
 ) -> Vec<(String, &oon_bench::compare::CompareRow)> {
@@ -509,10 +501,10 @@ pub fn comparison(c: &oon_bench::compare::Comparison, a: &str, b: &str) -> Strin
                 s.method.name().to_owned(),
                 s.sequences.to_string(),
                 s.goals.to_string(),
-                own(&s.sr),
-                own(&s.instance_sr),
-                own(&s.spl),
-                own(&s.tasks_sr_all),
+                s.sr.cell(3),
+                s.instance_sr.cell(3),
+                s.spl.cell(3),
+                s.tasks_sr_all.cell(3),
             ]);
         }
         diff.row(std::iter::once(house).chain(r.difference.cells()).collect());
