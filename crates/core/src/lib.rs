@@ -5,6 +5,8 @@
 //!   ([`cosine`], [`normalize`]); the candle models that implement them are in `oon-embed`.
 //! - [`Commonsense`]: the three questions the paper asks an LLM; the prior, the knowledge
 //!   base, the local model and the OpenAI client that answer them are in `oon-llm`.
+//! - [`ObjectDetector`]: an image in, labelled boxes ([`BoxDetection`]) out; NanoDet through
+//!   candle implements it in `oon-detect`.
 //! - [`RgbImage`] / [`RgbImageRef`]: 8-bit sRGB images.
 //! - [`names`]: the words for object types and the named colours captions use.
 //! - [`frame`]: an RGB-D frame with its pose and the detections in it; [`protocol`]: the robot
@@ -17,6 +19,7 @@
 //! without those (CI checks it with `cargo tree`).
 
 pub mod commonsense;
+pub mod detector;
 mod embedding;
 pub mod frame;
 mod image;
@@ -26,5 +29,6 @@ pub mod protocol;
 pub mod trace;
 
 pub use commonsense::{Commonsense, CommonsenseError};
+pub use detector::{BoxDetection, DetectorError, ObjectDetector};
 pub use embedding::{EmbedError, Embedding, ImageEncoder, TextEncoder, cosine, normalize};
 pub use image::{RgbImage, RgbImageRef};
