@@ -112,6 +112,7 @@ config! {
     perception: PerceptionConfig,
     tasks: TasksConfig,
     mapping: MappingConfig,
+    detector: DetectorConfig,
     map_eval: MapEvalConfig,
     nav: NavConfig,
     llm: LlmConfig,

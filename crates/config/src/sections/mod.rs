@@ -3,6 +3,7 @@
 
 mod commonsense;
 mod crsg;
+mod detector;
 mod embed;
 mod grid;
 mod gt_map;
@@ -19,6 +20,7 @@ mod tasks;
 
 pub use commonsense::CommonsenseConfig;
 pub use crsg::CrsgConfig;
+pub use detector::DetectorConfig;
 pub use embed::EmbedConfig;
 pub use grid::GridConfig;
 pub use gt_map::GtMapConfig;
