@@ -112,6 +112,7 @@ config! {
     perception: PerceptionConfig,
     tasks: TasksConfig,
     mapping: MappingConfig,
+    box_mask: BoxMaskConfig,
     map_eval: MapEvalConfig,
     nav: NavConfig,
     llm: LlmConfig,
@@ -266,6 +267,9 @@ mod relation_tests {
         assert!(err.to_string().contains("`write`"), "{err}");
         let err = Config::from_toml_str("[crsg]\nroom_types = []\n", "x.toml").unwrap_err();
         assert!(err.to_string().contains("crsg.room_types"), "{err}");
+        let err = Config::from_toml_str("[box_mask]\ndepth_step = 0.0\n", "x.toml").unwrap_err();
+        assert!(err.to_string().contains("box_mask.depth_step"), "{err}");
+        assert!(err.to_string().contains("(0, 1]"), "{err}");
         assert!(Config::from_toml_str("[perception]\nmiss_base = 1.0\n", "x.toml").is_ok());
         assert!(Config::from_toml_str("[nav]\nsuccess_score = -1.0\n", "x.toml").is_ok());
     }

@@ -1,6 +1,7 @@
 //! One file per config section, each declared once with the `section!` macro of
 //! `declare.rs` (name, type, default, range, doc and paper symbol per field).
 
+mod box_mask;
 mod commonsense;
 mod crsg;
 mod embed;
@@ -17,6 +18,7 @@ mod query;
 mod robot;
 mod tasks;
 
+pub use box_mask::BoxMaskConfig;
 pub use commonsense::CommonsenseConfig;
 pub use crsg::CrsgConfig;
 pub use embed::EmbedConfig;
