@@ -11,9 +11,9 @@ section! {
     /// See [mapping.md](mapping.md#boxes-to-masks).
     pub struct BoxMaskConfig in "box_mask" {
         /// Two 4-neighbour pixels are on one surface when their depths differ by at most this
-        /// share of the nearer depth (Kinect's steps on a surface seen at a slant are about 1 %,
-        /// a chair before a table 5 % or more).
-        depth_step: f32 = 0.03, above(0.0, 1.0);
+        /// share of the nearer depth: a table top seen at a slant steps by about 1 % a pixel, the
+        /// pixels Kinect blends across an edge (a chair before a table) by 2.5 % or more.
+        depth_step: f32 = 0.02, above(0.0, 1.0);
         /// A surface is a candidate for the box's object when the rectangle around its pixels
         /// covers at least this share of the box; the nearest candidate (median depth) is the
         /// object. An occluder fills less of the box, the wall behind is farther.
