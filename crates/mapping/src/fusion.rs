@@ -644,16 +644,11 @@ impl Fusion {
         } else {
             self.camera_heights.iter().sum::<f32>() / self.camera_heights.len() as f32
         };
-        let bin = self.cfg.floor_tolerance_m;
-        let mut bins: BTreeMap<i64, usize> = BTreeMap::new();
-        for p in &self.horizontal.1 {
-            let h = p.dot(self.up);
-            if h < cam {
-                *bins.entry((h / bin).floor() as i64).or_default() += 1;
-            }
-        }
-        let (&b, _) = bins.iter().max_by(|x, y| x.1.cmp(y.1).then(y.0.cmp(x.0)))?;
-        Some((b as f32 + 0.5) * bin)
+        floor_bin(
+            self.horizontal.1.iter().map(|p| p.dot(self.up)),
+            cam,
+            self.cfg.floor_tolerance_m,
+        )
     }
 
     /// Final denoise and merge, then the map: objects with at least `min_detections`
@@ -865,10 +860,28 @@ impl Fusion {
     }
 }
 
+/// The floor level from the heights (along up) of horizontal points: the centre of the most
+/// populated `bin`-high bin below `camera_height` (the ceiling is above it; the lower bin wins
+/// a tie), or `None` without such points.
+pub(crate) fn floor_bin(
+    heights: impl IntoIterator<Item = f32>,
+    camera_height: f32,
+    bin: f32,
+) -> Option<f32> {
+    let mut bins: BTreeMap<i64, usize> = BTreeMap::new();
+    for h in heights {
+        if h < camera_height {
+            *bins.entry((h / bin).floor() as i64).or_default() += 1;
+        }
+    }
+    let (&b, _) = bins.iter().max_by(|x, y| x.1.cmp(y.1).then(y.0.cmp(x.0)))?;
+    Some((b as f32 + 0.5) * bin)
+}
+
 /// The structure samples of a frame: every `stride`-th pixel no detection covers, with a
 /// surface normal from its right and lower neighbours, handed to `each(point, is_floor)`:
 /// horizontal surfaces (`true`) and vertical ones (`false`); slanted ones are skipped.
-fn structure_samples(
+pub(crate) fn structure_samples(
     cfg: &MappingConfig,
     up: Vec3,
     frame: &RgbdFrame,

@@ -6,8 +6,11 @@
 //! feature, how often and from how far it was seen; plus the structure points (walls, floor)
 //! that the room layer is segmented from.
 //!
+//! A real detector's boxes become masks by [`BoxSegmenter`] ([`box_mask`]).
+//!
 //! This crate knows nothing of navigation.
 
+pub mod box_mask;
 pub mod datasets;
 mod detection;
 pub mod fusion;
@@ -15,6 +18,7 @@ mod map;
 pub mod pipeline;
 pub mod segment;
 
+pub use box_mask::{BoxSegmenter, DetectorSegmenter};
 pub use datasets::{Layout, RgbdDataset, RgbdSource};
 pub use detection::{Detection, RgbdFrame};
 pub use fusion::{FeaturedDetection, FrameStats, Fusion, FusionError};

@@ -27,6 +27,14 @@ pub enum SegmentError {
     /// A detection file is missing, unreadable or malformed.
     #[error(transparent)]
     File(#[from] FileError),
+    /// The object detector gave no answer for a frame.
+    #[error("frame {frame}: {source}")]
+    Detector {
+        /// The frame's index in the dataset.
+        frame: usize,
+        /// Why the detector failed.
+        source: oon_core::DetectorError,
+    },
 }
 
 /// Something that finds and captions object instances in RGB-D frames.
