@@ -18,8 +18,19 @@ pub struct MapArgs {
     frames: Option<PathBuf>,
     /// The detection files (NNNNNN.png + NNNNNN.json per frame, see docs/mapping.md);
     /// default DIR/detections.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", conflicts_with = "detector")]
     detections: Option<PathBuf>,
+    /// Run a real object detector on the frames instead of reading detection files:
+    /// `nanodet` (NanoDet-g, COCO's 80 classes, through candle; its boxes are cut to the
+    /// object's surface with depth; fetched by scripts/fetch-assets.sh). For a dataset whose
+    /// world is not z up, set `mapping.world_up` in the config (about [0, -1, 0] for the
+    /// Kinect sample).
+    #[arg(long, value_name = "NAME")]
+    detector: Option<String>,
+    /// Also write pictures into DIR: each frame with the detections the map received
+    /// (detections-NNNNNN.png) and the map from above (map-from-above.png).
+    #[arg(long, value_name = "DIR")]
+    pictures: Option<PathBuf>,
     /// Where to write the instance map (atomically).
     #[arg(long, short, required = true)]
     out: Option<PathBuf>,
@@ -102,6 +113,8 @@ pub fn run(args: MapArgs, ctx: &AppContext) -> anyhow::Result<()> {
         out: out.clone(),
         stride: args.stride,
         clip: args.clip,
+        detector: args.detector,
+        pictures: args.pictures,
     };
     let bars = crate::progress::Bars::new(ctx.quiet);
     let (map, report) = oon_pipeline::mapping::map_frames(&ctx.home, &ctx.config, &options, &bars)?;

@@ -1392,3 +1392,180 @@ fn bench_compare_prints_the_paired_difference_and_refuses_bad_input() {
         "no sequence in common",
     );
 }
+
+/// The real Kinect frames mapped with the real detector, as docs/mapping.md says to: the
+/// dining table (its top about 0.70 m above the floor) and at least four chairs, plausibly
+/// sized; the graph built from the map has the room and the table as a carrier. And the
+/// detector's bad input: an unknown detector, a missing model, both with what to do.
+#[test]
+fn real_kinect_frames_map_with_nanodet_and_build_a_graph() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/kinect-sample.toml");
+    let frames = oon_config::data_dir().join("rgbd-kinect-5frames");
+    let (map, pictures, graph) = (
+        dir.path().join("map.json"),
+        dir.path().join("pictures"),
+        dir.path().join("crsg.json"),
+    );
+    let o = run(bin()
+        .arg("--config")
+        .arg(&config)
+        .arg("map")
+        .arg("--frames")
+        .arg(&frames)
+        .args(["--detector", "nanodet", "--out"])
+        .arg(&map)
+        .arg("--pictures")
+        .arg(&pictures));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("mapped 5 of 5 frames"),
+        "{}",
+        stdout(&o)
+    );
+    for f in [
+        "detections-000000.png",
+        "detections-000004.png",
+        "map-from-above.png",
+    ] {
+        assert!(pictures.join(f).is_file(), "{f}");
+    }
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&map).expect("map")).expect("json");
+    let objects = m["objects"].as_array().expect("objects");
+    let caption =
+        |o: &serde_json::Value| o["captions"][0]["text"].as_str().unwrap_or("").to_owned();
+    // Heights above the floor (the map's floor is at z = 0) of an object's points.
+    let heights = |o: &serde_json::Value| -> Vec<f64> {
+        let mut z: Vec<f64> = o["points_in_world"]
+            .as_array()
+            .expect("points")
+            .iter()
+            .map(|p| p[2].as_f64().expect("z"))
+            .collect();
+        z.sort_by(f64::total_cmp);
+        z
+    };
+    let tables: Vec<&serde_json::Value> = objects
+        .iter()
+        .filter(|o| caption(o).ends_with("dining table"))
+        .collect();
+    let table = tables
+        .iter()
+        .max_by_key(|o| o["points_in_world"].as_array().map_or(0, Vec::len))
+        .expect("a dining table");
+    let z = heights(table);
+    let top = z[z.len() / 2];
+    assert!(
+        (0.62..=0.80).contains(&top),
+        "the table's top is {top:.3} m above the floor"
+    );
+    let chairs: Vec<&serde_json::Value> = objects
+        .iter()
+        .filter(|o| caption(o).ends_with("chair"))
+        .collect();
+    assert!(
+        chairs.len() >= 4,
+        "{} chairs: {:?}",
+        chairs.len(),
+        objects.iter().map(caption).collect::<Vec<_>>()
+    );
+    for c in &chairs {
+        let z = heights(c);
+        let top = z[z.len() * 9 / 10];
+        assert!((0.3..=1.3).contains(&top), "a chair's top at {top:.2} m");
+    }
+    // Chair-sized: at least three have both horizontal sides under a metre (the armchair's
+    // box takes in carpet beside its legs, docs/mapping.md).
+    let side = |o: &&serde_json::Value, k: usize| {
+        2.0 * o["box"]["half_extents"][k].as_f64().expect("extent")
+    };
+    let sized = chairs
+        .iter()
+        .filter(|c| side(c, 0) <= 1.0 && side(c, 1) <= 1.0)
+        .count();
+    assert!(sized >= 3, "{sized} chair-sized chairs");
+    let length = side(table, 0).max(side(table, 1));
+    assert!(
+        (1.0..=3.0).contains(&length),
+        "the table is {length:.2} m long"
+    );
+    // The graph: a room, and the table among its carriers.
+    let o = run(bin()
+        .arg("--config")
+        .arg(&config)
+        .args(["graph", "build", "--map"])
+        .arg(&map)
+        .arg("--out")
+        .arg(&graph));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let g: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&graph).expect("graph")).expect("json");
+    assert!(!g["rooms"].as_array().expect("rooms").is_empty());
+    let carriers: Vec<String> = g["objects"]
+        .as_array()
+        .expect("objects")
+        .iter()
+        .filter(|o| o["layer"] == "carrier")
+        .map(caption)
+        .collect();
+    assert!(
+        carriers.iter().any(|c| c.ends_with("dining table")),
+        "carriers {carriers:?}"
+    );
+
+    // Bad input: an unknown detector, and a home without the model.
+    let o = run(bin()
+        .arg("map")
+        .arg("--frames")
+        .arg(&frames)
+        .args(["--detector", "yolo", "--out"])
+        .arg(dir.path().join("x.json")));
+    assert!(
+        !o.status.success()
+            && stderr(&o).contains("--detector yolo")
+            && stderr(&o).contains("nanodet"),
+        "{}",
+        stderr(&o)
+    );
+    let empty = dir.path().join("empty-home");
+    let o = run(bin()
+        .arg("--home")
+        .arg(&empty)
+        .arg("map")
+        .arg("--frames")
+        .arg(&frames)
+        .args(["--detector", "nanodet", "--out"])
+        .arg(dir.path().join("x.json")));
+    assert!(
+        !o.status.success()
+            && stderr(&o).contains("nanodet.json")
+            && stderr(&o).contains("scripts/fetch-assets.sh"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("x.json").exists());
+
+    // The simulator's recordings go through the same detector (every 8th frame).
+    let (scene, rec) = (dir.path().join("h.json"), dir.path().join("rec"));
+    let o = run(bin()
+        .args([
+            "-q", "sim", "generate", "--seed", "5", "--rooms", "2", "--out",
+        ])
+        .arg(&scene));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(bin()
+        .args(["-q", "sim", "record", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&rec));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(bin()
+        .arg("map")
+        .arg("--frames")
+        .arg(&rec)
+        .args(["--detector", "nanodet", "--stride", "8", "--out"])
+        .arg(dir.path().join("sim-map.json")));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("(0 skipped)"), "{}", stdout(&o));
+}

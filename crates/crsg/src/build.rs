@@ -167,7 +167,9 @@ impl CrsgBuilder {
         let floating: Vec<(usize, usize)> = decisions
             .iter()
             .enumerate()
-            .filter(|(_, d)| d.commonsense == Some(true) && d.size_and_floor == Some(false))
+            .filter(|(_, d)| {
+                d.commonsense == Some(true) && d.size_and_floor == Some(false) && !d.is_carrier
+            })
             .filter_map(|(k, d)| {
                 let i = nodes.binary_search_by_key(&d.id, |n| n.id).ok()?;
                 detector.big_enough(&nodes[i]).then_some((k, i))
@@ -305,6 +307,7 @@ mod tests {
                 commonsense: Some(true),
                 size_and_floor: Some(false),
                 holds_objects: None,
+                top_without_legs: None,
                 is_carrier: false,
             })
             .collect()

@@ -30,6 +30,10 @@ pub struct CarrierDecision {
     /// For one big enough that failed only the floor contact: whether an object of the
     /// layer rests on it (Eq. 5), which stands in for the legs the camera missed.
     pub holds_objects: Option<bool>,
+    /// For one that failed `f`: whether it is a furniture top seen without its legs (a thin
+    /// box floating with its top at furniture height; `crsg.carrier_top_without_legs`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub top_without_legs: Option<bool>,
     /// All three passed (the third by `holds_objects` when not by the floor).
     pub is_carrier: bool,
 }
@@ -49,6 +53,16 @@ impl CarrierDetector {
     pub fn size_and_floor(&self, object: &ObjectNode, floor_z: f32) -> bool {
         let (bottom, _) = object.bbox.z_interval();
         self.big_enough(object) && bottom - floor_z <= self.cfg.carrier_max_floor_gap_m
+    }
+
+    /// A furniture top seen without its legs: Eq. 4's footprint, a box thinner than Eq. 4's
+    /// height that does not reach the floor, its top at least that height above the floor.
+    pub fn top_without_legs(&self, object: &ObjectNode, floor_z: f32) -> bool {
+        let (bottom, top) = object.bbox.z_interval();
+        object.bbox.footprint_area() >= self.cfg.carrier_min_footprint_m2
+            && top - bottom < self.cfg.carrier_min_height_m
+            && bottom - floor_z > self.cfg.carrier_max_floor_gap_m
+            && top - floor_z >= self.cfg.carrier_min_height_m
     }
 
     /// Eq. 4's footprint and height alone.
@@ -80,6 +94,9 @@ impl CarrierDetector {
                 Some(true) => Some(self.size_and_floor(o, floor_z)),
                 _ => None,
             };
+            let top_without_legs = (size_and_floor == Some(false)
+                && self.cfg.carrier_top_without_legs)
+                .then(|| self.top_without_legs(o, floor_z));
             out.push(CarrierDecision {
                 id: o.id,
                 similarity,
@@ -87,7 +104,8 @@ impl CarrierDetector {
                 commonsense,
                 size_and_floor,
                 holds_objects: None,
-                is_carrier: size_and_floor == Some(true),
+                top_without_legs,
+                is_carrier: size_and_floor == Some(true) || top_without_legs == Some(true),
             });
         }
         Ok(out)
@@ -118,6 +136,23 @@ mod tests {
         // A shelf on the wall: does not touch the floor.
         assert!(!d.size_and_floor(
             &node(Vec3::new(0.0, 0.0, 1.5), Vec3::new(1.0, 0.3, 0.4)),
+            0.0
+        ));
+        // A dining table's top alone (its legs hidden): fails f, but is a top without legs;
+        // the wall shelf above is not (its box is as tall as a carrier), nor a rug (on the
+        // floor) or a tray on a table (too small).
+        let top = node(Vec3::new(0.0, 0.0, 0.68), Vec3::new(2.0, 1.0, 0.15));
+        assert!(!d.size_and_floor(&top, 0.0) && d.top_without_legs(&top, 0.0));
+        assert!(!d.top_without_legs(
+            &node(Vec3::new(0.0, 0.0, 1.5), Vec3::new(1.0, 0.3, 0.4)),
+            0.0
+        ));
+        assert!(!d.top_without_legs(
+            &node(Vec3::new(0.0, 0.0, 0.01), Vec3::new(2.0, 1.5, 0.02)),
+            0.0
+        ));
+        assert!(!d.top_without_legs(
+            &node(Vec3::new(0.0, 0.0, 0.75), Vec3::new(0.2, 0.3, 0.03)),
             0.0
         ));
         // The same table in a map whose floor is at z = 0.3.

@@ -565,6 +565,49 @@ fn parse_pgm16(bytes: &[u8]) -> Result<(u32, u32, Vec<u16>), String> {
     ))
 }
 
+/// Another source's frames re-expressed in a world whose up is +z: the rotation about the
+/// origin that takes the source's `world_up` to +z (the shortest arc) is applied to every
+/// pose (`level_from_world`). The graph's layers assume z up (the floor at a constant z), so a
+/// dataset whose world is otherwise (the real Kinect sample's up is about −y) is mapped
+/// through this.
+pub struct Levelled<'a> {
+    source: &'a dyn RgbdSource,
+    level_from_world: Pose,
+}
+
+impl<'a> Levelled<'a> {
+    /// `source` turned so that `world_up` (any length but zero) points along +z.
+    pub fn new(source: &'a dyn RgbdSource, world_up: Vec3) -> Self {
+        let up = world_up.normalize_or(Vec3::Z);
+        let rotation = glam::Quat::from_rotation_arc(up, Vec3::Z);
+        Self {
+            source,
+            level_from_world: Pose::new(rotation, Vec3::ZERO),
+        }
+    }
+
+    /// The rotation applied to every pose.
+    pub fn level_from_world(&self) -> Pose {
+        self.level_from_world
+    }
+}
+
+impl RgbdSource for Levelled<'_> {
+    fn len(&self) -> usize {
+        self.source.len()
+    }
+
+    fn intrinsics(&self) -> PinholeIntrinsics {
+        self.source.intrinsics()
+    }
+
+    fn frame(&self, i: usize) -> Result<RgbdFrame, FileError> {
+        let mut frame = self.source.frame(i)?;
+        frame.world_from_camera = self.level_from_world.then(&frame.world_from_camera);
+        Ok(frame)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -583,5 +626,49 @@ mod tests {
             parse_pgm16(b"P5\n3 2\n255\n\0\0\0\0\0\0").is_err(),
             "8-bit is not depth"
         );
+    }
+
+    /// A source whose world's up is −y: turned, the camera's up (−y in OpenCV's camera
+    /// frame, for a level camera) points along +z, and the turn is a rotation alone.
+    #[test]
+    fn levelled_turns_the_worlds_up_to_z() {
+        struct One(RgbdFrame);
+        impl RgbdSource for One {
+            fn len(&self) -> usize {
+                1
+            }
+            fn intrinsics(&self) -> PinholeIntrinsics {
+                self.0.intrinsics
+            }
+            fn frame(&self, _: usize) -> Result<RgbdFrame, FileError> {
+                Ok(self.0.clone())
+            }
+        }
+        let k = PinholeIntrinsics {
+            width: 2,
+            height: 1,
+            fx: 1.0,
+            fy: 1.0,
+            cx: 1.0,
+            cy: 0.5,
+        };
+        // A level camera in a y-down world (the camera frame itself), 1.5 m above its floor.
+        let frame = RgbdFrame {
+            intrinsics: k,
+            world_from_camera: Pose::new(glam::Quat::IDENTITY, Vec3::new(0.0, -1.5, 0.0)),
+            rgb: vec![[0; 3]; 2].into(),
+            depth_m: vec![1.0; 2].into(),
+            time_s: 0.0,
+        };
+        let source = One(frame);
+        let level = Levelled::new(&source, Vec3::new(0.0, -2.0, 0.0));
+        let f = level.frame(0).expect("a frame");
+        let up_in_world = f
+            .world_from_camera
+            .transform_vector(Vec3::new(0.0, -1.0, 0.0));
+        assert!(up_in_world.abs_diff_eq(Vec3::Z, 1e-6), "{up_in_world}");
+        assert!((f.world_from_camera.translation.z - 1.5).abs() < 1e-6);
+        assert_eq!(level.len(), 1);
+        assert_eq!(level.level_from_world().translation, Vec3::ZERO);
     }
 }

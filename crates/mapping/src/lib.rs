@@ -19,7 +19,7 @@ pub mod pipeline;
 pub mod segment;
 
 pub use box_mask::{BoxSegmenter, DetectorSegmenter};
-pub use datasets::{Layout, RgbdDataset, RgbdSource};
+pub use datasets::{Layout, Levelled, RgbdDataset, RgbdSource};
 pub use detection::{Detection, RgbdFrame};
 pub use fusion::{FeaturedDetection, FrameStats, Fusion, FusionError};
 pub use pipeline::{MapReport, Mapper, SkippedFrame, crop, crop_rgb};

@@ -133,6 +133,39 @@ impl InstanceMap {
         Ok(map)
     }
 
+    /// Moves everything in the map by `offset` (world frame): points, boxes, structure.
+    pub fn translate(&mut self, offset: Vec3) {
+        for o in &mut self.objects {
+            for p in &mut o.points_in_world {
+                *p += offset;
+            }
+            o.bbox.center += offset;
+        }
+        for p in self
+            .structure
+            .floor_points_in_world
+            .iter_mut()
+            .chain(&mut self.structure.wall_points_in_world)
+        {
+            *p += offset;
+        }
+    }
+
+    /// The floor's height along z: the median of the floor points' z, if there are any.
+    pub fn floor_z(&self) -> Option<f32> {
+        let mut z: Vec<f32> = self
+            .structure
+            .floor_points_in_world
+            .iter()
+            .map(|p| p.z)
+            .collect();
+        if z.is_empty() {
+            return None;
+        }
+        let mid = z.len() / 2;
+        Some(*z.select_nth_unstable_by(mid, f32::total_cmp).1)
+    }
+
     /// Validates, then writes the map atomically.
     pub fn save(&self, file: &Path) -> Result<(), MapError> {
         self.validate(file)?;

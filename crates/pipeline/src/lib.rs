@@ -79,7 +79,7 @@ pub enum PipelineError {
     },
     /// Frames to map have no detections.
     #[error(
-        "no detections at {path}: give --detections DIR (per frame NNNNNN.png + NNNNNN.json, see docs/mapping.md)"
+        "no detections at {path}: give --detector nanodet (a real detector, run on the frames) or --detections DIR (per frame NNNNNN.png + NNNNNN.json, see docs/mapping.md)"
     )]
     NoDetections {
         /// Where they were looked for.
@@ -137,6 +137,9 @@ pub enum PipelineError {
     /// The text encoder.
     #[error(transparent)]
     Embed(#[from] oon_core::EmbedError),
+    /// The object detector's model.
+    #[error(transparent)]
+    Detector(#[from] oon_detect::DetectError),
     /// The commonsense backend.
     #[error(transparent)]
     Commonsense(#[from] oon_core::CommonsenseError),

@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 
 use oon_bench::{MapEval, MappingRun};
 use oon_config::{AssetHome, Config};
-use oon_mapping::{FileSegmenter, InstanceMap, MapReport, Mapper, RgbdDataset, RgbdSource};
+use oon_mapping::{
+    DetectorSegmenter, FileSegmenter, InstanceMap, Levelled, MapReport, Mapper, RgbdDataset,
+    RgbdSource, Segmenter,
+};
 
 use crate::{PipelineError, Progress, models};
 
@@ -24,6 +27,39 @@ pub struct MapFramesOptions {
     pub stride: Option<usize>,
     /// Give objects CLIP features with this OpenAI-CLIP folder.
     pub clip: Option<PathBuf>,
+    /// Run this real detector on the frames instead of reading detection files
+    /// (`"nanodet"`).
+    pub detector: Option<String>,
+    /// Write pictures here: each frame with the detections the map received
+    /// (`detections-NNNNNN.png`) and the map from above (`map-from-above.png`).
+    pub pictures: Option<PathBuf>,
+}
+
+/// The detectors `map --detector` knows.
+pub const DETECTORS: [&str; 1] = ["nanodet"];
+
+/// A segmenter that also draws what it found in each frame.
+struct Drawing<'a> {
+    inner: &'a mut dyn Segmenter,
+    dir: PathBuf,
+}
+
+impl Segmenter for Drawing<'_> {
+    fn segment(
+        &mut self,
+        index: usize,
+        frame: &oon_mapping::RgbdFrame,
+    ) -> Result<Vec<oon_mapping::Detection>, oon_mapping::SegmentError> {
+        let dets = self.inner.segment(index, frame)?;
+        let out = self.dir.join(format!("detections-{index:06}.png"));
+        let k = frame.intrinsics;
+        if let Err(e) =
+            oon_viz::map_pictures::save_detections(&frame.rgb, k.width, k.height, &dets, &out)
+        {
+            tracing::warn!(frame = index, error = %e, "picture not written");
+        }
+        Ok(dets)
+    }
 }
 
 /// A simulator recording (it has `intrinsics.json`) or an RGB-D dataset (TUM, Replica, a
@@ -44,15 +80,55 @@ pub fn map_frames(
     options: &MapFramesOptions,
     progress: &dyn Progress,
 ) -> Result<(InstanceMap, MapReport), PipelineError> {
-    let source = open_frames(&options.frames)?;
-    let det_dir = options
-        .detections
-        .clone()
-        .unwrap_or_else(|| options.frames.join("detections"));
-    if !det_dir.is_dir() {
-        return Err(PipelineError::NoDetections { path: det_dir });
-    }
-    let mut segmenter = FileSegmenter::new(&det_dir);
+    let opened = open_frames(&options.frames)?;
+    // The graph's layers assume z up: a dataset whose world is otherwise is turned so.
+    let up = glam::Vec3::from_array(cfg.mapping.world_up).normalize_or(glam::Vec3::Z);
+    let levelled;
+    let mut cfg = cfg.clone();
+    let levelled_up = !up.abs_diff_eq(glam::Vec3::Z, 1e-6);
+    let source: &dyn RgbdSource = if !levelled_up {
+        opened.as_ref()
+    } else {
+        levelled = Levelled::new(opened.as_ref(), up);
+        cfg.mapping.world_up = [0.0, 0.0, 1.0];
+        tracing::info!(world_up = ?up, "frames turned so that up is +z");
+        &levelled
+    };
+    let cfg = &cfg;
+    let mut segmenter: Box<dyn Segmenter> = match options.detector.as_deref() {
+        Some("nanodet") => Box::new(DetectorSegmenter::new(models::detector(home, cfg)?, cfg)),
+        Some(other) => {
+            return Err(PipelineError::Option(format!(
+                "--detector {other}: the detectors are {}",
+                DETECTORS.join(", ")
+            )));
+        }
+        None => {
+            let det_dir = options
+                .detections
+                .clone()
+                .unwrap_or_else(|| options.frames.join("detections"));
+            if !det_dir.is_dir() {
+                return Err(PipelineError::NoDetections { path: det_dir });
+            }
+            Box::new(FileSegmenter::new(&det_dir))
+        }
+    };
+    let mut drawing;
+    let segmenter: &mut dyn Segmenter = match &options.pictures {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|source| PipelineError::OutputFolder {
+                path: dir.clone(),
+                source,
+            })?;
+            drawing = Drawing {
+                inner: segmenter.as_mut(),
+                dir: dir.clone(),
+            };
+            &mut drawing
+        }
+        None => segmenter.as_mut(),
+    };
     let encoder = models::text_encoder(home, cfg)?;
     let stride = options.stride.unwrap_or(cfg.mapping.frame_stride).max(1);
     let clip = match &options.clip {
@@ -65,15 +141,19 @@ pub fn map_frames(
     }
     progress.begin("frames", source.len().div_ceil(stride) as u64);
     let name = options.frames.display().to_string();
-    let (map, report) = mapper.run(
-        source.as_ref(),
-        &mut segmenter,
-        Some(stride),
-        &name,
-        |done| progress.set_position(done as u64),
-    )?;
+    let (mut map, report) = mapper.run(source, segmenter, Some(stride), &name, |done| {
+        progress.set_position(done as u64)
+    })?;
     progress.end();
+    // A turned dataset's floor is wherever its origin put it: move the floor to z = 0.
+    if let Some(floor) = map.floor_z().filter(|_| levelled_up) {
+        map.translate(glam::Vec3::new(0.0, 0.0, -floor));
+        tracing::info!(floor_z = floor, "floor moved to z = 0");
+    }
     map.save(&options.out)?;
+    if let Some(dir) = &options.pictures {
+        oon_viz::map_pictures::save_map_from_above(&map, 100.0, &dir.join("map-from-above.png"))?;
+    }
     if !report.skipped.is_empty() {
         tracing::warn!(
             skipped = report.skipped.len(),

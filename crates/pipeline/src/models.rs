@@ -21,6 +21,19 @@ pub fn text_encoder(home: &AssetHome, cfg: &Config) -> Result<Arc<dyn TextEncode
     Ok(Arc::new(CachedEncoder::new(enc)))
 }
 
+/// The real object detector the config names (`detector.model`, relative to the asset home
+/// unless absolute): NanoDet-g through candle.
+pub fn detector(home: &AssetHome, cfg: &Config) -> Result<oon_detect::NanoDet, PipelineError> {
+    let path = std::path::Path::new(&cfg.detector.model);
+    let path = if path.is_absolute() {
+        path.to_owned()
+    } else {
+        home.root().join(path)
+    };
+    let model = home.require(path)?;
+    Ok(oon_detect::NanoDet::new(&cfg.detector, &model)?)
+}
+
 /// The offline commonsense backend (ProcTHOR's receptacle and placement data).
 pub fn procthor_prior(
     home: &AssetHome,

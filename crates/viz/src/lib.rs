@@ -1,5 +1,6 @@
 //! Pictures of openobject-nav's results, as PNG files: the house from above with the robot's
-//! paths (`pictures.rs`), the scene graph and each goal's view with labels placed where they
+//! paths (`pictures.rs`), a frame's detections and an instance map from above
+//! (`map_pictures.rs`), the scene graph and each goal's view with labels placed where they
 //! overlap nothing (`crsg_pictures.rs`, `annotate.rs`), camera frames, and line plots, drawn
 //! with an embedded font so a machine without fonts draws them the same.
 //!
@@ -7,6 +8,7 @@
 
 pub mod annotate;
 pub mod crsg_pictures;
+pub mod map_pictures;
 pub mod pictures;
 pub mod table;
 pub mod tables;
@@ -39,5 +41,10 @@ impl VizError {
     /// A scene with no rooms to draw.
     pub fn no_rooms() -> Self {
         Self::Nothing("the scene has no rooms".to_owned())
+    }
+
+    /// A map with no points to draw.
+    pub fn no_points() -> Self {
+        Self::Nothing("the map has no points".to_owned())
     }
 }

@@ -76,6 +76,15 @@ section! {
         /// commonsense filter and Eq. 4's size but not its floor contact becomes one when an object
         /// no carrier holds rests on it (Eq. 5; not in the paper).
         carrier_by_holding: bool = true, any(), source "not in the paper";
+        /// A furniture top seen without its legs (chairs or shadow hide them: a dining table in
+        /// real frames is often only its top, a slab floating at table height): a candidate that
+        /// passes Eq. 2–3 and the commonsense filter, whose box is thinner than
+        /// `carrier_min_height_m` and does not reach the floor but whose top stands at least
+        /// `carrier_min_height_m` above it, with Eq. 4's footprint, is a carrier (not in the
+        /// paper). Off by default: on the simulator's scans, whose furniture is whole, it made
+        /// thin shelves carriers and cost the ProcTHOR house's edge F1 (0.949 → 0.938, `map
+        /// bench`); `docs/kinect-sample.toml` turns it on for real frames.
+        carrier_top_without_legs: bool = false, any(), source "not in the paper";
         /// `h` of Eq. 5, size: a carried object's footprint is at most this multiple of its
         /// carrier's (a television is often wider than the stand it stands on).
         carried_max_footprint_ratio: f32 = 1.5, positive(), source "h (Eq. 5) size";
