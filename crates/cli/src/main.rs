@@ -73,7 +73,7 @@ enum Command {
     /// Build an instance map from RGB-D frames and detections, or evaluate one.
     ///
     /// Example: openobject-nav map --frames rec --out map.json --stride 2
-    Map(map_cmd::MapArgs),
+    Map(Box<map_cmd::MapArgs>),
     /// Find objects in a graph by text: "the black cup", "the kettle on the kitchen counter".
     ///
     /// Example: openobject-nav query --graph crsg.json "a watch on the dining table"
@@ -189,7 +189,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Embed(args) => embed_cmd::run(args, &ctx),
         Command::Graph(cmd) => graph_cmd::run(cmd, &ctx),
         Command::Sim(cmd) => sim_cmd::run(cmd, &ctx),
-        Command::Map(args) => map_cmd::run(args, &ctx),
+        Command::Map(args) => map_cmd::run(*args, &ctx),
         Command::Query(args) => graph_cmd::query(args, &ctx),
         Command::Navigate(args) => nav_cmd::run(*args, &ctx),
         Command::Commonsense(cmd) => commonsense_cmd::run(cmd, &ctx),

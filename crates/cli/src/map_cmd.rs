@@ -14,8 +14,33 @@ pub struct MapArgs {
     command: Option<MapCommand>,
     /// The RGB-D dataset: a simulator recording, a TUM RGB-D sequence, a Replica scene
     /// folder, or a folder like ../shared/data/rgbd-kinect-5frames.
-    #[arg(long, required = true, value_name = "DIR")]
+    #[arg(
+        long,
+        required_unless_present = "bag",
+        conflicts_with = "bag",
+        value_name = "DIR"
+    )]
     frames: Option<PathBuf>,
+    /// A rosbag2 recording (MCAP): colour and depth `sensor_msgs/msg/Image`, `CameraInfo` and
+    /// `tf` (topics found by type unless named; see docs/ros2.md). Detections: --detector,
+    /// --detections DIR, or RUN.detections/ beside the file.
+    #[arg(long, value_name = "RUN.mcap")]
+    bag: Option<PathBuf>,
+    /// The bag's colour image topic (default: found by type and encoding; ros.rgb_topic).
+    #[arg(long, value_name = "TOPIC", requires = "bag")]
+    rgb_topic: Option<String>,
+    /// The bag's depth image topic (16UC1 mm or 32FC1 m, registered to colour).
+    #[arg(long, value_name = "TOPIC", requires = "bag")]
+    depth_topic: Option<String>,
+    /// The bag's camera-info topic.
+    #[arg(long, value_name = "TOPIC", requires = "bag")]
+    camera_info_topic: Option<String>,
+    /// The camera's optical frame in tf (default: the colour images' frame_id).
+    #[arg(long, value_name = "FRAME", requires = "bag")]
+    frame_id: Option<String>,
+    /// The world frame poses are taken in (default: the root of the camera's tf tree).
+    #[arg(long, value_name = "FRAME", requires = "bag")]
+    world_frame: Option<String>,
     /// The detection files (NNNNNN.png + NNNNNN.json per frame, see docs/mapping.md);
     /// default DIR/detections.
     #[arg(long, value_name = "DIR", conflicts_with = "detector")]
@@ -104,10 +129,23 @@ pub fn run(args: MapArgs, ctx: &AppContext) -> anyhow::Result<()> {
     {
         return bench(ctx, &seeds, !no_procthor, json);
     }
-    let (Some(frames), Some(out)) = (args.frames, args.out) else {
-        anyhow::bail!("give --frames DIR and --out FILE");
+    let (Some(frames), Some(out)) = (args.frames.or(args.bag.clone()), args.out) else {
+        anyhow::bail!("give --frames DIR (or --bag RUN.mcap) and --out FILE");
     };
+    let mut config = ctx.config.clone();
+    for (value, field) in [
+        (args.rgb_topic, &mut config.ros.rgb_topic),
+        (args.depth_topic, &mut config.ros.depth_topic),
+        (args.camera_info_topic, &mut config.ros.camera_info_topic),
+        (args.frame_id, &mut config.ros.camera_frame),
+        (args.world_frame, &mut config.ros.world_frame),
+    ] {
+        if let Some(v) = value {
+            *field = v;
+        }
+    }
     let options = oon_pipeline::mapping::MapFramesOptions {
+        bag: args.bag.is_some(),
         frames,
         detections: args.detections,
         out: out.clone(),
@@ -117,7 +155,7 @@ pub fn run(args: MapArgs, ctx: &AppContext) -> anyhow::Result<()> {
         pictures: args.pictures,
     };
     let bars = crate::progress::Bars::new(ctx.quiet);
-    let (map, report) = oon_pipeline::mapping::map_frames(&ctx.home, &ctx.config, &options, &bars)?;
+    let (map, report) = oon_pipeline::mapping::map_frames(&ctx.home, &config, &options, &bars)?;
     if !ctx.quiet {
         let s = report.stats;
         println!(

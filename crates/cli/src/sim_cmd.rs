@@ -55,6 +55,12 @@ pub enum SimCommand {
         /// Turn every perception error off.
         #[arg(long)]
         perfect: bool,
+        /// Also write the recording as a rosbag2 MCAP file (colour, registered depth, camera
+        /// info and tf, as a ROS 2 camera publishes them; [ros] record_*); map it with
+        /// `map --bag OUT.mcap --detections DIR/detections` or `--detector nanodet`; see
+        /// docs/ros2.md.
+        #[arg(long, value_name = "OUT.mcap")]
+        bag: Option<PathBuf>,
     },
     /// Make task sequences: 4–5 goals (text, relational, image) with the targets moved after
     /// the scan and more objects moved before every goal ([tasks] in the config).
@@ -155,6 +161,7 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
             scene,
             out,
             perfect,
+            bag,
         } => {
             let scene = oon_sim::Scene::load(&scene)?;
             let cfg = &ctx.config;
@@ -173,6 +180,18 @@ pub fn run(cmd: SimCommand, ctx: &AppContext) -> anyhow::Result<()> {
                     scan.rooms_visited,
                     out.display()
                 );
+            }
+            if let Some(bag) = bag {
+                let bars = crate::progress::Bars::new(ctx.quiet);
+                let written = oon_pipeline::mapping::write_recording_bag(cfg, &out, &bag, &bars)?;
+                if !ctx.quiet {
+                    println!(
+                        "wrote {} frames ({} skipped) -> {}",
+                        written.frames,
+                        written.skipped,
+                        bag.display()
+                    );
+                }
             }
             Ok(())
         }

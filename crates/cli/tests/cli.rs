@@ -1569,3 +1569,86 @@ fn real_kinect_frames_map_with_nanodet_and_build_a_graph() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("(0 skipped)"), "{}", stdout(&o));
 }
+
+/// `sim record --bag` then `map --bag` gives the map `map --frames` gives on the same
+/// recording: the same objects, points, boxes, captions and structure, bit for bit; only the
+/// map's `source` (the file's name) and the last-seen times of objects last seen in a
+/// look-around differ, by nanoseconds (tf holds one pose of a frame per stamp, so frames the
+/// simulator takes at one time are stamped 1 ns apart).
+#[test]
+fn a_recording_maps_the_same_through_a_bag() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (scene, rec, bag) = (
+        dir.path().join("h.json"),
+        dir.path().join("rec"),
+        dir.path().join("rec.mcap"),
+    );
+    let o = run(bin()
+        .args([
+            "-q", "sim", "generate", "--seed", "4", "--rooms", "2", "--out",
+        ])
+        .arg(&scene));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(bin()
+        .args(["sim", "record", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&rec)
+        .arg("--bag")
+        .arg(&bag));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("(0 skipped) -> "), "{}", stdout(&o));
+    let (m1, m2) = (dir.path().join("m1.json"), dir.path().join("m2.json"));
+    let o = run(bin()
+        .args(["-q", "map", "--frames"])
+        .arg(&rec)
+        .arg("--out")
+        .arg(&m1));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(bin()
+        .args(["map", "--bag"])
+        .arg(&bag)
+        .arg("--detections")
+        .arg(rec.join("detections"))
+        .arg("--out")
+        .arg(&m2));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("(0 skipped)"), "{}", stdout(&o));
+    let read = |f: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(f).expect("map")).expect("json")
+    };
+    let (mut a, mut b) = (read(&m1), read(&m2));
+    let mut moved = 0;
+    for (x, y) in a["objects"]
+        .as_array_mut()
+        .expect("objects")
+        .iter_mut()
+        .zip(b["objects"].as_array_mut().expect("objects"))
+    {
+        let (s, t) = (
+            x["last_seen_s"].as_f64().expect("t"),
+            y["last_seen_s"].as_f64().expect("t"),
+        );
+        assert!((s - t).abs() < 1e-6, "last seen {s} against {t}");
+        moved += usize::from(s != t);
+        x["last_seen_s"] = serde_json::Value::Null;
+        y["last_seen_s"] = serde_json::Value::Null;
+    }
+    a["source"] = serde_json::Value::Null;
+    b["source"] = serde_json::Value::Null;
+    assert!(a == b, "the maps differ beyond source and last-seen times");
+    eprintln!("{moved} objects last seen nanoseconds later through the bag");
+    // A bag named with --frames is not a folder; a topic the bag lacks is named.
+    let o = run(bin()
+        .args(["map", "--bag"])
+        .arg(&bag)
+        .args(["--depth-topic", "/nope", "--detections"])
+        .arg(rec.join("detections"))
+        .arg("--out")
+        .arg(dir.path().join("x.json")));
+    assert!(
+        !o.status.success() && stderr(&o).contains("no topic /nope"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -114,6 +114,7 @@ config! {
     mapping: MappingConfig,
     detector: DetectorConfig,
     box_mask: BoxMaskConfig,
+    ros: RosConfig,
     map_eval: MapEvalConfig,
     nav: NavConfig,
     llm: LlmConfig,

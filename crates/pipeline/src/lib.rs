@@ -137,6 +137,9 @@ pub enum PipelineError {
     /// The text encoder.
     #[error(transparent)]
     Embed(#[from] oon_core::EmbedError),
+    /// A rosbag2 recording.
+    #[error(transparent)]
+    Bag(#[from] oon_rosbag::BagError),
     /// The object detector's model.
     #[error(transparent)]
     Detector(#[from] oon_detect::DetectError),

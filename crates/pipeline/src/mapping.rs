@@ -16,8 +16,10 @@ use crate::{PipelineError, Progress, models};
 /// What [`map_frames`] fuses.
 #[derive(Debug, Clone)]
 pub struct MapFramesOptions {
-    /// A recording or RGB-D dataset folder.
+    /// A recording or RGB-D dataset folder, or a rosbag2 MCAP file when `bag` is set.
     pub frames: PathBuf,
+    /// Read `frames` as a rosbag2 MCAP recording (topics, frames, tolerances: `[ros]`).
+    pub bag: bool,
     /// The detections folder (`NNNNNN.png` + `NNNNNN.json` per frame); `None`:
     /// `frames/detections`.
     pub detections: Option<PathBuf>,
@@ -80,7 +82,13 @@ pub fn map_frames(
     options: &MapFramesOptions,
     progress: &dyn Progress,
 ) -> Result<(InstanceMap, MapReport), PipelineError> {
-    let opened = open_frames(&options.frames)?;
+    let opened: Box<dyn RgbdSource> = if options.bag {
+        let bag = oon_rosbag::BagSource::open(&options.frames, &cfg.ros)?;
+        tracing::info!(topics = ?bag.topics, without_pose = bag.frames_without_pose(), "bag opened");
+        Box::new(bag)
+    } else {
+        open_frames(&options.frames)?
+    };
     // The graph's layers assume z up: a dataset whose world is otherwise is turned so.
     let up = glam::Vec3::from_array(cfg.mapping.world_up).normalize_or(glam::Vec3::Z);
     let levelled;
@@ -104,10 +112,13 @@ pub fn map_frames(
             )));
         }
         None => {
-            let det_dir = options
-                .detections
-                .clone()
-                .unwrap_or_else(|| options.frames.join("detections"));
+            let det_dir = options.detections.clone().unwrap_or_else(|| {
+                if options.bag {
+                    options.frames.with_extension("detections")
+                } else {
+                    options.frames.join("detections")
+                }
+            });
             if !det_dir.is_dir() {
                 return Err(PipelineError::NoDetections { path: det_dir });
             }
@@ -162,6 +173,23 @@ pub fn map_frames(
         );
     }
     Ok((map, report))
+}
+
+/// Writes the simulator recording (or any RGB-D dataset folder) `dir` as a rosbag2 MCAP file
+/// `out` (topics and frames: `[ros] record_*`); `progress` counts the frames.
+pub fn write_recording_bag(
+    cfg: &Config,
+    dir: &Path,
+    out: &Path,
+    progress: &dyn Progress,
+) -> Result<oon_rosbag::Written, PipelineError> {
+    let source = open_frames(dir)?;
+    progress.begin("frames", source.len() as u64);
+    let written = oon_rosbag::write_bag(source.as_ref(), out, &cfg.ros, |done| {
+        progress.set_position(done as u64);
+    })?;
+    progress.end();
+    Ok(written)
 }
 
 /// The map in `map_file` scored against the scene in `scene_file`; with the simulator

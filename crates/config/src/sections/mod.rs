@@ -17,6 +17,7 @@ mod paper;
 mod perception;
 mod query;
 mod robot;
+mod ros;
 mod tasks;
 
 pub use box_mask::BoxMaskConfig;
@@ -35,4 +36,5 @@ pub use paper::PaperConfig;
 pub use perception::PerceptionConfig;
 pub use query::QueryConfig;
 pub use robot::RobotConfig;
+pub use ros::RosConfig;
 pub use tasks::TasksConfig;

@@ -1,0 +1,465 @@
+//! A rosbag2 MCAP recording read as posed RGB-D frames ([`BagSource`], an `RgbdSource`).
+//!
+//! Opening reads the whole file: the channels and their types; the colour, depth and
+//! camera-info topics (named in `[ros]`, else found by type and encoding); every `/tf` and
+//! `/tf_static` transform into a [`TfBuffer`]; and the colour and depth messages. Frame `i`
+//! is the `i`-th colour image in stamp order, paired with the depth image nearest in stamp
+//! (within `ros.pairing_tolerance_s`), posed by `tf` at the colour stamp from the camera's
+//! optical frame to the world frame (within `ros.pose_tolerance_s` of a sample). A frame
+//! without depth or pose, or with an encoding this reader does not decode, is an error when
+//! read (the mapper skips and counts it); a file that is not MCAP, or lacks a colour, depth
+//! or camera-info topic, is an error when opened, naming the file and what it lacks.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use glam::Quat;
+use oon_config::RosConfig;
+use oon_config::files::FileError;
+use oon_geom::{PinholeIntrinsics, Pose};
+use oon_mapping::{RgbdFrame, RgbdSource};
+
+use crate::msgs::{CameraInfo, Image, decode_tf};
+use crate::tf::TfBuffer;
+
+/// Why a recording cannot be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum BagError {
+    /// The file cannot be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file is not a readable MCAP file (truncated, corrupt, not MCAP).
+    #[error("{}: not a readable MCAP file: {reason}", path.display())]
+    Mcap {
+        /// The file.
+        path: PathBuf,
+        /// What the reader said.
+        reason: String,
+    },
+    /// A message or the recording is not what a mapping run needs.
+    #[error("{}: {reason}", path.display())]
+    Content {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+const IMAGE: &str = "sensor_msgs/msg/Image";
+const CAMERA_INFO: &str = "sensor_msgs/msg/CameraInfo";
+const TF: &str = "tf2_msgs/msg/TFMessage";
+const COLOUR_ENCODINGS: [&str; 4] = ["rgb8", "bgr8", "rgba8", "bgra8"];
+const DEPTH_ENCODINGS: [&str; 2] = ["16UC1", "32FC1"];
+
+/// One message kept: its stamp (ns) and CDR bytes.
+struct Kept {
+    stamp_ns: i64,
+    topic: String,
+    data: Vec<u8>,
+}
+
+/// A frame as indexed: where its parts are.
+struct Entry {
+    colour: usize,
+    depth: Result<usize, String>,
+    pose: Result<Pose, String>,
+    stamp_ns: i64,
+}
+
+/// A rosbag2 MCAP recording as posed RGB-D frames.
+pub struct BagSource {
+    path: PathBuf,
+    intrinsics: PinholeIntrinsics,
+    colour: Vec<Kept>,
+    depth: Vec<Kept>,
+    entries: Vec<Entry>,
+    /// The topics used: colour, depth, camera info.
+    pub topics: [String; 3],
+}
+
+fn topic_type(ch: &mcap::Channel<'_>) -> String {
+    ch.schema
+        .as_ref()
+        .map(|s| s.name.clone())
+        .unwrap_or_default()
+}
+
+/// The stamp in a message's header (its first 8 bytes after the encapsulation), ns.
+fn header_stamp(data: &[u8]) -> Option<i64> {
+    let mut r = crate::cdr::CdrReader::new(data).ok()?;
+    let sec = r.i32().ok()?;
+    let nanosec = r.u32().ok()?;
+    Some(i64::from(sec) * 1_000_000_000 + i64::from(nanosec))
+}
+
+impl BagSource {
+    /// Opens and indexes `path` with the topics, frames and tolerances of `cfg`.
+    pub fn open(path: &Path, cfg: &RosConfig) -> Result<Self, BagError> {
+        let content = |reason: String| BagError::Content {
+            path: path.to_owned(),
+            reason,
+        };
+        let bytes = std::fs::read(path).map_err(|source| BagError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let stream = mcap::MessageStream::new(&bytes).map_err(|e| BagError::Mcap {
+            path: path.to_owned(),
+            reason: e.to_string(),
+        })?;
+        // Every message: tf into the buffer, images and camera info kept by topic.
+        let mut tf = TfBuffer::new(cfg.pose_tolerance_s);
+        let mut types: BTreeMap<String, String> = BTreeMap::new();
+        let mut first_encoding: BTreeMap<String, String> = BTreeMap::new();
+        let mut images: Vec<Kept> = Vec::new();
+        let mut infos: BTreeMap<String, CameraInfo> = BTreeMap::new();
+        let mut bad_tf = 0usize;
+        for message in stream {
+            let m = message.map_err(|e| BagError::Mcap {
+                path: path.to_owned(),
+                reason: e.to_string(),
+            })?;
+            let topic = m.channel.topic.clone();
+            let ty = topic_type(&m.channel);
+            types.entry(topic.clone()).or_insert_with(|| ty.clone());
+            match ty.as_str() {
+                TF => match decode_tf(&m.data) {
+                    Ok(ts) => {
+                        let fixed = topic == "/tf_static" || topic.ends_with("/tf_static");
+                        for t in &ts {
+                            tf.add(t, fixed);
+                        }
+                    }
+                    Err(e) => {
+                        bad_tf += 1;
+                        tracing::warn!(%topic, error = %e, "a malformed tf message skipped");
+                    }
+                },
+                IMAGE => {
+                    if let (std::collections::btree_map::Entry::Vacant(slot), Ok(img)) =
+                        (first_encoding.entry(topic.clone()), Image::decode(&m.data))
+                    {
+                        slot.insert(img.encoding);
+                    }
+                    let stamp_ns = header_stamp(&m.data).unwrap_or(m.log_time as i64);
+                    images.push(Kept {
+                        stamp_ns,
+                        topic,
+                        data: m.data.into_owned(),
+                    });
+                }
+                CAMERA_INFO => match CameraInfo::decode(&m.data) {
+                    Ok(info) => {
+                        infos.entry(topic).or_insert(info);
+                    }
+                    Err(e) => tracing::warn!(%topic, error = %e, "a malformed camera info skipped"),
+                },
+                _ => {}
+            }
+        }
+        let listing = || {
+            types
+                .iter()
+                .map(|(t, ty)| format!("{t} ({ty})"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let pick = |named: &str,
+                    what: &str,
+                    ok: &dyn Fn(&str, &str) -> bool|
+         -> Result<String, BagError> {
+            if !named.is_empty() {
+                return if types.contains_key(named) {
+                    Ok(named.to_owned())
+                } else {
+                    Err(content(format!(
+                        "no topic {named} ({what}); topics: {}",
+                        listing()
+                    )))
+                };
+            }
+            types
+                .iter()
+                .find(|(t, ty)| ok(t, ty))
+                .map(|(t, _)| t.clone())
+                .ok_or_else(|| content(format!("no {what} topic; topics: {}", listing())))
+        };
+        let enc = |t: &str| first_encoding.get(t).map(String::as_str).unwrap_or("");
+        let rgb_topic = pick(
+            &cfg.rgb_topic,
+            "colour image (sensor_msgs/msg/Image, rgb8/bgr8/rgba8/bgra8)",
+            &|t, ty| ty == IMAGE && COLOUR_ENCODINGS.contains(&enc(t)),
+        )?;
+        let depth_topic = pick(
+            &cfg.depth_topic,
+            "depth image (sensor_msgs/msg/Image, 16UC1/32FC1)",
+            &|t, ty| ty == IMAGE && DEPTH_ENCODINGS.contains(&enc(t)),
+        )?;
+        let info_topic = pick(
+            &cfg.camera_info_topic,
+            "camera info (sensor_msgs/msg/CameraInfo)",
+            &|_, ty| ty == CAMERA_INFO,
+        )?;
+        let info = infos
+            .get(&info_topic)
+            .ok_or_else(|| content(format!("{info_topic}: no readable camera info message")))?;
+        let [fx, _, cx, _, fy, cy, ..] = info.k;
+        if !(fx > 0.0 && fy > 0.0 && info.width > 0 && info.height > 0) {
+            return Err(content(format!(
+                "{info_topic}: camera info k = {:?}, {} × {} is not a pinhole camera",
+                info.k, info.width, info.height
+            )));
+        }
+        let intrinsics = PinholeIntrinsics {
+            width: info.width,
+            height: info.height,
+            fx: fx as f32,
+            fy: fy as f32,
+            cx: cx as f32,
+            cy: cy as f32,
+        };
+        let (mut colour, mut depth): (Vec<Kept>, Vec<Kept>) = (Vec::new(), Vec::new());
+        for k in images {
+            if k.topic == rgb_topic {
+                colour.push(k);
+            } else if k.topic == depth_topic {
+                depth.push(k);
+            }
+        }
+        colour.sort_by_key(|k| k.stamp_ns);
+        depth.sort_by_key(|k| k.stamp_ns);
+        if colour.is_empty() {
+            return Err(content(format!("{rgb_topic}: no colour images")));
+        }
+        // Pair and pose.
+        let pairing_ns = (cfg.pairing_tolerance_s * 1e9).round() as i64;
+        let stamps: Vec<i64> = depth.iter().map(|k| k.stamp_ns).collect();
+        let mut entries = Vec::with_capacity(colour.len());
+        for (ci, c) in colour.iter().enumerate() {
+            let at = stamps.partition_point(|&s| s < c.stamp_ns);
+            let nearest = [at.checked_sub(1), Some(at)]
+                .into_iter()
+                .flatten()
+                .filter(|&j| j < stamps.len())
+                .min_by_key(|&j| (stamps[j] - c.stamp_ns).abs());
+            let depth_index = match nearest {
+                Some(j) if (stamps[j] - c.stamp_ns).abs() <= pairing_ns => Ok(j),
+                _ => Err(format!(
+                    "no depth image on {depth_topic} within {} s",
+                    cfg.pairing_tolerance_s
+                )),
+            };
+            let camera_frame = if cfg.camera_frame.is_empty() {
+                Image::decode(&c.data)
+                    .map(|i| i.header.frame_id)
+                    .unwrap_or_default()
+            } else {
+                cfg.camera_frame.clone()
+            };
+            let world = if cfg.world_frame.is_empty() {
+                tf.root_of(&camera_frame)
+            } else {
+                cfg.world_frame.clone()
+            };
+            let pose = tf
+                .lookup(&world, &camera_frame, c.stamp_ns)
+                .map_err(|e| format!("no pose of {camera_frame:?} in {world:?}: {e}"))
+                .and_then(|r| {
+                    let q = Quat::from_xyzw(
+                        r.rotation.x as f32,
+                        r.rotation.y as f32,
+                        r.rotation.z as f32,
+                        r.rotation.w as f32,
+                    );
+                    let t = r.translation.as_vec3();
+                    // A unit quaternion within f32's precision is kept as it is (renormalising
+                    // would only move its last bits).
+                    if q.is_finite()
+                        && t.is_finite()
+                        && (q.length() - 1.0).abs() <= 4.0 * f32::EPSILON
+                    {
+                        Ok(Pose::new(q, t))
+                    } else {
+                        Pose::try_new(q, t).map_err(|e| format!("pose: {e}"))
+                    }
+                });
+            entries.push(Entry {
+                colour: ci,
+                depth: depth_index,
+                pose,
+                stamp_ns: c.stamp_ns,
+            });
+        }
+        let unposed = entries.iter().filter(|e| e.pose.is_err()).count();
+        let unpaired = entries.iter().filter(|e| e.depth.is_err()).count();
+        tracing::info!(
+            frames = entries.len(),
+            without_pose = unposed,
+            without_depth = unpaired,
+            malformed_tf = bad_tf,
+            rgb = %rgb_topic,
+            depth = %depth_topic,
+            "recording indexed"
+        );
+        Ok(Self {
+            path: path.to_owned(),
+            intrinsics,
+            colour,
+            depth,
+            entries,
+            topics: [rgb_topic, depth_topic, info_topic],
+        })
+    }
+
+    /// How many frames have no pose.
+    pub fn frames_without_pose(&self) -> usize {
+        self.entries.iter().filter(|e| e.pose.is_err()).count()
+    }
+
+    fn decode(&self, i: usize) -> Result<RgbdFrame, String> {
+        let e = &self.entries[i];
+        let k = self.intrinsics;
+        let pose = e.pose.clone()?;
+        let depth_index = e.depth.clone()?;
+        let colour = Image::decode(&self.colour[e.colour].data)
+            .map_err(|err| format!("colour image: {err}"))?;
+        let depth = Image::decode(&self.depth[depth_index].data)
+            .map_err(|err| format!("depth image: {err}"))?;
+        for (what, img) in [("colour", &colour), ("depth", &depth)] {
+            if (img.width, img.height) != (k.width, k.height) {
+                return Err(format!(
+                    "{what} image is {} × {}, the camera {} × {} (depth must be registered to colour)",
+                    img.width, img.height, k.width, k.height
+                ));
+            }
+        }
+        let n = (k.width * k.height) as usize;
+        let row = |img: &Image, bpp: usize| -> Result<(), String> {
+            if (img.step as usize) < img.width as usize * bpp
+                || img.data.len() < img.step as usize * img.height as usize
+            {
+                Err(format!(
+                    "{} image: {} bytes for {} rows of step {}",
+                    img.encoding,
+                    img.data.len(),
+                    img.height,
+                    img.step
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let (w, step) = (k.width as usize, colour.step as usize);
+        let rgb: Vec<[u8; 3]> = match colour.encoding.as_str() {
+            enc @ ("rgb8" | "bgr8" | "rgba8" | "bgra8") => {
+                let bpp = if enc.len() == 5 { 4 } else { 3 };
+                row(&colour, bpp)?;
+                let bgr = enc.starts_with('b');
+                (0..n)
+                    .map(|p| {
+                        let o = (p / w) * step + (p % w) * bpp;
+                        let px = &colour.data[o..o + 3];
+                        if bgr {
+                            [px[2], px[1], px[0]]
+                        } else {
+                            [px[0], px[1], px[2]]
+                        }
+                    })
+                    .collect()
+            }
+            other => {
+                return Err(format!(
+                    "colour encoding {other} is not supported ({})",
+                    COLOUR_ENCODINGS.join(", ")
+                ));
+            }
+        };
+        let step = depth.step as usize;
+        let depth_m: Vec<f32> = match depth.encoding.as_str() {
+            "16UC1" | "mono16" => {
+                row(&depth, 2)?;
+                (0..n)
+                    .map(|p| {
+                        let o = (p / w) * step + (p % w) * 2;
+                        let b = [depth.data[o], depth.data[o + 1]];
+                        let v = if depth.is_bigendian {
+                            u16::from_be_bytes(b)
+                        } else {
+                            u16::from_le_bytes(b)
+                        };
+                        f32::from(v) / 1000.0
+                    })
+                    .collect()
+            }
+            "32FC1" => {
+                row(&depth, 4)?;
+                (0..n)
+                    .map(|p| {
+                        let o = (p / w) * step + (p % w) * 4;
+                        let b = [
+                            depth.data[o],
+                            depth.data[o + 1],
+                            depth.data[o + 2],
+                            depth.data[o + 3],
+                        ];
+                        let v = if depth.is_bigendian {
+                            f32::from_be_bytes(b)
+                        } else {
+                            f32::from_le_bytes(b)
+                        };
+                        if v.is_finite() && v > 0.0 { v } else { 0.0 }
+                    })
+                    .collect()
+            }
+            other => {
+                return Err(format!(
+                    "depth encoding {other} is not supported ({})",
+                    DEPTH_ENCODINGS.join(", ")
+                ));
+            }
+        };
+        Ok(RgbdFrame {
+            intrinsics: k,
+            world_from_camera: pose,
+            rgb: rgb.into(),
+            depth_m: depth_m.into(),
+            time_s: e.stamp_ns as f64 / 1e9,
+        })
+    }
+}
+
+impl RgbdSource for BagSource {
+    fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    fn intrinsics(&self) -> PinholeIntrinsics {
+        self.intrinsics
+    }
+
+    fn frame(&self, i: usize) -> Result<RgbdFrame, FileError> {
+        if i >= self.entries.len() {
+            return Err(FileError::invalid(
+                &self.path,
+                format!("frame {i}"),
+                format!("only {} frames", self.entries.len()),
+            ));
+        }
+        self.decode(i).map_err(|reason| {
+            FileError::invalid(
+                &self.path,
+                format!(
+                    "frame {i} ({} at {} ns)",
+                    self.topics[0], self.entries[i].stamp_ns
+                ),
+                reason,
+            )
+        })
+    }
+}
