@@ -216,22 +216,13 @@ impl CrsgBuilder {
 /// The floor's height: the median z of the floor points, or the lowest object bottom when
 /// the map has no floor points, or 0 for an empty map.
 fn floor_height(map: &InstanceMap) -> f32 {
-    let mut z: Vec<f32> = map
-        .structure
-        .floor_points_in_world
-        .iter()
-        .map(|p| p.z)
-        .collect();
-    if z.is_empty() {
-        return map
-            .objects
+    map.floor_z().unwrap_or_else(|| {
+        map.objects
             .iter()
             .map(|o| o.bbox.z_interval().0)
             .fold(None, |m: Option<f32>, b| Some(m.map_or(b, |m| m.min(b))))
-            .unwrap_or(0.0);
-    }
-    z.sort_by(f32::total_cmp);
-    z[z.len() / 2]
+            .unwrap_or(0.0)
+    })
 }
 
 /// Each node's room: the room its centre is in (`room_at`), but a carried object's is its

@@ -7,23 +7,11 @@ use std::path::Path;
 use image::{Rgb, RgbImage};
 use oon_mapping::{Detection, InstanceMap};
 
+use oon_export::palette::instance_colour;
+
 use crate::VizError;
 use crate::annotate::{Annotator, Rect, outline_rect, register_font};
 use crate::pictures::write_png;
-
-/// Distinct colours for instances, cycled.
-const INSTANCE_COLOURS: [[u8; 3]; 10] = [
-    [230, 25, 75],
-    [60, 180, 75],
-    [0, 130, 200],
-    [245, 130, 48],
-    [145, 30, 180],
-    [70, 240, 240],
-    [240, 50, 230],
-    [210, 245, 60],
-    [0, 128, 128],
-    [170, 110, 40],
-];
 
 /// The frame `pixels` (`width` × `height`, row-major) with `detections` drawn over it: each
 /// mask tinted in its own colour, the mask's extent outlined, and its first caption with its
@@ -44,7 +32,7 @@ pub fn save_detections(
     });
     let mut ann = Annotator::new(width, height);
     for (k, d) in detections.iter().enumerate() {
-        let c = INSTANCE_COLOURS[k % INSTANCE_COLOURS.len()];
+        let c = instance_colour(k as u32);
         let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
         for &i in &d.mask {
             let (x, y) = (i % width, i / width);
@@ -122,7 +110,7 @@ pub fn save_map_from_above(map: &InstanceMap, px_per_m: f32, out: &Path) -> Resu
     }
     let mut ann = Annotator::new(w, h);
     for (k, o) in map.objects.iter().enumerate() {
-        let c = INSTANCE_COLOURS[k % INSTANCE_COLOURS.len()];
+        let c = instance_colour(k as u32);
         for p in &o.points_in_world {
             if let Some((u, v)) = pixel(*p) {
                 img.put_pixel(u, v, Rgb(c));
