@@ -19,7 +19,7 @@ use oon_config::files::FileError;
 use oon_geom::{PinholeIntrinsics, Pose};
 use oon_mapping::{RgbdFrame, RgbdSource};
 
-use crate::msgs::{CameraInfo, Image, decode_tf};
+use crate::msgs::{CameraInfo, Image, decode_header, decode_tf};
 use crate::tf::TfBuffer;
 
 /// Why a recording cannot be opened.
@@ -57,9 +57,10 @@ const TF: &str = "tf2_msgs/msg/TFMessage";
 const COLOUR_ENCODINGS: [&str; 4] = ["rgb8", "bgr8", "rgba8", "bgra8"];
 const DEPTH_ENCODINGS: [&str; 2] = ["16UC1", "32FC1"];
 
-/// One message kept: its stamp (ns) and CDR bytes.
+/// One message kept: its stamp (ns), its frame and its CDR bytes.
 struct Kept {
     stamp_ns: i64,
+    frame_id: String,
     topic: String,
     data: Vec<u8>,
 }
@@ -88,14 +89,6 @@ fn topic_type(ch: &mcap::Channel<'_>) -> String {
         .as_ref()
         .map(|s| s.name.clone())
         .unwrap_or_default()
-}
-
-/// The stamp in a message's header (its first 8 bytes after the encapsulation), ns.
-fn header_stamp(data: &[u8]) -> Option<i64> {
-    let mut r = crate::cdr::CdrReader::new(data).ok()?;
-    let sec = r.i32().ok()?;
-    let nanosec = r.u32().ok()?;
-    Some(i64::from(sec) * 1_000_000_000 + i64::from(nanosec))
 }
 
 impl BagSource {
@@ -142,14 +135,21 @@ impl BagSource {
                     }
                 },
                 IMAGE => {
-                    if let (std::collections::btree_map::Entry::Vacant(slot), Ok(img)) =
-                        (first_encoding.entry(topic.clone()), Image::decode(&m.data))
+                    // The whole image is decoded once per topic, for its encoding; of the
+                    // others only the header is read here.
+                    if let std::collections::btree_map::Entry::Vacant(slot) =
+                        first_encoding.entry(topic.clone())
+                        && let Ok(img) = Image::decode(&m.data)
                     {
                         slot.insert(img.encoding);
                     }
-                    let stamp_ns = header_stamp(&m.data).unwrap_or(m.log_time as i64);
+                    let (stamp_ns, frame_id) = match decode_header(&m.data) {
+                        Ok(h) => (h.stamp.nanos(), h.frame_id),
+                        Err(_) => (m.log_time as i64, String::new()),
+                    };
                     images.push(Kept {
                         stamp_ns,
+                        frame_id,
                         topic,
                         data: m.data.into_owned(),
                     });
@@ -256,9 +256,7 @@ impl BagSource {
                 )),
             };
             let camera_frame = if cfg.camera_frame.is_empty() {
-                Image::decode(&c.data)
-                    .map(|i| i.header.frame_id)
-                    .unwrap_or_default()
+                c.frame_id.clone()
             } else {
                 cfg.camera_frame.clone()
             };

@@ -99,6 +99,12 @@ fn read_header(r: &mut CdrReader<'_>) -> Result<Header, CdrError> {
     })
 }
 
+/// The header of a message that starts with one (`Image`, `CameraInfo`), without reading the
+/// rest of it.
+pub fn decode_header(bytes: &[u8]) -> Result<Header, CdrError> {
+    read_header(&mut CdrReader::new(bytes)?)
+}
+
 fn write_header(w: &mut CdrWriter, h: &Header) {
     w.i32(h.stamp.sec);
     w.u32(h.stamp.nanosec);
