@@ -33,3 +33,10 @@ pub trait ObjectDetector {
     /// The boxes found in `image`, best score first.
     fn detect(&self, image: RgbImageRef<'_>) -> Result<Vec<BoxDetection>, DetectorError>;
 }
+
+/// A detector lent out is a detector (one model serves mapping and goal pictures).
+impl<T: ObjectDetector + ?Sized> ObjectDetector for &T {
+    fn detect(&self, image: RgbImageRef<'_>) -> Result<Vec<BoxDetection>, DetectorError> {
+        (**self).detect(image)
+    }
+}

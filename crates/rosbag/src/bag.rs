@@ -13,12 +13,12 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use glam::Quat;
 use oon_config::RosConfig;
 use oon_config::files::FileError;
 use oon_geom::{PinholeIntrinsics, Pose};
 use oon_mapping::{RgbdFrame, RgbdSource};
 
+use crate::frames::{COLOUR_ENCODINGS, DEPTH_ENCODINGS, frame_of, intrinsics_of, pose_of};
 use crate::msgs::{CameraInfo, Image, decode_header, decode_tf};
 use crate::tf::TfBuffer;
 
@@ -54,8 +54,6 @@ pub enum BagError {
 const IMAGE: &str = "sensor_msgs/msg/Image";
 const CAMERA_INFO: &str = "sensor_msgs/msg/CameraInfo";
 const TF: &str = "tf2_msgs/msg/TFMessage";
-const COLOUR_ENCODINGS: [&str; 4] = ["rgb8", "bgr8", "rgba8", "bgra8"];
-const DEPTH_ENCODINGS: [&str; 2] = ["16UC1", "32FC1"];
 
 /// One message kept: its stamp (ns), its frame and its CDR bytes.
 struct Kept {
@@ -209,21 +207,7 @@ impl BagSource {
         let info = infos
             .get(&info_topic)
             .ok_or_else(|| content(format!("{info_topic}: no readable camera info message")))?;
-        let [fx, _, cx, _, fy, cy, ..] = info.k;
-        if !(fx > 0.0 && fy > 0.0 && info.width > 0 && info.height > 0) {
-            return Err(content(format!(
-                "{info_topic}: camera info k = {:?}, {} × {} is not a pinhole camera",
-                info.k, info.width, info.height
-            )));
-        }
-        let intrinsics = PinholeIntrinsics {
-            width: info.width,
-            height: info.height,
-            fx: fx as f32,
-            fy: fy as f32,
-            cx: cx as f32,
-            cy: cy as f32,
-        };
+        let intrinsics = intrinsics_of(info).map_err(|e| content(format!("{info_topic}: {e}")))?;
         let (mut colour, mut depth): (Vec<Kept>, Vec<Kept>) = (Vec::new(), Vec::new());
         for k in images {
             if k.topic == rgb_topic {
@@ -268,25 +252,7 @@ impl BagSource {
             let pose = tf
                 .lookup(&world, &camera_frame, c.stamp_ns)
                 .map_err(|e| format!("no pose of {camera_frame:?} in {world:?}: {e}"))
-                .and_then(|r| {
-                    let q = Quat::from_xyzw(
-                        r.rotation.x as f32,
-                        r.rotation.y as f32,
-                        r.rotation.z as f32,
-                        r.rotation.w as f32,
-                    );
-                    let t = r.translation.as_vec3();
-                    // A unit quaternion within f32's precision is kept as it is (renormalising
-                    // would only move its last bits).
-                    if q.is_finite()
-                        && t.is_finite()
-                        && (q.length() - 1.0).abs() <= 4.0 * f32::EPSILON
-                    {
-                        Ok(Pose::new(q, t))
-                    } else {
-                        Pose::try_new(q, t).map_err(|e| format!("pose: {e}"))
-                    }
-                });
+                .and_then(|r| pose_of(&r));
             entries.push(Entry {
                 colour: ci,
                 depth: depth_index,
@@ -329,106 +295,7 @@ impl BagSource {
             .map_err(|err| format!("colour image: {err}"))?;
         let depth = Image::decode(&self.depth[depth_index].data)
             .map_err(|err| format!("depth image: {err}"))?;
-        for (what, img) in [("colour", &colour), ("depth", &depth)] {
-            if (img.width, img.height) != (k.width, k.height) {
-                return Err(format!(
-                    "{what} image is {} × {}, the camera {} × {} (depth must be registered to colour)",
-                    img.width, img.height, k.width, k.height
-                ));
-            }
-        }
-        let n = (k.width * k.height) as usize;
-        let row = |img: &Image, bpp: usize| -> Result<(), String> {
-            if (img.step as usize) < img.width as usize * bpp
-                || img.data.len() < img.step as usize * img.height as usize
-            {
-                Err(format!(
-                    "{} image: {} bytes for {} rows of step {}",
-                    img.encoding,
-                    img.data.len(),
-                    img.height,
-                    img.step
-                ))
-            } else {
-                Ok(())
-            }
-        };
-        let (w, step) = (k.width as usize, colour.step as usize);
-        let rgb: Vec<[u8; 3]> = match colour.encoding.as_str() {
-            enc @ ("rgb8" | "bgr8" | "rgba8" | "bgra8") => {
-                let bpp = if enc.len() == 5 { 4 } else { 3 };
-                row(&colour, bpp)?;
-                let bgr = enc.starts_with('b');
-                (0..n)
-                    .map(|p| {
-                        let o = (p / w) * step + (p % w) * bpp;
-                        let px = &colour.data[o..o + 3];
-                        if bgr {
-                            [px[2], px[1], px[0]]
-                        } else {
-                            [px[0], px[1], px[2]]
-                        }
-                    })
-                    .collect()
-            }
-            other => {
-                return Err(format!(
-                    "colour encoding {other} is not supported ({})",
-                    COLOUR_ENCODINGS.join(", ")
-                ));
-            }
-        };
-        let step = depth.step as usize;
-        let depth_m: Vec<f32> = match depth.encoding.as_str() {
-            "16UC1" | "mono16" => {
-                row(&depth, 2)?;
-                (0..n)
-                    .map(|p| {
-                        let o = (p / w) * step + (p % w) * 2;
-                        let b = [depth.data[o], depth.data[o + 1]];
-                        let v = if depth.is_bigendian {
-                            u16::from_be_bytes(b)
-                        } else {
-                            u16::from_le_bytes(b)
-                        };
-                        f32::from(v) / 1000.0
-                    })
-                    .collect()
-            }
-            "32FC1" => {
-                row(&depth, 4)?;
-                (0..n)
-                    .map(|p| {
-                        let o = (p / w) * step + (p % w) * 4;
-                        let b = [
-                            depth.data[o],
-                            depth.data[o + 1],
-                            depth.data[o + 2],
-                            depth.data[o + 3],
-                        ];
-                        let v = if depth.is_bigendian {
-                            f32::from_be_bytes(b)
-                        } else {
-                            f32::from_le_bytes(b)
-                        };
-                        if v.is_finite() && v > 0.0 { v } else { 0.0 }
-                    })
-                    .collect()
-            }
-            other => {
-                return Err(format!(
-                    "depth encoding {other} is not supported ({})",
-                    DEPTH_ENCODINGS.join(", ")
-                ));
-            }
-        };
-        Ok(RgbdFrame {
-            intrinsics: k,
-            world_from_camera: pose,
-            rgb: rgb.into(),
-            depth_m: depth_m.into(),
-            time_s: e.stamp_ns as f64 / 1e9,
-        })
+        frame_of(&colour, &depth, k, pose, e.stamp_ns as f64 / 1e9)
     }
 }
 

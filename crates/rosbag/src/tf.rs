@@ -122,6 +122,26 @@ impl TfBuffer {
         }
     }
 
+    /// The newest stamp of any sample (ns), `None` when only statics (or nothing) are known.
+    pub fn latest_ns(&self) -> Option<i64> {
+        self.edges
+            .values()
+            .filter_map(|e| e.samples.keys().next_back().copied())
+            .max()
+    }
+
+    /// Forgets the samples stamped before `t_ns`, keeping each edge's newest (a live buffer
+    /// stays bounded; a lookup at `t_ns` or later is what it was).
+    pub fn forget_before(&mut self, t_ns: i64) {
+        for e in self.edges.values_mut() {
+            // The last sample before t_ns brackets a lookup at t_ns: it stays.
+            let keep_from = e.samples.range(..t_ns).next_back().map(|(k, _)| *k);
+            if let Some(k) = keep_from {
+                e.samples = e.samples.split_off(&k);
+            }
+        }
+    }
+
     /// The frames that are nobody's child, and so the roots of their trees.
     pub fn root_of(&self, frame: &str) -> String {
         let mut f = frame.to_owned();
@@ -260,6 +280,27 @@ mod tests {
         let id = inv.then(&b.lookup("map", "camera", 500_000_000).unwrap());
         assert!(id.translation.length() < 1e-12);
         assert_eq!(b.root_of("camera"), "map");
+    }
+
+    #[test]
+    fn forgetting_old_samples_keeps_lookups_from_then_on() {
+        const T: i64 = 100_000_000;
+        let mut b = TfBuffer::new(0.05);
+        assert_eq!(b.latest_ns(), None);
+        for k in 0..10 {
+            b.add(&tf("map", "base", k * T, [k as f64, 0.0, 0.0], 0.0), false);
+        }
+        b.add(&tf("base", "camera", 0, [0.0, 0.0, 1.0], 0.0), true);
+        assert_eq!(b.latest_ns(), Some(9 * T));
+        let before = b.lookup("map", "camera", 65 * T / 10).unwrap();
+        b.forget_before(65 * T / 10);
+        assert_eq!(
+            b.lookup("map", "camera", 65 * T / 10).unwrap(),
+            before,
+            "bracketed still"
+        );
+        assert!(b.lookup("map", "camera", T).is_err(), "forgotten");
+        assert_eq!(b.lookup("map", "camera", 9 * T).unwrap().translation.x, 9.0);
     }
 
     #[test]
