@@ -15,6 +15,7 @@ mod models;
 mod nav_cmd;
 mod paper_cmd;
 mod progress;
+mod ros2_cmd;
 mod scene_cmd;
 mod sim_cmd;
 
@@ -100,6 +101,11 @@ enum Command {
     /// Example: openobject-nav bench paper --quick --out paper-quick
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// The live ROS 2 node: camera topics and tf in, the map and graph kept current, goals as
+    /// text or pictures, Nav2 goal poses, JSON state and RViz markers out (docs/ros2.md).
+    ///
+    /// Example: openobject-nav ros2 --graph crsg.json --graph-out crsg-live.json
+    Ros2(Box<ros2_cmd::Ros2Args>),
     /// Encode texts with SBERT and print their pairwise cosine similarities.
     ///
     /// Example: openobject-nav embed "black cup" "a dark mug" "white cup"
@@ -163,6 +169,13 @@ fn init_logging(quiet: bool, verbose: u8) {
         (false, 2) => "debug",
         _ => "trace",
     };
+    // RustDDS and ros2-client log every resend and large datagram: their errors alone, unless
+    // asked for more.
+    let default = if verbose >= 2 {
+        default.to_owned()
+    } else {
+        format!("{default},rustdds=error,ros2_client=error")
+    };
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
     let _ = tracing_subscriber::fmt()
@@ -190,6 +203,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Graph(cmd) => graph_cmd::run(cmd, &ctx),
         Command::Sim(cmd) => sim_cmd::run(cmd, &ctx),
         Command::Map(args) => map_cmd::run(*args, &ctx),
+        Command::Ros2(args) => ros2_cmd::run(*args, &ctx),
         Command::Query(args) => graph_cmd::query(args, &ctx),
         Command::Navigate(args) => nav_cmd::run(*args, &ctx),
         Command::Commonsense(cmd) => commonsense_cmd::run(cmd, &ctx),

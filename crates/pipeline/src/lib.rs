@@ -12,6 +12,7 @@ pub mod models;
 pub mod navigate;
 pub mod paper;
 mod progress;
+pub mod ros2;
 pub mod sim;
 
 use std::path::{Path, PathBuf};
@@ -140,6 +141,9 @@ pub enum PipelineError {
     /// A rosbag2 recording.
     #[error(transparent)]
     Bag(#[from] oon_rosbag::BagError),
+    /// The live ROS 2 node.
+    #[error(transparent)]
+    Ros2(#[from] oon_ros2::NodeError),
     /// The object detector's model.
     #[error(transparent)]
     Detector(#[from] oon_detect::DetectError),

@@ -199,6 +199,8 @@ struct Ros {
     goal_pose: Publisher<msgs::PoseStamped>,
     state: Publisher<String>,
     markers: Publisher<msgs::MarkerArray>,
+    /// Dropped last: the participant outlives its readers and writers.
+    _context: Context,
 }
 
 fn name(field: &'static str, value: &str) -> Result<Name, NodeError> {
@@ -344,6 +346,7 @@ impl Ros {
                 .create_publisher(&markers_topic, None)
                 .map_err(dds("markers publisher"))?,
             _node: node,
+            _context: ctx,
         })
     }
 }
