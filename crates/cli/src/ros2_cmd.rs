@@ -96,24 +96,39 @@ pub fn run(args: Ros2Args, ctx: &AppContext) -> anyhow::Result<()> {
         llm: args.llm.choice(),
     };
     let summary = oon_pipeline::ros2::run_ros2_node(&ctx.home, &config, &options, &stop)?;
+    let in_layer = |layer| {
+        summary
+            .graph
+            .objects
+            .iter()
+            .filter(|o| o.layer == layer)
+            .count()
+    };
+    let (carriers, objects) = (
+        in_layer(oon_crsg::Layer::Carrier),
+        in_layer(oon_crsg::Layer::Object),
+    );
     if args.json {
         let out = serde_json::json!({
             "frames": summary.frames,
             "skipped": summary.skipped,
             "malformed": summary.malformed,
-            "objects": summary.graph.objects.len(),
+            "rooms": summary.graph.rooms.len(),
+            "carriers": carriers,
+            "objects": objects,
             "results": summary.results,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else if !ctx.quiet {
         println!(
-            "mapped {} frames ({} skipped, {} malformed messages); {} goals; graph: {} rooms, {} objects{}",
+            "mapped {} frames ({} skipped, {} malformed messages); {} goals; graph: {} rooms, {} carriers, {} objects{}",
             summary.frames,
             summary.skipped,
             summary.malformed,
             summary.results.len(),
             summary.graph.rooms.len(),
-            summary.graph.objects.len(),
+            carriers,
+            objects,
             args.graph_out
                 .map(|p| format!(" -> {}", p.display()))
                 .unwrap_or_default()

@@ -51,7 +51,7 @@ fn navigation_and_the_simulator_build_without_model_or_http_backends() {
 
 /// The arrows of ARCHITECTURE.md's code map: each crate's `oon-*` dependencies (not its
 /// dev-dependencies). A new arrow is a decision: make it here and in ARCHITECTURE.md.
-const ARROWS: [(&str, &[&str]); 17] = [
+const ARROWS: [(&str, &[&str]); 18] = [
     ("oon-config", &[]),
     ("oon-geom", &[]),
     ("oon-core", &["oon-config", "oon-geom"]),
@@ -85,6 +85,18 @@ const ARROWS: [(&str, &[&str]); 17] = [
     ("oon-embed", &["oon-config", "oon-core"]),
     ("oon-detect", &["oon-config", "oon-core"]),
     ("oon-rosbag", &["oon-config", "oon-geom", "oon-mapping"]),
+    (
+        "oon-ros2",
+        &[
+            "oon-config",
+            "oon-core",
+            "oon-crsg",
+            "oon-geom",
+            "oon-mapping",
+            "oon-nav",
+            "oon-rosbag",
+        ],
+    ),
     ("oon-llm", &["oon-config", "oon-core", "oon-kb"]),
     (
         "oon-bench",
@@ -128,6 +140,7 @@ const ARROWS: [(&str, &[&str]); 17] = [
             "oon-llm",
             "oon-mapping",
             "oon-nav",
+            "oon-ros2",
             "oon-rosbag",
             "oon-sim",
             "oon-viz",

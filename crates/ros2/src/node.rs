@@ -902,10 +902,18 @@ impl Live<'_, '_> {
                 match made {
                     Assembled::Frame(frame) => {
                         let index = self.frames + self.skipped;
+                        let started = Instant::now();
                         match self.models.segmenter.segment(index, &frame) {
                             Ok(dets) => {
+                                let detections = dets.len();
                                 nav.handle(Event::Observation(Observation::new(frame, dets)))?;
                                 self.frames += 1;
+                                tracing::debug!(
+                                    frame = self.frames,
+                                    detections,
+                                    ms = started.elapsed().as_millis() as u64,
+                                    "frame mapped"
+                                );
                                 self.markers_due = true;
                             }
                             Err(e) => {

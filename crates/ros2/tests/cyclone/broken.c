@@ -1,9 +1,11 @@
 /* A peer that publishes samples the node cannot decode, under the ROS 2 type names the node
  * subscribes to (types from broken.idl): a "goal" that is not a string and a "goal picture"
- * that is not an image. The interop test runs it beside peer.c and checks
- * that the node counts them as malformed, logs them and goes on working.
+ * that is not an image. It waits until the node's readers of both topics have matched its
+ * writers, sends COUNT of each 0.1 s apart, waits for them to be acknowledged and exits.
+ * The interop test runs it before peer.c, whose checks then show the node still works.
  *
- * usage: broken DOMAIN SECONDS
+ * usage: broken DOMAIN COUNT TIMEOUT_S
+ * Exits 0 when every sample was sent and acknowledged, 1 when no reader matched in time.
  */
 #include <dds/dds.h>
 #include <stdio.h>
@@ -20,7 +22,7 @@ static dds_entity_t writer_on(dds_entity_t pp, const dds_topic_descriptor_t *des
   }
   dds_qos_t *q = dds_create_qos();
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
   dds_entity_t w = dds_create_writer(pp, t, q, NULL);
   dds_delete_qos(q);
   if (w < 0) {
@@ -30,13 +32,19 @@ static dds_entity_t writer_on(dds_entity_t pp, const dds_topic_descriptor_t *des
   return w;
 }
 
+static int matched(dds_entity_t w) {
+  dds_publication_matched_status_t st;
+  return dds_get_publication_matched_status(w, &st) == DDS_RETCODE_OK && st.current_count > 0;
+}
+
 int main(int argc, char **argv) {
-  if (argc != 3) {
-    fprintf(stderr, "usage: broken DOMAIN SECONDS\n");
+  if (argc != 4) {
+    fprintf(stderr, "usage: broken DOMAIN COUNT TIMEOUT_S\n");
     return 2;
   }
   const dds_domainid_t domain = (dds_domainid_t)atoi(argv[1]);
-  const int rounds = (int)(atof(argv[2]) * 2.0);
+  const int count = atoi(argv[2]);
+  const double timeout = atof(argv[3]);
   dds_entity_t pp = dds_create_participant(domain, NULL, NULL);
   if (pp < 0) {
     fprintf(stderr, "broken: participant: %s\n", dds_strretcode(-pp));
@@ -45,15 +53,28 @@ int main(int argc, char **argv) {
   dds_entity_t w_goal = writer_on(pp, &std_msgs_msg_dds__String__desc, "rt/openobject_nav/goal");
   dds_entity_t w_picture =
       writer_on(pp, &sensor_msgs_msg_dds__Image__desc, "rt/openobject_nav/goal_image");
+  double waited = 0.0;
+  while (!(matched(w_goal) && matched(w_picture))) {
+    if (waited >= timeout) {
+      printf("broken: no reader of the goal topics matched in %.0f s\n", timeout);
+      dds_delete(pp);
+      return 1;
+    }
+    dds_sleepfor(DDS_MSECS(50));
+    waited += 0.05;
+  }
   std_msgs_msg_dds__String_ goal = {.data = 1000000u};
   sensor_msgs_msg_dds__Image_ image = {.height = 48u};
   int sent = 0;
-  for (int i = 0; i < rounds; i++) {
+  for (int i = 0; i < count; i++) {
     if (dds_write(w_goal, &goal) == DDS_RETCODE_OK) sent++;
     if (dds_write(w_picture, &image) == DDS_RETCODE_OK) sent++;
-    dds_sleepfor(DDS_MSECS(500));
+    dds_sleepfor(DDS_MSECS(100));
   }
-  printf("broken: sent %d undecodable samples\n", sent);
+  const int acked = dds_wait_for_acks(w_goal, DDS_SECS(5)) == DDS_RETCODE_OK &&
+                    dds_wait_for_acks(w_picture, DDS_SECS(5)) == DDS_RETCODE_OK;
+  printf("broken: sent %d undecodable samples (%s)\n", sent,
+         acked ? "all acknowledged" : "NOT all acknowledged");
   dds_delete(pp);
-  return 0;
+  return sent == 2 * count && acked ? 0 : 1;
 }
