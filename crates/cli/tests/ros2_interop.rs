@@ -20,9 +20,8 @@ fn stderr(o: &Output) -> String {
 }
 
 fn on_path(tool: &str) -> bool {
-    std::env::var_os("PATH").is_some_and(|paths| {
-        std::env::split_paths(&paths).any(|dir| dir.join(tool).is_file())
-    })
+    std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|dir| dir.join(tool).is_file()))
 }
 
 /// The tools the test needs, or a message saying which is missing and where it comes from.
@@ -185,12 +184,20 @@ echo $? > node.rc
     );
     assert!(o.status.success(), "{report}");
     assert_eq!(read("node.rc").trim(), "0", "the node failed\n{report}");
-    assert_eq!(read("peer.rc").trim(), "0", "the peer's checks failed\n{report}");
+    assert_eq!(
+        read("peer.rc").trim(),
+        "0",
+        "the peer's checks failed\n{report}"
+    );
     assert!(
         read("peer.out").contains("interop: every check passed"),
         "{report}"
     );
-    assert_eq!(read("broken.rc").trim(), "0", "the broken peer failed\n{report}");
+    assert_eq!(
+        read("broken.rc").trim(),
+        "0",
+        "the broken peer failed\n{report}"
+    );
 
     let node: serde_json::Value = serde_json::from_str(&read("node.json")).expect("node json");
     assert!(node["frames"].as_u64().unwrap_or(0) >= 1, "{report}");

@@ -317,10 +317,11 @@ impl Places {
         let near = (pose.position_in_world - p.position_in_world).length() <= self.distance_m;
         let facing = yaw_gap(pose.yaw, p.yaw) <= self.yaw_rad;
         let late = now_s - self.since_s > self.timeout_s;
-        if !(near && facing) && !late {
+        let arrived = near && facing;
+        if !arrived && !late {
             return PlaceProgress::Going(self.next);
         }
-        if late && !(near && facing) {
+        if !arrived {
             self.timed_out += 1;
             tracing::warn!(place = self.next, "place not reached in time: given up");
         }
