@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use glam::Vec2;
 use oon_config::Config;
-use oon_core::{ObjectDetector, RgbImage, RgbImageRef};
+use oon_core::{ImageEncoder, ObjectDetector, RgbImage, RgbImageRef};
 use oon_crsg::{Crsg, Layer};
 use oon_geom::OccupancyGrid;
 use oon_geom::grid::CellState;
@@ -389,7 +389,7 @@ fn now_stamp() -> msgs::Time {
 /// on. `None` when nothing is detected.
 pub fn picture_goal(
     cfg: &Config,
-    models: &Models<'_>,
+    clip: Option<&dyn ImageEncoder>,
     detector: &dyn ObjectDetector,
     picture: &RgbImage,
 ) -> Result<Option<(String, Goal)>, String> {
@@ -440,15 +440,13 @@ pub fn picture_goal(
         .filter(|d| !std::ptr::eq(*d, target) && inside(&d.box_px, below.0, below.1))
         .max_by(|a, b| a.score.total_cmp(&b.score))
         .map(|d| d.class.clone());
-    let clip = models
-        .image
-        .and_then(|enc| match enc.encode_images(&[crop.view()]) {
-            Ok(mut f) => f.pop(),
-            Err(e) => {
-                tracing::warn!(%e, "CLIP failed on the goal picture: its caption is used");
-                None
-            }
-        });
+    let clip = clip.and_then(|enc| match enc.encode_images(&[crop.view()]) {
+        Ok(mut f) => f.pop(),
+        Err(e) => {
+            tracing::warn!(%e, "CLIP failed on the goal picture: its caption is used");
+            None
+        }
+    });
     let input = match clip {
         Some(f) => GoalInput::ImageClip(f),
         None => GoalInput::ImageCaptions(vec![target.class.clone()]),
@@ -822,7 +820,7 @@ impl Live<'_, '_> {
                     pixels,
                 });
                 let made = picture.and_then(|p| {
-                    picture_goal(&self.cfg, &self.models.nav, self.models.detector, &p)
+                    picture_goal(&self.cfg, self.models.nav.image, self.models.detector, &p)
                 });
                 match made {
                     Ok(Some(g)) => g,
@@ -980,5 +978,84 @@ fn empty_visit() -> oon_nav::Visit {
         look_steps: 0,
         look_at_in_world: Vec::new(),
         action: Action::Stop,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oon_core::{BoxDetection, DetectorError};
+
+    /// A test double: the same boxes whatever the picture.
+    struct FakeFixedDetector(Vec<BoxDetection>);
+
+    impl ObjectDetector for FakeFixedDetector {
+        fn detect(&self, _: RgbImageRef<'_>) -> Result<Vec<BoxDetection>, DetectorError> {
+            Ok(self.0.clone())
+        }
+    }
+
+    fn boxed(class: &str, score: f32, box_px: [f32; 4]) -> BoxDetection {
+        BoxDetection {
+            class: class.to_owned(),
+            score,
+            box_px,
+        }
+    }
+
+    /// 40 × 30: grey, a red block over the centre.
+    fn picture() -> RgbImage {
+        let (w, h) = (40u32, 30u32);
+        let pixels = (0..w * h)
+            .map(|p| {
+                let (u, v) = (p % w, p / w);
+                if (12..28).contains(&u) && (8..20).contains(&v) {
+                    [200, 30, 30]
+                } else {
+                    [128, 128, 128]
+                }
+            })
+            .collect();
+        RgbImage {
+            width: w,
+            height: h,
+            pixels,
+        }
+    }
+
+    #[test]
+    fn a_picture_goal_is_the_box_over_the_centre_resting_on_the_box_below_it() {
+        let cfg = Config::default();
+        let detector = FakeFixedDetector(vec![
+            boxed("chair", 0.9, [0.0, 0.0, 8.0, 29.0]),
+            boxed("dining table", 0.8, [0.0, 20.0, 39.0, 29.0]),
+            boxed("mug", 0.6, [12.0, 8.0, 27.0, 19.0]),
+        ]);
+        let (label, goal) = picture_goal(&cfg, None, &detector, &picture())
+            .expect("no error")
+            .expect("a goal");
+        assert_eq!(label, "picture: mug");
+        assert_eq!(goal.resting_on.as_deref(), Some("dining table"));
+        match goal.input {
+            GoalInput::ImageCaptions(c) => assert_eq!(c, vec!["mug".to_owned()]),
+            other => panic!("without CLIP the goal is its caption, not {other:?}"),
+        }
+    }
+
+    #[test]
+    fn off_centre_the_largest_box_is_the_goal_and_nothing_detected_is_none() {
+        let cfg = Config::default();
+        let detector = FakeFixedDetector(vec![
+            boxed("book", 0.9, [0.0, 0.0, 5.0, 5.0]),
+            boxed("vase", 0.4, [25.0, 0.0, 39.0, 12.0]),
+        ]);
+        let (label, goal) = picture_goal(&cfg, None, &detector, &picture())
+            .expect("no error")
+            .expect("a goal");
+        assert_eq!(label, "picture: vase");
+        assert_eq!(goal.resting_on, None);
+        let none =
+            picture_goal(&cfg, None, &FakeFixedDetector(Vec::new()), &picture()).expect("no error");
+        assert!(none.is_none());
     }
 }
