@@ -6,38 +6,9 @@
 
 use serde::{Deserialize, Serialize};
 
-/// `builtin_interfaces/msg/Time` (and `Duration`, laid out alike).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct Time {
-    /// Seconds.
-    pub sec: i32,
-    /// Nanoseconds, [0, 1e9).
-    pub nanosec: u32,
-}
-
-impl Time {
-    /// Nanoseconds since the epoch.
-    pub fn nanos(self) -> i64 {
-        i64::from(self.sec) * 1_000_000_000 + i64::from(self.nanosec)
-    }
-
-    /// The time `nanos` nanoseconds after the epoch.
-    pub fn from_nanos(nanos: i64) -> Self {
-        Self {
-            sec: nanos.div_euclid(1_000_000_000) as i32,
-            nanosec: nanos.rem_euclid(1_000_000_000) as u32,
-        }
-    }
-}
-
-/// `std_msgs/msg/Header`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct Header {
-    /// When.
-    pub stamp: Time,
-    /// In which frame.
-    pub frame_id: String,
-}
+/// `builtin_interfaces/msg/Time` (and `Duration`, laid out alike) and `std_msgs/msg/Header`:
+/// the recording reader's, which serialise as the wire layout.
+pub use oon_rosbag::msgs::{Header, Time};
 
 /// `sensor_msgs/msg/Image`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -63,25 +34,13 @@ impl Image {
     /// As the recording reader's message (which the frame conversions take).
     pub fn into_bag(self) -> oon_rosbag::msgs::Image {
         oon_rosbag::msgs::Image {
-            header: self.header.into_bag(),
+            header: self.header,
             height: self.height,
             width: self.width,
             encoding: self.encoding,
             is_bigendian: self.is_bigendian != 0,
             step: self.step,
             data: self.data,
-        }
-    }
-}
-
-impl Header {
-    fn into_bag(self) -> oon_rosbag::msgs::Header {
-        oon_rosbag::msgs::Header {
-            stamp: oon_rosbag::msgs::Time {
-                sec: self.stamp.sec,
-                nanosec: self.stamp.nanosec,
-            },
-            frame_id: self.frame_id,
         }
     }
 }
@@ -137,7 +96,7 @@ impl CameraInfo {
         p[4..8].copy_from_slice(&b);
         p[8..].copy_from_slice(&c);
         oon_rosbag::msgs::CameraInfo {
-            header: self.header.into_bag(),
+            header: self.header,
             height: self.height,
             width: self.width,
             distortion_model: self.distortion_model,
@@ -240,7 +199,7 @@ impl TransformStamped {
     pub fn into_bag(self) -> oon_rosbag::msgs::TransformStamped {
         let (t, q) = (self.transform.translation, self.transform.rotation);
         oon_rosbag::msgs::TransformStamped {
-            header: self.header.into_bag(),
+            header: self.header,
             child_frame_id: self.child_frame_id,
             translation: [t.x, t.y, t.z],
             rotation: [q.x, q.y, q.z, q.w],

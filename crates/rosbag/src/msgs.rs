@@ -4,8 +4,19 @@
 
 use crate::cdr::{CdrError, CdrReader, CdrWriter};
 
-/// `builtin_interfaces/msg/Time`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
+/// `builtin_interfaces/msg/Time` (serde: its CDR layout, for DDS clients).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+)]
 pub struct Time {
     /// Seconds.
     pub sec: i32,
@@ -28,8 +39,8 @@ impl Time {
     }
 }
 
-/// `std_msgs/msg/Header`.
-#[derive(Debug, Clone, PartialEq, Default)]
+/// `std_msgs/msg/Header` (serde: its CDR layout, for DDS clients).
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Header {
     /// When.
     pub stamp: Time,
