@@ -69,6 +69,29 @@ pub fn colour_name(rgb: [f32; 3]) -> &'static str {
         .0
 }
 
+/// The colour word a person would give `rgb`: the nearest named colour, but only when `rgb`
+/// lies nearer to it than half way to any other named colour (its own palette value's share
+/// of the gap). A colour between names gets none: a light blue `[0.57, 0.7, 0.99]` is as near
+/// "white" as "pink" and is neither. Goals that describe an object by words use this, so a
+/// goal never names a colour the object does not plainly have.
+pub fn clear_colour_name(rgb: [f32; 3]) -> Option<&'static str> {
+    let dist = |a: &[f32; 3], b: &[f32; 3]| -> f32 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f32>()
+            .sqrt()
+    };
+    let name = colour_name(rgb);
+    let own = COLOURS.iter().find(|(n, _)| *n == name)?.1;
+    let gap = COLOURS
+        .iter()
+        .filter(|(n, _)| *n != name)
+        .map(|(_, c)| dist(c, &own))
+        .fold(f32::INFINITY, f32::min);
+    (dist(&rgb, &own) <= 0.5 * gap).then_some(name)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -82,5 +105,19 @@ mod tests {
         assert_eq!(type_phrase("Mug"), "mug");
         assert_eq!(type_phrase("ToiletPaperHanger"), "toilet paper hanger");
         assert_eq!(normalize_caption("  The Black-Cup!! "), "the black cup");
+    }
+
+    #[test]
+    fn a_colour_between_names_has_no_clear_name() {
+        for (name, rgb) in COLOURS {
+            assert_eq!(clear_colour_name(rgb), Some(name));
+        }
+        // A slightly dark red is still red.
+        assert_eq!(clear_colour_name([0.7, 0.12, 0.1]), Some("red"));
+        // Light blue: nearest "white" (0.46) but as near "pink"; a named colour would misdescribe it.
+        assert_eq!(colour_name([0.57, 0.7, 0.99]), "white");
+        assert_eq!(clear_colour_name([0.57, 0.7, 0.99]), None);
+        // Magenta sits between purple and pink.
+        assert_eq!(clear_colour_name([1.0, 0.0, 1.0]), None);
     }
 }

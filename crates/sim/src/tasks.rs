@@ -798,8 +798,10 @@ pub(crate) fn category_goal(o: &SceneObject) -> String {
 pub(crate) fn text_goal(scene: &Scene, o: &SceneObject) -> Option<String> {
     let noun = type_phrase(&o.object_type);
     let material = |x: &SceneObject| x.materials.iter().find_map(|m| material_adjective(m));
-    let (c, m) = (colour(o), material(o));
+    let (c, m) = (colour_word(o), material(o));
     let options = [(c, None), (None, m), (c, m)];
+    // Another object fits a colour word when the word is its nearest colour (a person could
+    // call it that), clear or not.
     options
         .into_iter()
         .filter(|&(wc, wm)| wc.is_some() || wm.is_some())
@@ -822,9 +824,16 @@ pub(crate) fn image_goal_distinct(scene: &Scene, o: &SceneObject) -> bool {
         .any(|x| colour(x) == colour(o) && carrier_type(scene, x) == carrier_type(scene, o))
 }
 
-/// The colour word of `x`'s colour, if it has one.
+/// The nearest colour word of `x`'s colour (what a picture of it shows, for telling twins
+/// apart), if it has a colour.
 fn colour(x: &SceneObject) -> Option<&'static str> {
     x.color_rgb.map(colour_name)
+}
+
+/// The colour word a goal may use for `x`: only a colour `x` plainly has
+/// ([`oon_core::names::clear_colour_name`]; a light blue statue is no "white statue").
+fn colour_word(x: &SceneObject) -> Option<&'static str> {
+    x.color_rgb.and_then(oon_core::names::clear_colour_name)
 }
 
 /// The type of the piece of furniture `x` rests on, if it rests on one.
@@ -874,5 +883,49 @@ fn preposition(carrier: &SceneObject) -> &'static str {
         "in"
     } else {
         "on"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn statue(id: &str, rgb: [f32; 3], material: Option<&str>) -> SceneObject {
+        let mut o = crate::scene::test_piece("Statue", 0.0, 0.0, glam::Vec3::splat(0.3), 0.0);
+        o.id = id.to_owned();
+        o.pickupable = true;
+        o.color_rgb = Some(rgb);
+        o.materials = material.into_iter().map(str::to_owned).collect();
+        o
+    }
+
+    #[test]
+    fn a_text_goal_names_only_a_colour_its_target_plainly_has() {
+        let light_blue = [0.57, 0.7, 0.99];
+        let mut scene = Scene::empty("test");
+        scene.objects = vec![
+            statue("A", light_blue, None),
+            statue("B", [0.15, 0.65, 0.2], None),
+        ];
+        // Nearest named colour "white", but as near pink: no colour word, no material, so
+        // no text goal at all (the category is not unique).
+        assert_eq!(colour(&scene.objects[0]), Some("white"));
+        assert_eq!(text_goal(&scene, &scene.objects[0]), None);
+        assert_eq!(
+            text_goal(&scene, &scene.objects[1]).as_deref(),
+            Some("the green statue")
+        );
+        // With a material it is named by the material alone.
+        scene.objects[0] = statue("A", light_blue, Some("Metal"));
+        let goal = text_goal(&scene, &scene.objects[0]).expect("a goal");
+        assert!(!goal.contains("white"), "{goal}");
+        assert!(goal.ends_with(" statue"), "{goal}");
+        // A clear colour another object could also be called (its nearest colour) is not
+        // unique: a white statue beside the light blue one is named otherwise.
+        scene.objects[1] = statue("B", [0.95, 0.95, 0.95], Some("Ceramic"));
+        assert_ne!(
+            text_goal(&scene, &scene.objects[1]).as_deref(),
+            Some("the white statue")
+        );
     }
 }
