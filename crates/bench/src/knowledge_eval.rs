@@ -48,9 +48,53 @@ pub struct HeldOut {
     pub paired: Vec<PairQuestion>,
 }
 
-/// The questions on the objects only `source` knows (by name), at most `limit` of each kind,
-/// drawn with a generator seeded by `seed`.
-pub fn held_out_questions(kb: &KnowledgeBase, source: Source, limit: usize, seed: u64) -> HeldOut {
+/// Which held-out objects to ask about: all, or one of two fixed halves (by a hash of the
+/// object's name), so that a backend's parameters can be chosen on one half and reported on
+/// the other.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObjectSplit {
+    /// Every held-out object.
+    #[default]
+    All,
+    /// The development half.
+    Dev,
+    /// The other half, for reporting.
+    Test,
+}
+
+impl ObjectSplit {
+    /// Whether `object` is in this split (FNV-1a of its name, even for `Dev`).
+    pub fn contains(self, object: &str) -> bool {
+        let h = object.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        });
+        match self {
+            Self::All => true,
+            Self::Dev => h % 2 == 0,
+            Self::Test => h % 2 == 1,
+        }
+    }
+
+    /// `all`, `dev` or `test`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::All => "all",
+            Self::Dev => "dev",
+            Self::Test => "test",
+        }
+    }
+}
+
+/// The questions on the objects only `source` knows (by name) and `split` holds, at most
+/// `limit` of each kind, drawn with a generator seeded by `seed`.
+pub fn held_out_questions(
+    kb: &KnowledgeBase,
+    source: Source,
+    split: ObjectSplit,
+    limit: usize,
+    seed: u64,
+) -> HeldOut {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ source as u64);
     let own: BTreeMap<&str, &BTreeMap<String, f64>> = kb.objects_of(source).collect();
     let receptacles: Vec<&str> = {
@@ -66,7 +110,7 @@ pub fn held_out_questions(kb: &KnowledgeBase, source: Source, limit: usize, seed
     // placements; ties to the name first in order).
     let mut firsts: Vec<(&str, &str)> = own
         .iter()
-        .filter(|(o, _)| kb.sources_of(o) == [source])
+        .filter(|(o, _)| kb.sources_of(o) == [source] && split.contains(o))
         .filter_map(|(o, m)| {
             m.iter()
                 .fold(None, |b: Option<(&str, f64)>, (r, c)| match b {
@@ -346,9 +390,50 @@ mod tests {
     }
 
     #[test]
+    fn the_two_halves_of_the_objects_part_them() {
+        let names = [
+            "pen",
+            "mug",
+            "stapler",
+            "phone charger",
+            "hairbrush",
+            "sock",
+            "ladle",
+        ];
+        for n in names {
+            assert!(ObjectSplit::All.contains(n));
+            assert_ne!(
+                ObjectSplit::Dev.contains(n),
+                ObjectSplit::Test.contains(n),
+                "{n}"
+            );
+        }
+        let dev = names
+            .iter()
+            .filter(|n| ObjectSplit::Dev.contains(n))
+            .count();
+        assert!(dev > 0 && dev < names.len(), "both halves hold some: {dev}");
+        let kb = kb();
+        let all = held_out_questions(&kb, Source::Twc, ObjectSplit::All, 100, 7);
+        let dev = held_out_questions(&kb, Source::Twc, ObjectSplit::Dev, 100, 7);
+        let test = held_out_questions(&kb, Source::Twc, ObjectSplit::Test, 100, 7);
+        assert_eq!(dev.five_way.len() + test.five_way.len(), all.five_way.len());
+        assert!(
+            dev.five_way
+                .iter()
+                .all(|q| ObjectSplit::Dev.contains(&q.object))
+        );
+        assert!(
+            test.five_way
+                .iter()
+                .all(|q| ObjectSplit::Test.contains(&q.object))
+        );
+    }
+
+    #[test]
     fn held_out_objects_only_with_wrong_options_the_source_never_uses() {
         let kb = kb();
-        let q = held_out_questions(&kb, Source::Twc, 10, 7);
+        let q = held_out_questions(&kb, Source::Twc, ObjectSplit::All, 10, 7);
         // The mug is known to procthor too: not held out.
         assert_eq!(q.five_way.len(), 6);
         for f in &q.five_way {
@@ -359,13 +444,17 @@ mod tests {
             assert_eq!(f.options.iter().filter(|o| o.ends_with(n)).count(), 1);
         }
         assert_eq!(q.paired.len(), 3);
-        assert_eq!(q, held_out_questions(&kb, Source::Twc, 10, 7), "seeded");
+        assert_eq!(
+            q,
+            held_out_questions(&kb, Source::Twc, ObjectSplit::All, 10, 7),
+            "seeded"
+        );
     }
 
     #[test]
     fn an_object_blind_ranking_gets_half_the_pairs_and_knowledge_all() {
         let kb = kb();
-        let q = held_out_questions(&kb, Source::Twc, 10, 7);
+        let q = held_out_questions(&kb, Source::Twc, ObjectSplit::All, 10, 7);
         let blind = score_pairs(&ObjectBlind, &q.paired, 1).expect("scores");
         assert_eq!(blind.accuracy.mean, 0.5);
         let knows = score_pairs(&Knows, &q.paired, 1).expect("scores");

@@ -62,6 +62,10 @@ pub enum CommonsenseCommand {
         /// Seeds the held-out questions and the bootstrap.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Which held-out objects to ask about: all, or one of two fixed halves by a hash
+        /// of the name (dev to choose parameters on, test to report on).
+        #[arg(long, default_value = "all", value_parser = ["all", "dev", "test"])]
+        objects: String,
         /// Only the first N questions (all by default).
         #[arg(long)]
         limit: Option<usize>,
@@ -190,14 +194,21 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
             backend,
             held_out,
             seed,
+            objects,
             limit,
             llm_model,
             json,
         } => {
+            let split = match objects.as_str() {
+                "dev" => oon_bench::ObjectSplit::Dev,
+                "test" => oon_bench::ObjectSplit::Test,
+                _ => oon_bench::ObjectSplit::All,
+            };
             let options = oon_pipeline::commonsense::CommonsenseEvalOptions {
                 backends: backend,
                 held_out,
                 seed,
+                split,
                 limit,
                 llm_model,
             };

@@ -103,7 +103,26 @@ pub struct KnowledgeBackend {
     encoder: Arc<dyn TextEncoder>,
     min_similarity: f32,
     neighbours: usize,
+    relatedness_weight: f64,
+    relatedness_temperature: f64,
+    pmi_exponent: f64,
+    /// `π(r)` per receptacle kind, in vocabulary order.
+    prior_of_kind: Vec<f64>,
+    /// Per receptacle kind, the kinds lending it evidence with their weights (itself at 1);
+    /// empty when `kb_receptacle_spread` is 0.
+    spread: Vec<Vec<(usize, f64)>>,
+    /// `π(r)` spread as the evidence is, in vocabulary order.
+    spread_prior: Vec<f64>,
     resolved: Mutex<HashMap<(bool, String), Resolved>>,
+    targets: Mutex<HashMap<String, Arc<TargetScores>>>,
+}
+
+/// A target's score for every receptacle kind of the table, and their mean.
+#[derive(Debug)]
+struct TargetScores {
+    resolved: Resolved,
+    score: Vec<f64>,
+    mean: f64,
 }
 
 impl KnowledgeBackend {
@@ -116,16 +135,49 @@ impl KnowledgeBackend {
         cfg: &CommonsenseConfig,
     ) -> Result<Self, CommonsenseError> {
         let objects = kb.objects().into_iter().map(str::to_owned).collect();
-        let receptacles = kb.receptacles().into_iter().map(str::to_owned).collect();
+        let receptacles: Vec<String> = kb.receptacles().into_iter().map(str::to_owned).collect();
+        let receptacles = Vocabulary::new(receptacles, encoder.as_ref())?;
+        let prior_of_kind: Vec<f64> = receptacles.kinds.iter().map(|r| kb.prior(r)).collect();
+        let tau = f64::from(cfg.kb_receptacle_spread);
+        let spread: Vec<Vec<(usize, f64)>> = if tau > 0.0 {
+            let f = &receptacles.features;
+            (0..f.len())
+                .map(|k| {
+                    (0..f.len())
+                        .filter_map(|r| {
+                            let w = if r == k {
+                                1.0
+                            } else {
+                                ((f64::from(cosine(&f[k], &f[r])) - 1.0) / tau).exp()
+                            };
+                            (w >= 1e-4).then_some((r, w))
+                        })
+                        .collect()
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let spread_prior = spread
+            .iter()
+            .map(|lenders| lenders.iter().map(|&(r, w)| w * prior_of_kind[r]).sum())
+            .collect();
         Ok(Self {
             objects: Vocabulary::new(objects, encoder.as_ref())?,
-            receptacles: Vocabulary::new(receptacles, encoder.as_ref())?,
+            receptacles,
             kb,
             prior,
             encoder,
             min_similarity: cfg.kb_min_similarity,
             neighbours: cfg.kb_neighbours,
+            relatedness_weight: f64::from(cfg.kb_relatedness_weight),
+            relatedness_temperature: f64::from(cfg.kb_relatedness_temperature),
+            pmi_exponent: f64::from(cfg.kb_pmi_exponent),
+            prior_of_kind,
+            spread,
+            spread_prior,
             resolved: Mutex::new(HashMap::new()),
+            targets: Mutex::new(HashMap::new()),
         })
     }
 
@@ -232,30 +284,99 @@ impl KnowledgeBackend {
         c * self.evidence(target, receptacle) + (1.0 - c) * self.kb.prior(receptacle)
     }
 
-    /// The mean of `P̃(r | o)` over the table's receptacles.
-    fn mean_p(&self, target: &Resolved) -> f64 {
-        let n = self.receptacles.kinds.len().max(1) as f64;
-        self.receptacles
-            .kinds
+    /// SBERT's relatedness of `caption` to each receptacle kind: a softmax of their cosines
+    /// at `kb_relatedness_temperature`.
+    fn relatedness(&self, caption: &str) -> Result<Vec<f64>, CommonsenseError> {
+        let f = self.encoder.encode(caption)?;
+        let t = self.relatedness_temperature;
+        let logits: Vec<f64> = self
+            .receptacles
+            .features
             .iter()
-            .map(|r| self.p_tilde(target, r))
-            .sum::<f64>()
-            / n
+            .map(|g| f64::from(cosine(&f, g)) / t)
+            .collect();
+        let top = logits.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let e: Vec<f64> = logits.iter().map(|l| (l - top).exp()).collect();
+        let z: f64 = e.iter().sum();
+        Ok(e.into_iter().map(|x| x / z).collect())
     }
 
-    /// The score of a carrier described by `captions` (most frequent first) for `target`.
+    /// The target's score for every receptacle kind (memoised):
+    /// `s(r) = Σ_r' w(r, r') P̂(r' | o) / (Σ_r' w(r, r') π(r'))^α`, with
+    /// `P̂ = (P̃ + λ' R) / (1 + λ')`, `R` the relatedness, `λ' = λ (1 − c_o)` (relatedness
+    /// stands in for what the table does not know of the object: none for a kind of it) and
+    /// `w` the spread between kinds
+    /// (`w(r, r) = 1`, no others when the spread is off).
+    fn target_scores(&self, target: &str) -> Result<Arc<TargetScores>, CommonsenseError> {
+        let key = normalize_caption(target);
+        if let Some(t) = self
+            .targets
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .get(&key)
+        {
+            return Ok(t.clone());
+        }
+        let resolved = self.resolve(target, false)?;
+        let kinds = &self.receptacles.kinds;
+        let mut p: Vec<f64> = kinds.iter().map(|r| self.p_tilde(&resolved, r)).collect();
+        let l = self.relatedness_weight * (1.0 - f64::from(resolved.confidence));
+        if l > 0.0 && !key.is_empty() {
+            for (x, r) in p.iter_mut().zip(self.relatedness(&key)?) {
+                *x = (*x + l * r) / (1.0 + l);
+            }
+        }
+        let (spread_p, prior): (Vec<f64>, &[f64]) = if self.spread.is_empty() {
+            (p, &self.prior_of_kind)
+        } else {
+            let s = self
+                .spread
+                .iter()
+                .map(|lenders| lenders.iter().map(|&(r, w)| w * p[r]).sum())
+                .collect();
+            (s, &self.spread_prior)
+        };
+        let a = self.pmi_exponent;
+        let score: Vec<f64> = if a > 0.0 {
+            spread_p
+                .iter()
+                .zip(prior)
+                .map(|(x, q)| x / q.max(f64::MIN_POSITIVE).powf(a))
+                .collect()
+        } else {
+            spread_p
+        };
+        let mean = score.iter().sum::<f64>() / kinds.len().max(1) as f64;
+        let t = Arc::new(TargetScores {
+            resolved,
+            score,
+            mean,
+        });
+        self.targets
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .insert(key, t.clone());
+        Ok(t)
+    }
+
+    /// The score of a carrier described by `captions` (most frequent first) for `target`:
+    /// `c_k · s(k) + (1 − c_k) · mean_r s(r)` for the carrier read as kind `k` with
+    /// confidence `c_k`.
     fn carrier_score(
         &self,
-        target: &Resolved,
+        target: &TargetScores,
         captions: &[String],
-        mean: f64,
     ) -> Result<f64, CommonsenseError> {
         let Some(first) = captions.first() else {
-            return Ok(mean);
+            return Ok(target.mean);
         };
         let k = self.resolve(first, true)?;
         let c = f64::from(k.confidence);
-        Ok(c * self.p_tilde(target, &k.kind) + (1.0 - c) * mean)
+        let own = match self.receptacles.index.get(&spelling_key(&k.kind)) {
+            Some(&i) if c > 0.0 => target.score[i],
+            _ => return Ok(target.mean),
+        };
+        Ok(c * own + (1.0 - c) * target.mean)
     }
 }
 
@@ -303,9 +424,9 @@ impl KnowledgeBackend {
         target: &str,
         captions: &[String],
     ) -> Result<Explanation, CommonsenseError> {
-        let t = self.resolve(target, false)?;
-        let mean = self.mean_p(&t);
-        let score = self.carrier_score(&t, captions, mean)?;
+        let scores = self.target_scores(target)?;
+        let t = scores.resolved.clone();
+        let score = self.carrier_score(&scores, captions)?;
         let caption = captions.first().cloned().unwrap_or_default();
         let k = self.resolve(&caption, true)?;
         let rows: Vec<&oon_kb::Row> = t
@@ -362,11 +483,10 @@ impl Commonsense for KnowledgeBackend {
         carriers: &[Vec<String>],
         _room: Option<&str>,
     ) -> Result<Vec<f32>, CommonsenseError> {
-        let t = self.resolve(target, false)?;
-        let mean = self.mean_p(&t);
+        let t = self.target_scores(target)?;
         carriers
             .iter()
-            .map(|c| self.carrier_score(&t, c, mean).map(|s| s as f32))
+            .map(|c| self.carrier_score(&t, c).map(|s| s as f32))
             .collect()
     }
 
@@ -422,10 +542,14 @@ mod tests {
     }
 
     fn backend() -> KnowledgeBackend {
-        let kb = KnowledgeBase::from_rows(
+        backend_with(
             vec![row("mug", "shelf"), row("pen", "desk"), row("cup", "table")],
-            1.0,
-        );
+            &CommonsenseConfig::default(),
+        )
+    }
+
+    fn backend_with(rows: Vec<Row>, cfg: &CommonsenseConfig) -> KnowledgeBackend {
+        let kb = KnowledgeBase::from_rows(rows, 1.0);
         let encoder: Arc<dyn TextEncoder> = Arc::new(FakeWordsEncoder);
         let prior = ProcthorPrior::new(
             vec!["Mug".into()],
@@ -435,8 +559,7 @@ mod tests {
             &CommonsenseConfig::default(),
         )
         .expect("prior");
-        KnowledgeBackend::new(kb, Arc::new(prior), encoder, &CommonsenseConfig::default())
-            .expect("backend")
+        KnowledgeBackend::new(kb, Arc::new(prior), encoder, cfg).expect("backend")
     }
 
     fn carriers(names: &[&str]) -> Vec<Vec<String>> {
@@ -488,5 +611,74 @@ mod tests {
         assert_eq!(e.votes, [("pen".to_owned(), "twc".to_owned(), 1.0)]);
         assert_eq!(e.row_count, 1);
         assert!((e.score - f64::from(s[0])).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_spread_lends_a_kind_the_evidence_of_similar_kinds() {
+        let rows = vec![
+            row("pen", "desk"),
+            row("mug", "shelf"),
+            row("cup", "table"),
+            row("thing", "desk table"),
+        ];
+        let asked = carriers(&["desk table", "shelf"]);
+        let off = backend_with(rows.clone(), &CommonsenseConfig::default());
+        let s = off.rank_carriers("pen", &asked).expect("ranks");
+        assert!((s[0] - s[1]).abs() < 1e-6, "no evidence for either: {s:?}");
+        let cfg = CommonsenseConfig {
+            kb_receptacle_spread: 0.5,
+            ..CommonsenseConfig::default()
+        };
+        let on = backend_with(rows, &cfg);
+        let s = on.rank_carriers("pen", &asked).expect("ranks");
+        assert!(s[0] > s[1], "the desk lends to the desk table: {s:?}");
+        let s = on.rank_carriers("mug", &asked).expect("ranks");
+        assert!(s[1] > s[0], "the mug's own evidence still wins: {s:?}");
+    }
+
+    #[test]
+    fn relatedness_orders_carriers_for_an_object_the_table_does_not_know() {
+        let rows = vec![row("mug", "shelf"), row("pen", "desk"), row("cup", "desk")];
+        let asked = carriers(&["desk", "shelf"]);
+        // Unknown ("shelf thing" is like no object kind): the prior alone puts the desk first.
+        let off = backend_with(
+            rows.clone(),
+            &CommonsenseConfig {
+                kb_relatedness_weight: 0.0,
+                ..CommonsenseConfig::default()
+            },
+        );
+        assert_eq!(
+            off.resolve("shelf thing", false)
+                .expect("resolves")
+                .confidence,
+            0.0
+        );
+        let s = off.rank_carriers("shelf thing", &asked).expect("ranks");
+        assert!(s[0] > s[1], "{s:?}");
+        let cfg = CommonsenseConfig {
+            kb_relatedness_weight: 1.0,
+            ..CommonsenseConfig::default()
+        };
+        let on = backend_with(rows, &cfg);
+        let s = on.rank_carriers("shelf thing", &asked).expect("ranks");
+        assert!(s[1] > s[0], "its words relate it to the shelf: {s:?}");
+    }
+
+    #[test]
+    fn pmi_leaves_an_unknown_object_no_order_from_the_furniture() {
+        let rows = vec![row("mug", "shelf"), row("pen", "desk"), row("cup", "desk")];
+        let asked = carriers(&["desk", "shelf"]);
+        let cfg = CommonsenseConfig {
+            kb_pmi_exponent: 1.0,
+            kb_relatedness_weight: 0.0,
+            ..CommonsenseConfig::default()
+        };
+        let b = backend_with(rows, &cfg);
+        let s = b.rank_carriers("giraffe", &asked).expect("ranks");
+        assert!((s[0] - s[1]).abs() < 1e-6, "{s:?}");
+        // A known object keeps its own order: the mug is on the shelf though desks hold more.
+        let s = b.rank_carriers("mug", &asked).expect("ranks");
+        assert!(s[1] > s[0], "{s:?}");
     }
 }

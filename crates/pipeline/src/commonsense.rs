@@ -139,6 +139,8 @@ pub struct CommonsenseEvalOptions {
     pub held_out: usize,
     /// Seed of the held-out questions and the options' order.
     pub seed: u64,
+    /// Which held-out objects to ask about.
+    pub split: oon_bench::ObjectSplit,
     /// Ask only the first this many AI2-THOR questions.
     pub limit: Option<usize>,
     /// The model of the `local` or `openai` backend.
@@ -212,7 +214,9 @@ fn held_out_scores(
     let kb = models::knowledge_base(home, cfg)?;
     let sets: Vec<oon_bench::HeldOut> = oon_kb::Source::ALL
         .iter()
-        .map(|s| oon_bench::held_out_questions(&kb, *s, options.held_out, options.seed))
+        .map(|s| {
+            oon_bench::held_out_questions(&kb, *s, options.split, options.held_out, options.seed)
+        })
         .collect();
     let procthor = Arc::new(models::procthor_prior(home, cfg, encoder.clone())?);
     let mut out = Vec::new();

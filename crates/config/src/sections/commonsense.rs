@@ -1,6 +1,6 @@
 //! `[commonsense]`: the offline commonsense backends: ProcTHOR's receptacle and placement data, and the knowledge base.
 
-use crate::declare::{Relations, at_least, closed, non_negative, section, unit};
+use crate::declare::{Relations, at_least, closed, non_negative, positive, section, unit};
 
 section! {
     /// The offline commonsense backends: ProcTHOR's receptacle and placement data, and the
@@ -22,6 +22,22 @@ section! {
         /// The knowledge base: an object named by no kind of the table takes the evidence of this
         /// many nearest kinds (SBERT, at or above `kb_min_similarity`), weighted by cosine.
         kb_neighbours: usize = 5, at_least(1.0);
+        /// The knowledge base: evidence for a receptacle kind counts that for similar kinds
+        /// too, each by `exp((cos − 1) / τ)` of their SBERT cosine, τ this ("kitchen cabinet"
+        /// lends to "cabinet"); 0 counts a kind's own evidence alone.
+        kb_receptacle_spread: f32 = 0.0, non_negative(), source "not in the paper";
+        /// The knowledge base: weight `λ` of SBERT's relatedness of the object's and the
+        /// receptacle's words (a softmax over the table's receptacle kinds at temperature
+        /// `kb_relatedness_temperature`) mixed into `P(r | o)` as one more source, times `1 −
+        /// c_o` (none for an object the table names, `c_o` its match's confidence); 0 leaves
+        /// it out.
+        kb_relatedness_weight: f32 = 3.0, non_negative(), source "not in the paper";
+        /// The knowledge base: the temperature of the relatedness softmax (cosine units).
+        kb_relatedness_temperature: f32 = 0.1, positive(), source "not in the paper";
+        /// The knowledge base: a carrier scores `P(r | o) / π(r)^α`, α this: 0 ranks by how
+        /// likely the object is there, 1 by how much more likely than any small thing
+        /// (pointwise mutual information).
+        kb_pmi_exponent: f32 = 0.0, unit(), source "not in the paper";
     }
 }
 
