@@ -82,6 +82,7 @@ pub fn node(id: u32, caption: &str, center: Vec3, size: Vec3) -> ObjectNode {
         mean_depth_m: 1.5,
         last_seen_s: 0.0,
         source_id: None,
+        colour_rgb: None,
     }
 }
 

@@ -185,6 +185,126 @@ pub fn median_rgb(pixels: &[[u8; 3]]) -> Option<[f32; 3]> {
     Some(out)
 }
 
+/// The white of a picture: per channel, the `quantile` (in [0, 1]) of its `pixels` but
+/// those with `skip` set (an object's own), in [0, 1] — the brightest surroundings (walls,
+/// ceilings), which a camera's white balance takes to be white. `None` when no pixel counts
+/// or a channel is black.
+pub fn frame_white(
+    pixels: &[[u8; 3]],
+    skip: impl Fn(usize) -> bool,
+    quantile: f32,
+) -> Option<[f32; 3]> {
+    let mut hist = [[0u32; 256]; 3];
+    let mut n = 0u32;
+    for (i, p) in pixels.iter().enumerate() {
+        if skip(i) {
+            continue;
+        }
+        n += 1;
+        for ch in 0..3 {
+            hist[ch][usize::from(p[ch])] += 1;
+        }
+    }
+    white_of(&hist, n, quantile)
+}
+
+/// `rgb` divided by `white`, channel by channel.
+pub fn balanced(rgb: [f32; 3], white: [f32; 3]) -> [f32; 3] {
+    [0, 1, 2].map(|i| rgb[i] / white[i].max(1.0 / 255.0))
+}
+
+/// Per-channel histograms of a picture's pixels, to find its white without an object's own
+/// pixels for many objects of one picture at the cost of each object's pixels.
+#[derive(Debug, Clone)]
+pub struct PixelHistogram {
+    hist: Box<[[u32; 256]; 3]>,
+    n: u32,
+}
+
+impl PixelHistogram {
+    /// The histograms of `pixels`.
+    pub fn new(pixels: &[[u8; 3]]) -> Self {
+        let mut hist = Box::new([[0u32; 256]; 3]);
+        for p in pixels {
+            for ch in 0..3 {
+                hist[ch][usize::from(p[ch])] += 1;
+            }
+        }
+        Self {
+            hist,
+            n: pixels.len() as u32,
+        }
+    }
+
+    /// [`frame_white`] of the picture `pixels` (the one this was made of) but the pixels of
+    /// `mask` (row-major indices; repeats and indices outside count once or not at all).
+    pub fn white_without(
+        &self,
+        pixels: &[[u8; 3]],
+        mask: &[u32],
+        quantile: f32,
+    ) -> Option<[f32; 3]> {
+        let mut own: Vec<u32> = mask
+            .iter()
+            .copied()
+            .filter(|&p| (p as usize) < pixels.len())
+            .collect();
+        own.sort_unstable();
+        own.dedup();
+        let mut hist = self.hist.clone();
+        for &p in &own {
+            let px = pixels[p as usize];
+            for ch in 0..3 {
+                hist[ch][usize::from(px[ch])] -= 1;
+            }
+        }
+        white_of(&hist, self.n - own.len() as u32, quantile)
+    }
+}
+
+/// The `quantile` of each channel's histogram `hist` of `n` pixels, in [0, 1].
+fn white_of(hist: &[[u32; 256]; 3], n: u32, quantile: f32) -> Option<[f32; 3]> {
+    if n == 0 {
+        return None;
+    }
+    let rank = ((quantile.clamp(0.0, 1.0) * (n - 1) as f32).round() as u32).min(n - 1);
+    let mut out = [0.0; 3];
+    for (o, h) in out.iter_mut().zip(hist) {
+        let mut seen = 0u32;
+        let level = h.iter().position(|&c| {
+            seen += c;
+            seen > rank
+        })?;
+        if level == 0 {
+            return None;
+        }
+        *o = level as f32 / 255.0;
+    }
+    Some(out)
+}
+
+/// The white-balanced colour of an object as one picture shows it: the median of its
+/// pixels `mask` (row-major indices into `pixels`) divided by the picture's white, the
+/// `white_quantile` of the other pixels ([`frame_white`]). `None` without pixels or white.
+/// With `histogram` (of `pixels`) the white costs the mask's pixels, not the picture's.
+pub fn seen_colour(
+    pixels: &[[u8; 3]],
+    mask: &[u32],
+    white_quantile: f32,
+    histogram: Option<&PixelHistogram>,
+) -> Option<[f32; 3]> {
+    let own: Vec<[u8; 3]> = mask
+        .iter()
+        .filter_map(|&p| pixels.get(p as usize).copied())
+        .collect();
+    let median = median_rgb(&own)?;
+    let white = match histogram {
+        Some(h) => h.white_without(pixels, mask, white_quantile)?,
+        None => PixelHistogram::new(pixels).white_without(pixels, mask, white_quantile)?,
+    };
+    Some(balanced(median, white))
+}
+
 /// A candidate target `O_tj ∈ CT_t`: an object on an unexplored carrier that may be the
 /// target.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -300,4 +420,45 @@ pub enum Command {
     Visit(Visit),
     /// The goal is over.
     Finish(GoalEnd),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_histogram_finds_the_white_frame_white_finds() {
+        let pixels: Vec<[u8; 3]> = (0..200u32)
+            .map(|i| {
+                [
+                    (i * 7 % 256) as u8,
+                    (i * 13 % 256) as u8,
+                    (255 - i % 256) as u8,
+                ]
+            })
+            .collect();
+        let mask = [3u32, 9, 9, 40, 41, 199, 500];
+        let inside = |i: usize| mask.contains(&(i as u32));
+        let h = PixelHistogram::new(&pixels);
+        for q in [0.0, 0.5, 0.8, 1.0] {
+            assert_eq!(
+                h.white_without(&pixels, &mask, q),
+                frame_white(&pixels, inside, q),
+                "quantile {q}"
+            );
+        }
+        let c = seen_colour(&pixels, &mask, 0.8, Some(&h)).expect("a colour");
+        assert_eq!(Some(c), seen_colour(&pixels, &mask, 0.8, None));
+        let median = median_rgb(&[
+            pixels[3],
+            pixels[9],
+            pixels[9],
+            pixels[40],
+            pixels[41],
+            pixels[199],
+        ]);
+        let white = frame_white(&pixels, inside, 0.8).expect("white");
+        assert_eq!(Some(c), median.map(|m| balanced(m, white)));
+        assert_eq!(seen_colour(&pixels, &[], 0.8, None), None, "no pixels");
+    }
 }

@@ -126,6 +126,7 @@ fn synthetic_map(n: usize, encoder: &dyn TextEncoder) -> InstanceMap {
             mean_depth_m: 2.0,
             last_seen_s: 0.0,
             source_id: None,
+            colour_rgb: None,
         });
     };
     // Walls on the grid lines, with a 1 m door in the middle of every inner wall.

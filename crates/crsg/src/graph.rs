@@ -99,6 +99,10 @@ pub struct ObjectNode {
     /// Ground-truth id, in simulated maps only (evaluation; never read by the method).
     #[serde(default)]
     pub source_id: Option<String>,
+    /// The white-balanced colour of its closest view, when known (the instance map's
+    /// `colour_rgb`; a white surface is about 1 in each channel).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub colour_rgb: Option<[f32; 3]>,
 }
 
 impl ObjectNode {
@@ -120,6 +124,7 @@ impl ObjectNode {
             mean_depth_m: o.mean_depth_m,
             last_seen_s: o.last_seen_s,
             source_id: o.source_id.clone(),
+            colour_rgb: o.colour_rgb,
         }
     }
 
@@ -155,6 +160,7 @@ pub(crate) fn test_node(id: u32, center: Vec3, size: Vec3) -> ObjectNode {
         mean_depth_m: 1.0,
         last_seen_s: 0.0,
         source_id: None,
+        colour_rgb: None,
     }
 }
 
@@ -257,6 +263,14 @@ impl Crsg {
                 && self.room(r).is_none()
             {
                 return Err(bad(format!("objects[{i}].room"), format!("no room {r}")));
+            }
+            if o.colour_rgb
+                .is_some_and(|c| c.iter().any(|x| !(x.is_finite() && *x >= 0.0)))
+            {
+                return Err(bad(
+                    format!("objects[{i}].colour_rgb"),
+                    "each channel must be finite and non-negative".into(),
+                ));
             }
             if let Some(c) = o.carrier {
                 match self.object(c) {
@@ -364,5 +378,28 @@ impl Crsg {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod colour_tests {
+    use super::*;
+
+    #[test]
+    fn a_node_keeps_its_colour_and_a_colour_that_is_no_number_is_refused() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let file = dir.path().join("crsg.json");
+        let mut g = Crsg::new("test");
+        let mut n = test_node(0, Vec3::ZERO, Vec3::ONE);
+        n.colour_rgb = Some([0.6, 0.72, 1.05]);
+        g.objects.push(n);
+        g.next_object_id = 1;
+        g.save(&file).expect("saves");
+        assert_eq!(Crsg::load(&file).expect("loads"), g);
+        g.objects[0].colour_rgb = Some([0.6, -0.1, 1.0]);
+        let bad = dir.path().join("bad.json");
+        let err = g.save(&bad).expect_err("a negative channel");
+        assert!(err.to_string().contains("objects[0].colour_rgb"), "{err}");
+        assert!(!bad.exists(), "nothing half-written");
     }
 }

@@ -65,6 +65,7 @@ pub(crate) fn test_graph() -> oon_crsg::Crsg {
         mean_depth_m: 1.0,
         last_seen_s: 0.0,
         source_id: None,
+        colour_rgb: None,
     };
     let mut g = oon_crsg::Crsg::new("test \"house\"");
     g.rooms.push(RoomNode {

@@ -185,6 +185,7 @@ mod tests {
             mean_depth_m: 1.0,
             last_seen_s: 0.0,
             source_id: None,
+            colour_rgb: None,
         });
         map.structure.wall_points_in_world = vec![Vec3::Z];
         let with = map_cloud(&map, true);

@@ -18,6 +18,7 @@ use std::collections::BTreeMap;
 
 use glam::Vec3;
 use oon_config::MappingConfig;
+use oon_core::protocol::{PixelHistogram, seen_colour};
 use oon_core::{Embedding, cosine, normalize};
 use oon_geom::{Aabb, Dbscan, DepthToWorld, Obb, VoxelSet, voxel::voxel_downsample};
 
@@ -111,11 +112,18 @@ struct Track {
     /// Sum of the horizontal unit directions from the camera to the object, one per
     /// detection: where it was seen from.
     view_sum: Vec3,
+    /// The colour of its closest view ([`oon_core::protocol::seen_colour`]) with that view's
+    /// mean depth.
+    colour: Option<(f32, [f32; 3])>,
     /// Index of the detection that started it, in its frame.
     first_detection: usize,
     /// Changed since it was last denoised.
     dirty: bool,
 }
+
+/// How one detection saw its object: the mean depth, the horizontal direction from the
+/// camera, and the white-balanced colour.
+type Seen = (f32, Vec3, Option<[f32; 3]>);
 
 /// A detection's share of its points within one voxel of `t`'s.
 fn spatial(t: &Track, points: &[Vec3]) -> f32 {
@@ -144,7 +152,7 @@ impl Track {
         points_in_world: Vec<Vec3>,
         aabb: Aabb,
         d: &FeaturedDetection,
-        (depth, view): (f32, Vec3),
+        (depth, view, colour): Seen,
         t: f64,
         voxel_m: f32,
         first_detection: usize,
@@ -164,6 +172,7 @@ impl Track {
             last_seen_s: t,
             sources: BTreeMap::new(),
             view_sum: view,
+            colour: colour.map(|c| (depth, c)),
             first_detection,
             dirty: true,
         };
@@ -216,11 +225,14 @@ impl Track {
         &mut self,
         points: &[Vec3],
         d: &FeaturedDetection,
-        (depth, view): (f32, Vec3),
+        (depth, view, colour): Seen,
         t: f64,
     ) {
         self.add_points(points);
         self.view_sum += view;
+        if let Some(c) = colour {
+            self.see_colour((depth, c));
+        }
         add_into(&mut self.text_sum, &d.text_feature);
         self.text_feature = unit(&self.text_sum);
         match (&mut self.clip_sum, &d.clip_feature) {
@@ -253,6 +265,9 @@ impl Track {
         self.detections += other.detections;
         self.view_sum += other.view_sum;
         self.depth_sum += other.depth_sum;
+        if let Some(c) = other.colour {
+            self.see_colour(c);
+        }
         self.last_seen_s = self.last_seen_s.max(other.last_seen_s);
         for c in other.captions {
             match self.captions.iter_mut().find(|x| x.text == c.text) {
@@ -262,6 +277,13 @@ impl Track {
         }
         for (s, n) in other.sources {
             *self.sources.entry(s).or_default() += n;
+        }
+    }
+
+    /// Keeps `colour` (with its view's depth) when no closer view's colour is kept.
+    fn see_colour(&mut self, colour: (f32, [f32; 3])) {
+        if self.colour.is_none_or(|(d, _)| colour.0 < d) {
+            self.colour = Some(colour);
         }
     }
 
@@ -408,6 +430,7 @@ impl Fusion {
         let existing = self.tracks.len();
         let mut covered = vec![false; n];
         let voxel = self.cfg.voxel_m;
+        let histogram = (!detections.is_empty()).then(|| PixelHistogram::new(&frame.rgb));
         for (di, d) in detections.iter().enumerate() {
             let mask = &d.detection.mask;
             if mask.len() as f32 > self.cfg.max_mask_fraction * n as f32 {
@@ -424,6 +447,12 @@ impl Fusion {
                 continue;
             };
             let view = self.view_direction(frame, &points);
+            let colour = seen_colour(
+                &frame.rgb,
+                mask,
+                self.cfg.colour_white_quantile,
+                histogram.as_ref(),
+            );
             let small = points.len() < self.cfg.min_points;
             let best = self.tracks[..existing]
                 .iter()
@@ -440,14 +469,14 @@ impl Fusion {
                 .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)));
             match best {
                 Some((i, _)) => {
-                    self.tracks[i].absorb(&points, d, (depth, view), frame.time_s);
+                    self.tracks[i].absorb(&points, d, (depth, view, colour), frame.time_s);
                     stats.associated += 1;
                 }
                 // Too small to start an object alone: pooled with others like it.
                 None if small => {
                     stats.too_small += 1;
                     if let Some(t) =
-                        self.pool_fragment(points, aabb, d, (depth, view), frame.time_s, di)
+                        self.pool_fragment(points, aabb, d, (depth, view, colour), frame.time_s, di)
                     {
                         self.tracks.push(t);
                         stats.created += 1;
@@ -458,7 +487,7 @@ impl Fusion {
                         points,
                         aabb,
                         d,
-                        (depth, view),
+                        (depth, view, colour),
                         frame.time_s,
                         voxel,
                         di,
@@ -528,7 +557,7 @@ impl Fusion {
         points: Vec<Vec3>,
         aabb: Aabb,
         d: &FeaturedDetection,
-        seen: (f32, Vec3),
+        seen: Seen,
         t: f64,
         di: usize,
     ) -> Option<Track> {
@@ -690,6 +719,7 @@ impl Fusion {
     ) -> Vec<(usize, MapObject)> {
         let n = frame.intrinsics.pixel_count();
         let mut promoted = Vec::new();
+        let mut histogram: Option<PixelHistogram> = None;
         for (di, d) in detections.iter().enumerate() {
             let mask = &d.detection.mask;
             if frame.depth_m.len() != n
@@ -706,8 +736,14 @@ impl Fusion {
                 continue;
             };
             let view = self.view_direction(frame, &points);
+            let colour = if frame.rgb.len() == n {
+                let h = histogram.get_or_insert_with(|| PixelHistogram::new(&frame.rgb));
+                seen_colour(&frame.rgb, mask, self.cfg.colour_white_quantile, Some(h))
+            } else {
+                None
+            };
             if let Some(mut t) =
-                self.pool_fragment(points, aabb, d, (depth, view), frame.time_s, di)
+                self.pool_fragment(points, aabb, d, (depth, view, colour), frame.time_s, di)
             {
                 t.first_detection = di;
                 promoted.push(t);
@@ -779,6 +815,7 @@ impl Fusion {
                 mean_depth_m: (t.depth_sum / f64::from(t.detections.max(1))) as f32,
                 last_seen_s: t.last_seen_s,
                 source_id,
+                colour_rgb: t.colour.map(|c| c.1),
             });
         }
         if let Some(floor) = floor {
@@ -1035,6 +1072,44 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    #[test]
+    fn an_object_keeps_the_colour_of_its_closest_view_white_balanced() {
+        let mut fusion = Fusion::new(&MappingConfig::default());
+        // Box 1 looks red from afar and blue from close by (the walls and floor are gray 128,
+        // the frames' white).
+        for (x, rgb) in [
+            (-1.0, [200, 30, 30]),
+            (0.9, [30, 30, 200]),
+            (-0.8, [200, 30, 30]),
+        ] {
+            let (frame, ids) = view(Vec3::new(x, 0.0, 0.5), &boxes());
+            let painted: Vec<[u8; 3]> = frame
+                .rgb
+                .iter()
+                .zip(&ids)
+                .map(|(p, &id)| if id == 1 { rgb } else { *p })
+                .collect();
+            let frame = RgbdFrame {
+                rgb: painted.into(),
+                ..frame
+            };
+            fusion
+                .fuse(&frame, &detections(&ids, &[("box", 0), ("ball", 1)]))
+                .expect("fuses");
+        }
+        let map = fusion.finish("test");
+        let o = map
+            .objects
+            .iter()
+            .find(|o| o.captions[0].text == "box")
+            .expect("the box");
+        let c = o.colour_rgb.expect("a colour");
+        let want = [30.0 / 128.0, 30.0 / 128.0, 200.0 / 128.0];
+        for (a, b) in c.iter().zip(want) {
+            assert!((a - b).abs() < 1e-3, "{c:?} against {want:?}");
+        }
     }
 
     #[test]

@@ -53,6 +53,10 @@ pub struct MapObject {
     /// For evaluation: the method never reads it.
     #[serde(default)]
     pub source_id: Option<String>,
+    /// The white-balanced colour of its closest view (median of its pixels over the frame's
+    /// white; a white surface is about 1 in each channel), when a view had pixels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub colour_rgb: Option<[f32; 3]>,
 }
 
 impl MapObject {
@@ -213,6 +217,14 @@ impl InstanceMap {
                     "must be finite and non-negative".into(),
                 ));
             }
+            if o.colour_rgb
+                .is_some_and(|c| c.iter().any(|x| !(x.is_finite() && *x >= 0.0)))
+            {
+                return Err(bad(
+                    format!("objects[{i}].colour_rgb"),
+                    "each channel must be finite and non-negative".into(),
+                ));
+            }
         }
         for (name, pts) in [
             ("wall_points_in_world", &self.structure.wall_points_in_world),
@@ -257,6 +269,7 @@ mod tests {
             mean_depth_m: 1.2,
             last_seen_s: 3.0,
             source_id: None,
+            colour_rgb: Some([0.1, 0.1, 0.12]),
         }
     }
 
@@ -276,6 +289,13 @@ mod tests {
             .expect_err("duplicate ids");
         assert!(err.to_string().contains("objects[1].id"), "{err}");
         assert!(!dir.path().join("dup.json").exists());
+        map.objects[1].id = 1;
+        map.objects[1].colour_rgb = Some([0.5, f32::NAN, 0.2]);
+        let err = map
+            .save(&dir.path().join("nan.json"))
+            .expect_err("a colour that is no number");
+        assert!(err.to_string().contains("objects[1].colour_rgb"), "{err}");
+        assert!(!dir.path().join("nan.json").exists());
 
         let text = std::fs::read_to_string(&file)
             .expect("reads")

@@ -430,11 +430,7 @@ impl<'a> Navigator<'a> {
             && !any_of_category
             && let Some(o) = target_node
         {
-            let captions = o.top_captions(self.cfg.crsg.carrier_top_captions);
-            look = GoalLook {
-                picture: look.picture.take(),
-                ..GoalLook::from_words(&look.description, &captions)
-            };
+            look = borrowed_look(look, o, self.cfg.crsg.carrier_top_captions);
         }
         let ask = target_caption
             .clone()
@@ -1239,9 +1235,69 @@ pub enum RunError<E: std::error::Error + 'static> {
     Robot(#[source] E),
 }
 
+/// The look of a goal that names no colour, from `node`, the object the lookup takes for its
+/// target: the colour `node` was seen with (its closest view, white-balanced), else the
+/// colour word of its `top_captions` captions. A captioner names a colour by its nearest word
+/// ("white" for a light blue statue), and the seen colour is what the statue's pixels will
+/// look like again.
+pub(crate) fn borrowed_look(look: GoalLook, node: &ObjectNode, top_captions: usize) -> GoalLook {
+    match node.colour_rgb {
+        Some(c) => GoalLook {
+            colour_rgb: Some(c),
+            white_rgb: None,
+            ..look
+        },
+        None => {
+            let captions = node.top_captions(top_captions);
+            GoalLook {
+                picture: look.picture,
+                ..GoalLook::from_words(&look.description, &captions)
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_goal_without_a_colour_borrows_the_colour_its_target_was_seen_with() {
+        let light_blue_seen = [0.6, 0.73, 1.04];
+        let mut statue =
+            crate::test_nodes::node(1, Vec3::ZERO, Vec3::splat(0.3), vec![1.0], Some(0));
+        statue.captions = vec![oon_mapping::CaptionCount {
+            text: "white metal statue".into(),
+            count: 3,
+        }];
+        let goal = GoalLook::from_words("the metal statue", &[]);
+        assert_eq!(goal.colour_rgb, None);
+        // Without a seen colour: the captions' word, white.
+        let words = borrowed_look(goal.clone(), &statue, 3);
+        assert_eq!(words.colour_rgb, Some([0.95, 0.95, 0.95]));
+        // With one: what the statue's pixels looked like, and the colour check passes them.
+        statue.colour_rgb = Some(light_blue_seen);
+        let seen = borrowed_look(goal, &statue, 3);
+        assert_eq!(
+            (seen.colour_rgb, seen.white_rgb),
+            (Some(light_blue_seen), None)
+        );
+        assert_eq!(seen.description, "the metal statue");
+        let check = ColourCheck::new(&oon_config::NavConfig::default());
+        let again = [0.58, 0.7, 1.0];
+        let goal_rgb = ColourCheck::goal_colour(&seen).expect("a colour");
+        assert!(
+            check.score(goal_rgb, again) > 0.75,
+            "{}",
+            check.score(goal_rgb, again)
+        );
+        let word_rgb = ColourCheck::goal_colour(&words).expect("a colour");
+        assert!(
+            check.score(word_rgb, again) < 0.75,
+            "{}",
+            check.score(word_rgb, again)
+        );
+    }
     use crate::test_nodes::{FakeCommonsense, FakeEncoder, node};
     use crate::verify::ColourCheck;
     use glam::Vec3;

@@ -254,7 +254,10 @@ impl OthersOfKind {
         out.others = others.iter().map(|o| (o.id, o.bbox.center)).collect();
         for o in &others {
             let captions = o.top_captions(top_captions);
-            if let Some(c) = GoalLook::from_words("", &captions).colour_rgb
+            // The colour it was seen with, else its captions' colour word.
+            if let Some(c) = o
+                .colour_rgb
+                .or_else(|| GoalLook::from_words("", &captions).colour_rgb)
                 && !out.colours.contains(&c)
             {
                 out.colours.push(c);

@@ -37,6 +37,7 @@ pub fn node(
         mean_depth_m: 1.5,
         last_seen_s: 0.0,
         source_id: None,
+        colour_rgb: None,
     }
 }
 

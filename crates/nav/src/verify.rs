@@ -17,7 +17,7 @@
 //! check abstains, the text check stands in.
 
 use oon_config::NavConfig;
-pub use oon_core::protocol::{GoalLook, median_rgb};
+pub use oon_core::protocol::{GoalLook, balanced, frame_white, median_rgb, seen_colour};
 use oon_mapping::RgbdFrame;
 
 /// Which checks decide whether an object is the target.
@@ -41,50 +41,6 @@ impl Verification {
             (Self::ImageOnly, Some(i)) => i,
         }
     }
-}
-
-/// The white of a picture: per channel, the `quantile` (in [0, 1]) of its `pixels` but
-/// those with `skip` set (an object's own), in [0, 1] — the brightest surroundings (walls,
-/// ceilings), which a camera's white balance takes to be white. `None` when no pixel counts
-/// or a channel is black.
-pub fn frame_white(
-    pixels: &[[u8; 3]],
-    skip: impl Fn(usize) -> bool,
-    quantile: f32,
-) -> Option<[f32; 3]> {
-    let mut hist = [[0u32; 256]; 3];
-    let mut n = 0u32;
-    for (i, p) in pixels.iter().enumerate() {
-        if skip(i) {
-            continue;
-        }
-        n += 1;
-        for ch in 0..3 {
-            hist[ch][usize::from(p[ch])] += 1;
-        }
-    }
-    if n == 0 {
-        return None;
-    }
-    let rank = ((quantile.clamp(0.0, 1.0) * (n - 1) as f32).round() as u32).min(n - 1);
-    let mut out = [0.0; 3];
-    for (o, h) in out.iter_mut().zip(&hist) {
-        let mut seen = 0u32;
-        let level = h.iter().position(|&c| {
-            seen += c;
-            seen > rank
-        })?;
-        if level == 0 {
-            return None;
-        }
-        *o = level as f32 / 255.0;
-    }
-    Some(out)
-}
-
-/// `rgb` divided by `white`, channel by channel.
-pub fn balanced(rgb: [f32; 3], white: [f32; 3]) -> [f32; 3] {
-    [0, 1, 2].map(|i| rgb[i] / white[i].max(1.0 / 255.0))
 }
 
 /// An object as one frame showed it: the frame and the object's mask in it.
@@ -135,21 +91,7 @@ impl ColourCheck {
     /// its pixels over the frame's white ([`frame_white`] of the pixels outside the mask).
     /// `None` for an empty mask or a frame with no white.
     pub fn seen_colour(&self, seen: &SeenView<'_>) -> Option<[f32; 3]> {
-        let rgb = &seen.frame.rgb;
-        let pixels: Vec<[u8; 3]> = seen
-            .mask
-            .iter()
-            .filter_map(|&p| rgb.get(p as usize).copied())
-            .collect();
-        let median = median_rgb(&pixels)?;
-        let mut inside = vec![false; rgb.len()];
-        for &p in seen.mask {
-            if let Some(x) = inside.get_mut(p as usize) {
-                *x = true;
-            }
-        }
-        let white = frame_white(rgb, |i| inside[i], self.white_quantile)?;
-        Some(balanced(median, white))
+        seen_colour(&seen.frame.rgb, seen.mask, self.white_quantile, None)
     }
 
     /// The goal's colour as the check compares it: a word's colour as it is, a picture's

@@ -248,6 +248,7 @@ mod tests {
             mean_depth_m: 1.0,
             last_seen_s: 0.0,
             source_id: None,
+            colour_rgb: None,
         }
     }
 

@@ -52,6 +52,7 @@ impl GtMapBuilder {
                 mean_depth_m: self.cfg.nominal_depth_m,
                 last_seen_s: 0.0,
                 source_id: Some(source.to_owned()),
+                colour_rgb: None,
             });
             Ok(())
         };
