@@ -132,8 +132,12 @@ fn grown(carrier_in_world: &Obb, seen: &ObjectNode, max_ratio: f32) -> Option<Ob
 /// Folds an observation `o` of node `g` into it: its captions are counted in, and the node
 /// takes the observation's features (and its ground-truth id, for evaluation) when the
 /// observation saw it closer than any view before — a node follows its clearest view, not
-/// its first, farthest one (its colour too).
+/// its first, farthest one.
 fn follow_best_view(g: &mut ObjectNode, o: &ObjectNode) {
+    // The colour of many views is kept over one view's; a node without one takes it.
+    if g.colour_rgb.is_none() {
+        g.colour_rgb = o.colour_rgb;
+    }
     for c in &o.captions {
         match g.captions.iter_mut().find(|x| x.text == c.text) {
             Some(x) => x.count += c.count,
@@ -148,9 +152,6 @@ fn follow_best_view(g: &mut ObjectNode, o: &ObjectNode) {
         }
         g.mean_depth_m = o.mean_depth_m;
         g.source_id = o.source_id.clone();
-        if o.colour_rgb.is_some() {
-            g.colour_rgb = o.colour_rgb;
-        }
     }
 }
 

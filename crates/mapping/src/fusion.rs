@@ -112,9 +112,8 @@ struct Track {
     /// Sum of the horizontal unit directions from the camera to the object, one per
     /// detection: where it was seen from.
     view_sum: Vec3,
-    /// The colour of its closest view ([`oon_core::protocol::seen_colour`]) with that view's
-    /// mean depth.
-    colour: Option<(f32, [f32; 3])>,
+    /// The colour of each view that had one ([`oon_core::protocol::seen_colour`]).
+    colours: Vec<[f32; 3]>,
     /// Index of the detection that started it, in its frame.
     first_detection: usize,
     /// Changed since it was last denoised.
@@ -172,7 +171,7 @@ impl Track {
             last_seen_s: t,
             sources: BTreeMap::new(),
             view_sum: view,
-            colour: colour.map(|c| (depth, c)),
+            colours: colour.into_iter().collect(),
             first_detection,
             dirty: true,
         };
@@ -230,9 +229,7 @@ impl Track {
     ) {
         self.add_points(points);
         self.view_sum += view;
-        if let Some(c) = colour {
-            self.see_colour((depth, c));
-        }
+        self.colours.extend(colour);
         add_into(&mut self.text_sum, &d.text_feature);
         self.text_feature = unit(&self.text_sum);
         match (&mut self.clip_sum, &d.clip_feature) {
@@ -265,9 +262,7 @@ impl Track {
         self.detections += other.detections;
         self.view_sum += other.view_sum;
         self.depth_sum += other.depth_sum;
-        if let Some(c) = other.colour {
-            self.see_colour(c);
-        }
+        self.colours.extend(other.colours);
         self.last_seen_s = self.last_seen_s.max(other.last_seen_s);
         for c in other.captions {
             match self.captions.iter_mut().find(|x| x.text == c.text) {
@@ -280,11 +275,20 @@ impl Track {
         }
     }
 
-    /// Keeps `colour` (with its view's depth) when no closer view's colour is kept.
-    fn see_colour(&mut self, colour: (f32, [f32; 3])) {
-        if self.colour.is_none_or(|(d, _)| colour.0 < d) {
-            self.colour = Some(colour);
+    /// The per-channel median of its views' colours: a close-up, whose frame holds little
+    /// but the object and its carrier, is balanced against no true white, and one view alone
+    /// can be far off.
+    fn colour(&self) -> Option<[f32; 3]> {
+        if self.colours.is_empty() {
+            return None;
         }
+        let mut out = [0.0; 3];
+        for (ch, o) in out.iter_mut().enumerate() {
+            let mut v: Vec<f32> = self.colours.iter().map(|c| c[ch]).collect();
+            v.sort_by(f32::total_cmp);
+            *o = v[v.len() / 2];
+        }
+        Some(out)
     }
 
     /// Appearance similarity: CLIP when both have it, else the captions' SBERT features.
@@ -782,6 +786,7 @@ impl Fusion {
             if (t.detections as usize) < self.cfg.min_detections {
                 continue;
             }
+            let colour = t.colour();
             let points = cap_points(
                 t.points_in_world,
                 self.cfg.voxel_m,
@@ -815,7 +820,7 @@ impl Fusion {
                 mean_depth_m: (t.depth_sum / f64::from(t.detections.max(1))) as f32,
                 last_seen_s: t.last_seen_s,
                 source_id,
-                colour_rgb: t.colour.map(|c| c.1),
+                colour_rgb: colour,
             });
         }
         if let Some(floor) = floor {
@@ -1075,15 +1080,16 @@ mod tests {
     }
 
     #[test]
-    fn an_object_keeps_the_colour_of_its_closest_view_white_balanced() {
+    fn an_object_keeps_the_median_colour_of_its_views_white_balanced() {
         let mut fusion = Fusion::new(&MappingConfig::default());
-        // Box 1 looks red from afar and blue from close by (the walls and floor are gray 128,
-        // the frames' white).
-        for (x, rgb) in [
+        // Box 1 looks red in two views and blue in one, the closest (the walls and floor are
+        // gray 128, the frames' white): the median of the views.
+        let views = [
             (-1.0, [200, 30, 30]),
             (0.9, [30, 30, 200]),
-            (-0.8, [200, 30, 30]),
-        ] {
+            (-0.8, [190, 40, 30]),
+        ];
+        for (x, rgb) in views {
             let (frame, ids) = view(Vec3::new(x, 0.0, 0.5), &boxes());
             let painted: Vec<[u8; 3]> = frame
                 .rgb
@@ -1106,7 +1112,7 @@ mod tests {
             .find(|o| o.captions[0].text == "box")
             .expect("the box");
         let c = o.colour_rgb.expect("a colour");
-        let want = [30.0 / 128.0, 30.0 / 128.0, 200.0 / 128.0];
+        let want = [190.0 / 128.0, 30.0 / 128.0, 30.0 / 128.0];
         for (a, b) in c.iter().zip(want) {
             assert!((a - b).abs() < 1e-3, "{c:?} against {want:?}");
         }
