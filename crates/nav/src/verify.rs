@@ -3,8 +3,9 @@
 //! Two checks, combined as the paper combines SBERT with GPT-4o's image comparison:
 //! - the text check: SBERT similarity of the object's captions to the target's reference;
 //! - an image check ([`ImageCheck`]) on the pixels the object was seen with. The offline one
-//!   is [`ColourCheck`]: the seen colour against the goal's (from the goal picture, or the
-//!   colour word of the goal or of the target's captions), allowing for shading, and for the
+//!   is [`ColourCheck`]: the seen colour against the goal's (from the goal picture, the colour
+//!   word of the goal, or the colour the target's node was seen with, else its captions'
+//!   colour word), allowing for shading, and for the
 //!   colour and brightness of the light by white-balancing against the frame itself (the
 //!   frame's brightest surroundings, [`frame_white`], are taken to be white). It sees what
 //!   a wrong caption gets wrong ("a white mug" for the black one) and tells same-category

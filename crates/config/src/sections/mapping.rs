@@ -50,9 +50,9 @@ section! {
         merge_text_similarity: f32 = 0.7, closed(-1.0, 1.0), source "ConceptGraphs";
         /// Objects made of fewer detections are dropped at the end.
         min_detections: usize = 3, any(), source "ConceptGraphs";
-        /// An object keeps the colour of its closest view: the median of its pixels divided by
-        /// the frame's white, this quantile per channel of the frame's other pixels (as the
-        /// colour check reads a seen object, `nav.colour_white_quantile`).
+        /// An object keeps its colour, the median over its views of each view's: the median of
+        /// its pixels divided by the frame's white, this quantile per channel of the frame's
+        /// other pixels (as the colour check reads a seen object, `nav.colour_white_quantile`).
         colour_white_quantile: f32 = 0.8, unit(), source "not in the paper";
         /// Structure (floor and wall) points are taken from every n-th pixel, in both directions,
         /// outside the detections.
