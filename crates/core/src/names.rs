@@ -54,14 +54,16 @@ pub const COLOURS: [(&str, [f32; 3]); 11] = [
     ("brown", [0.45, 0.3, 0.15]),
 ];
 
+/// The squared Euclidean distance of two colours.
+fn distance2(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
 /// The name of the colour nearest to `rgb` (Euclidean in RGB).
 pub fn colour_name(rgb: [f32; 3]) -> &'static str {
     COLOURS
         .iter()
-        .map(|(name, c)| {
-            let d: f32 = c.iter().zip(&rgb).map(|(a, b)| (a - b) * (a - b)).sum();
-            (*name, d)
-        })
+        .map(|(name, c)| (*name, distance2(c, &rgb)))
         .fold(
             ("gray", f32::INFINITY),
             |b, x| if x.1 < b.1 { x } else { b },
@@ -75,13 +77,7 @@ pub fn colour_name(rgb: [f32; 3]) -> &'static str {
 /// "white" as "pink" and is neither. Goals that describe an object by words use this, so a
 /// goal never names a colour the object does not plainly have.
 pub fn clear_colour_name(rgb: [f32; 3]) -> Option<&'static str> {
-    let dist = |a: &[f32; 3], b: &[f32; 3]| -> f32 {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y) * (x - y))
-            .sum::<f32>()
-            .sqrt()
-    };
+    let dist = |a: &[f32; 3], b: &[f32; 3]| distance2(a, b).sqrt();
     let name = colour_name(rgb);
     let own = COLOURS.iter().find(|(n, _)| *n == name)?.1;
     let gap = COLOURS

@@ -194,18 +194,12 @@ pub fn frame_white(
     skip: impl Fn(usize) -> bool,
     quantile: f32,
 ) -> Option<[f32; 3]> {
-    let mut hist = [[0u32; 256]; 3];
-    let mut n = 0u32;
-    for (i, p) in pixels.iter().enumerate() {
-        if skip(i) {
-            continue;
-        }
-        n += 1;
-        for ch in 0..3 {
-            hist[ch][usize::from(p[ch])] += 1;
-        }
-    }
-    white_of(&hist, n, quantile)
+    let kept = pixels
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !skip(*i))
+        .map(|(_, p)| *p);
+    PixelHistogram::counting(kept).white(quantile)
 }
 
 /// `rgb` divided by `white`, channel by channel.
@@ -224,16 +218,43 @@ pub struct PixelHistogram {
 impl PixelHistogram {
     /// The histograms of `pixels`.
     pub fn new(pixels: &[[u8; 3]]) -> Self {
+        Self::counting(pixels.iter().copied())
+    }
+
+    /// The histograms of the pixels `pixels` yields.
+    fn counting(pixels: impl Iterator<Item = [u8; 3]>) -> Self {
         let mut hist = Box::new([[0u32; 256]; 3]);
+        let mut n = 0u32;
         for p in pixels {
+            n += 1;
             for ch in 0..3 {
                 hist[ch][usize::from(p[ch])] += 1;
             }
         }
-        Self {
-            hist,
-            n: pixels.len() as u32,
+        Self { hist, n }
+    }
+
+    /// The `quantile` (in [0, 1]) of each channel's pixels, in [0, 1]; `None` without pixels
+    /// or when a channel's is black.
+    fn white(&self, quantile: f32) -> Option<[f32; 3]> {
+        let n = self.n;
+        if n == 0 {
+            return None;
         }
+        let rank = ((quantile.clamp(0.0, 1.0) * (n - 1) as f32).round() as u32).min(n - 1);
+        let mut out = [0.0; 3];
+        for (o, h) in out.iter_mut().zip(self.hist.iter()) {
+            let mut seen = 0u32;
+            let level = h.iter().position(|&c| {
+                seen += c;
+                seen > rank
+            })?;
+            if level == 0 {
+                return None;
+            }
+            *o = level as f32 / 255.0;
+        }
+        Some(out)
     }
 
     /// [`frame_white`] of the picture `pixels` (the one this was made of) but the pixels of
@@ -251,36 +272,16 @@ impl PixelHistogram {
             .collect();
         own.sort_unstable();
         own.dedup();
-        let mut hist = self.hist.clone();
+        let mut without = self.clone();
         for &p in &own {
             let px = pixels[p as usize];
             for ch in 0..3 {
-                hist[ch][usize::from(px[ch])] -= 1;
+                without.hist[ch][usize::from(px[ch])] -= 1;
             }
         }
-        white_of(&hist, self.n - own.len() as u32, quantile)
+        without.n -= own.len() as u32;
+        without.white(quantile)
     }
-}
-
-/// The `quantile` of each channel's histogram `hist` of `n` pixels, in [0, 1].
-fn white_of(hist: &[[u32; 256]; 3], n: u32, quantile: f32) -> Option<[f32; 3]> {
-    if n == 0 {
-        return None;
-    }
-    let rank = ((quantile.clamp(0.0, 1.0) * (n - 1) as f32).round() as u32).min(n - 1);
-    let mut out = [0.0; 3];
-    for (o, h) in out.iter_mut().zip(hist) {
-        let mut seen = 0u32;
-        let level = h.iter().position(|&c| {
-            seen += c;
-            seen > rank
-        })?;
-        if level == 0 {
-            return None;
-        }
-        *o = level as f32 / 255.0;
-    }
-    Some(out)
 }
 
 /// The white-balanced colour of an object as one picture shows it: the median of its

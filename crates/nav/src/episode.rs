@@ -1236,8 +1236,8 @@ pub enum RunError<E: std::error::Error + 'static> {
 }
 
 /// The look of a goal that names no colour, from `node`, the object the lookup takes for its
-/// target: the colour `node` was seen with (its closest view, white-balanced), else the
-/// colour word of its `top_captions` captions. A captioner names a colour by its nearest word
+/// target: the colour `node` was seen with (the median over its views, white-balanced), else
+/// the colour word of its `top_captions` captions. A captioner names a colour by its nearest word
 /// ("white" for a light blue statue), and the seen colour is what the statue's pixels will
 /// look like again.
 pub(crate) fn borrowed_look(look: GoalLook, node: &ObjectNode, top_captions: usize) -> GoalLook {
