@@ -227,8 +227,8 @@ impl PixelHistogram {
         let mut n = 0u32;
         for p in pixels {
             n += 1;
-            for ch in 0..3 {
-                hist[ch][usize::from(p[ch])] += 1;
+            for (h, &v) in hist.iter_mut().zip(&p) {
+                h[usize::from(v)] += 1;
             }
         }
         Self { hist, n }
@@ -274,9 +274,8 @@ impl PixelHistogram {
         own.dedup();
         let mut without = self.clone();
         for &p in &own {
-            let px = pixels[p as usize];
-            for ch in 0..3 {
-                without.hist[ch][usize::from(px[ch])] -= 1;
+            for (h, &v) in without.hist.iter_mut().zip(&pixels[p as usize]) {
+                h[usize::from(v)] -= 1;
             }
         }
         without.n -= own.len() as u32;
