@@ -456,7 +456,8 @@ impl Fusion {
                 mask,
                 self.cfg.colour_white_quantile,
                 histogram.as_ref(),
-            );
+            )
+            .filter(|c| self.plausible(c));
             let small = points.len() < self.cfg.min_points;
             let best = self.tracks[..existing]
                 .iter()
@@ -611,6 +612,12 @@ impl Fusion {
         self.fragments.retain(|f| f.2 >= horizon);
     }
 
+    /// Whether a view's white-balanced colour reads its surface: no channel brighter than
+    /// `colour_brightest` times the frame's white.
+    fn plausible(&self, colour: &[f32; 3]) -> bool {
+        colour.iter().all(|&v| v <= self.cfg.colour_brightest)
+    }
+
     /// The horizontal unit direction from the camera of `frame` to the centre of `points`
     /// (not empty): where an object was seen from.
     fn view_direction(&self, frame: &RgbdFrame, points: &[Vec3]) -> Vec3 {
@@ -743,6 +750,7 @@ impl Fusion {
             let colour = if frame.rgb.len() == n {
                 let h = histogram.get_or_insert_with(|| PixelHistogram::new(&frame.rgb));
                 seen_colour(&frame.rgb, mask, self.cfg.colour_white_quantile, Some(h))
+                    .filter(|c| self.plausible(c))
             } else {
                 None
             };
@@ -1116,6 +1124,43 @@ mod tests {
         for (a, b) in c.iter().zip(want) {
             assert!((a - b).abs() < 1e-3, "{c:?} against {want:?}");
         }
+    }
+
+    #[test]
+    fn a_view_brighter_than_its_frames_white_gives_the_object_no_colour() {
+        // Box 1 is pink (200, 150, 160). Two views see it in a frame whose other pixels are
+        // dim (60: a white lit by another light), where it is over three times "white"; one
+        // sees it against gray 128. Only that view's colour counts; with none such, the box
+        // has no colour.
+        let fuse = |views: &[(f32, u8)]| {
+            let mut fusion = Fusion::new(&MappingConfig::default());
+            for &(x, grey) in views {
+                let (frame, ids) = view(Vec3::new(x, 0.0, 0.5), &boxes());
+                let painted: Vec<[u8; 3]> = ids
+                    .iter()
+                    .map(|&id| if id == 1 { [200, 150, 160] } else { [grey; 3] })
+                    .collect();
+                let frame = RgbdFrame {
+                    rgb: painted.into(),
+                    ..frame
+                };
+                fusion
+                    .fuse(&frame, &detections(&ids, &[("box", 0), ("ball", 1)]))
+                    .expect("fuses");
+            }
+            let map = fusion.finish("test");
+            map.objects
+                .iter()
+                .find(|o| o.captions[0].text == "box")
+                .expect("the box")
+                .colour_rgb
+        };
+        let c = fuse(&[(-1.0, 60), (0.9, 60), (-0.8, 128)]).expect("a colour");
+        let want = [200.0 / 128.0, 150.0 / 128.0, 160.0 / 128.0];
+        for (a, b) in c.iter().zip(want) {
+            assert!((a - b).abs() < 1e-3, "{c:?} against {want:?}");
+        }
+        assert_eq!(fuse(&[(-1.0, 60), (0.9, 60), (-0.8, 60)]), None);
     }
 
     #[test]

@@ -54,6 +54,12 @@ section! {
         /// its pixels divided by the frame's white, this quantile per channel of the frame's
         /// other pixels (as the colour check reads a seen object, `nav.colour_white_quantile`).
         colour_white_quantile: f32 = 0.8, unit(), source "not in the paper";
+        /// A view's colour counts only when no channel of it is brighter than this (relative
+        /// to the frame's white): a surface brighter than the frame's white was lit by another
+        /// light than the one that white shows (a frame across two rooms), so its balance is
+        /// no reading of its colour (the colour check's brightest shading,
+        /// `nav.colour_shading_max`).
+        colour_brightest: f32 = 1.6, positive(), source "not in the paper";
         /// Structure (floor and wall) points are taken from every n-th pixel, in both directions,
         /// outside the detections.
         structure_pixel_stride: u32 = 4, at_least(1.0);
