@@ -38,6 +38,19 @@ pub struct CarrierQuestion {
     pub options: Vec<String>,
     /// Index of the right one in `options`.
     pub answer: usize,
+    /// The scene's room type (`kitchen`, `living_room`, `bedroom`, `bathroom`: its group's),
+    /// none for RoboTHOR's apartments of several rooms.
+    pub room: Option<String>,
+}
+
+/// The room type of an AI2-THOR scene group: `kitchens` → `kitchen`, none for `robothor`.
+fn group_room(group: &str) -> Option<String> {
+    match group {
+        "kitchens" | "living_rooms" | "bedrooms" | "bathrooms" => {
+            Some(group.trim_end_matches('s').to_owned())
+        }
+        _ => None,
+    }
 }
 
 /// The questions of `ai2thor-object-metadata.json` (scene groups in file order, objects in
@@ -75,6 +88,7 @@ pub fn load_questions(file: &Path) -> Result<Vec<CarrierQuestion>, FileError> {
                         object: type_phrase(&o.object_type),
                         options: options.clone(),
                         answer,
+                        room: group_room(group),
                     });
                 }
             }
@@ -104,10 +118,12 @@ pub struct CommonsenseScore {
     pub latency_ms_median: f32,
 }
 
-/// Ranks every question with `backend` (ties to the lower index) and scores it.
+/// Ranks every question with `backend` (ties to the lower index) and scores it; with
+/// `rooms`, telling the backend each scene's room type (its name then ends `+rooms`).
 pub fn score_backend(
     backend: &dyn Commonsense,
     questions: &[CarrierQuestion],
+    rooms: bool,
     progress: &dyn Fn(usize),
 ) -> Result<CommonsenseScore, CommonsenseError> {
     let (mut top1, mut top3, mut chance1, mut chance3) = (0usize, 0usize, 0f64, 0f64);
@@ -115,7 +131,8 @@ pub fn score_backend(
     for (k, q) in questions.iter().enumerate() {
         let options: Vec<Vec<String>> = q.options.iter().map(|o| vec![o.clone()]).collect();
         let t0 = Instant::now();
-        let scores = backend.rank_carriers(&q.object, &options)?;
+        let room = q.room.as_deref().filter(|_| rooms);
+        let scores = backend.rank_carriers_in_room(&q.object, &options, room)?;
         latencies.push(t0.elapsed().as_secs_f32() * 1000.0);
         let mut order: Vec<usize> = (0..options.len()).collect();
         order.sort_by(|&a, &b| {
@@ -139,7 +156,11 @@ pub fn score_backend(
     let mut sorted = latencies.clone();
     sorted.sort_by(f32::total_cmp);
     Ok(CommonsenseScore {
-        backend: backend.name().to_owned(),
+        backend: if rooms {
+            format!("{}+rooms", backend.name())
+        } else {
+            backend.name().to_owned()
+        },
         questions: questions.len(),
         top1: (top1 as f64 / n) as f32,
         top3: (top3 as f64 / n) as f32,
@@ -183,6 +204,7 @@ mod tests {
         assert_eq!(q[0].options, ["counter top", "fridge"]);
         assert_eq!(q[0].answer, 1);
         assert_eq!((q[1].object.as_str(), q[1].answer), ("mug", 0));
+        assert_eq!(q[0].room.as_deref(), Some("kitchen"));
         std::fs::write(&file, b"{\"kitchens\": [[{\"objectType\": 3}]]}").expect("writes");
         let e = load_questions(&file).expect_err("bad file");
         assert!(e.to_string().contains("meta.json"), "{e}");

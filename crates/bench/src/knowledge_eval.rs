@@ -146,6 +146,7 @@ pub fn held_out_questions(
             object: o.to_owned(),
             options,
             answer,
+            room: None,
         });
     }
     let mut paired = Vec::new();
@@ -324,6 +325,7 @@ mod tests {
             count: 1.0,
             source,
             origin: "test".into(),
+            room: None,
         }
     }
 

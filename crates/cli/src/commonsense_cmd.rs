@@ -69,6 +69,11 @@ pub enum CommonsenseCommand {
         /// Only the first N questions (all by default).
         #[arg(long)]
         limit: Option<usize>,
+        /// Ask the AI2-THOR questions a second time telling each backend the scene's room
+        /// type (kitchen, living room, bedroom, bathroom; RoboTHOR's apartments none): rows
+        /// named NAME+rooms.
+        #[arg(long)]
+        rooms: bool,
         /// The model for openai (default llm.model).
         #[arg(long = "llm-model", value_name = "NAME")]
         llm_model: Option<String>,
@@ -196,6 +201,7 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
             seed,
             objects,
             limit,
+            rooms,
             llm_model,
             json,
         } => {
@@ -211,6 +217,7 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 split,
                 limit,
                 llm_model,
+                rooms,
             };
             let bars = crate::progress::Bars::new(ctx.quiet || json);
             let eval = oon_pipeline::commonsense::run_commonsense_eval(

@@ -6,7 +6,9 @@
 //! (`forall`, `exists`, `forn`, `forpairs`, `fornpairs`: `(?jar.n.01 - jar.n.01)`) by the
 //! kind they range over. A relation under `not` says where a thing is *not* and is left
 //! out; so are the agent and the relations that say nothing about keeping (`covered`,
-//! `nextto`, …).
+//! `nextto`, …). A placement's room is its receptacle's: the room `:init` puts that
+//! instance in (`(inroom countertop.n.01_1 kitchen)`), or the room of what `:init` puts
+//! the receptacle on or in (a basket on a kitchen floor is in the kitchen).
 
 use std::collections::BTreeMap;
 
@@ -35,6 +37,8 @@ pub struct Placement {
     pub receptacle: String,
     /// Init or goal.
     pub part: Part,
+    /// The room its receptacle is in (`kitchen`, `living_room`), when the definition says.
+    pub room: Option<String>,
 }
 
 /// The placements of one problem file's text, in file order.
@@ -49,18 +53,54 @@ pub fn placements(text: &str) -> Result<Vec<Placement>, SyntaxError> {
         })?;
     let sections = define.list().unwrap_or_default();
     let section = |name: &str| sections.iter().find(|s| s.is_form(name));
+    let facts = section(":init")
+        .and_then(Sexpr::list)
+        .map(|l| l.get(1..).unwrap_or_default())
+        .unwrap_or_default();
+    let rooms = instance_rooms(facts);
     let mut out = Vec::new();
-    if let Some(init) = section(":init") {
-        for fact in init.list().unwrap_or_default().iter().skip(1) {
-            push_relation(fact, &BTreeMap::new(), Part::Init, &mut out);
-        }
+    for fact in facts {
+        push_relation(fact, &BTreeMap::new(), Part::Init, &rooms, &mut out);
     }
     if let Some(goal) = section(":goal") {
         let mut vars = BTreeMap::new();
         collect_variables(goal, &mut vars);
-        walk_goal(goal, &vars, &mut out);
+        walk_goal(goal, &vars, &rooms, &mut out);
     }
     Ok(out)
+}
+
+/// The room of every instance `facts` place: its own `inroom`, else that of the instance
+/// it is on or in (followed as far as the facts go).
+fn instance_rooms(facts: &[Sexpr]) -> BTreeMap<String, String> {
+    let mut rooms = BTreeMap::new();
+    let mut on = BTreeMap::new();
+    for f in facts {
+        if let Some([Sexpr::Atom(head, _), Sexpr::Atom(a, _), Sexpr::Atom(b, _)]) = f.list() {
+            if head == "inroom" {
+                rooms.insert(a.clone(), b.clone());
+            } else if Relation::from_bddl(head).is_some() {
+                on.insert(a.clone(), b.clone());
+            }
+        }
+    }
+    for start in on.keys() {
+        if rooms.contains_key(start) {
+            continue;
+        }
+        let mut at = start;
+        for _ in 0..on.len() {
+            match on.get(at) {
+                Some(next) => at = next,
+                None => break,
+            }
+            if let Some(room) = rooms.get(at) {
+                rooms.insert(start.clone(), room.clone());
+                break;
+            }
+        }
+    }
+    rooms
 }
 
 /// Every `(?v - kind)` declaration under `e`.
@@ -82,15 +122,20 @@ fn collect_variables(e: &Sexpr, vars: &mut BTreeMap<String, String>) {
     }
 }
 
-fn walk_goal(e: &Sexpr, vars: &BTreeMap<String, String>, out: &mut Vec<Placement>) {
+fn walk_goal(
+    e: &Sexpr,
+    vars: &BTreeMap<String, String>,
+    rooms: &BTreeMap<String, String>,
+    out: &mut Vec<Placement>,
+) {
     if e.is_form("not") {
         return;
     }
-    if push_relation(e, vars, Part::Goal, out) {
+    if push_relation(e, vars, Part::Goal, rooms, out) {
         return;
     }
     for i in e.list().unwrap_or_default() {
-        walk_goal(i, vars, out);
+        walk_goal(i, vars, rooms, out);
     }
 }
 
@@ -99,6 +144,7 @@ fn push_relation(
     e: &Sexpr,
     vars: &BTreeMap<String, String>,
     part: Part,
+    rooms: &BTreeMap<String, String>,
     out: &mut Vec<Placement>,
 ) -> bool {
     let Some([Sexpr::Atom(head, _), Sexpr::Atom(a, _), Sexpr::Atom(b, _)]) = e.list() else {
@@ -117,11 +163,14 @@ fn push_relation(
         && object != "agent"
         && object != receptacle
     {
+        // A goal names an instance as `?cabinet.n.01_1`; a quantified variable has no room.
+        let room = rooms.get(b.trim_start_matches('?')).cloned();
         out.push(Placement {
             object,
             relation,
             receptacle,
             part,
+            room,
         });
     }
     true
@@ -160,16 +209,57 @@ mod tests {
     #[test]
     fn init_and_goal_relations_by_kind_without_negations_or_the_agent() {
         let p = placements(PROBLEM).expect("parses");
-        let got: Vec<(&str, Relation, &str, Part)> = p
+        let got: Vec<(&str, Relation, &str, Part, Option<&str>)> = p
             .iter()
-            .map(|p| (p.object.as_str(), p.relation, p.receptacle.as_str(), p.part))
+            .map(|p| {
+                let room = p.room.as_deref();
+                (
+                    p.object.as_str(),
+                    p.relation,
+                    p.receptacle.as_str(),
+                    p.part,
+                    room,
+                )
+            })
             .collect();
+        // The floor is in no room here; the cabinet is in the kitchen.
         assert_eq!(
             got,
             [
-                ("sack", Relation::On, "floor", Part::Init),
-                ("canned food", Relation::In, "sack", Part::Init),
-                ("canned food", Relation::In, "cabinet", Part::Goal),
+                ("sack", Relation::On, "floor", Part::Init, None),
+                ("canned food", Relation::In, "sack", Part::Init, None),
+                (
+                    "canned food",
+                    Relation::In,
+                    "cabinet",
+                    Part::Goal,
+                    Some("kitchen")
+                ),
+            ]
+        );
+    }
+
+    #[test]
+    fn a_receptacle_takes_the_room_of_what_it_stands_on() {
+        let text = "(define (problem p)
+            (:init
+                (ontop basket.n.01_1 floor.n.01_1)
+                (inroom floor.n.01_1 bedroom)
+                (inside sock.n.01_1 basket.n.01_1)
+                (ontop cup.n.01_1 table.n.02_1))
+            (:goal (and (inside ?sock.n.01_1 ?basket.n.01_1))))";
+        let placed = placements(text).expect("parses");
+        let rooms: Vec<(&str, Option<&str>)> = placed
+            .iter()
+            .map(|p| (p.object.as_str(), p.room.as_deref()))
+            .collect();
+        assert_eq!(
+            rooms,
+            [
+                ("basket", Some("bedroom")),
+                ("sock", Some("bedroom")),
+                ("cup", None),
+                ("sock", Some("bedroom")),
             ]
         );
     }

@@ -104,6 +104,9 @@ pub struct Row {
     /// Where in it: a BEHAVIOR activity (`putting_shopping_away`, with `:init` or `:goal`),
     /// a TextWorld fold, ProcTHOR's file.
     pub origin: String,
+    /// The room the receptacle is in (`kitchen`, `living_room`), when the source says
+    /// (BEHAVIOR's `inroom` facts).
+    pub room: Option<String>,
 }
 
 /// What can go wrong building the table.
@@ -133,14 +136,19 @@ pub enum KbError {
 /// Per source, per object, how its vote spreads over receptacles (`P_s(r | o)`).
 type Votes = BTreeMap<Source, BTreeMap<String, BTreeMap<String, f64>>>;
 
+/// Per source, per (object, room), how its vote spreads over receptacles (`P_s(r | o, m)`).
+type RoomVotes = BTreeMap<Source, BTreeMap<(String, String), BTreeMap<String, f64>>>;
+
 /// The table, with its votes and prior.
 #[derive(Debug, Clone)]
 pub struct KnowledgeBase {
     rows: Vec<Row>,
     votes: Votes,
+    room_votes: RoomVotes,
     prior: BTreeMap<String, f64>,
     prior_floor: f64,
     prior_weight: f64,
+    room_weight: f64,
 }
 
 impl KnowledgeBase {
@@ -158,6 +166,24 @@ impl KnowledgeBase {
                 .or_default()
                 .entry(r.receptacle.clone())
                 .or_default() += r.count;
+        }
+        let mut room_votes: RoomVotes = BTreeMap::new();
+        for r in &rows {
+            if let Some(room) = &r.room {
+                *room_votes
+                    .entry(r.source)
+                    .or_default()
+                    .entry((r.object.clone(), words::room_kind(room)))
+                    .or_default()
+                    .entry(r.receptacle.clone())
+                    .or_default() += r.count;
+            }
+        }
+        for receptacles in room_votes.values_mut().flat_map(|o| o.values_mut()) {
+            let total: f64 = receptacles.values().sum();
+            for v in receptacles.values_mut() {
+                *v /= total.max(f64::MIN_POSITIVE);
+            }
         }
         let mut votes = counts;
         let mut prior: BTreeMap<String, f64> = BTreeMap::new();
@@ -185,10 +211,18 @@ impl KnowledgeBase {
         Self {
             rows,
             votes,
+            room_votes,
             prior,
             prior_floor,
             prior_weight,
+            room_weight: 1.0,
         }
+    }
+
+    /// The same table with room weight `γ` = `room_weight` ([`KnowledgeBase::p_receptacle_in`]).
+    pub fn with_room_weight(mut self, room_weight: f64) -> Self {
+        self.room_weight = room_weight;
+        self
     }
 
     /// Every source found under the asset home `home`.
@@ -208,7 +242,7 @@ impl KnowledgeBase {
             .filter(|r| r.source != source)
             .cloned()
             .collect();
-        Self::from_rows(rows, self.prior_weight)
+        Self::from_rows(rows, self.prior_weight).with_room_weight(self.room_weight)
     }
 
     /// Every row.
@@ -277,6 +311,30 @@ impl KnowledgeBase {
         (evidence + self.prior_weight * self.prior(receptacle)) / (k + self.prior_weight)
     }
 
+    /// `P(r | o, m)`, for a receptacle in a room of kind `room` ([`words::room_kind`]):
+    /// `(Σ_s P_s(r | o, m) + γ P(r | o)) / (K_m(o) + γ)`, over the `K_m(o)` sources that
+    /// place `o` in room `m` (BEHAVIOR's `inroom` facts), `γ` the room weight: the
+    /// room-blind answer counts as `γ` sources, and is the answer where no source knows
+    /// the object in that room (or no room is given).
+    pub fn p_receptacle_in(&self, object: &str, receptacle: &str, room: Option<&str>) -> f64 {
+        let blind = self.p_receptacle(object, receptacle);
+        let Some(room) = room else {
+            return blind;
+        };
+        let key = (object.to_owned(), words::room_kind(room));
+        let (k, evidence) = self
+            .room_votes
+            .values()
+            .filter_map(|o| o.get(&key))
+            .fold((0.0, 0.0), |(k, e), r| {
+                (k + 1.0, e + r.get(receptacle).copied().unwrap_or(0.0))
+            });
+        if k == 0.0 {
+            return blind;
+        }
+        (evidence + self.room_weight * blind) / (k + self.room_weight)
+    }
+
     /// The rows saying `object` is on `receptacle`.
     pub fn rows_for(&self, object: &str, receptacle: &str) -> Vec<&Row> {
         self.rows
@@ -342,6 +400,7 @@ pub fn load_source(home: &Path, source: Source) -> Result<Vec<Row>, KbError> {
                         count: 1.0,
                         source,
                         origin: l.fold.clone(),
+                        room: None,
                     });
                 }
             }
@@ -358,6 +417,7 @@ pub fn load_source(home: &Path, source: Source) -> Result<Vec<Row>, KbError> {
                     count: p.count,
                     source,
                     origin: "receptacles.json".into(),
+                    room: None,
                 })
                 .collect())
         }
@@ -395,19 +455,30 @@ fn load_bddl(dir: &Path, source: Source) -> Result<Vec<Row>, KbError> {
             .parent()
             .and_then(|p| p.file_name())
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        let distinct: BTreeSet<bddl::Placement> = placements.into_iter().collect();
-        for p in distinct {
-            let part = match p.part {
+        // Once per activity and part, in the room first said.
+        let mut distinct: BTreeMap<(String, Relation, String, bddl::Part), Option<String>> =
+            BTreeMap::new();
+        for p in placements {
+            let room = distinct
+                .entry((p.object, p.relation, p.receptacle, p.part))
+                .or_default();
+            if room.is_none() {
+                *room = p.room;
+            }
+        }
+        for ((object, relation, receptacle, part), room) in distinct {
+            let part = match part {
                 bddl::Part::Init => "init",
                 bddl::Part::Goal => "goal",
             };
             rows.push(Row {
-                object: p.object,
-                relation: p.relation,
-                receptacle: p.receptacle,
+                object,
+                relation,
+                receptacle,
                 count: 1.0,
                 source,
                 origin: format!("{activity}:{part}"),
+                room,
             });
         }
     }
@@ -426,6 +497,7 @@ mod tests {
             count,
             source,
             origin: "test".into(),
+            room: None,
         }
     }
 
@@ -471,6 +543,34 @@ mod tests {
         assert_eq!(kb.sources_of("mug"), [Source::Twc, Source::Procthor]);
         assert_eq!(kb.without(Source::Twc).sources_of("pen"), []);
         assert_eq!(kb.rows_for("mug", "table").len(), 2);
+    }
+
+    #[test]
+    fn a_room_weighs_the_placements_said_in_it() {
+        let in_room = |receptacle: &str, room: &str| Row {
+            room: Some(room.into()),
+            ..row("towel", receptacle, 1.0, Source::Behavior1k)
+        };
+        let kb = KnowledgeBase::from_rows(
+            vec![
+                in_room("countertop", "kitchen"),
+                in_room("countertop", "kitchen"),
+                in_room("rack", "bathroom"),
+                row("towel", "countertop", 1.0, Source::Twc),
+            ],
+            1.0,
+        );
+        let blind = kb.p_receptacle("towel", "rack");
+        assert_eq!(kb.p_receptacle_in("towel", "rack", None), blind);
+        // In a bathroom the one source that places towels there says "rack": (1 + γ·P) / (1 + γ).
+        let bath = kb.p_receptacle_in("towel", "rack", Some("Bathroom"));
+        assert!((bath - (1.0 + blind) / 2.0).abs() < 1e-12, "{bath} {blind}");
+        assert!(kb.p_receptacle_in("towel", "rack", Some("kitchen")) < blind);
+        // A room no source places the towel in: the room-blind answer.
+        assert_eq!(kb.p_receptacle_in("towel", "rack", Some("garage")), blind);
+        let heavier = kb.clone().with_room_weight(3.0);
+        let b3 = heavier.p_receptacle_in("towel", "rack", Some("bathroom"));
+        assert!(b3 < bath && b3 > blind, "{b3}");
     }
 
     #[test]

@@ -61,6 +61,28 @@ pub fn spelling_key(kind: &str) -> String {
     kind.chars().filter(|c| c.is_alphanumeric()).collect()
 }
 
+/// A room's name as the table keys it: lower case, words joined by `_` (`LivingRoom`,
+/// `living room` and `living_room` are all `living_room`).
+pub fn room_kind(name: &str) -> String {
+    let mut out = String::new();
+    let mut prev_lower = false;
+    for c in name.trim().chars() {
+        if c.is_whitespace() || c == '_' || c == '-' {
+            if !out.ends_with('_') && !out.is_empty() {
+                out.push('_');
+            }
+            prev_lower = false;
+        } else {
+            if c.is_uppercase() && prev_lower && !out.ends_with('_') {
+                out.push('_');
+            }
+            prev_lower = c.is_lowercase() || c.is_ascii_digit();
+            out.extend(c.to_lowercase());
+        }
+    }
+    out.trim_end_matches('_').to_owned()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -83,5 +105,14 @@ mod tests {
         assert_eq!(canonical("electric refrigerator"), "fridge");
         assert_eq!(canonical("sink"), "sink");
         assert_eq!(spelling_key("counter top"), spelling_key("countertop"));
+    }
+
+    #[test]
+    fn rooms_are_keyed_alike_however_spelled() {
+        for name in ["LivingRoom", "living room", "living_room", " Living  Room "] {
+            assert_eq!(room_kind(name), "living_room", "{name}");
+        }
+        assert_eq!(room_kind("Kitchen"), "kitchen");
+        assert_eq!(room_kind("childs_room"), "childs_room");
     }
 }

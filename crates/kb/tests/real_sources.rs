@@ -39,6 +39,21 @@ fn every_source_parses_and_says_what_people_know() {
     let rows = kb.rows_for("pillow", "bed");
     assert!(!rows.is_empty());
     assert!(rows.iter().all(|r| !r.origin.is_empty()));
+    // BEHAVIOR says rooms: most of its kitchen placements' receptacles are in kitchens.
+    let b1k = load_source(home.root(), Source::Behavior1k).unwrap_or_else(|e| panic!("{e}"));
+    let in_room = b1k.iter().filter(|r| r.room.is_some()).count();
+    assert!(in_room * 3 > b1k.len(), "{in_room} of {} rows", b1k.len());
+    let fridge_rooms: Vec<&str> = b1k
+        .iter()
+        .filter(|r| r.receptacle == "electric refrigerator")
+        .filter_map(|r| r.room.as_deref())
+        .collect();
+    let kitchen = fridge_rooms.iter().filter(|r| **r == "kitchen").count();
+    assert!(kitchen * 2 > fridge_rooms.len(), "{fridge_rooms:?}");
+    assert!(
+        kb.p_receptacle_in("pillow", "bed", Some("bedroom"))
+            > kb.p_receptacle_in("pillow", "sink", Some("bedroom"))
+    );
     // Cabinets, dressers (chests of drawers) and drawers are receptacles the table knows.
     let receptacles = kb.receptacles();
     assert!(receptacles.contains("cabinet") && receptacles.contains("dresser"));

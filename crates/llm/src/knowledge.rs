@@ -14,8 +14,10 @@
 //! `P̃(r | o) = c_o · P(r | o) + (1 − c_o) · π(r)`,
 //!
 //! `P` and `π` the table's evidence and furniture prior ([`oon_kb::KnowledgeBase`]): an unknown
-//! object gets the furniture prior, a carrier of no known kind the object's mean. Whether a
-//! thing is a carrier and what room a room is are the ProcTHOR prior's answers.
+//! object gets the furniture prior, a carrier of no known kind the object's mean. For
+//! carriers in a room of known type `m`, `P(r | o)` is the table's room-aware
+//! `P(r | o, m)` ([`KnowledgeBase::p_receptacle_in`]). Whether a thing is a carrier and what
+//! room a room is are the ProcTHOR prior's answers.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -114,7 +116,7 @@ pub struct KnowledgeBackend {
     /// `π(r)` spread as the evidence is, in vocabulary order.
     spread_prior: Vec<f64>,
     resolved: Mutex<HashMap<(bool, String), Resolved>>,
-    targets: Mutex<HashMap<String, Arc<TargetScores>>>,
+    targets: Mutex<HashMap<(String, Option<String>), Arc<TargetScores>>>,
 }
 
 /// A target's score for every receptacle kind of the table, and their mean.
@@ -264,8 +266,9 @@ impl KnowledgeBackend {
         Ok(resolved)
     }
 
-    /// `P(r | o)` of the table pooled over the target's neighbours, weighted by cosine.
-    fn evidence(&self, target: &Resolved, receptacle: &str) -> f64 {
+    /// `P(r | o, m)` of the table pooled over the target's neighbours, weighted by cosine
+    /// (`P(r | o)` without a room).
+    fn evidence(&self, target: &Resolved, receptacle: &str, room: Option<&str>) -> f64 {
         let weight: f32 = target.neighbours.iter().map(|n| n.1).sum();
         if target.confidence <= 0.0 || weight <= 0.0 {
             return 0.0;
@@ -273,15 +276,15 @@ impl KnowledgeBackend {
         target
             .neighbours
             .iter()
-            .map(|(k, w)| f64::from(*w) * self.kb.p_receptacle(k, receptacle))
+            .map(|(k, w)| f64::from(*w) * self.kb.p_receptacle_in(k, receptacle, room))
             .sum::<f64>()
             / f64::from(weight)
     }
 
-    /// `P̃(r | o)` for a target resolved as `target`.
-    fn p_tilde(&self, target: &Resolved, receptacle: &str) -> f64 {
+    /// `P̃(r | o)` for a target resolved as `target`, in a room of type `room` if known.
+    fn p_tilde(&self, target: &Resolved, receptacle: &str, room: Option<&str>) -> f64 {
         let c = f64::from(target.confidence);
-        c * self.evidence(target, receptacle) + (1.0 - c) * self.kb.prior(receptacle)
+        c * self.evidence(target, receptacle, room) + (1.0 - c) * self.kb.prior(receptacle)
     }
 
     /// SBERT's relatedness of `caption` to each receptacle kind: a softmax of their cosines
@@ -307,19 +310,27 @@ impl KnowledgeBackend {
     /// stands in for what the table does not know of the object: none for a kind of it) and
     /// `w` the spread between kinds
     /// (`w(r, r) = 1`, no others when the spread is off).
-    fn target_scores(&self, target: &str) -> Result<Arc<TargetScores>, CommonsenseError> {
+    fn target_scores(
+        &self,
+        target: &str,
+        room: Option<&str>,
+    ) -> Result<Arc<TargetScores>, CommonsenseError> {
         let key = normalize_caption(target);
+        let memo = (key.clone(), room.map(oon_kb::words::room_kind));
         if let Some(t) = self
             .targets
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
-            .get(&key)
+            .get(&memo)
         {
             return Ok(t.clone());
         }
         let resolved = self.resolve(target, false)?;
         let kinds = &self.receptacles.kinds;
-        let mut p: Vec<f64> = kinds.iter().map(|r| self.p_tilde(&resolved, r)).collect();
+        let mut p: Vec<f64> = kinds
+            .iter()
+            .map(|r| self.p_tilde(&resolved, r, memo.1.as_deref()))
+            .collect();
         let l = self.relatedness_weight * (1.0 - f64::from(resolved.confidence));
         if l > 0.0 && !key.is_empty() {
             for (x, r) in p.iter_mut().zip(self.relatedness(&key)?) {
@@ -355,7 +366,7 @@ impl KnowledgeBackend {
         self.targets
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
-            .insert(key, t.clone());
+            .insert(memo, t.clone());
         Ok(t)
     }
 
@@ -424,7 +435,7 @@ impl KnowledgeBackend {
         target: &str,
         captions: &[String],
     ) -> Result<Explanation, CommonsenseError> {
-        let scores = self.target_scores(target)?;
+        let scores = self.target_scores(target, None)?;
         let t = scores.resolved.clone();
         let score = self.carrier_score(&scores, captions)?;
         let caption = captions.first().cloned().unwrap_or_default();
@@ -443,7 +454,7 @@ impl KnowledgeBackend {
         Ok(Explanation {
             target: kind(target, &t),
             carrier: kind(&caption, &k),
-            evidence: self.evidence(&t, &k.kind),
+            evidence: self.evidence(&t, &k.kind, None),
             prior: self.kb.prior(&k.kind),
             score,
             neighbours: t.neighbours.clone(),
@@ -476,14 +487,14 @@ impl Commonsense for KnowledgeBackend {
         self.prior.is_carrier(captions)
     }
 
-    /// The room is not used yet.
+    /// With a room, the table's room-aware evidence ([`KnowledgeBase::p_receptacle_in`]).
     fn rank_carriers_in_room(
         &self,
         target: &str,
         carriers: &[Vec<String>],
-        _room: Option<&str>,
+        room: Option<&str>,
     ) -> Result<Vec<f32>, CommonsenseError> {
-        let t = self.target_scores(target)?;
+        let t = self.target_scores(target, room)?;
         carriers
             .iter()
             .map(|c| self.carrier_score(&t, c).map(|s| s as f32))
@@ -538,6 +549,7 @@ mod tests {
             count: 1.0,
             source: Source::Twc,
             origin: "test".into(),
+            room: None,
         }
     }
 
@@ -611,6 +623,35 @@ mod tests {
         assert_eq!(e.votes, [("pen".to_owned(), "twc".to_owned(), 1.0)]);
         assert_eq!(e.row_count, 1);
         assert!((e.score - f64::from(s[0])).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_room_reorders_carriers_by_the_placements_said_in_it() {
+        let in_room = |receptacle: &str, room: &str| Row {
+            room: Some(room.into()),
+            source: Source::Behavior1k,
+            ..row("towel", receptacle)
+        };
+        let rows = vec![
+            in_room("countertop", "kitchen"),
+            in_room("countertop", "kitchen"),
+            in_room("countertop", "kitchen"),
+            in_room("rack", "bathroom"),
+            row("mug", "rack"),
+        ];
+        let b = backend_with(rows, &CommonsenseConfig::default());
+        let asked = carriers(&["countertop", "rack"]);
+        let blind = b.rank_carriers("towel", &asked).expect("ranks");
+        assert!(blind[0] > blind[1], "{blind:?}");
+        let bath = b
+            .rank_carriers_in_room("towel", &asked, Some("Bathroom"))
+            .expect("ranks");
+        assert!(bath[1] > bath[0], "in a bathroom the rack: {bath:?}");
+        // A room no source places a towel in leaves the order as it was.
+        let garage = b
+            .rank_carriers_in_room("towel", &asked, Some("garage"))
+            .expect("ranks");
+        assert_eq!(garage, blind);
     }
 
     #[test]

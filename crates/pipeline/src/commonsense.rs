@@ -145,6 +145,9 @@ pub struct CommonsenseEvalOptions {
     pub limit: Option<usize>,
     /// The model of the `local` or `openai` backend.
     pub llm_model: Option<String>,
+    /// Also ask every AI2-THOR question with its scene's room type (a second row per
+    /// backend, named `NAME+rooms`).
+    pub rooms: bool,
 }
 
 /// The commonsense evaluation's scores.
@@ -173,12 +176,14 @@ pub fn run_commonsense_eval(
     let mut ai2thor = Vec::new();
     for b in &options.backends {
         let backend = backend_named(home, cfg, b, options, encoder.clone())?;
-        progress.begin("questions", questions.len() as u64);
-        let s = oon_bench::score_backend(backend.as_ref(), &questions, &|k| {
-            progress.set_position(k as u64);
-        })?;
-        progress.end();
-        ai2thor.push(s);
+        for rooms in [false, true].into_iter().take(1 + usize::from(options.rooms)) {
+            progress.begin("questions", questions.len() as u64);
+            let s = oon_bench::score_backend(backend.as_ref(), &questions, rooms, &|k| {
+                progress.set_position(k as u64);
+            })?;
+            progress.end();
+            ai2thor.push(s);
+        }
     }
     let held_out = if options.held_out > 0 {
         held_out_scores(home, cfg, options, encoder)?

@@ -55,10 +55,10 @@ pub fn knowledge_base(
     home: &AssetHome,
     cfg: &Config,
 ) -> Result<oon_kb::KnowledgeBase, PipelineError> {
-    Ok(oon_kb::KnowledgeBase::load(
-        home.root(),
-        f64::from(cfg.commonsense.kb_prior_weight),
-    )?)
+    Ok(
+        oon_kb::KnowledgeBase::load(home.root(), f64::from(cfg.commonsense.kb_prior_weight))?
+            .with_room_weight(f64::from(cfg.commonsense.kb_room_weight)),
+    )
 }
 
 /// The knowledge-base backend over `kb`, the ProcTHOR prior answering carrier and room
