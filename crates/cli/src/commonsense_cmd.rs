@@ -20,7 +20,7 @@ pub enum CommonsenseCommand {
         /// A carrier, in words (repeat for each).
         #[arg(long = "carrier", required = true)]
         carriers: Vec<String>,
-        /// The room the carriers are in (told to LLM backends; the prior ranks without it).
+        /// The room the carriers are in (told to the kb and LLM backends; the prior ranks without it).
         #[arg(long)]
         room: Option<String>,
         #[command(flatten)]
@@ -179,16 +179,27 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 let doc = serde_json::to_value(&rows)?;
                 println!("{}", serde_json::to_string_pretty(&doc)?);
             } else {
-                let mut t = Table::new(&["source", "rows", "object kinds", "receptacle kinds"])
-                    .right(1)
-                    .right(2)
-                    .right(3);
+                let mut t = Table::new(&[
+                    "source",
+                    "rows",
+                    "object kinds",
+                    "receptacle kinds",
+                    "rows with a room",
+                    "room kinds",
+                ])
+                .right(1)
+                .right(2)
+                .right(3)
+                .right(4)
+                .right(5);
                 for r in rows {
                     t.row(vec![
                         r.source.to_owned(),
                         r.rows.to_string(),
                         r.object_kinds.to_string(),
                         r.receptacle_kinds.to_string(),
+                        r.rows_with_room.to_string(),
+                        r.room_kinds.to_string(),
                     ]);
                 }
                 print!("{}", t.render());

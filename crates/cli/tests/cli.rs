@@ -704,12 +704,20 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
         "200",
         "--held-out",
         "20",
+        "--rooms",
         "--json",
     ]));
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
     let ai2thor = v["ai2thor"].as_array().expect("ai2thor scores");
-    assert_eq!(ai2thor.len(), 2, "kb and prior");
+    let names: Vec<&str> = ai2thor
+        .iter()
+        .filter_map(|s| s["backend"].as_str())
+        .collect();
+    assert_eq!(names, ["kb", "kb+rooms", "prior", "prior+rooms"]);
+    // The kb's rooms change its answers (BEHAVIOR says rooms); the prior has none to use.
+    assert_ne!(ai2thor[0]["top1"], ai2thor[1]["top1"], "{ai2thor:?}");
+    assert_eq!(ai2thor[2]["top1"], ai2thor[3]["top1"]);
     for s in ai2thor {
         assert_eq!(s["questions"], 200);
         assert!(s["top1"].as_f64() > s["chance_top1"].as_f64(), "{s}");
@@ -728,6 +736,17 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
         let a = &h["paired"]["accuracy"];
         assert!(a["lo"].as_f64() <= a["mean"].as_f64() && a["mean"].as_f64() <= a["hi"].as_f64());
     }
+    // The sources say how many of their rows name a room: BEHAVIOR's do, the others not.
+    let o = run(bin().args(["commonsense", "sources", "--json"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    let with_room = |source: &str| {
+        v.as_array()
+            .and_then(|a| a.iter().find(|r| r["source"] == source))
+            .and_then(|r| r["rows_with_room"].as_u64())
+    };
+    assert!(with_room("behavior-1k") > Some(1000), "{v}");
+    assert_eq!(with_room("twc"), Some(0));
     // The kb backend explains its ranking.
     let o = run(bin().args([
         "commonsense",

@@ -136,15 +136,46 @@ pub enum KbError {
 /// Per source, per object, how its vote spreads over receptacles (`P_s(r | o)`).
 type Votes = BTreeMap<Source, BTreeMap<String, BTreeMap<String, f64>>>;
 
-/// Per source, per (object, room), how its vote spreads over receptacles (`P_s(r | o, m)`).
+/// Per source, per (object, room), a number per receptacle: counts, or the room's lift.
 type RoomVotes = BTreeMap<Source, BTreeMap<(String, String), BTreeMap<String, f64>>>;
+
+/// The lift of each receptacle in each room, per source and object:
+/// `L_s(r | o, m) = P'_s(r | o, m) / P^R_s(r | o)`, `P^R_s` the source's placements of `o`
+/// that say a room (any), `P'_s(r | o, m) = (n_s(o, r, m) + P^R_s(r | o)) / (n_s(o, m) + 1)`
+/// the room's, with one placement's worth spread as `P^R_s`. Against the placements that
+/// say a room rather than all: sources say rooms of fixtures (countertops, fridges) more
+/// often than of tables, so a room's own shares would favour fixtures in every room.
+fn room_lifts(roomed: &Votes, room_counts: &RoomVotes) -> RoomVotes {
+    let mut out: RoomVotes = BTreeMap::new();
+    for (source, per) in room_counts {
+        for ((object, room), counts) in per {
+            let Some(any) = roomed.get(source).and_then(|o| o.get(object)) else {
+                continue;
+            };
+            let total_any: f64 = any.values().sum();
+            let n: f64 = counts.values().sum();
+            let lifts = any
+                .iter()
+                .map(|(r, c)| {
+                    let p_any = c / total_any;
+                    let here = counts.get(r).copied().unwrap_or(0.0);
+                    (r.clone(), (here + p_any) / (n + 1.0) / p_any)
+                })
+                .collect();
+            out.entry(*source)
+                .or_default()
+                .insert((object.clone(), room.clone()), lifts);
+        }
+    }
+    out
+}
 
 /// The table, with its votes and prior.
 #[derive(Debug, Clone)]
 pub struct KnowledgeBase {
     rows: Vec<Row>,
     votes: Votes,
-    room_votes: RoomVotes,
+    room_lift: RoomVotes,
     prior: BTreeMap<String, f64>,
     prior_floor: f64,
     prior_weight: f64,
@@ -167,10 +198,20 @@ impl KnowledgeBase {
                 .entry(r.receptacle.clone())
                 .or_default() += r.count;
         }
-        let mut room_votes: RoomVotes = BTreeMap::new();
+        // Per source, per object, the placements that say a room (any room) …
+        let mut roomed: Votes = BTreeMap::new();
+        // … and per room.
+        let mut room_counts: RoomVotes = BTreeMap::new();
         for r in &rows {
             if let Some(room) = &r.room {
-                *room_votes
+                *roomed
+                    .entry(r.source)
+                    .or_default()
+                    .entry(r.object.clone())
+                    .or_default()
+                    .entry(r.receptacle.clone())
+                    .or_default() += r.count;
+                *room_counts
                     .entry(r.source)
                     .or_default()
                     .entry((r.object.clone(), words::room_kind(room)))
@@ -179,12 +220,7 @@ impl KnowledgeBase {
                     .or_default() += r.count;
             }
         }
-        for receptacles in room_votes.values_mut().flat_map(|o| o.values_mut()) {
-            let total: f64 = receptacles.values().sum();
-            for v in receptacles.values_mut() {
-                *v /= total.max(f64::MIN_POSITIVE);
-            }
-        }
+        let room_lift = room_lifts(&roomed, &room_counts);
         let mut votes = counts;
         let mut prior: BTreeMap<String, f64> = BTreeMap::new();
         let mut pairs = 0usize;
@@ -211,7 +247,7 @@ impl KnowledgeBase {
         Self {
             rows,
             votes,
-            room_votes,
+            room_lift,
             prior,
             prior_floor,
             prior_weight,
@@ -311,28 +347,29 @@ impl KnowledgeBase {
         (evidence + self.prior_weight * self.prior(receptacle)) / (k + self.prior_weight)
     }
 
-    /// `P(r | o, m)`, for a receptacle in a room of kind `room` ([`words::room_kind`]):
-    /// `(Σ_s P_s(r | o, m) + γ P(r | o)) / (K_m(o) + γ)`, over the `K_m(o)` sources that
-    /// place `o` in room `m` (BEHAVIOR's `inroom` facts), `γ` the room weight: the
-    /// room-blind answer counts as `γ` sources, and is the answer where no source knows
-    /// the object in that room (or no room is given).
+    /// `P(r | o, m)`, for a receptacle in a room of kind `room` ([`words::room_kind`]): the
+    /// room-blind `P(r | o)` times the mean lift of the room over the `K_m(o)` sources that
+    /// place `o` in a room `m` (BEHAVIOR's `inroom` facts), with `γ` (the room weight) more
+    /// of lift 1: `P(r | o) · (Σ_s L_s(r | o, m) + γ) / (K_m(o) + γ)` ([`room_lifts`]; a
+    /// receptacle a source never places `o` on in any room has lift 1). The room-blind answer
+    /// where no source places the object in that room, or no room is given.
     pub fn p_receptacle_in(&self, object: &str, receptacle: &str, room: Option<&str>) -> f64 {
         let blind = self.p_receptacle(object, receptacle);
         let Some(room) = room else {
             return blind;
         };
         let key = (object.to_owned(), words::room_kind(room));
-        let (k, evidence) = self
-            .room_votes
+        let (k, lift) = self
+            .room_lift
             .values()
             .filter_map(|o| o.get(&key))
-            .fold((0.0, 0.0), |(k, e), r| {
-                (k + 1.0, e + r.get(receptacle).copied().unwrap_or(0.0))
+            .fold((0.0, 0.0), |(k, l), r| {
+                (k + 1.0, l + r.get(receptacle).copied().unwrap_or(1.0))
             });
         if k == 0.0 {
             return blind;
         }
-        (evidence + self.room_weight * blind) / (k + self.room_weight)
+        blind * (lift + self.room_weight) / (k + self.room_weight)
     }
 
     /// The rows saying `object` is on `receptacle`.
@@ -562,10 +599,22 @@ mod tests {
         );
         let blind = kb.p_receptacle("towel", "rack");
         assert_eq!(kb.p_receptacle_in("towel", "rack", None), blind);
-        // In a bathroom the one source that places towels there says "rack": (1 + γ·P) / (1 + γ).
+        // BEHAVIOR puts towels in rooms on the countertop 2/3, the rack 1/3; in bathrooms
+        // (one placement) P' = (1 + 1/3) / 2 for the rack: lift 2, and (2 + γ) / (1 + γ).
         let bath = kb.p_receptacle_in("towel", "rack", Some("Bathroom"));
-        assert!((bath - (1.0 + blind) / 2.0).abs() < 1e-12, "{bath} {blind}");
+        assert!((bath - blind * 1.5).abs() < 1e-12, "{bath} {blind}");
+        let counter = kb.p_receptacle("towel", "countertop");
+        let bath_counter = kb.p_receptacle_in("towel", "countertop", Some("bathroom"));
+        assert!(
+            (bath_counter - counter * 0.75).abs() < 1e-12,
+            "{bath_counter}"
+        );
         assert!(kb.p_receptacle_in("towel", "rack", Some("kitchen")) < blind);
+        // A receptacle never placed on in a room keeps its room-blind evidence.
+        assert_eq!(
+            kb.p_receptacle_in("towel", "shelf", Some("bathroom")),
+            kb.p_receptacle("towel", "shelf")
+        );
         // A room no source places the towel in: the room-blind answer.
         assert_eq!(kb.p_receptacle_in("towel", "rack", Some("garage")), blind);
         let heavier = kb.clone().with_room_weight(3.0);

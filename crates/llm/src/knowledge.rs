@@ -398,7 +398,7 @@ pub struct Explanation {
     pub target: ResolvedKind,
     /// The carrier as resolved (its most frequent caption).
     pub carrier: ResolvedKind,
-    /// `P(k | o)` of the table for the resolved kinds.
+    /// `P(k | o)` of the table for the resolved kinds (`P(k | o, m)` in a room).
     pub evidence: f64,
     /// `π(k)`, the furniture prior.
     pub prior: f64,
@@ -429,13 +429,15 @@ pub struct ResolvedKind {
 }
 
 impl KnowledgeBackend {
-    /// Where the score of a carrier described by `captions` for `target` comes from.
+    /// Where the score of a carrier described by `captions` (in a room of type `room`, if
+    /// known) for `target` comes from.
     pub fn explain(
         &self,
         target: &str,
         captions: &[String],
+        room: Option<&str>,
     ) -> Result<Explanation, CommonsenseError> {
-        let scores = self.target_scores(target, None)?;
+        let scores = self.target_scores(target, room)?;
         let t = scores.resolved.clone();
         let score = self.carrier_score(&scores, captions)?;
         let caption = captions.first().cloned().unwrap_or_default();
@@ -454,7 +456,7 @@ impl KnowledgeBackend {
         Ok(Explanation {
             target: kind(target, &t),
             carrier: kind(&caption, &k),
-            evidence: self.evidence(&t, &k.kind, None),
+            evidence: self.evidence(&t, &k.kind, room),
             prior: self.kb.prior(&k.kind),
             score,
             neighbours: t.neighbours.clone(),
@@ -619,7 +621,9 @@ mod tests {
             .rank_carriers("pen", &carriers(&["desk", "sofa", "shelf"]))
             .expect("ranks");
         assert!(s[0] > s[1] && s[1] > s[2], "{s:?}");
-        let e = b.explain("pen", &["desk".to_owned()]).expect("explains");
+        let e = b
+            .explain("pen", &["desk".to_owned()], None)
+            .expect("explains");
         assert_eq!(e.votes, [("pen".to_owned(), "twc".to_owned(), 1.0)]);
         assert_eq!(e.row_count, 1);
         assert!((e.score - f64::from(s[0])).abs() < 1e-6);

@@ -55,7 +55,7 @@ pub fn rank(
         (Some(kb), true) => Some(
             carriers
                 .iter()
-                .map(|c| kb.explain(object, std::slice::from_ref(c)))
+                .map(|c| kb.explain(object, std::slice::from_ref(c), room))
                 .collect::<Result<Vec<_>, _>>()?,
         ),
         (None, true) => {
@@ -100,9 +100,14 @@ pub struct SourceCount {
     pub object_kinds: usize,
     /// Receptacle kinds among them.
     pub receptacle_kinds: usize,
+    /// Rows that say the receptacle's room.
+    pub rows_with_room: usize,
+    /// Room kinds among them.
+    pub room_kinds: usize,
 }
 
-/// Rows, object kinds and receptacle kinds of each source of the knowledge base, then of all.
+/// Rows, object kinds, receptacle kinds and rows with a room of each source of the knowledge
+/// base, then of all.
 pub fn kb_sources(home: &AssetHome, cfg: &Config) -> Result<Vec<SourceCount>, PipelineError> {
     let kb = models::knowledge_base(home, cfg)?;
     let count = |source: Option<oon_kb::Source>| {
@@ -115,11 +120,15 @@ pub fn kb_sources(home: &AssetHome, cfg: &Config) -> Result<Vec<SourceCount>, Pi
             mine.iter().map(|r| r.object.as_str()).collect();
         let receptacles: std::collections::BTreeSet<&str> =
             mine.iter().map(|r| r.receptacle.as_str()).collect();
+        let rooms: std::collections::BTreeSet<&str> =
+            mine.iter().filter_map(|r| r.room.as_deref()).collect();
         SourceCount {
             source: source.map_or("all", oon_kb::Source::name),
             rows: mine.len(),
             object_kinds: objects.len(),
             receptacle_kinds: receptacles.len(),
+            rows_with_room: mine.iter().filter(|r| r.room.is_some()).count(),
+            room_kinds: rooms.len(),
         }
     };
     let mut rows: Vec<SourceCount> = oon_kb::Source::ALL

@@ -16,10 +16,10 @@ section! {
         /// | o) = (Σ_s P_s(r | o) + β π(r)) / (K(o) + β)`, `K(o)` the sources knowing the object);
         /// at the default the prior counts as one more source.
         kb_prior_weight: f32 = 1.0, non_negative();
-        /// The knowledge base, for carriers in a room of known type `m`: weight `γ` of the
-        /// room-blind evidence against the sources that place the object in such a room
-        /// (BEHAVIOR's `inroom` facts): `P(r | o, m) = (Σ_s P_s(r | o, m) + γ P(r | o)) /
-        /// (K_m(o) + γ)`; at the default the room-blind answer counts as one more source.
+        /// The knowledge base, for carriers in a room of known type `m`: the room-blind
+        /// evidence is reweighted by the mean lift `L_s(r | o, m)` of the room over the sources
+        /// that place the object in such a room (BEHAVIOR's `inroom` facts), with `γ` (this)
+        /// more of lift 1: `P(r | o, m) = P(r | o) · (Σ_s L_s + γ) / (K_m(o) + γ)`.
         kb_room_weight: f32 = 1.0, non_negative(), source "not in the paper";
         /// The knowledge base: a caption matches a kind of the table with its SBERT cosine as
         /// confidence, and not at all below this.
