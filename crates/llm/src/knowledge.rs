@@ -116,8 +116,11 @@ pub struct KnowledgeBackend {
     /// `π(r)` spread as the evidence is, in vocabulary order.
     spread_prior: Vec<f64>,
     resolved: Mutex<HashMap<(bool, String), Resolved>>,
-    targets: Mutex<HashMap<(String, Option<String>), Arc<TargetScores>>>,
+    targets: Mutex<HashMap<TargetKey, Arc<TargetScores>>>,
 }
+
+/// A target's caption (normalised) and the room kind asked about, if any.
+type TargetKey = (String, Option<String>);
 
 /// A target's score for every receptacle kind of the table, and their mean.
 #[derive(Debug)]
