@@ -1,4 +1,5 @@
-//! `bench compare`: two methods of one results file, per house and pooled — each method's
+//! `bench compare`: two methods of one results file (or one method's runs in two files), per
+//! house and pooled — each method's
 //! numbers and the paired differences `b − a` ([`mod@crate::paired`]) over the sequences both
 //! ran. Reads a `bench paper` `results.jsonl` (its sequence records; query records are
 //! skipped) or a `navigate bench --out` file (one [`RunRecord`] per line).
@@ -8,7 +9,7 @@ use std::path::{Path, PathBuf};
 use oon_nav::Method;
 use serde::Serialize;
 
-use crate::paired::{PairedDifference, common_runs, paired};
+use crate::paired::{PairedDifference, difference};
 use crate::paper::PaperRecord;
 use crate::{MethodSummary, RunRecord, houses_of, summarize};
 
@@ -123,56 +124,75 @@ pub fn compare(
     a: Method,
     b: Method,
 ) -> Result<Comparison, CompareError> {
-    for m in [a, b] {
-        if !records.iter().any(|r| r.method == m) {
-            let mut present: Vec<&str> = Vec::new();
-            for r in records {
-                if !present.contains(&r.method.name()) {
-                    present.push(r.method.name());
-                }
-            }
-            return Err(CompareError::Absent {
-                file: file.to_owned(),
-                method: m.name().to_owned(),
-                present: if present.is_empty() {
-                    "no sequence records".to_owned()
-                } else {
-                    present.join(", ")
-                },
-            });
+    compare_runs((file, records, a), (file, records, b))
+}
+
+/// The runs of `method` in `records` (read from `file`), or why there are none.
+fn runs_of<'r>(
+    file: &Path,
+    records: &'r [RunRecord],
+    method: Method,
+) -> Result<Vec<&'r RunRecord>, CompareError> {
+    let mine: Vec<&RunRecord> = records.iter().filter(|r| r.method == method).collect();
+    if !mine.is_empty() {
+        return Ok(mine);
+    }
+    let mut present: Vec<&str> = Vec::new();
+    for r in records {
+        if !present.contains(&r.method.name()) {
+            present.push(r.method.name());
         }
     }
-    let refs: Vec<&RunRecord> = records.iter().collect();
-    let pairs = common_runs(a, b, &refs);
+    Err(CompareError::Absent {
+        file: file.to_owned(),
+        method: method.name().to_owned(),
+        present: if present.is_empty() {
+            "no sequence records".to_owned()
+        } else {
+            present.join(", ")
+        },
+    })
+}
+
+/// Compares B with A, each a method's runs in the records of a file — one file, or two
+/// runs of the same houses and sequences (say, under two configs): the sequences both ran,
+/// and of each the goals both ran.
+pub fn compare_runs(
+    (a_file, a_records, a): (&Path, &[RunRecord], Method),
+    (b_file, b_records, b): (&Path, &[RunRecord], Method),
+) -> Result<Comparison, CompareError> {
+    let pairs = crate::paired::pair_runs(
+        &runs_of(a_file, a_records, a)?,
+        &runs_of(b_file, b_records, b)?,
+    );
+    let nothing = || CompareError::NothingInCommon {
+        file: b_file.to_owned(),
+        a: a.name().to_owned(),
+        b: b.name().to_owned(),
+    };
     if pairs.is_empty() {
-        return Err(CompareError::NothingInCommon {
-            file: file.to_owned(),
-            a: a.name().to_owned(),
-            b: b.name().to_owned(),
-        });
+        return Err(nothing());
     }
-    let cut: Vec<RunRecord> = pairs.into_iter().flat_map(|(x, y)| [x, y]).collect();
     let row = |house: Option<&str>| -> Option<CompareRow> {
-        let here: Vec<&RunRecord> = cut
+        let here: Vec<(RunRecord, RunRecord)> = pairs
             .iter()
-            .filter(|r| house.is_none_or(|h| r.house == h))
+            .filter(|(ra, _)| house.is_none_or(|h| ra.house == h))
+            .cloned()
             .collect();
-        let of = |m: Method| -> Vec<&RunRecord> {
-            here.iter().filter(|r| r.method == m).copied().collect()
+        let side = |first: bool| -> Vec<&RunRecord> {
+            here.iter()
+                .map(|(ra, rb)| if first { ra } else { rb })
+                .collect()
         };
         Some(CompareRow {
             house: house.map(str::to_owned),
-            a: summarize(a, &of(a)),
-            b: summarize(b, &of(b)),
-            difference: paired(a, b, &here, 5000)?,
+            a: summarize(a, &side(true)),
+            b: summarize(b, &side(false)),
+            difference: difference(a, b, &here, 5000)?,
         })
     };
-    let pooled = row(None).ok_or_else(|| CompareError::NothingInCommon {
-        file: file.to_owned(),
-        a: a.name().to_owned(),
-        b: b.name().to_owned(),
-    })?;
-    let houses = houses_of(cut.iter())
+    let pooled = row(None).ok_or_else(nothing)?;
+    let houses = houses_of(pairs.iter().map(|(ra, _)| ra))
         .iter()
         .filter_map(|h| row(Some(h)))
         .collect();
@@ -239,6 +259,46 @@ mod tests {
         // b − a of the methods' own numbers is the paired mean.
         let own = p.b.spl.mean - p.a.spl.mean;
         assert!((own - p.difference.spl.all.mean).abs() < 1e-6);
+    }
+
+    #[test]
+    fn one_method_of_two_files_is_compared_sequence_by_sequence() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let f = file(dir.path());
+        let records = read_run_records(&f).expect("reads");
+        // The second file: nearest-unexplored's runs relabelled ours (another config's run).
+        let other = dir.path().join("other.jsonl");
+        let text = std::fs::read_to_string(&f).expect("read");
+        let relabelled: Vec<&str> = text
+            .lines()
+            .filter(|l| l.contains("nearest-unexplored"))
+            .collect();
+        std::fs::write(
+            &other,
+            relabelled.join("\n").replace("nearest-unexplored", "ours") + "\n",
+        )
+        .expect("write");
+        let others = read_run_records(&other).expect("reads");
+        let two = compare_runs(
+            (&other, &others, Method::Ours),
+            (&f, &records, Method::Ours),
+        )
+        .expect("compares");
+        let one = compare(&f, &records, Method::NearestUnexplored, Method::Ours).expect("compares");
+        assert_eq!(two.pooled.difference.spl, one.pooled.difference.spl);
+        assert_eq!(two.pooled.difference.sr, one.pooled.difference.sr);
+        assert_eq!(two.houses.len(), one.houses.len());
+        // A method absent from the second file is named with that file.
+        let e = compare_runs(
+            (&other, &others, Method::NearestUnexplored),
+            (&f, &records, Method::Ours),
+        )
+        .expect_err("absent");
+        assert!(
+            e.to_string()
+                .contains("other.jsonl: no sequence run by nearest-unexplored"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -83,14 +83,24 @@ impl PairedDifference {
 /// duplicates), as (a's, b's) with their goals cut to those both ran, in the order of a's
 /// records.
 pub fn common_runs(a: Method, b: Method, records: &[&RunRecord]) -> Vec<(RunRecord, RunRecord)> {
+    let of = |m: Method| -> Vec<&RunRecord> {
+        records.iter().filter(|r| r.method == m).copied().collect()
+    };
+    pair_runs(&of(a), &of(b))
+}
+
+/// The runs of `a_runs` and `b_runs` of one sequence (house and sequence number; each
+/// side's first record of it), in `a_runs`' order, each cut to the goals both ran (runs
+/// with none left out). The two sides may be one method's runs from two results files.
+pub fn pair_runs(a_runs: &[&RunRecord], b_runs: &[&RunRecord]) -> Vec<(RunRecord, RunRecord)> {
     let mut of_b: BTreeMap<(&str, u64), &RunRecord> = BTreeMap::new();
-    for r in records.iter().filter(|r| r.method == b) {
+    for r in b_runs {
         of_b.entry((r.house.as_str(), r.sequence)).or_insert(*r);
     }
     let mut seen = std::collections::BTreeSet::new();
-    records
+    a_runs
         .iter()
-        .filter(|r| r.method == a && seen.insert((r.house.as_str(), r.sequence)))
+        .filter(|r| seen.insert((r.house.as_str(), r.sequence)))
         .filter_map(|ra| {
             let rb = of_b.get(&(ra.house.as_str(), ra.sequence))?;
             let n = ra.goals.len().min(rb.goals.len());
@@ -106,7 +116,17 @@ pub fn common_runs(a: Method, b: Method, records: &[&RunRecord]) -> Vec<(RunReco
 /// `b − a` over the sequences both ran; `None` when there are none. `seed` seeds the
 /// bootstrap.
 pub fn paired(a: Method, b: Method, records: &[&RunRecord], seed: u64) -> Option<PairedDifference> {
-    let pairs = common_runs(a, b, records);
+    difference(a, b, &common_runs(a, b, records), seed)
+}
+
+/// `b − a` over `pairs` (runs of one sequence, cut to the goals both ran: [`pair_runs`]);
+/// `None` when there are none. `seed` seeds the bootstrap.
+pub fn difference(
+    a: Method,
+    b: Method,
+    pairs: &[(RunRecord, RunRecord)],
+    seed: u64,
+) -> Option<PairedDifference> {
     if pairs.is_empty() {
         return None;
     }

@@ -130,7 +130,8 @@ enum BenchCommand {
     /// Two methods of a results file (`bench paper`'s results.jsonl or `navigate bench
     /// --out`), per house and pooled: each method's SR, instance SR, SPL and Tasks_SR, and the
     /// paired differences B − A over the sequences both ran, with 95% cluster-bootstrap
-    /// intervals.
+    /// intervals. With --b-results, B's runs come from a second file: one method under two
+    /// configs.
     ///
     /// Example: openobject-nav bench compare runs.jsonl --a nearest-unexplored --b ours
     Compare(compare_cmd::CompareArgs),

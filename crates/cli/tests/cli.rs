@@ -1410,6 +1410,39 @@ fn bench_compare_prints_the_paired_difference_and_refuses_bad_input() {
         &compare(&apart, "oracle", "ours", false),
         "no sequence in common",
     );
+    // One method across two files: nearest-unexplored's runs relabelled ours in a second
+    // file give the same paired difference as the two methods of one file.
+    let text = std::fs::read_to_string(&file).expect("read");
+    let other = dir.path().join("other.jsonl");
+    let relabelled: Vec<String> = text
+        .lines()
+        .filter(|l| l.contains("nearest-unexplored"))
+        .map(|l| l.replace("nearest-unexplored", "ours"))
+        .collect();
+    std::fs::write(&other, relabelled.join("\n") + "\n").expect("write");
+    let o = run(bin()
+        .args(["bench", "compare"])
+        .arg(&other)
+        .args(["--a", "ours", "--b", "ours", "--json", "--b-results"])
+        .arg(&file));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    let across = doc["pooled"]["difference"]["spl"]["all"]["mean"]
+        .as_f64()
+        .expect("spl");
+    assert!((across - 0.3125).abs() < 1e-6, "{doc}");
+    assert!(
+        doc["b"].as_str().is_some_and(|b| b.contains("runs.jsonl")),
+        "{doc}"
+    );
+    fails(
+        &run(bin()
+            .args(["bench", "compare"])
+            .arg(&other)
+            .args(["--a", "ours", "--b", "ours", "--b-results"])
+            .arg(&missing)),
+        "missing.jsonl: cannot read",
+    );
 }
 
 /// The real Kinect frames mapped with the real detector, as docs/mapping.md says to: the
