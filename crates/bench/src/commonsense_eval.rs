@@ -53,7 +53,7 @@ fn group_room(group: &str) -> Option<String> {
     }
 }
 
-/// The questions of `ai2thor-object-metadata.json` (scene groups in file order, objects in
+/// The questions of `ai2thor-object-metadata.json` (scene groups in name order, objects in
 /// scene order; an object in several receptacles counts its first).
 pub fn load_questions(file: &Path) -> Result<Vec<CarrierQuestion>, FileError> {
     let groups: BTreeMap<String, Vec<Vec<MetaObject>>> = oon_config::files::read_json(file)?;

@@ -149,8 +149,9 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                             .filter(|v| v.2 > 0.0)
                             .map(|(k, s, v)| format!("{k}: {s} {v:.3}"))
                             .collect();
+                        let p = if room.is_some() { "P(r|o,m)" } else { "P(r|o)" };
                         println!(
-                            "  {c}: read as {:?} ({}, {:.2}); P(r|o) {:.4}, prior {:.4}; votes [{}]; {} rows{}",
+                            "  {c}: read as {:?} ({}, {:.2}); {p} {:.4}, prior {:.4}; votes [{}]; {} rows{}",
                             e.carrier.kind,
                             e.carrier.how,
                             e.carrier.confidence,

@@ -8,7 +8,7 @@
 //! out; so are the agent and the relations that say nothing about keeping (`covered`,
 //! `nextto`, …). A placement's room is its receptacle's: the room `:init` puts that
 //! instance in (`(inroom countertop.n.01_1 kitchen)`), or the room of what `:init` puts
-//! the receptacle on or in (a basket on a kitchen floor is in the kitchen).
+//! the receptacle on, in or under (a basket on a kitchen floor is in the kitchen).
 
 use std::collections::BTreeMap;
 
@@ -71,7 +71,7 @@ pub fn placements(text: &str) -> Result<Vec<Placement>, SyntaxError> {
 }
 
 /// The room of every instance `facts` place: its own `inroom`, else that of the instance
-/// it is on or in (followed as far as the facts go).
+/// it is on, in or under (followed as far as the facts go).
 fn instance_rooms(facts: &[Sexpr]) -> BTreeMap<String, String> {
     let mut rooms = BTreeMap::new();
     let mut on = BTreeMap::new();

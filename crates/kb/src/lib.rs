@@ -152,10 +152,12 @@ fn room_lifts(roomed: &Votes, room_counts: &RoomVotes) -> RoomVotes {
             let Some(any) = roomed.get(source).and_then(|o| o.get(object)) else {
                 continue;
             };
-            let total_any: f64 = any.values().sum();
+            let total_any: f64 = any.values().sum::<f64>().max(f64::MIN_POSITIVE);
             let n: f64 = counts.values().sum();
+            // A receptacle of no weight keeps lift 1 (no entry).
             let lifts = any
                 .iter()
+                .filter(|(_, c)| **c > 0.0)
                 .map(|(r, c)| {
                     let p_any = c / total_any;
                     let here = counts.get(r).copied().unwrap_or(0.0);
@@ -350,7 +352,7 @@ impl KnowledgeBase {
     /// `P(r | o, m)`, for a receptacle in a room of kind `room` ([`words::room_kind`]): the
     /// room-blind `P(r | o)` times the mean lift of the room over the `K_m(o)` sources that
     /// place `o` in a room `m` (BEHAVIOR's `inroom` facts), with `γ` (the room weight) more
-    /// of lift 1: `P(r | o) · (Σ_s L_s(r | o, m) + γ) / (K_m(o) + γ)` ([`room_lifts`]; a
+    /// of lift 1: `P(r | o) · (Σ_s L_s(r | o, m) + γ) / (K_m(o) + γ)` (`room_lifts`; a
     /// receptacle a source never places `o` on in any room has lift 1). The room-blind answer
     /// where no source places the object in that room, or no room is given.
     pub fn p_receptacle_in(&self, object: &str, receptacle: &str, room: Option<&str>) -> f64 {

@@ -64,23 +64,11 @@ pub fn spelling_key(kind: &str) -> String {
 /// A room's name as the table keys it: lower case, words joined by `_` (`LivingRoom`,
 /// `living room` and `living_room` are all `living_room`).
 pub fn room_kind(name: &str) -> String {
-    let mut out = String::new();
-    let mut prev_lower = false;
-    for c in name.trim().chars() {
-        if c.is_whitespace() || c == '_' || c == '-' {
-            if !out.ends_with('_') && !out.is_empty() {
-                out.push('_');
-            }
-            prev_lower = false;
-        } else {
-            if c.is_uppercase() && prev_lower && !out.ends_with('_') {
-                out.push('_');
-            }
-            prev_lower = c.is_lowercase() || c.is_ascii_digit();
-            out.extend(c.to_lowercase());
-        }
-    }
-    out.trim_end_matches('_').to_owned()
+    oon_core::names::type_phrase(name.trim())
+        .split(|c: char| c.is_whitespace() || c == '_' || c == '-')
+        .filter(|w| !w.is_empty())
+        .collect::<Vec<_>>()
+        .join("_")
 }
 
 #[cfg(test)]

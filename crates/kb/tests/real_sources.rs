@@ -39,10 +39,15 @@ fn every_source_parses_and_says_what_people_know() {
     let rows = kb.rows_for("pillow", "bed");
     assert!(!rows.is_empty());
     assert!(rows.iter().all(|r| !r.origin.is_empty()));
-    // BEHAVIOR says rooms: most of its kitchen placements' receptacles are in kitchens.
+    // BEHAVIOR says rooms: nearly all its rows name the receptacle's room (its fixtures
+    // and floors are `inroom`), and most fridges are in kitchens.
     let b1k = load_source(home.root(), Source::Behavior1k).unwrap_or_else(|e| panic!("{e}"));
     let in_room = b1k.iter().filter(|r| r.room.is_some()).count();
-    assert!(in_room * 3 > b1k.len(), "{in_room} of {} rows", b1k.len());
+    assert!(
+        in_room * 10 > b1k.len() * 9,
+        "{in_room} of {} rows",
+        b1k.len()
+    );
     let fridge_rooms: Vec<&str> = b1k
         .iter()
         .filter(|r| r.receptacle == "electric refrigerator")
@@ -50,10 +55,12 @@ fn every_source_parses_and_says_what_people_know() {
         .collect();
     let kitchen = fridge_rooms.iter().filter(|r| **r == "kitchen").count();
     assert!(kitchen * 2 > fridge_rooms.len(), "{fridge_rooms:?}");
-    assert!(
-        kb.p_receptacle_in("pillow", "bed", Some("bedroom"))
-            > kb.p_receptacle_in("pillow", "sink", Some("bedroom"))
-    );
+    // A room lifts what the sources do there: a pillow's bed in a bedroom, its sofa in a
+    // living room.
+    let p_in = |o, r, m| kb.p_receptacle_in(o, r, Some(m));
+    assert!(p_in("pillow", "bed", "bedroom") > p("pillow", "bed"));
+    assert!(p_in("pillow", "sofa", "living_room") > p("pillow", "sofa"));
+    assert!(p_in("pillow", "sofa", "bedroom") < p("pillow", "sofa"));
     // Cabinets, dressers (chests of drawers) and drawers are receptacles the table knows.
     let receptacles = kb.receptacles();
     assert!(receptacles.contains("cabinet") && receptacles.contains("dresser"));

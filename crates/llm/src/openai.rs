@@ -429,7 +429,10 @@ impl Commonsense for OpenAiBackend {
             return Ok(Vec::new());
         }
         let n = carriers.len();
-        let place = room.map_or_else(|| "a home".to_owned(), |r| format!("a {r}"));
+        let place = room.map_or_else(
+            || "a home".to_owned(),
+            |r| format!("a {}", oon_core::names::type_phrase(r)),
+        );
         let q = format!(
             "A robot looks for {target:?} in {place}. These are the places it could be on or in:\n{}\n\
              Rank all of them from most to least likely. Answer {{\"ranking\": [indices, most likely first]}}.",

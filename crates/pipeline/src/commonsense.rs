@@ -106,8 +106,8 @@ pub struct SourceCount {
     pub room_kinds: usize,
 }
 
-/// Rows, object kinds, receptacle kinds and rows with a room of each source of the knowledge
-/// base, then of all.
+/// Rows, object kinds, receptacle kinds, rows with a room and room kinds of each source of the
+/// knowledge base, then of all.
 pub fn kb_sources(home: &AssetHome, cfg: &Config) -> Result<Vec<SourceCount>, PipelineError> {
     let kb = models::knowledge_base(home, cfg)?;
     let count = |source: Option<oon_kb::Source>| {
@@ -120,8 +120,10 @@ pub fn kb_sources(home: &AssetHome, cfg: &Config) -> Result<Vec<SourceCount>, Pi
             mine.iter().map(|r| r.object.as_str()).collect();
         let receptacles: std::collections::BTreeSet<&str> =
             mine.iter().map(|r| r.receptacle.as_str()).collect();
-        let rooms: std::collections::BTreeSet<&str> =
-            mine.iter().filter_map(|r| r.room.as_deref()).collect();
+        let rooms: std::collections::BTreeSet<String> = mine
+            .iter()
+            .filter_map(|r| r.room.as_deref().map(oon_kb::words::room_kind))
+            .collect();
         SourceCount {
             source: source.map_or("all", oon_kb::Source::name),
             rows: mine.len(),
