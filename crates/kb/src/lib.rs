@@ -139,6 +139,21 @@ type Votes = BTreeMap<Source, BTreeMap<String, BTreeMap<String, f64>>>;
 /// Per source, per (object, room), a number per receptacle: counts, or the room's lift.
 type RoomVotes = BTreeMap<Source, BTreeMap<(String, String), BTreeMap<String, f64>>>;
 
+/// Adds `row`'s count to `table` under its source, `key` and receptacle.
+fn tally<K: Ord>(
+    table: &mut BTreeMap<Source, BTreeMap<K, BTreeMap<String, f64>>>,
+    row: &Row,
+    key: K,
+) {
+    *table
+        .entry(row.source)
+        .or_default()
+        .entry(key)
+        .or_default()
+        .entry(row.receptacle.clone())
+        .or_default() += row.count;
+}
+
 /// The lift of each receptacle in each room, per source and object:
 /// `L_s(r | o, m) = P'_s(r | o, m) / P^R_s(r | o)`, `P^R_s` the source's placements of `o`
 /// that say a room (any), `P'_s(r | o, m) = (n_s(o, r, m) + P^R_s(r | o)) / (n_s(o, m) + 1)`
@@ -191,35 +206,19 @@ impl KnowledgeBase {
     pub fn from_rows(mut rows: Vec<Row>, prior_weight: f64) -> Self {
         canonicalize(&mut rows);
         let mut counts: Votes = BTreeMap::new();
-        for r in &rows {
-            *counts
-                .entry(r.source)
-                .or_default()
-                .entry(r.object.clone())
-                .or_default()
-                .entry(r.receptacle.clone())
-                .or_default() += r.count;
-        }
         // Per source, per object, the placements that say a room (any room) …
         let mut roomed: Votes = BTreeMap::new();
         // … and per room.
         let mut room_counts: RoomVotes = BTreeMap::new();
         for r in &rows {
+            tally(&mut counts, r, r.object.clone());
             if let Some(room) = &r.room {
-                *roomed
-                    .entry(r.source)
-                    .or_default()
-                    .entry(r.object.clone())
-                    .or_default()
-                    .entry(r.receptacle.clone())
-                    .or_default() += r.count;
-                *room_counts
-                    .entry(r.source)
-                    .or_default()
-                    .entry((r.object.clone(), words::room_kind(room)))
-                    .or_default()
-                    .entry(r.receptacle.clone())
-                    .or_default() += r.count;
+                tally(&mut roomed, r, r.object.clone());
+                tally(
+                    &mut room_counts,
+                    r,
+                    (r.object.clone(), words::room_kind(room)),
+                );
             }
         }
         let room_lift = room_lifts(&roomed, &room_counts);

@@ -1089,21 +1089,36 @@ mod tests {
 
     #[test]
     fn an_object_keeps_the_median_colour_of_its_views_white_balanced() {
-        let mut fusion = Fusion::new(&MappingConfig::default());
         // Box 1 looks red in two views and blue in one, the closest (the walls and floor are
         // gray 128, the frames' white): the median of the views.
         let views = [
             (-1.0, [200, 30, 30]),
             (0.9, [30, 30, 200]),
             (-0.8, [190, 40, 30]),
-        ];
-        for (x, rgb) in views {
+        ]
+        .map(|(x, rgb)| (x, rgb, None));
+        let c = box_colour(&views).expect("a colour");
+        let want = [190.0 / 128.0, 30.0 / 128.0, 30.0 / 128.0];
+        for (a, b) in c.iter().zip(want) {
+            assert!((a - b).abs() < 1e-3, "{c:?} against {want:?}");
+        }
+    }
+
+    /// The colour fusion gives box 1 of [`boxes`] seen from each `(x, its colour, the rest's
+    /// grey)` (the rest as rendered when no grey is given).
+    fn box_colour(views: &[(f32, [u8; 3], Option<u8>)]) -> Option<[f32; 3]> {
+        let mut fusion = Fusion::new(&MappingConfig::default());
+        for &(x, rgb, grey) in views {
             let (frame, ids) = view(Vec3::new(x, 0.0, 0.5), &boxes());
             let painted: Vec<[u8; 3]> = frame
                 .rgb
                 .iter()
                 .zip(&ids)
-                .map(|(p, &id)| if id == 1 { rgb } else { *p })
+                .map(|(p, &id)| match (id, grey) {
+                    (1, _) => rgb,
+                    (_, Some(g)) => [g; 3],
+                    (_, None) => *p,
+                })
                 .collect();
             let frame = RgbdFrame {
                 rgb: painted.into(),
@@ -1114,16 +1129,11 @@ mod tests {
                 .expect("fuses");
         }
         let map = fusion.finish("test");
-        let o = map
-            .objects
+        map.objects
             .iter()
             .find(|o| o.captions[0].text == "box")
-            .expect("the box");
-        let c = o.colour_rgb.expect("a colour");
-        let want = [190.0 / 128.0, 30.0 / 128.0, 30.0 / 128.0];
-        for (a, b) in c.iter().zip(want) {
-            assert!((a - b).abs() < 1e-3, "{c:?} against {want:?}");
-        }
+            .expect("the box")
+            .colour_rgb
     }
 
     #[test]
@@ -1132,35 +1142,23 @@ mod tests {
         // dim (60: a white lit by another light), where it is over three times "white"; one
         // sees it against gray 128. Only that view's colour counts; with none such, the box
         // has no colour.
-        let fuse = |views: &[(f32, u8)]| {
-            let mut fusion = Fusion::new(&MappingConfig::default());
-            for &(x, grey) in views {
-                let (frame, ids) = view(Vec3::new(x, 0.0, 0.5), &boxes());
-                let painted: Vec<[u8; 3]> = ids
-                    .iter()
-                    .map(|&id| if id == 1 { [200, 150, 160] } else { [grey; 3] })
-                    .collect();
-                let frame = RgbdFrame {
-                    rgb: painted.into(),
-                    ..frame
-                };
-                fusion
-                    .fuse(&frame, &detections(&ids, &[("box", 0), ("ball", 1)]))
-                    .expect("fuses");
-            }
-            let map = fusion.finish("test");
-            map.objects
-                .iter()
-                .find(|o| o.captions[0].text == "box")
-                .expect("the box")
-                .colour_rgb
-        };
-        let c = fuse(&[(-1.0, 60), (0.9, 60), (-0.8, 128)]).expect("a colour");
+        let pink = [200, 150, 160];
+        let c = box_colour(&[
+            (-1.0, pink, Some(60)),
+            (0.9, pink, Some(60)),
+            (-0.8, pink, Some(128)),
+        ])
+        .expect("a colour");
         let want = [200.0 / 128.0, 150.0 / 128.0, 160.0 / 128.0];
         for (a, b) in c.iter().zip(want) {
             assert!((a - b).abs() < 1e-3, "{c:?} against {want:?}");
         }
-        assert_eq!(fuse(&[(-1.0, 60), (0.9, 60), (-0.8, 60)]), None);
+        let dim = [
+            (-1.0, pink, Some(60)),
+            (0.9, pink, Some(60)),
+            (-0.8, pink, Some(60)),
+        ];
+        assert_eq!(box_colour(&dim), None);
     }
 
     #[test]
