@@ -157,9 +157,8 @@ fn tally<K: Ord>(
 /// The lift of each receptacle in each room, per source and object:
 /// `L_s(r | o, m) = P'_s(r | o, m) / P^R_s(r | o)`, `P^R_s` the source's placements of `o`
 /// that say a room (any), `P'_s(r | o, m) = (n_s(o, r, m) + P^R_s(r | o)) / (n_s(o, m) + 1)`
-/// the room's, with one placement's worth spread as `P^R_s`. Against the placements that
-/// say a room rather than all: sources say rooms of fixtures (countertops, fridges) more
-/// often than of tables, so a room's own shares would favour fixtures in every room.
+/// the room's, with one placement's worth spread as `P^R_s`. A lift reweights the room-blind
+/// evidence, which other sources without rooms share in, rather than standing in for it.
 fn room_lifts(roomed: &Votes, room_counts: &RoomVotes) -> RoomVotes {
     let mut out: RoomVotes = BTreeMap::new();
     for (source, per) in room_counts {
