@@ -451,13 +451,7 @@ impl Fusion {
                 continue;
             };
             let view = self.view_direction(frame, &points);
-            let colour = seen_colour(
-                &frame.rgb,
-                mask,
-                self.cfg.colour_white_quantile,
-                histogram.as_ref(),
-            )
-            .filter(|c| self.plausible(c));
+            let colour = self.view_colour(&frame.rgb, mask, histogram.as_ref());
             let small = points.len() < self.cfg.min_points;
             let best = self.tracks[..existing]
                 .iter()
@@ -612,10 +606,17 @@ impl Fusion {
         self.fragments.retain(|f| f.2 >= horizon);
     }
 
-    /// Whether a view's white-balanced colour reads its surface: no channel brighter than
-    /// `colour_brightest` times the frame's white.
-    fn plausible(&self, colour: &[f32; 3]) -> bool {
-        colour.iter().all(|&v| v <= self.cfg.colour_brightest)
+    /// The white-balanced colour of the detection `mask` in the picture `rgb`
+    /// ([`seen_colour`], `histogram` the picture's), if it reads its surface: no channel
+    /// brighter than `colour_brightest` times the frame's white.
+    fn view_colour(
+        &self,
+        rgb: &[[u8; 3]],
+        mask: &[u32],
+        histogram: Option<&PixelHistogram>,
+    ) -> Option<[f32; 3]> {
+        seen_colour(rgb, mask, self.cfg.colour_white_quantile, histogram)
+            .filter(|c| c.iter().all(|&v| v <= self.cfg.colour_brightest))
     }
 
     /// The horizontal unit direction from the camera of `frame` to the centre of `points`
@@ -749,8 +750,7 @@ impl Fusion {
             let view = self.view_direction(frame, &points);
             let colour = if frame.rgb.len() == n {
                 let h = histogram.get_or_insert_with(|| PixelHistogram::new(&frame.rgb));
-                seen_colour(&frame.rgb, mask, self.cfg.colour_white_quantile, Some(h))
-                    .filter(|c| self.plausible(c))
+                self.view_colour(&frame.rgb, mask, Some(h))
             } else {
                 None
             };

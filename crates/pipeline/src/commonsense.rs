@@ -187,10 +187,12 @@ pub fn run_commonsense_eval(
     let mut ai2thor = Vec::new();
     for b in &options.backends {
         let backend = backend_named(home, cfg, b, options, encoder.clone())?;
-        for rooms in [false, true]
-            .into_iter()
-            .take(1 + usize::from(options.rooms))
-        {
+        let asks: &[bool] = if options.rooms {
+            &[false, true]
+        } else {
+            &[false]
+        };
+        for &rooms in asks {
             progress.begin("questions", questions.len() as u64);
             let s = oon_bench::score_backend(backend.as_ref(), &questions, rooms, &|k| {
                 progress.set_position(k as u64);
