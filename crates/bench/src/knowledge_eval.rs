@@ -222,6 +222,14 @@ pub fn score_pairs(
             } else {
                 (s[1], s[0])
             };
+            tracing::debug!(
+                object = %q.objects[i],
+                own = %q.receptacles[i],
+                other = %q.receptacles[1 - i],
+                own_s,
+                other_s,
+                "pair asked"
+            );
             right += if own_s > other_s {
                 1.0
             } else if own_s == other_s {
@@ -286,6 +294,7 @@ pub fn score_five_way(
         let scores = backend.rank_carriers(&q.object, &options)?;
         latency += t0.elapsed().as_secs_f64() * 1000.0;
         let own = scores.get(q.answer).copied().unwrap_or(f32::NEG_INFINITY);
+        tracing::debug!(object = %q.object, options = ?q.options, answer = q.answer, ?scores, "five-way asked");
         // Options ranked above the right one: higher, or equal and shown before it.
         let above = scores
             .iter()

@@ -14,7 +14,10 @@
 //! `P̃(r | o) = c_o · P(r | o) + (1 − c_o) · π(r)`,
 //!
 //! `P` and `π` the table's evidence and furniture prior ([`oon_kb::KnowledgeBase`]): an unknown
-//! object gets the furniture prior, a carrier of no known kind the object's mean. For
+//! object gets the furniture prior, a carrier of no known kind the object's mean. For an
+//! object the table does not name, SBERT's relatedness of its words to the receptacles'
+//! stands in for what the table does not know (`commonsense.kb_relatedness_weight`), a
+//! carrier of no known kind taking it for its own words. For
 //! carriers in a room of known type `m`, `P(r | o)` is the table's room-aware
 //! `P(r | o, m)` ([`KnowledgeBase::p_receptacle_in`]). Whether a thing is a carrier and what
 //! room a room is are the ProcTHOR prior's answers.
@@ -128,6 +131,33 @@ struct TargetScores {
     resolved: Resolved,
     score: Vec<f64>,
     mean: f64,
+    /// What scores a carrier of no kind of the table by its own words; `None` when the
+    /// relatedness is off for this target (or the spread or PMI is on).
+    caption_relatedness: Option<CaptionRelatedness>,
+}
+
+/// SBERT's relatedness of a target to the table's receptacle kinds.
+struct Relatedness {
+    /// `R(r | o)` per kind, in vocabulary order.
+    shares: Vec<f64>,
+    feature: Embedding,
+    top: f64,
+    partition: f64,
+}
+
+/// The relatedness of a target to carriers by their captions, for a carrier of no kind of
+/// the table: `s(x) = (mean_r P̃(r | o) + λ' R(x | o)) / (1 + λ')`, `R(x | o)` the
+/// softmax term of the caption `x` against the table's kinds' partition.
+#[derive(Debug)]
+struct CaptionRelatedness {
+    feature: Embedding,
+    /// `λ'`.
+    weight: f64,
+    /// The largest logit and the partition `Σ_r exp(cos(o, r) / T − top)`.
+    top: f64,
+    partition: f64,
+    /// `mean_r P̃(r | o)`.
+    p_mean: f64,
 }
 
 impl KnowledgeBackend {
@@ -291,20 +321,37 @@ impl KnowledgeBackend {
     }
 
     /// SBERT's relatedness of `caption` to each receptacle kind: a softmax of their cosines
-    /// at `kb_relatedness_temperature`.
-    fn relatedness(&self, caption: &str) -> Result<Vec<f64>, CommonsenseError> {
-        let f = self.encoder.encode(caption)?;
+    /// at `kb_relatedness_temperature`, with what it takes to score other words alike.
+    fn relatedness(&self, caption: &str) -> Result<Relatedness, CommonsenseError> {
+        let feature = self.encoder.encode(caption)?;
         let t = self.relatedness_temperature;
         let logits: Vec<f64> = self
             .receptacles
             .features
             .iter()
-            .map(|g| f64::from(cosine(&f, g)) / t)
+            .map(|g| f64::from(cosine(&feature, g)) / t)
             .collect();
         let top = logits.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let e: Vec<f64> = logits.iter().map(|l| (l - top).exp()).collect();
-        let z: f64 = e.iter().sum();
-        Ok(e.into_iter().map(|x| x / z).collect())
+        let partition: f64 = e.iter().sum();
+        Ok(Relatedness {
+            shares: e.into_iter().map(|x| x / partition).collect(),
+            feature,
+            top,
+            partition,
+        })
+    }
+
+    /// `R(x | o)` for a carrier caption `x` of no kind of the table: its softmax term against
+    /// the partition of the target's relatedness over the table's kinds.
+    fn caption_share(
+        &self,
+        x: &CaptionRelatedness,
+        caption: &str,
+    ) -> Result<f64, CommonsenseError> {
+        let g = self.encoder.encode(&normalize_caption(caption))?;
+        let logit = f64::from(cosine(&x.feature, &g)) / self.relatedness_temperature;
+        Ok((logit - x.top).exp() / x.partition)
     }
 
     /// The target's score for every receptacle kind (memoised):
@@ -335,9 +382,21 @@ impl KnowledgeBackend {
             .map(|r| self.p_tilde(&resolved, r, memo.1.as_deref()))
             .collect();
         let l = self.relatedness_weight * (1.0 - f64::from(resolved.confidence));
+        let mut caption_relatedness = None;
         if l > 0.0 && !key.is_empty() {
-            for (x, r) in p.iter_mut().zip(self.relatedness(&key)?) {
-                *x = (*x + l * r) / (1.0 + l);
+            let p_mean = p.iter().sum::<f64>() / p.len().max(1) as f64;
+            let r = self.relatedness(&key)?;
+            for (x, share) in p.iter_mut().zip(&r.shares) {
+                *x = (*x + l * share) / (1.0 + l);
+            }
+            if self.spread.is_empty() && self.pmi_exponent <= 0.0 {
+                caption_relatedness = Some(CaptionRelatedness {
+                    feature: r.feature,
+                    weight: l,
+                    top: r.top,
+                    partition: r.partition,
+                    p_mean,
+                });
             }
         }
         let (spread_p, prior): (Vec<f64>, &[f64]) = if self.spread.is_empty() {
@@ -365,6 +424,7 @@ impl KnowledgeBackend {
             resolved,
             score,
             mean,
+            caption_relatedness,
         });
         self.targets
             .lock()
@@ -374,8 +434,9 @@ impl KnowledgeBackend {
     }
 
     /// The score of a carrier described by `captions` (most frequent first) for `target`:
-    /// `c_k · s(k) + (1 − c_k) · mean_r s(r)` for the carrier read as kind `k` with
-    /// confidence `c_k`.
+    /// `c_k · s(k) + (1 − c_k) · s(x)` for the carrier read as kind `k` with confidence
+    /// `c_k`, `s(x)` what its own words `x` score: `(mean_r P̃(r | o) + λ' R(x | o)) / (1 +
+    /// λ')` with the relatedness on (`mean_r s(r)` without, or for a target the table names).
     fn carrier_score(
         &self,
         target: &TargetScores,
@@ -386,11 +447,19 @@ impl KnowledgeBackend {
         };
         let k = self.resolve(first, true)?;
         let c = f64::from(k.confidence);
+        // What a carrier scores beyond its kind: the target's mean, or with the relatedness
+        // on, the relatedness of its own words.
+        let beyond = match &target.caption_relatedness {
+            Some(x) if c < 1.0 => {
+                (x.p_mean + x.weight * self.caption_share(x, first)?) / (1.0 + x.weight)
+            }
+            _ => target.mean,
+        };
         let own = match self.receptacles.index.get(&spelling_key(&k.kind)) {
             Some(&i) if c > 0.0 => target.score[i],
-            _ => return Ok(target.mean),
+            _ => return Ok(beyond),
         };
-        Ok(c * own + (1.0 - c) * target.mean)
+        Ok(c * own + (1.0 - c) * beyond)
     }
 }
 
@@ -711,6 +780,32 @@ mod tests {
         let on = backend_with(rows, &cfg);
         let s = on.rank_carriers("shelf thing", &asked).expect("ranks");
         assert!(s[1] > s[0], "its words relate it to the shelf: {s:?}");
+    }
+
+    #[test]
+    fn a_carrier_of_no_kind_takes_the_relatedness_of_its_own_words() {
+        // Neither "sofa" nor "table" is a receptacle kind of this table; "sofa thing" is no
+        // object kind.
+        let rows = vec![row("mug", "shelf"), row("pen", "desk")];
+        let asked = carriers(&["table", "sofa"]);
+        let off = backend_with(
+            rows.clone(),
+            &CommonsenseConfig {
+                kb_relatedness_weight: 0.0,
+                ..CommonsenseConfig::default()
+            },
+        );
+        for c in ["sofa", "table"] {
+            assert_eq!(off.resolve(c, true).expect("resolves").confidence, 0.0, "{c}");
+        }
+        let s = off.rank_carriers("sofa thing", &asked).expect("ranks");
+        assert!((s[0] - s[1]).abs() < 1e-9, "both the object's mean: {s:?}");
+        let on = backend_with(rows, &CommonsenseConfig::default());
+        let s = on.rank_carriers("sofa thing", &asked).expect("ranks");
+        assert!(s[1] > s[0], "its words relate it to the sofa: {s:?}");
+        // A known object is ranked by the table alone: both carriers its mean.
+        let s = on.rank_carriers("mug", &asked).expect("ranks");
+        assert!((s[0] - s[1]).abs() < 1e-9, "{s:?}");
     }
 
     #[test]

@@ -34,11 +34,11 @@ section! {
         /// The knowledge base: weight `λ` of SBERT's relatedness of the object's and the
         /// receptacle's words (a softmax over the table's receptacle kinds at temperature
         /// `kb_relatedness_temperature`) mixed into `P(r | o)` as one more source, times `1 −
-        /// c_o` (none for an object the table names, `c_o` its match's confidence); 0 leaves
-        /// it out.
-        kb_relatedness_weight: f32 = 3.0, non_negative(), source "not in the paper";
+        /// c_o` (none for an object the table names, `c_o` its match's confidence); a carrier
+        /// of no kind of the table takes the same term for its own words; 0 leaves it out.
+        kb_relatedness_weight: f32 = 10.0, non_negative(), source "not in the paper";
         /// The knowledge base: the temperature of the relatedness softmax (cosine units).
-        kb_relatedness_temperature: f32 = 0.1, positive(), source "not in the paper";
+        kb_relatedness_temperature: f32 = 0.07, positive(), source "not in the paper";
         /// The knowledge base: a carrier scores `P(r | o) / π(r)^α`, α this: 0 ranks by how
         /// likely the object is there, 1 by how much more likely than any small thing
         /// (pointwise mutual information).
