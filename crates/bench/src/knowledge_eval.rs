@@ -335,6 +335,7 @@ mod tests {
             source,
             origin: "test".into(),
             room: None,
+            state: None,
         }
     }
 

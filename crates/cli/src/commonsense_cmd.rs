@@ -150,8 +150,12 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                             .map(|(k, s, v)| format!("{k}: {s} {v:.3}"))
                             .collect();
                         let p = if room.is_some() { "P(r|o,m)" } else { "P(r|o)" };
+                        let state = e
+                            .state
+                            .map(|s| format!(", {s} ×{:.2}", e.state_lift))
+                            .unwrap_or_default();
                         println!(
-                            "  {c}: read as {:?} ({}, {:.2}); {p} {:.4}, prior {:.4}; votes [{}]; {} rows{}",
+                            "  {c}: read as {:?} ({}, {:.2}); {p} {:.4}, prior {:.4}{state}; votes [{}]; {} rows{}",
                             e.carrier.kind,
                             e.carrier.how,
                             e.carrier.confidence,
@@ -187,12 +191,14 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                     "receptacle kinds",
                     "rows with a room",
                     "room kinds",
+                    "rows with a state",
                 ])
                 .right(1)
                 .right(2)
                 .right(3)
                 .right(4)
-                .right(5);
+                .right(5)
+                .right(6);
                 for r in rows {
                     t.row(vec![
                         r.source.to_owned(),
@@ -201,6 +207,7 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                         r.receptacle_kinds.to_string(),
                         r.rows_with_room.to_string(),
                         r.room_kinds.to_string(),
+                        r.rows_with_state.to_string(),
                     ]);
                 }
                 print!("{}", t.render());

@@ -747,6 +747,15 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
     };
     assert!(with_room("behavior-1k") > Some(1000), "{v}");
     assert_eq!(with_room("twc"), Some(0));
+    // … and of their states: BEHAVIOR's stained things, TextWorld's "dirty …"; ProcTHOR none.
+    let with_state = |source: &str| {
+        v.as_array()
+            .and_then(|a| a.iter().find(|r| r["source"] == source))
+            .and_then(|r| r["rows_with_state"].as_u64())
+    };
+    assert!(with_state("behavior-1k") > Some(10), "{v}");
+    assert!(with_state("twc") > Some(10), "{v}");
+    assert_eq!(with_state("procthor"), Some(0));
     // The kb backend explains its ranking.
     let o = run(bin().args([
         "commonsense",

@@ -8,13 +8,17 @@
 //! out; so are the agent and the relations that say nothing about keeping (`covered`,
 //! `nextto`, …). A placement's room is its receptacle's: the room `:init` puts that
 //! instance in (`(inroom countertop.n.01_1 kitchen)`), or the room of what `:init` puts
-//! the receptacle on, in or under (a basket on a kitchen floor is in the kitchen).
+//! the receptacle on, in or under (a basket on a kitchen floor is in the kitchen). A
+//! placement's state is its object's in the same part ([`State`]): dirty when `covered` by
+//! a stain, dust, dirt, … (`stained`, `dusty`), wet when `saturated` or `covered` by water
+//! (`soaked`). What a goal says is *not* dirty is where the activity cleaned it (a
+//! dishwasher, a sink), not where clean things are kept, so it says no state.
 
 use std::collections::BTreeMap;
 
-use crate::Relation;
 use crate::sexpr::{self, Sexpr, SyntaxError};
 use crate::words::{instance_synset, synset_words};
+use crate::{Relation, State};
 
 /// Which part of the definition a placement comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
@@ -39,6 +43,8 @@ pub struct Placement {
     pub part: Part,
     /// The room its receptacle is in (`kitchen`, `living_room`), when the definition says.
     pub room: Option<String>,
+    /// The object's state in that part, when the definition says.
+    pub state: Option<State>,
 }
 
 /// The placements of one problem file's text, in file order.
@@ -59,15 +65,79 @@ pub fn placements(text: &str) -> Result<Vec<Placement>, SyntaxError> {
         .unwrap_or_default();
     let rooms = instance_rooms(facts);
     let mut out = Vec::new();
+    let mut init_states = BTreeMap::new();
     for fact in facts {
-        push_relation(fact, &BTreeMap::new(), Part::Init, &rooms, &mut out);
+        collect_states(fact, &mut init_states);
+    }
+    let init = Context {
+        vars: &BTreeMap::new(),
+        rooms: &rooms,
+        states: &init_states,
+        part: Part::Init,
+    };
+    for fact in facts {
+        push_relation(fact, &init, &mut out);
     }
     if let Some(goal) = section(":goal") {
         let mut vars = BTreeMap::new();
         collect_variables(goal, &mut vars);
-        walk_goal(goal, &vars, &rooms, &mut out);
+        let mut states = BTreeMap::new();
+        collect_states(goal, &mut states);
+        let cx = Context {
+            vars: &vars,
+            rooms: &rooms,
+            states: &states,
+            part: Part::Goal,
+        };
+        walk_goal(goal, &cx, &mut out);
     }
     Ok(out)
+}
+
+/// What a relation's kinds, room and state are read with.
+struct Context<'a> {
+    /// Variables by the kind they range over.
+    vars: &'a BTreeMap<String, String>,
+    /// Instances by room.
+    rooms: &'a BTreeMap<String, String>,
+    /// Instances and variables (without `?`) by state.
+    states: &'a BTreeMap<String, State>,
+    part: Part,
+}
+
+/// The state every instance or variable (without `?`) is said to be in under `e`: the first
+/// said for each. What is said *not* to be dirty is where an activity cleaned it (a
+/// dishwasher, a sink), not where clean things are kept, so a `not` says no state.
+fn collect_states(e: &Sexpr, out: &mut BTreeMap<String, State>) {
+    let Some(items) = e.list() else { return };
+    if e.is_form("not") {
+        return;
+    }
+    let said = match items {
+        [Sexpr::Atom(head, _), Sexpr::Atom(a, _), Sexpr::Atom(b, _)]
+            if head == "covered" || head == "saturated" =>
+        {
+            let substance = synset_words(instance_synset(b));
+            substance
+                .as_deref()
+                .and_then(State::of_covering)
+                .map(|s| (a, s))
+        }
+        [Sexpr::Atom(head, _), Sexpr::Atom(a, _)] => match head.as_str() {
+            "stained" | "dusty" => Some((a, State::Dirty)),
+            "soaked" => Some((a, State::Wet)),
+            _ => None,
+        },
+        _ => None,
+    };
+    if let Some((name, state)) = said {
+        out.entry(name.trim_start_matches('?').to_owned())
+            .or_insert(state);
+        return;
+    }
+    for i in items {
+        collect_states(i, out);
+    }
 }
 
 /// The room of every instance `facts` place: its own `inroom`, else that of the instance
@@ -122,31 +192,20 @@ fn collect_variables(e: &Sexpr, vars: &mut BTreeMap<String, String>) {
     }
 }
 
-fn walk_goal(
-    e: &Sexpr,
-    vars: &BTreeMap<String, String>,
-    rooms: &BTreeMap<String, String>,
-    out: &mut Vec<Placement>,
-) {
+fn walk_goal(e: &Sexpr, cx: &Context<'_>, out: &mut Vec<Placement>) {
     if e.is_form("not") {
         return;
     }
-    if push_relation(e, vars, Part::Goal, rooms, out) {
+    if push_relation(e, cx, out) {
         return;
     }
     for i in e.list().unwrap_or_default() {
-        walk_goal(i, vars, rooms, out);
+        walk_goal(i, cx, out);
     }
 }
 
 /// Pushes `e` if it is `(relation a b)` between two kinds; whether it was a relation form.
-fn push_relation(
-    e: &Sexpr,
-    vars: &BTreeMap<String, String>,
-    part: Part,
-    rooms: &BTreeMap<String, String>,
-    out: &mut Vec<Placement>,
-) -> bool {
+fn push_relation(e: &Sexpr, cx: &Context<'_>, out: &mut Vec<Placement>) -> bool {
     let Some([Sexpr::Atom(head, _), Sexpr::Atom(a, _), Sexpr::Atom(b, _)]) = e.list() else {
         return false;
     };
@@ -154,7 +213,8 @@ fn push_relation(
         return false;
     };
     let kind = |name: &str| {
-        let synset = vars
+        let synset = cx
+            .vars
             .get(name)
             .map_or_else(|| instance_synset(name), String::as_str);
         synset_words(synset)
@@ -164,13 +224,14 @@ fn push_relation(
         && object != receptacle
     {
         // A goal names an instance as `?cabinet.n.01_1`; a quantified variable has no room.
-        let room = rooms.get(b.trim_start_matches('?')).cloned();
+        let room = cx.rooms.get(b.trim_start_matches('?')).cloned();
         out.push(Placement {
             object,
             relation,
             receptacle,
-            part,
+            part: cx.part,
             room,
+            state: cx.states.get(a.trim_start_matches('?')).copied(),
         });
     }
     true
@@ -260,6 +321,45 @@ mod tests {
                 ("sock", Some("bedroom")),
                 ("cup", None),
                 ("sock", Some("bedroom")),
+            ]
+        );
+    }
+
+    #[test]
+    fn a_placement_takes_the_state_its_part_says() {
+        let text = "(define (problem laundry)
+            (:init
+                (inside sock.n.01_1 hamper.n.02_1)
+                (covered sock.n.01_1 stain.n.01_1)
+                (ontop towel.n.01_1 floor.n.01_1)
+                (saturated towel.n.01_1 water.n.06_1)
+                (inside plate.n.04_1 sink.n.01_1)
+                (covered plate.n.04_1 olive_oil.n.01_1)
+                (ontop sweater.n.01_1 bed.n.01_1)
+                (dusty sweater.n.01_1))
+            (:goal (and
+                (forall (?sock.n.01 - sock.n.01)
+                    (and (not (covered ?sock.n.01 ?stain.n.01_1))
+                         (inside ?sock.n.01 ?drawer.n.01_1)))
+                (not (saturated ?towel.n.01_1 ?water.n.06_1))
+                (ontop ?towel.n.01_1 ?rack.n.01_1))))";
+        let placed = placements(text).expect("parses");
+        let states: Vec<(&str, &str, Part, Option<State>)> = placed
+            .iter()
+            .map(|p| (p.object.as_str(), p.receptacle.as_str(), p.part, p.state))
+            .collect();
+        assert_eq!(
+            states,
+            [
+                ("sock", "hamper", Part::Init, Some(State::Dirty)),
+                ("towel", "floor", Part::Init, Some(State::Wet)),
+                // Oil is no dirt.
+                ("plate", "sink", Part::Init, None),
+                ("sweater", "bed", Part::Init, Some(State::Dirty)),
+                // Cleaned, not kept clean.
+                ("sock", "drawer", Part::Goal, None),
+                // Not wet is not kept apart.
+                ("towel", "rack", Part::Goal, None),
             ]
         );
     }

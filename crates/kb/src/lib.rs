@@ -18,6 +18,7 @@ pub mod bddl;
 pub mod procthor;
 pub mod procthor_data;
 pub mod sexpr;
+pub mod state;
 pub mod twc;
 pub mod words;
 
@@ -25,6 +26,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use oon_config::files::FileError;
+
+pub use state::State;
+use state::StateLifts;
 
 /// How an object relates to its receptacle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
@@ -107,6 +111,9 @@ pub struct Row {
     /// The room the receptacle is in (`kitchen`, `living_room`), when the source says
     /// (BEHAVIOR's `inroom` facts).
     pub room: Option<String>,
+    /// The state the object is in there (dirty, clean, wet, rotten), when the source says
+    /// ([`state`]).
+    pub state: Option<State>,
 }
 
 /// What can go wrong building the table.
@@ -196,6 +203,8 @@ pub struct KnowledgeBase {
     prior_floor: f64,
     prior_weight: f64,
     room_weight: f64,
+    state_lift: StateLifts,
+    state_weight: f64,
 }
 
 impl KnowledgeBase {
@@ -221,6 +230,7 @@ impl KnowledgeBase {
             }
         }
         let room_lift = room_lifts(&roomed, &room_counts);
+        let state_lift = state::state_lifts(&rows);
         let mut votes = counts;
         let mut prior: BTreeMap<String, f64> = BTreeMap::new();
         let mut pairs = 0usize;
@@ -252,7 +262,15 @@ impl KnowledgeBase {
             prior_floor,
             prior_weight,
             room_weight: 1.0,
+            state_lift,
+            state_weight: 1.0,
         }
+    }
+
+    /// The same table with state weight `γ_σ` = `state_weight` ([`KnowledgeBase::state_lift`]).
+    pub fn with_state_weight(mut self, state_weight: f64) -> Self {
+        self.state_weight = state_weight;
+        self
     }
 
     /// The same table with room weight `γ` = `room_weight` ([`KnowledgeBase::p_receptacle_in`]).
@@ -278,7 +296,9 @@ impl KnowledgeBase {
             .filter(|r| r.source != source)
             .cloned()
             .collect();
-        Self::from_rows(rows, self.prior_weight).with_room_weight(self.room_weight)
+        Self::from_rows(rows, self.prior_weight)
+            .with_room_weight(self.room_weight)
+            .with_state_weight(self.state_weight)
     }
 
     /// Every row.
@@ -372,6 +392,32 @@ impl KnowledgeBase {
         blind * (lift + self.room_weight) / (k + self.room_weight)
     }
 
+    /// How much a thing in state `state` is likelier on `receptacle` than a thing in any:
+    /// `Λ(r | σ) = (Σ_s L_s(r | σ) + γ_σ) / (K_σ(r) + γ_σ)` over the `K_σ(r)` sources that
+    /// place things in that state and name `r` ([`state::StateLifts`]), `γ_σ` the state
+    /// weight. 1 when no such source names `r`.
+    pub fn state_lift(&self, receptacle: &str, state: State) -> f64 {
+        let Some(per_source) = self.state_lift.get(&state) else {
+            return 1.0;
+        };
+        let (k, lift) = per_source
+            .values()
+            .filter_map(|l| l.get(receptacle))
+            .fold((0.0, 0.0), |(k, s), l| (k + 1.0, s + l));
+        if k == 0.0 {
+            return 1.0;
+        }
+        (lift + self.state_weight) / (k + self.state_weight)
+    }
+
+    /// The rows that say a state, per source.
+    pub fn rows_with_state(&self, source: Source) -> usize {
+        self.rows
+            .iter()
+            .filter(|r| r.source == source && r.state.is_some())
+            .count()
+    }
+
     /// The rows saying `object` is on `receptacle`.
     pub fn rows_for(&self, object: &str, receptacle: &str) -> Vec<&Row> {
         self.rows
@@ -438,6 +484,7 @@ pub fn load_source(home: &Path, source: Source) -> Result<Vec<Row>, KbError> {
                         source,
                         origin: l.fold.clone(),
                         room: None,
+                        state: l.object.split(' ').next().and_then(State::of_word),
                     });
                 }
             }
@@ -455,6 +502,7 @@ pub fn load_source(home: &Path, source: Source) -> Result<Vec<Row>, KbError> {
                     source,
                     origin: "receptacles.json".into(),
                     room: None,
+                    state: None,
                 })
                 .collect())
         }
@@ -492,18 +540,21 @@ fn load_bddl(dir: &Path, source: Source) -> Result<Vec<Row>, KbError> {
             .parent()
             .and_then(|p| p.file_name())
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        // Once per activity and part, in the room first said.
-        let mut distinct: BTreeMap<(String, Relation, String, bddl::Part), Option<String>> =
-            BTreeMap::new();
+        // Once per activity and part, in the room and state first said.
+        type Said = (Option<String>, Option<State>);
+        let mut distinct: BTreeMap<(String, Relation, String, bddl::Part), Said> = BTreeMap::new();
         for p in placements {
-            let room = distinct
+            let (room, state) = distinct
                 .entry((p.object, p.relation, p.receptacle, p.part))
                 .or_default();
             if room.is_none() {
                 *room = p.room;
             }
+            if state.is_none() {
+                *state = p.state;
+            }
         }
-        for ((object, relation, receptacle, part), room) in distinct {
+        for ((object, relation, receptacle, part), (room, state)) in distinct {
             let part = match part {
                 bddl::Part::Init => "init",
                 bddl::Part::Goal => "goal",
@@ -516,6 +567,7 @@ fn load_bddl(dir: &Path, source: Source) -> Result<Vec<Row>, KbError> {
                 source,
                 origin: format!("{activity}:{part}"),
                 room,
+                state,
             });
         }
     }
@@ -535,6 +587,7 @@ mod tests {
             source,
             origin: "test".into(),
             room: None,
+            state: None,
         }
     }
 

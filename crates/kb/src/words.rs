@@ -35,7 +35,7 @@ pub fn plain(text: &str) -> String {
 
 /// Names the sources give one kind, each with the name the table uses (WordNet's synonyms
 /// where BEHAVIOR writes a synset's first lemma and ProcTHOR or TextWorld another).
-pub const SYNONYMS: [(&str, &str); 9] = [
+pub const SYNONYMS: [(&str, &str); 11] = [
     ("electric refrigerator", "fridge"),
     ("refrigerator", "fridge"),
     ("ashcan", "garbage can"),
@@ -45,6 +45,8 @@ pub const SYNONYMS: [(&str, &str); 9] = [
     ("tv", "television"),
     ("bedside table", "nightstand"),
     ("couch", "sofa"),
+    ("washer", "washing machine"),
+    ("clothes drier", "clothes dryer"),
 ];
 
 /// The table's name for `kind`: its synonym's, else itself.

@@ -1,7 +1,7 @@
 //! The table built from the real sources in the asset home. Needs `scripts/fetch-assets.sh`.
 
 use oon_config::AssetHome;
-use oon_kb::{KnowledgeBase, Source, load_source};
+use oon_kb::{KnowledgeBase, Source, State, load_source};
 
 fn home() -> AssetHome {
     AssetHome::resolve(None)
@@ -68,4 +68,21 @@ fn every_source_parses_and_says_what_people_know() {
         receptacles.iter().any(|r| r.ends_with("drawer")),
         "{receptacles:?}"
     );
+    // States: BEHAVIOR's stained and dusty things, TextWorld's "dirty …" and "wet …". Dirty
+    // things go in the laundry basket and the washing machine (one kind, BEHAVIOR's
+    // "washer"), not the wardrobe; wet ones in the clothes dryer (TextWorld's "drier").
+    for s in [Source::Behavior1k, Source::Behavior100, Source::Twc] {
+        assert!(
+            kb.rows_with_state(s) > 10,
+            "{s:?}: {}",
+            kb.rows_with_state(s)
+        );
+    }
+    assert_eq!(kb.rows_with_state(Source::Procthor), 0);
+    let lift = |r, s| kb.state_lift(r, s);
+    assert!(lift("laundry basket", State::Dirty) > 1.0);
+    assert!(lift("washing machine", State::Dirty) > 1.0);
+    assert!(lift("wardrobe", State::Dirty) < 1.0);
+    assert!(lift("clothes dryer", State::Wet) > lift("wardrobe", State::Wet));
+    assert!(!receptacles.contains("washer") && !receptacles.contains("clothes drier"));
 }

@@ -29,8 +29,8 @@ use oon_config::CommonsenseConfig;
 use oon_core::{
     Commonsense, CommonsenseError, Embedding, TextEncoder, cosine, names::normalize_caption,
 };
-use oon_kb::KnowledgeBase;
 use oon_kb::words::{canonical, spelling_key};
+use oon_kb::{KnowledgeBase, State};
 
 use crate::prior::ProcthorPrior;
 
@@ -129,6 +129,8 @@ type TargetKey = (String, Option<String>);
 #[derive(Debug)]
 struct TargetScores {
     resolved: Resolved,
+    /// The state its caption says, when the table does not name the caption itself.
+    state: Option<State>,
     score: Vec<f64>,
     mean: f64,
     /// What scores a carrier of no kind of the table by its own words; `None` when the
@@ -375,12 +377,29 @@ impl KnowledgeBackend {
         {
             return Ok(t.clone());
         }
+        // A caption saying a state ("dirty white shirt") that no kind of the table names: the
+        // thing's evidence, lifted by the state's.
+        let state = match State::of_caption(&key) {
+            (Some(s), _) if self.objects.lookup(&key).is_none() => Some(s),
+            _ => None,
+        };
         let resolved = self.resolve(target, false)?;
         let kinds = &self.receptacles.kinds;
         let mut p: Vec<f64> = kinds
             .iter()
             .map(|r| self.p_tilde(&resolved, r, memo.1.as_deref()))
             .collect();
+        if let Some(s) = state {
+            // `P̃_σ(r | o) ∝ Λ(r | σ) P̃(r | o)`, summing to what `P̃` does.
+            let before: f64 = p.iter().sum();
+            for (x, r) in p.iter_mut().zip(kinds) {
+                *x *= self.kb.state_lift(r, s);
+            }
+            let after: f64 = p.iter().sum();
+            if after > 0.0 {
+                p.iter_mut().for_each(|x| *x *= before / after);
+            }
+        }
         let l = self.relatedness_weight * (1.0 - f64::from(resolved.confidence));
         let mut caption_relatedness = None;
         if l > 0.0 && !key.is_empty() {
@@ -422,6 +441,7 @@ impl KnowledgeBackend {
         let mean = score.iter().sum::<f64>() / kinds.len().max(1) as f64;
         let t = Arc::new(TargetScores {
             resolved,
+            state,
             score,
             mean,
             caption_relatedness,
@@ -474,6 +494,11 @@ pub struct Explanation {
     pub evidence: f64,
     /// `π(k)`, the furniture prior.
     pub prior: f64,
+    /// The state the target's caption says (when the table does not name the caption), by
+    /// which `P̃` is lifted.
+    pub state: Option<&'static str>,
+    /// `Λ(k | σ)`, the state's lift of the carrier's kind (1 without a state).
+    pub state_lift: f64,
     /// The final score.
     pub score: f64,
     /// The kinds whose evidence was pooled for the target, with their cosines.
@@ -530,6 +555,8 @@ impl KnowledgeBackend {
             carrier: kind(&caption, &k),
             evidence: self.evidence(&t, &k.kind, room),
             prior: self.kb.prior(&k.kind),
+            state: scores.state.map(State::name),
+            state_lift: scores.state.map_or(1.0, |s| self.kb.state_lift(&k.kind, s)),
             score,
             neighbours: t.neighbours.clone(),
             votes: t
@@ -624,6 +651,7 @@ mod tests {
             source: Source::Twc,
             origin: "test".into(),
             room: None,
+            state: None,
         }
     }
 
@@ -796,7 +824,11 @@ mod tests {
             },
         );
         for c in ["sofa", "table"] {
-            assert_eq!(off.resolve(c, true).expect("resolves").confidence, 0.0, "{c}");
+            assert_eq!(
+                off.resolve(c, true).expect("resolves").confidence,
+                0.0,
+                "{c}"
+            );
         }
         let s = off.rank_carriers("sofa thing", &asked).expect("ranks");
         assert!((s[0] - s[1]).abs() < 1e-9, "both the object's mean: {s:?}");
@@ -806,6 +838,37 @@ mod tests {
         // A known object is ranked by the table alone: both carriers its mean.
         let s = on.rank_carriers("mug", &asked).expect("ranks");
         assert!((s[0] - s[1]).abs() < 1e-9, "{s:?}");
+    }
+
+    #[test]
+    fn a_state_in_the_caption_lifts_the_receptacles_things_in_it_are_placed_in() {
+        let dirty = |object: &str, receptacle: &str| Row {
+            state: Some(State::Dirty),
+            ..row(object, receptacle)
+        };
+        // Mugs are mostly on the shelf; the dirty things of the table are on the table.
+        let rows = vec![
+            row("mug", "shelf"),
+            row("mug", "shelf"),
+            row("mug", "shelf"),
+            row("mug", "table"),
+            dirty("cup", "table"),
+            dirty("pen", "table"),
+            row("pen", "shelf"),
+        ];
+        let b = backend_with(rows, &CommonsenseConfig::default());
+        let asked = carriers(&["shelf", "table"]);
+        let plain = b.rank_carriers("mug", &asked).expect("ranks");
+        assert!(plain[0] > plain[1], "{plain:?}");
+        let s = b.rank_carriers("a dirty mug", &asked).expect("ranks");
+        assert!(s[1] > s[0], "dirty things are on the table: {s:?}");
+        let e = b.explain("a dirty mug", &asked[1], None).expect("explains");
+        assert_eq!(e.state, Some("dirty"));
+        assert!(e.state_lift > 1.0, "{e:?}");
+        assert_eq!(
+            b.explain("mug", &asked[1], None).expect("explains").state,
+            None
+        );
     }
 
     #[test]

@@ -104,10 +104,12 @@ pub struct SourceCount {
     pub rows_with_room: usize,
     /// Room kinds among them.
     pub room_kinds: usize,
+    /// Rows that say the object's state (dirty, wet, clean, rotten).
+    pub rows_with_state: usize,
 }
 
-/// Rows, object kinds, receptacle kinds, rows with a room and room kinds of each source of the
-/// knowledge base, then of all.
+/// Rows, object kinds, receptacle kinds, rows with a room, room kinds and rows with a state
+/// of each source of the knowledge base, then of all.
 pub fn kb_sources(home: &AssetHome, cfg: &Config) -> Result<Vec<SourceCount>, PipelineError> {
     let kb = models::knowledge_base(home, cfg)?;
     let count = |source: Option<oon_kb::Source>| {
@@ -131,6 +133,7 @@ pub fn kb_sources(home: &AssetHome, cfg: &Config) -> Result<Vec<SourceCount>, Pi
             receptacle_kinds: receptacles.len(),
             rows_with_room: mine.iter().filter(|r| r.room.is_some()).count(),
             room_kinds: rooms.len(),
+            rows_with_state: mine.iter().filter(|r| r.state.is_some()).count(),
         }
     };
     let mut rows: Vec<SourceCount> = oon_kb::Source::ALL

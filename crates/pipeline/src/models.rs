@@ -57,7 +57,8 @@ pub fn knowledge_base(
 ) -> Result<oon_kb::KnowledgeBase, PipelineError> {
     Ok(
         oon_kb::KnowledgeBase::load(home.root(), f64::from(cfg.commonsense.kb_prior_weight))?
-            .with_room_weight(f64::from(cfg.commonsense.kb_room_weight)),
+            .with_room_weight(f64::from(cfg.commonsense.kb_room_weight))
+            .with_state_weight(f64::from(cfg.commonsense.kb_state_weight)),
     )
 }
 

@@ -21,6 +21,12 @@ section! {
         /// that place the object in such a room (BEHAVIOR's `inroom` facts), with `γ` (this)
         /// more of lift 1: `P(r | o, m) = P(r | o) · (Σ_s L_s + γ) / (K_m(o) + γ)`.
         kb_room_weight: f32 = 1.0, non_negative(), source "not in the paper";
+        /// The knowledge base: for a target whose caption says a state ("a dirty shirt",
+        /// "a wet towel") that no kind of the table names, the evidence for the thing is
+        /// reweighted by the state's mean lift `L_s(r | σ)` over the sources placing things in
+        /// that state (BEHAVIOR's `covered` / `saturated` facts, TextWorld's words), with `γ_σ`
+        /// (this) more of lift 1: `Λ(r | σ) = (Σ_s L_s + γ_σ) / (K_σ + γ_σ)`.
+        kb_state_weight: f32 = 1.0, non_negative(), source "not in the paper";
         /// The knowledge base: a caption matches a kind of the table with its SBERT cosine as
         /// confidence, and not at all below this.
         kb_min_similarity: f32 = 0.5, unit();
