@@ -35,7 +35,7 @@ pub fn plain(text: &str) -> String {
 
 /// Names the sources give one kind, each with the name the table uses (WordNet's synonyms
 /// where BEHAVIOR writes a synset's first lemma and ProcTHOR or TextWorld another).
-pub const SYNONYMS: [(&str, &str); 11] = [
+pub const SYNONYMS: [(&str, &str); 12] = [
     ("electric refrigerator", "fridge"),
     ("refrigerator", "fridge"),
     ("ashcan", "garbage can"),
@@ -47,6 +47,9 @@ pub const SYNONYMS: [(&str, &str); 11] = [
     ("couch", "sofa"),
     ("washer", "washing machine"),
     ("clothes drier", "clothes dryer"),
+    // BEHAVIOR's `hamper.n.02` ("a basket usually with a cover") holds laundry in every
+    // definition that fills one: WordNet's clothes hamper, or laundry basket.
+    ("hamper", "laundry basket"),
 ];
 
 /// The table's name for `kind`: its synonym's, else itself.

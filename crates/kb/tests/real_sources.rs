@@ -69,7 +69,7 @@ fn every_source_parses_and_says_what_people_know() {
         "{receptacles:?}"
     );
     // States: BEHAVIOR's stained and dusty things, TextWorld's "dirty …" and "wet …". Dirty
-    // things go in the laundry basket and the washing machine (one kind, BEHAVIOR's
+    // things go in the laundry basket (BEHAVIOR's "hamper") and the washing machine (its
     // "washer"), not the wardrobe; wet ones in the clothes dryer (TextWorld's "drier").
     for s in [Source::Behavior1k, Source::Behavior100, Source::Twc] {
         assert!(
@@ -84,5 +84,7 @@ fn every_source_parses_and_says_what_people_know() {
     assert!(lift("washing machine", State::Dirty) > 1.0);
     assert!(lift("wardrobe", State::Dirty) < 1.0);
     assert!(lift("clothes dryer", State::Wet) > lift("wardrobe", State::Wet));
-    assert!(!receptacles.contains("washer") && !receptacles.contains("clothes drier"));
+    for other in ["washer", "clothes drier", "hamper"] {
+        assert!(!receptacles.contains(other), "{other}");
+    }
 }
