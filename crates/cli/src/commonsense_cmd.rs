@@ -34,6 +34,10 @@ pub enum CommonsenseCommand {
         /// (the kb backend).
         #[arg(long)]
         explain: bool,
+        /// With `--llm kb`: build the table without this source (behavior-1k, behavior-100,
+        /// twc, procthor), as `commonsense eval` does to ask what only that source knows.
+        #[arg(long, value_name = "SOURCE", value_parser = parse_source)]
+        kb_without: Option<oon_pipeline::KbSource>,
     },
     /// The knowledge base's sources: rows, object kinds and receptacle kinds of each, and of
     /// the table they make together.
@@ -83,6 +87,17 @@ pub enum CommonsenseCommand {
     },
 }
 
+/// A knowledge-base source by its name.
+fn parse_source(name: &str) -> Result<oon_pipeline::KbSource, String> {
+    oon_pipeline::KbSource::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = oon_pipeline::KbSource::ALL
+            .iter()
+            .map(|s| s.name())
+            .collect();
+        format!("no source {name:?}; the sources are {}", names.join(", "))
+    })
+}
+
 /// Runs `commonsense`.
 pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
     match cmd {
@@ -93,11 +108,16 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
             llm,
             json,
             explain,
+            kb_without,
         } => {
+            let choice = oon_pipeline::LlmChoice {
+                kb_without,
+                ..llm.choice()
+            };
             let r = oon_pipeline::commonsense::rank(
                 &ctx.home,
                 &ctx.config,
-                &llm.choice(),
+                &choice,
                 &object,
                 &carriers,
                 room.as_deref(),

@@ -38,6 +38,7 @@ impl LlmArgs {
             backend: self.llm.clone(),
             model: self.llm_model.clone(),
             cache: self.llm_cache.clone(),
+            kb_without: None,
         }
     }
 }

@@ -668,7 +668,8 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
         assert!(o.status.success(), "{}", stderr(&o));
         serde_json::from_str::<serde_json::Value>(&stdout(&o)).expect("json")
     };
-    let v = rank(&[]);
+    assert_eq!(rank(&[])["backend"], "kb", "the default backend");
+    let v = rank(&["--llm", "prior"]);
     assert_eq!(v["backend"], "prior");
     let ranking = v["ranking"].as_array().expect("ranking");
     assert_eq!(ranking.len(), 3);
@@ -757,22 +758,26 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
     assert!(with_state("twc") > Some(10), "{v}");
     assert_eq!(with_state("procthor"), Some(0));
     // The kb backend explains its ranking.
-    let o = run(bin().args([
-        "commonsense",
-        "rank",
-        "--llm",
-        "kb",
-        "--explain",
-        "--json",
-        "--object",
-        "a glass of milk",
-        "--carrier",
-        "sofa",
-        "--carrier",
-        "electric refrigerator",
-    ]));
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    let kb_rank = |object: &str, carriers: &[&str], extra: &[&str]| {
+        let mut args = vec![
+            "commonsense",
+            "rank",
+            "--llm",
+            "kb",
+            "--explain",
+            "--json",
+            "--object",
+            object,
+        ];
+        for c in carriers {
+            args.extend(["--carrier", c]);
+        }
+        args.extend_from_slice(extra);
+        let o = run(bin().args(&args));
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str::<serde_json::Value>(&stdout(&o)).expect("json")
+    };
+    let v = kb_rank("a glass of milk", &["sofa", "electric refrigerator"], &[]);
     assert_eq!(v["backend"], "kb");
     let first = &v["ranking"][0];
     assert_eq!(first["carrier"], "electric refrigerator");
@@ -780,6 +785,34 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
     assert_eq!(e["carrier"]["kind"], "fridge", "a synonym: {e}");
     assert!(e["row_count"].as_u64() > Some(0), "{e}");
     assert!(!e["rows"].as_array().expect("rows").is_empty());
+    // A caption's state lifts where things in it are kept; built without TextWorld, the kb
+    // reads TextWorld's "dirty white polo shirt" as a thing it knows in a state.
+    let shirt = ["laundry basket", "wardrobe"];
+    let all = kb_rank("dirty white polo shirt", &shirt, &[]);
+    let e = &all["ranking"][0]["explanation"];
+    assert_eq!(e["target"]["how"], "exact", "TextWorld names it: {e}");
+    assert!(e["state"].is_null(), "{e}");
+    let held_out = kb_rank("dirty white polo shirt", &shirt, &["--kb-without", "twc"]);
+    let e = &held_out["ranking"][0]["explanation"];
+    assert_ne!(e["target"]["how"], "exact", "{e}");
+    assert_eq!(e["state"], "dirty", "{e}");
+    for (bad, says) in [
+        (&["--kb-without", "nope"][..], "behavior-1k"),
+        (&["--llm", "prior", "--kb-without", "twc"][..], "kb backend"),
+    ] {
+        let mut args = vec![
+            "commonsense",
+            "rank",
+            "--object",
+            "mug",
+            "--carrier",
+            "sink",
+        ];
+        args.extend_from_slice(bad);
+        let o = run(bin().args(&args));
+        assert!(!o.status.success(), "{bad:?}");
+        assert!(stderr(&o).contains(says), "{bad:?}: {}", stderr(&o));
+    }
     // Only the kb backend explains.
     let o = run(bin().args([
         "commonsense",
@@ -869,7 +902,7 @@ fn navigate_works_with_each_commonsense_backend() {
         .find_map(|(_, _, g)| g["text"].as_str().map(str::to_owned))
         .expect("a text goal");
     let (url, bodies) = answering_server();
-    for backend in ["prior", "local", "openai"] {
+    for backend in ["kb", "prior", "local", "openai"] {
         let trace = dir.path().join(format!("trace-{backend}.jsonl"));
         let o = run(bin()
             .args([
@@ -904,6 +937,7 @@ fn navigate_works_with_each_commonsense_backend() {
             .filter_map(|l| l["picker"].as_str().map(str::to_owned))
             .collect();
         let want = match backend {
+            "kb" => "kb",
             "prior" => "prior",
             "local" => "local:SmolLM2",
             _ => "openai:",

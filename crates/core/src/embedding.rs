@@ -39,6 +39,11 @@ pub trait TextEncoder: Send + Sync {
     /// Encodes a batch of texts, one vector per text, in input order.
     fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, EmbedError>;
 
+    /// Told `text`'s vector, found elsewhere (a file of vectors this encoder made before): an
+    /// encoder that caches keeps it when it has none for `text`, so that what it answers later
+    /// is what it would have answered had it encoded `text` itself. Others ignore it.
+    fn remember(&self, _text: &str, _vector: &[f32]) {}
+
     /// Encodes one text.
     fn encode(&self, text: &str) -> Result<Embedding, EmbedError> {
         let mut v = self.encode_batch(&[text])?;

@@ -45,6 +45,14 @@ impl<E: TextEncoder> TextEncoder for CachedEncoder<E> {
         self.inner.dim()
     }
 
+    fn remember(&self, text: &str, vector: &[f32]) {
+        self.cache
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .entry(text.to_owned())
+            .or_insert_with(|| vector.into());
+    }
+
     fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, EmbedError> {
         let missing: Vec<&str> = {
             let cache = self.cache.lock().unwrap_or_else(PoisonError::into_inner);
@@ -105,5 +113,18 @@ mod tests {
         assert_eq!(b[0], a[1]);
         assert_eq!(enc.inner().calls.load(Ordering::SeqCst), 3);
         assert_eq!(enc.len(), 3);
+    }
+
+    #[test]
+    fn a_remembered_vector_is_answered_and_never_replaces_one_it_has() {
+        let enc = CachedEncoder::new(FakeCountingEncoder {
+            calls: AtomicUsize::new(0),
+        });
+        let cup = enc.encode("cup").expect("encodes");
+        enc.remember("cup", &[9.0, 9.0]);
+        enc.remember("bowl", &[0.25, 0.5]);
+        assert_eq!(enc.encode("cup").expect("encodes"), cup);
+        assert_eq!(enc.encode("bowl").expect("encodes"), [0.25, 0.5]);
+        assert_eq!(enc.inner().calls.load(Ordering::SeqCst), 1);
     }
 }

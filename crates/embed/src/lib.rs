@@ -2,7 +2,8 @@
 //! [`oon_core::TextEncoder`] (text in, unit-length vector out) and [`oon_core::ImageEncoder`].
 //!
 //! [`SbertEncoder`] is all-MiniLM-L6-v2 (Sentence-BERT) run through candle on the CPU;
-//! [`CachedEncoder`] wraps any encoder so a text is encoded once per process.
+//! [`CachedEncoder`] wraps any encoder so a text is encoded once per process;
+//! [`StoredEncoder`] keeps a fixed set of texts' vectors in a file between runs.
 //! [`ClipEncoder`] is OpenAI CLIP through candle and implements both, with image and text
 //! vectors in one space.
 //!
@@ -11,10 +12,12 @@
 mod cache;
 mod clip;
 mod sbert;
+mod stored;
 
 pub use cache::CachedEncoder;
 pub use clip::{CLIP_MEAN, CLIP_STD, ClipEncoder, preprocess_clip};
 pub use sbert::SbertEncoder;
+pub use stored::{StoredEncoder, key_of};
 
 use oon_core::EmbedError;
 

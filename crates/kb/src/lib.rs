@@ -79,6 +79,11 @@ impl Source {
         Source::Procthor,
     ];
 
+    /// The source named `name` ([`Source::name`]).
+    pub fn from_name(name: &str) -> Option<Source> {
+        Source::ALL.into_iter().find(|s| s.name() == name)
+    }
+
     /// Its name on the command line and in reports: `behavior-1k`, `behavior-100`, `twc`,
     /// `procthor`.
     pub fn name(self) -> &'static str {
@@ -673,6 +678,46 @@ mod tests {
         let heavier = kb.clone().with_room_weight(3.0);
         let b3 = heavier.p_receptacle_in("towel", "rack", Some("bathroom"));
         assert!(b3 < bath && b3 > blind, "{b3}");
+    }
+
+    #[test]
+    fn a_states_lift_is_the_mean_over_the_sources_naming_the_receptacle() {
+        let dirty = |object: &str, receptacle: &str, source| Row {
+            state: Some(State::Dirty),
+            ..row(object, receptacle, 1.0, source)
+        };
+        let rows = vec![
+            dirty("sock", "bin", Source::Twc),
+            row("shirt", "wardrobe", 1.0, Source::Twc),
+            dirty("plate", "sink", Source::Behavior1k),
+            dirty("cup", "bin", Source::Behavior1k),
+            row("plate", "shelf", 1.0, Source::Behavior1k),
+            row("mug", "bin", 1.0, Source::Behavior1k),
+        ];
+        let kb = KnowledgeBase::from_rows(rows.clone(), 1.0);
+        let lifts = state::state_lifts(kb.rows());
+        let l = |s: Source, r: &str| lifts[&State::Dirty][&s][r];
+        // The bin is named by both sources, the wardrobe by TextWorld alone; γ = 1.
+        let both = (l(Source::Twc, "bin") + l(Source::Behavior1k, "bin") + 1.0) / 3.0;
+        assert!((kb.state_lift("bin", State::Dirty) - both).abs() < 1e-12);
+        let one = (l(Source::Twc, "wardrobe") + 1.0) / 2.0;
+        assert!((kb.state_lift("wardrobe", State::Dirty) - one).abs() < 1e-12);
+        assert!(kb.state_lift("bin", State::Dirty) > 1.0);
+        assert!(kb.state_lift("wardrobe", State::Dirty) < 1.0);
+        // No source names the sofa, none says a thing wet: lift 1.
+        assert_eq!(kb.state_lift("sofa", State::Dirty), 1.0);
+        assert_eq!(kb.state_lift("bin", State::Wet), 1.0);
+        // A heavier weight pulls the lift towards 1; the table without a source keeps it.
+        let heavy = KnowledgeBase::from_rows(rows, 1.0).with_state_weight(10.0);
+        let h = heavy.state_lift("bin", State::Dirty);
+        assert!(h > 1.0 && h < both, "{h}");
+        assert_eq!(
+            heavy
+                .without(Source::Procthor)
+                .state_lift("bin", State::Dirty),
+            h
+        );
+        assert_eq!(kb.rows_with_state(Source::Twc), 1);
     }
 
     #[test]

@@ -50,25 +50,26 @@ pub fn rank(
     let encoder = models::text_encoder(home, cfg)?;
     let chosen = models::commonsense_backend(home, cfg, choice, encoder)?;
     let backend = chosen.commonsense;
+    if explain && chosen.knowledge.is_none() {
+        return Err(PipelineError::Option(format!(
+            "--explain: the {} backend gives no reasons; use --llm kb",
+            backend.name()
+        )));
+    }
+    // The ranking first, so that its latency is that of a question not asked before.
+    let options: Vec<Vec<String>> = carriers.iter().map(|c| vec![c.clone()]).collect();
+    let t0 = Instant::now();
+    let scores = backend.rank_carriers_in_room(object, &options, room)?;
+    let latency_ms = t0.elapsed().as_secs_f64() * 1000.0;
     let explanations = match (&chosen.knowledge, explain) {
-        (_, false) => None,
         (Some(kb), true) => Some(
             carriers
                 .iter()
                 .map(|c| kb.explain(object, std::slice::from_ref(c), room))
                 .collect::<Result<Vec<_>, _>>()?,
         ),
-        (None, true) => {
-            return Err(PipelineError::Option(format!(
-                "--explain: the {} backend gives no reasons; use --llm kb",
-                backend.name()
-            )));
-        }
+        _ => None,
     };
-    let options: Vec<Vec<String>> = carriers.iter().map(|c| vec![c.clone()]).collect();
-    let t0 = Instant::now();
-    let scores = backend.rank_carriers_in_room(object, &options, room)?;
-    let latency_ms = t0.elapsed().as_secs_f64() * 1000.0;
     let mut ranked: Vec<RankedCarrier> = carriers
         .iter()
         .cloned()
@@ -223,6 +224,7 @@ fn backend_named(
         backend: Some(name.to_owned()),
         model: options.llm_model.clone(),
         cache: None,
+        kb_without: None,
     };
     Ok(models::commonsense_backend(home, cfg, &choice, encoder)?.commonsense)
 }
@@ -256,6 +258,7 @@ fn held_out_scores(
                 Some(s) => s.as_ref(),
                 None => {
                     own = models::knowledge_backend(
+                        home,
                         cfg,
                         kb.without(set.source),
                         procthor.clone(),

@@ -22,6 +22,8 @@ pub use models::{LlmBackend, LlmChoice};
 pub use navigate::{
     NavBenchOptions, NavBenchOutcome, NavigateOptions, run_nav_bench, run_navigate,
 };
+/// A source of the knowledge base (`commonsense rank --kb-without`).
+pub use oon_kb::Source as KbSource;
 pub use paper::{PaperOptions, PaperOutcome, run_paper};
 pub use progress::{Progress, Silent};
 

@@ -64,18 +64,59 @@ pub fn knowledge_base(
 
 /// The knowledge-base backend over `kb`, the ProcTHOR prior answering carrier and room
 /// questions.
+///
+/// The SBERT vectors of the table's ~1,700 kind names are kept between runs in
+/// `kb-vectors/` in the asset home, one file per table and model (computing them takes
+/// seconds of CPU; reading them, milliseconds): a run with the file gives the same numbers as
+/// the run that wrote it.
 pub fn knowledge_backend(
+    home: &AssetHome,
     cfg: &Config,
     kb: oon_kb::KnowledgeBase,
     prior: Arc<ProcthorPrior>,
     encoder: Arc<dyn TextEncoder>,
 ) -> Result<oon_llm::KnowledgeBackend, PipelineError> {
-    Ok(oon_llm::KnowledgeBackend::new(
-        kb,
-        prior,
-        encoder,
-        &cfg.commonsense,
-    )?)
+    let dir = home.sbert_dir();
+    let model = std::fs::read_to_string(dir.join("config.json")).unwrap_or_default();
+    let sizes: Vec<String> = ["model.safetensors", "tokenizer.json"]
+        .iter()
+        .map(|f| {
+            std::fs::metadata(dir.join(f))
+                .map_or(0, |m| m.len())
+                .to_string()
+        })
+        .collect();
+    let (batch, tokens) = (
+        cfg.embed.batch_size.to_string(),
+        cfg.embed.max_tokens.to_string(),
+    );
+    let mut parts: Vec<&str> = vec![
+        "kb-vocabulary-1",
+        &model,
+        &sizes[0],
+        &sizes[1],
+        &batch,
+        &tokens,
+    ];
+    let (objects, receptacles) = (kb.objects(), kb.receptacles());
+    parts.push("receptacles");
+    parts.extend(receptacles.iter().copied());
+    parts.push("objects");
+    parts.extend(objects.iter().copied());
+    let key = oon_embed::key_of(&parts);
+    let path = home
+        .root()
+        .join("kb-vectors")
+        .join(format!("{key:016x}.bin"));
+    let stored = Arc::new(oon_embed::StoredEncoder::open(encoder, &path, key));
+    tracing::debug!(file = %path.display(), vectors = stored.stored_len(), "kb vocabulary vectors");
+    let backend = oon_llm::KnowledgeBackend::new(kb, prior, stored.clone(), &cfg.commonsense)?;
+    match stored.finish() {
+        Ok(true) => tracing::info!(file = %path.display(), "stored the kb vocabulary's vectors"),
+        Ok(false) => {}
+        Err(e) => tracing::warn!("{e}; they are computed again next time"),
+    }
+    Ok(backend)
 }
 
 /// The simulator's house priors (ProcTHOR's asset database and receptacles).
@@ -93,6 +134,8 @@ pub struct LlmChoice {
     pub model: Option<String>,
     /// The response cache: `off`, `read` or `write`.
     pub cache: Option<String>,
+    /// For `kb`, the table built without this source (to ask it what only that source knows).
+    pub kb_without: Option<oon_kb::Source>,
 }
 
 /// The LLM backend chosen: what answers the commonsense questions, and the vision chat
@@ -133,6 +176,15 @@ pub fn commonsense_backend(
     if let Some(c) = &choice.cache {
         cfg.cache.clone_from(c);
     }
+    if let Some(s) = choice.kb_without
+        && cfg.backend != "kb"
+    {
+        return Err(PipelineError::Option(format!(
+            "--kb-without {}: only the kb backend is built from sources, not {}",
+            s.name(),
+            cfg.backend
+        )));
+    }
     let mode = oon_llm::CacheMode::parse(&cfg.cache).map_err(PipelineError::Option)?;
     let dir = if cfg.cache_dir.is_empty() {
         home.root().join("llm-cache")
@@ -163,12 +215,11 @@ pub fn commonsense_backend(
             knowledge: None,
         }),
         "kb" => {
-            let kb = Arc::new(knowledge_backend(
-                config,
-                knowledge_base(home, config)?,
-                procthor,
-                encoder,
-            )?);
+            let mut table = knowledge_base(home, config)?;
+            if let Some(s) = choice.kb_without {
+                table = table.without(s);
+            }
+            let kb = Arc::new(knowledge_backend(home, config, table, procthor, encoder)?);
             Ok(LlmBackend {
                 commonsense: kb.clone(),
                 images: None,

@@ -8,9 +8,10 @@ section! {
     /// Which one answers, and how the OpenAI-compatible HTTP client talks to its server.
     pub struct LlmConfig in "llm" {
         /// Which backend answers: `kb` (the knowledge base of where things are kept, offline,
-        /// docs/commonsense.md), `prior` (ProcTHOR's statistics, offline), `local` (a GGUF model
-        /// on the CPU, `local_model`) or `openai` (any OpenAI-compatible chat server).
-        backend: String = "prior", one_of(&["kb", "prior", "local", "openai"]);
+        /// docs/commonsense.md), `prior` (ProcTHOR's statistics alone, offline), `local` (a
+        /// GGUF model on the CPU, `local_model`) or `openai` (any OpenAI-compatible chat
+        /// server).
+        backend: String = "kb", one_of(&["kb", "prior", "local", "openai"]);
         /// The local backend's GGUF file, relative to the asset home unless absolute (the default
         /// is fetched by scripts/fetch-assets.sh).
         local_model: String = "models/smollm2/SmolLM2-135M-Instruct.Q4_1.gguf", any();
