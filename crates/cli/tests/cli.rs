@@ -796,9 +796,13 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
     let e = &held_out["ranking"][0]["explanation"];
     assert_ne!(e["target"]["how"], "exact", "{e}");
     assert_eq!(e["state"], "dirty", "{e}");
+    // Bad choices: an unknown source, a source for a backend that has none, an explanation
+    // from a backend that gives none, an unknown backend.
     for (bad, says) in [
         (&["--kb-without", "nope"][..], "behavior-1k"),
         (&["--llm", "prior", "--kb-without", "twc"][..], "kb backend"),
+        (&["--llm", "prior", "--explain"][..], "--llm kb"),
+        (&["--llm", "gpt"][..], "kb, prior, local or openai"),
     ] {
         let mut args = vec![
             "commonsense",
@@ -813,36 +817,6 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
         assert!(!o.status.success(), "{bad:?}");
         assert!(stderr(&o).contains(says), "{bad:?}: {}", stderr(&o));
     }
-    // Only the kb backend explains.
-    let o = run(bin().args([
-        "commonsense",
-        "rank",
-        "--llm",
-        "prior",
-        "--explain",
-        "--object",
-        "mug",
-        "--carrier",
-        "sink",
-    ]));
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("--llm kb"), "{}", stderr(&o));
-    let o = run(bin().args([
-        "commonsense",
-        "rank",
-        "--object",
-        "mug",
-        "--carrier",
-        "sink",
-        "--llm",
-        "gpt",
-    ]));
-    assert!(!o.status.success());
-    assert!(
-        stderr(&o).contains("kb, prior, local or openai"),
-        "{}",
-        stderr(&o)
-    );
 }
 
 /// A test-only OpenAI-compatible endpoint on 127.0.0.1: answers every chat completion with
