@@ -46,11 +46,11 @@ impl<E: TextEncoder> TextEncoder for CachedEncoder<E> {
     }
 
     fn remember(&self, text: &str, vector: &[f32]) {
-        self.cache
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .entry(text.to_owned())
-            .or_insert_with(|| vector.into());
+        // Told on every answer from a file of vectors: no copy of the text once it is known.
+        let mut cache = self.cache.lock().unwrap_or_else(PoisonError::into_inner);
+        if !cache.contains_key(text) {
+            cache.insert(text.to_owned(), vector.into());
+        }
     }
 
     fn encode_batch(&self, texts: &[&str]) -> Result<Vec<Embedding>, EmbedError> {
