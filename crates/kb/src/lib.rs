@@ -198,6 +198,13 @@ fn room_lifts(roomed: &Votes, room_counts: &RoomVotes) -> RoomVotes {
     out
 }
 
+/// `scale` times the lifts of the `K` sources that give one, pooled with `weight` more of
+/// lift 1: `scale · (Σ L + weight) / (K + weight)`; `None` when no source gives one.
+fn pooled_lift(scale: f64, lifts: impl Iterator<Item = f64>, weight: f64) -> Option<f64> {
+    let (k, sum) = lifts.fold((0.0, 0.0), |(k, s), l| (k + 1.0, s + l));
+    (k > 0.0).then(|| scale * (sum + weight) / (k + weight))
+}
+
 /// The table, with its votes and prior.
 #[derive(Debug, Clone)]
 pub struct KnowledgeBase {
@@ -384,17 +391,12 @@ impl KnowledgeBase {
             return blind;
         };
         let key = (object.to_owned(), words::room_kind(room));
-        let (k, lift) = self
+        let lifts = self
             .room_lift
             .values()
             .filter_map(|o| o.get(&key))
-            .fold((0.0, 0.0), |(k, l), r| {
-                (k + 1.0, l + r.get(receptacle).copied().unwrap_or(1.0))
-            });
-        if k == 0.0 {
-            return blind;
-        }
-        blind * (lift + self.room_weight) / (k + self.room_weight)
+            .map(|r| r.get(receptacle).copied().unwrap_or(1.0));
+        pooled_lift(blind, lifts, self.room_weight).unwrap_or(blind)
     }
 
     /// How much a thing in state `state` is likelier on `receptacle` than a thing in any:
@@ -405,14 +407,10 @@ impl KnowledgeBase {
         let Some(per_source) = self.state_lift.get(&state) else {
             return 1.0;
         };
-        let (k, lift) = per_source
+        let lifts = per_source
             .values()
-            .filter_map(|l| l.get(receptacle))
-            .fold((0.0, 0.0), |(k, s), l| (k + 1.0, s + l));
-        if k == 0.0 {
-            return 1.0;
-        }
-        (lift + self.state_weight) / (k + self.state_weight)
+            .filter_map(|l| l.get(receptacle).copied());
+        pooled_lift(1.0, lifts, self.state_weight).unwrap_or(1.0)
     }
 
     /// The rows that say a state, per source.
