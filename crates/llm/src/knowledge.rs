@@ -32,6 +32,7 @@ use oon_core::{
 use oon_kb::words::{canonical, spelling_key};
 use oon_kb::{KnowledgeBase, State};
 
+use crate::compatibility::{Compatibility, CompatibilityConfig, FitStore};
 use crate::prior::ProcthorPrior;
 
 /// A caption resolved to a kind of a vocabulary.
@@ -111,6 +112,9 @@ pub struct KnowledgeBackend {
     relatedness_weight: f64,
     relatedness_temperature: f64,
     pmi_exponent: f64,
+    /// The learned compatibility of object and receptacle words, with `B r'` of each
+    /// receptacle kind in vocabulary order; `None` when `kb_learned_rank` is 0.
+    learned: Option<(Compatibility, Vec<Vec<f32>>)>,
     /// `π(r)` per receptacle kind, in vocabulary order.
     prior_of_kind: Vec<f64>,
     /// Per receptacle kind, the kinds lending it evidence with their weights (itself at 1);
@@ -143,6 +147,8 @@ struct Relatedness {
     /// `R(r | o)` per kind, in vocabulary order.
     shares: Vec<f64>,
     feature: Embedding,
+    /// `A o'` of the learned compatibility (empty without it).
+    projected: Vec<f32>,
     top: f64,
     partition: f64,
 }
@@ -153,6 +159,8 @@ struct Relatedness {
 #[derive(Debug)]
 struct CaptionRelatedness {
     feature: Embedding,
+    /// `A o'` of the learned compatibility (empty without it).
+    projected: Vec<f32>,
     /// `λ'`.
     weight: f64,
     /// The largest logit and the partition `Σ_r exp(cos(o, r) / T − top)`.
@@ -164,12 +172,25 @@ struct CaptionRelatedness {
 
 impl KnowledgeBackend {
     /// The backend over `kb`, encoding its vocabularies with `encoder`; `prior` answers the
-    /// carrier and room questions.
+    /// carrier and room questions. The learned compatibility (`kb_learned_rank` > 0) is
+    /// fitted here.
     pub fn new(
         kb: KnowledgeBase,
         prior: Arc<ProcthorPrior>,
         encoder: Arc<dyn TextEncoder>,
         cfg: &CommonsenseConfig,
+    ) -> Result<Self, CommonsenseError> {
+        Self::with_fit_store(kb, prior, encoder, cfg, None)
+    }
+
+    /// [`KnowledgeBackend::new`], taking the learned compatibility from `store` when it
+    /// holds the fit of this table, vocabulary and settings, and leaving a new fit there.
+    pub fn with_fit_store(
+        kb: KnowledgeBase,
+        prior: Arc<ProcthorPrior>,
+        encoder: Arc<dyn TextEncoder>,
+        cfg: &CommonsenseConfig,
+        store: Option<&dyn FitStore>,
     ) -> Result<Self, CommonsenseError> {
         let objects = kb.objects().into_iter().map(str::to_owned).collect();
         let receptacles: Vec<String> = kb.receptacles().into_iter().map(str::to_owned).collect();
@@ -199,9 +220,20 @@ impl KnowledgeBackend {
             .iter()
             .map(|lenders| lenders.iter().map(|&(r, w)| w * prior_of_kind[r]).sum())
             .collect();
+        let objects = Vocabulary::new(objects, encoder.as_ref())?;
+        let learned = (cfg.kb_learned_rank > 0).then(|| {
+            let fit = learned_compatibility(&kb, &objects, &receptacles, cfg, store);
+            let projected = receptacles
+                .features
+                .iter()
+                .map(|g| fit.project_receptacle(g))
+                .collect();
+            (fit, projected)
+        });
         Ok(Self {
-            objects: Vocabulary::new(objects, encoder.as_ref())?,
+            objects,
             receptacles,
+            learned,
             kb,
             prior,
             encoder,
@@ -327,18 +359,34 @@ impl KnowledgeBackend {
     fn relatedness(&self, caption: &str) -> Result<Relatedness, CommonsenseError> {
         let feature = self.encoder.encode(caption)?;
         let t = self.relatedness_temperature;
-        let logits: Vec<f64> = self
-            .receptacles
-            .features
-            .iter()
-            .map(|g| f64::from(cosine(&feature, g)) / t)
-            .collect();
+        let (logits, projected): (Vec<f64>, Vec<f32>) = match &self.learned {
+            Some((fit, receptacles)) => {
+                let p = fit.project_object(&feature);
+                let logits = self
+                    .receptacles
+                    .features
+                    .iter()
+                    .zip(receptacles)
+                    .map(|(g, q)| fit.logit(&feature, &p, g, q))
+                    .collect();
+                (logits, p)
+            }
+            None => (
+                self.receptacles
+                    .features
+                    .iter()
+                    .map(|g| f64::from(cosine(&feature, g)) / t)
+                    .collect(),
+                Vec::new(),
+            ),
+        };
         let top = logits.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let e: Vec<f64> = logits.iter().map(|l| (l - top).exp()).collect();
         let partition: f64 = e.iter().sum();
         Ok(Relatedness {
             shares: e.into_iter().map(|x| x / partition).collect(),
             feature,
+            projected,
             top,
             partition,
         })
@@ -352,7 +400,10 @@ impl KnowledgeBackend {
         caption: &str,
     ) -> Result<f64, CommonsenseError> {
         let g = self.encoder.encode(&normalize_caption(caption))?;
-        let logit = f64::from(cosine(&x.feature, &g)) / self.relatedness_temperature;
+        let logit = match &self.learned {
+            Some((fit, _)) => fit.logit(&x.feature, &x.projected, &g, &fit.project_receptacle(&g)),
+            None => f64::from(cosine(&x.feature, &g)) / self.relatedness_temperature,
+        };
         Ok((logit - x.top).exp() / x.partition)
     }
 
@@ -411,6 +462,7 @@ impl KnowledgeBackend {
             if self.spread.is_empty() && self.pmi_exponent <= 0.0 {
                 caption_relatedness = Some(CaptionRelatedness {
                     feature: r.feature,
+                    projected: r.projected,
                     weight: l,
                     top: r.top,
                     partition: r.partition,
@@ -481,6 +533,66 @@ impl KnowledgeBackend {
         };
         Ok(c * own + (1.0 - c) * beyond)
     }
+}
+
+/// The compatibility of object and receptacle words fitted to `kb`'s placements: each object
+/// kind's target is its sources' mean share of each receptacle kind, `Σ_s P_s(r | o) / K(o)`.
+fn learned_compatibility(
+    kb: &KnowledgeBase,
+    objects: &Vocabulary,
+    receptacles: &Vocabulary,
+    cfg: &CommonsenseConfig,
+    store: Option<&dyn FitStore>,
+) -> Compatibility {
+    let started = std::time::Instant::now();
+    let mut features = Vec::new();
+    let mut targets = Vec::new();
+    for (o, f) in objects.kinds.iter().zip(&objects.features) {
+        let mut y = vec![0.0f32; receptacles.kinds.len()];
+        let mut sources = 0usize;
+        for (i, r) in receptacles.kinds.iter().enumerate() {
+            let votes = kb.votes(o, r);
+            sources = votes.len();
+            y[i] = votes.iter().map(|v| v.1 as f32).sum();
+        }
+        let total: f32 = y.iter().sum();
+        if sources == 0 || total <= 0.0 {
+            continue;
+        }
+        y.iter_mut().for_each(|x| *x /= total);
+        features.push(f.clone());
+        targets.push(y);
+    }
+    let settings = CompatibilityConfig {
+        rank: cfg.kb_learned_rank,
+        steps: cfg.kb_learned_steps,
+        learning_rate: cfg.kb_learned_rate,
+        l2: cfg.kb_learned_l2,
+        temperature: cfg.kb_relatedness_temperature,
+        seed: cfg.kb_learned_seed,
+    };
+    let key = Compatibility::key(&features, &targets, &receptacles.features, &settings);
+    if let Some(fit) = store.and_then(|s| s.load(key)) {
+        tracing::debug!(
+            key = format!("{key:016x}"),
+            "the learned compatibility, from the store"
+        );
+        return fit.weighted(cfg.kb_learned_weight);
+    }
+    let fit = Compatibility::fit(&features, &targets, &receptacles.features, &settings);
+    if let Some(s) = store {
+        s.save(key, &fit);
+    }
+    let fit = fit.weighted(cfg.kb_learned_weight);
+    tracing::info!(
+        objects = features.len(),
+        receptacles = receptacles.kinds.len(),
+        loss_start = fit.loss.0,
+        loss_end = fit.loss.1,
+        seconds = started.elapsed().as_secs_f32(),
+        "fitted the learned compatibility of object and receptacle words"
+    );
+    fit
 }
 
 /// Where one carrier's score came from ([`KnowledgeBackend::explain`]).
@@ -702,7 +814,15 @@ mod tests {
 
     #[test]
     fn a_known_object_ranks_by_its_evidence_an_unknown_one_by_the_prior() {
-        let b = backend();
+        // Without the learned compatibility, whose receptacle bias would stand in for the
+        // prior (`the_learned_compatibility_…` below).
+        let b = backend_with(
+            vec![row("mug", "shelf"), row("pen", "desk"), row("cup", "table")],
+            &CommonsenseConfig {
+                kb_learned_rank: 0,
+                ..CommonsenseConfig::default()
+            },
+        );
         let s = b
             .rank_carriers("pen", &carriers(&["shelf", "desk", "table"]))
             .expect("ranks");
@@ -727,6 +847,85 @@ mod tests {
         assert_eq!(e.votes, [("pen".to_owned(), "twc".to_owned(), 1.0)]);
         assert_eq!(e.row_count, 1);
         assert!((e.score - f64::from(s[0])).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_learned_compatibility_relates_new_words_to_where_like_words_are_kept() {
+        let rows = vec![row("mug", "shelf"), row("cup", "shelf"), row("pen", "desk")];
+        let off = backend_with(
+            rows.clone(),
+            &CommonsenseConfig {
+                kb_learned_rank: 0,
+                ..CommonsenseConfig::default()
+            },
+        );
+        let on = backend_with(rows, &CommonsenseConfig::default());
+        let at = |b: &KnowledgeBackend, kind: &str| b.receptacles.index[kind];
+        let (shelf, desk) = (at(&on, "shelf"), at(&on, "desk"));
+        // "mug thing" and "pen thing" share no word with "shelf" or "desk": the cosine
+        // relates them to neither more than the other; the fit learned that mug-words go on
+        // shelves and pen-words on desks.
+        for (caption, kept, other) in [("mug thing", shelf, desk), ("pen thing", desk, shelf)] {
+            let r = off.relatedness(caption).expect("relatedness");
+            assert!(
+                (r.shares[kept] - r.shares[other]).abs() < 1e-9,
+                "{:?}",
+                r.shares
+            );
+            let r = on.relatedness(caption).expect("relatedness");
+            assert!(
+                r.shares[kept] > 2.0 * r.shares[other],
+                "{caption}: {:?}",
+                r.shares
+            );
+        }
+        // And so it ranks carriers for a thing of no kind of the table.
+        let s = on
+            .rank_carriers("pen thing", &carriers(&["shelf", "desk"]))
+            .expect("ranks");
+        assert!(s[1] > s[0], "{s:?}");
+        // The same fit from a store as fitted here: the same scores.
+        struct Kept(Mutex<Option<(u64, Compatibility)>>);
+        impl FitStore for Kept {
+            fn load(&self, key: u64) -> Option<Compatibility> {
+                let kept = self.0.lock().expect("lock");
+                kept.as_ref().filter(|k| k.0 == key).map(|k| k.1.clone())
+            }
+            fn save(&self, key: u64, fit: &Compatibility) {
+                *self.0.lock().expect("lock") = Some((key, fit.clone()));
+            }
+        }
+        let store = Kept(Mutex::new(None));
+        let build = || {
+            let encoder: Arc<dyn TextEncoder> = Arc::new(FakeWordsEncoder);
+            let prior = ProcthorPrior::new(
+                vec!["Mug".into()],
+                Default::default(),
+                Default::default(),
+                encoder.clone(),
+                &CommonsenseConfig::default(),
+            )
+            .expect("prior");
+            KnowledgeBackend::with_fit_store(
+                KnowledgeBase::from_rows(
+                    vec![row("mug", "shelf"), row("cup", "shelf"), row("pen", "desk")],
+                    1.0,
+                ),
+                Arc::new(prior),
+                encoder,
+                &CommonsenseConfig::default(),
+                Some(&store),
+            )
+            .expect("backend")
+        };
+        let first = build().rank_carriers("pen thing", &carriers(&["shelf", "desk"]));
+        assert!(
+            store.0.lock().expect("lock").is_some(),
+            "the fit was left in the store"
+        );
+        let second = build().rank_carriers("pen thing", &carriers(&["shelf", "desk"]));
+        assert_eq!(first.expect("ranks"), s);
+        assert_eq!(second.expect("ranks"), s);
     }
 
     #[test]

@@ -13,6 +13,7 @@
 //! This crate takes captions and returns choices; it knows nothing of the graph's internals.
 
 pub mod cache;
+pub mod compatibility;
 mod knowledge;
 pub mod llama;
 pub mod local;

@@ -67,8 +67,9 @@ pub fn knowledge_base(
 ///
 /// The SBERT vectors of the table's ~1,700 kind names are kept between runs in
 /// `kb-vectors/` in the asset home, one file per table and model (computing them takes
-/// seconds of CPU; reading them, milliseconds): a run with the file gives the same numbers as
-/// the run that wrote it.
+/// seconds of CPU; reading them, milliseconds), and so is the learned compatibility fitted
+/// on them ([`FileFitStore`]): a run with the files gives the same numbers as the run that
+/// wrote them.
 pub fn knowledge_backend(
     home: &AssetHome,
     cfg: &Config,
@@ -110,13 +111,77 @@ pub fn knowledge_backend(
         .join(format!("{key:016x}.bin"));
     let stored = Arc::new(oon_embed::StoredEncoder::open(encoder, &path, key));
     tracing::debug!(file = %path.display(), vectors = stored.stored_len(), "kb vocabulary vectors");
-    let backend = oon_llm::KnowledgeBackend::new(kb, prior, stored.clone(), &cfg.commonsense)?;
+    let fits = FileFitStore::new(home.root().join("kb-vectors"));
+    let backend = oon_llm::KnowledgeBackend::with_fit_store(
+        kb,
+        prior,
+        stored.clone(),
+        &cfg.commonsense,
+        Some(&fits),
+    )?;
     match stored.finish() {
         Ok(true) => tracing::info!(file = %path.display(), "stored the kb vocabulary's vectors"),
         Ok(false) => {}
         Err(e) => tracing::warn!("{e}; they are computed again next time"),
     }
     Ok(backend)
+}
+
+/// Learned compatibilities kept in a folder, `compat-<key>.bin` each
+/// ([`oon_llm::compatibility::Compatibility::to_bytes`]): written to a temporary file, then
+/// renamed; a file that is not a sound fit of its key is ignored with a warning (and written
+/// anew after the fit).
+pub struct FileFitStore {
+    dir: std::path::PathBuf,
+}
+
+impl FileFitStore {
+    /// The store in `dir` (created when a fit is first saved).
+    pub fn new(dir: std::path::PathBuf) -> Self {
+        Self { dir }
+    }
+
+    /// The file of `key`.
+    pub fn path(&self, key: u64) -> std::path::PathBuf {
+        self.dir.join(format!("compat-{key:016x}.bin"))
+    }
+}
+
+impl oon_llm::compatibility::FitStore for FileFitStore {
+    fn load(&self, key: u64) -> Option<oon_llm::compatibility::Compatibility> {
+        let path = self.path(key);
+        match std::fs::read(&path) {
+            Ok(bytes) => match oon_llm::compatibility::Compatibility::from_bytes(&bytes, key) {
+                Ok(fit) => Some(fit),
+                Err(reason) => {
+                    tracing::warn!(
+                        "ignoring the stored compatibility {}: {reason}; fitting it again",
+                        path.display()
+                    );
+                    None
+                }
+            },
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => {
+                tracing::warn!(
+                    "cannot read the stored compatibility {}: {e}",
+                    path.display()
+                );
+                None
+            }
+        }
+    }
+
+    fn save(&self, key: u64, fit: &oon_llm::compatibility::Compatibility) {
+        let path = self.path(key);
+        match oon_config::files::write_atomic(&path, &fit.to_bytes(key)) {
+            Ok(()) => tracing::info!(file = %path.display(), "stored the learned compatibility"),
+            Err(e) => tracing::warn!(
+                "cannot write the learned compatibility {}: {e}; it is fitted again next time",
+                path.display()
+            ),
+        }
+    }
 }
 
 /// The simulator's house priors (ProcTHOR's asset database and receptacles).
@@ -244,5 +309,56 @@ pub fn commonsense_backend(
         other => Err(PipelineError::Option(format!(
             "--llm {other:?}: use kb, prior, local or openai"
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oon_llm::compatibility::{Compatibility, CompatibilityConfig, FitStore};
+
+    fn fit() -> Compatibility {
+        let objects = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
+        let targets = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
+        let receptacles = vec![vec![0.6, 0.8], vec![0.8, 0.6]];
+        let cfg = CompatibilityConfig {
+            rank: 2,
+            steps: 20,
+            learning_rate: 0.05,
+            l2: 0.0,
+            temperature: 0.1,
+            seed: 3,
+        };
+        Compatibility::fit(&objects, &targets, &receptacles, &cfg)
+    }
+
+    #[test]
+    fn a_stored_fit_reads_back_and_a_damaged_file_is_ignored_then_written_anew() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let store = FileFitStore::new(dir.path().join("kb-vectors"));
+        assert_eq!(store.load(7), None, "nothing stored yet");
+        let f = fit();
+        store.save(7, &f);
+        assert_eq!(store.load(7), Some(f.clone()));
+        assert_eq!(store.load(8), None, "another key has its own file");
+        std::fs::write(store.path(7), b"OONFIT1\ntruncated").expect("damage it");
+        assert_eq!(store.load(7), None, "a damaged file is ignored");
+        store.save(7, &f);
+        assert_eq!(store.load(7), Some(f));
+        let left: Vec<_> = std::fs::read_dir(dir.path().join("kb-vectors"))
+            .expect("dir")
+            .map(|e| e.expect("entry").file_name())
+            .collect();
+        assert_eq!(left.len(), 1, "no temporary file left: {left:?}");
+    }
+
+    #[test]
+    fn a_store_where_nothing_can_be_written_fits_again_without_failing() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let file = dir.path().join("a-file");
+        std::fs::write(&file, b"x").expect("write");
+        let store = FileFitStore::new(file.join("kb-vectors"));
+        store.save(1, &fit());
+        assert_eq!(store.load(1), None);
     }
 }

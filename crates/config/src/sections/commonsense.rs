@@ -1,6 +1,6 @@
 //! `[commonsense]`: the offline commonsense backends: ProcTHOR's receptacle and placement data, and the knowledge base.
 
-use crate::declare::{Relations, at_least, closed, non_negative, positive, section, unit};
+use crate::declare::{Relations, any, at_least, closed, non_negative, positive, section, unit};
 
 section! {
     /// The offline commonsense backends: ProcTHOR's receptacle and placement data, and the
@@ -42,13 +42,30 @@ section! {
         /// `kb_relatedness_temperature`) mixed into `P(r | o)` as one more source, times `1 −
         /// c_o` (none for an object the table names, `c_o` its match's confidence); a carrier
         /// of no kind of the table takes the same term for its own words; 0 leaves it out.
-        kb_relatedness_weight: f32 = 10.0, non_negative(), source "not in the paper";
+        kb_relatedness_weight: f32 = 30.0, non_negative(), source "not in the paper";
         /// The knowledge base: the temperature of the relatedness softmax (cosine units).
         kb_relatedness_temperature: f32 = 0.07, positive(), source "not in the paper";
         /// The knowledge base: a carrier scores `P(r | o) / π(r)^α`, α this: 0 ranks by how
         /// likely the object is there, 1 by how much more likely than any small thing
         /// (pointwise mutual information).
         kb_pmi_exponent: f32 = 0.0, unit(), source "not in the paper";
+        /// The knowledge base: the rank `k` of the learned compatibility of object and
+        /// receptacle words, `ℓ(o, r) = cos(o, r) / T + η (A o')ᵀ (B r')` (`o'`, `r'` their SBERT
+        /// vectors with a 1 appended), fitted to the table's own placements when the backend is
+        /// built and taking the place of `cos / T` in the relatedness softmax; 0 leaves it out.
+        kb_learned_rank: usize = 8, any(), source "not in the paper";
+        /// The knowledge base: the weight `η` of the learned bilinear term when it is used,
+        /// `cos(o, r) / T + η (A o')ᵀ (B r')` (it is fitted at 1).
+        kb_learned_weight: f32 = 0.6, non_negative(), source "not in the paper";
+        /// The knowledge base: full-batch Adam steps of the learned compatibility's fit.
+        kb_learned_steps: usize = 200, any(), source "not in the paper";
+        /// The knowledge base: Adam's step size in the learned compatibility's fit.
+        kb_learned_rate: f32 = 0.01, positive(), source "not in the paper";
+        /// The knowledge base: the squared-norm penalty `μ (‖A‖² + ‖B‖²)` of the learned
+        /// compatibility's fit.
+        kb_learned_l2: f32 = 0.001, non_negative(), source "not in the paper";
+        /// The knowledge base: the seed of the learned compatibility's starting matrices.
+        kb_learned_seed: u64 = 1, any(), source "not in the paper";
     }
 }
 
