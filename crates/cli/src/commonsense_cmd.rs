@@ -174,8 +174,18 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                             .state
                             .map(|s| format!(", {s} ×{:.2}", e.state_lift))
                             .unwrap_or_default();
+                        let related = e
+                            .relatedness
+                            .as_ref()
+                            .map(|r| {
+                                format!(
+                                    ", related {:.4} ({}, weight {:.2})",
+                                    r.share, r.by, r.weight
+                                )
+                            })
+                            .unwrap_or_default();
                         println!(
-                            "  {c}: read as {:?} ({}, {:.2}); {p} {:.4}, prior {:.4}{state}; votes [{}]; {} rows{}",
+                            "  {c}: read as {:?} ({}, {:.2}); {p} {:.4}, prior {:.4}{state}{related}; votes [{}]; {} rows{}",
                             e.carrier.kind,
                             e.carrier.how,
                             e.carrier.confidence,

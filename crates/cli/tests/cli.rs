@@ -785,6 +785,12 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
     assert_eq!(e["carrier"]["kind"], "fridge", "a synonym: {e}");
     assert!(e["row_count"].as_u64() > Some(0), "{e}");
     assert!(!e["rows"].as_array().expect("rows").is_empty());
+    // "a glass of milk" is of no kind of the table: the learned relatedness weighs, and the
+    // fridge's share of it is above the sofa's.
+    assert_eq!(e["relatedness"]["by"], "learned", "{e}");
+    assert!(e["relatedness"]["weight"].as_f64() > Some(0.0), "{e}");
+    let sofa = &v["ranking"][1]["explanation"]["relatedness"]["share"];
+    assert!(e["relatedness"]["share"].as_f64() > sofa.as_f64(), "{v}");
     // A caption's state lifts where things in it are kept; built without TextWorld, the kb
     // reads TextWorld's "dirty white polo shirt" as a thing it knows in a state.
     let shirt = ["laundry basket", "wardrobe"];

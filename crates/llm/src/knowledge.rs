@@ -613,6 +613,9 @@ pub struct Explanation {
     pub state_lift: f64,
     /// The final score.
     pub score: f64,
+    /// The relatedness of the target's words to the carrier's, when it weighs (the target
+    /// is of no kind of the table).
+    pub relatedness: Option<RelatednessShare>,
     /// The kinds whose evidence was pooled for the target, with their cosines.
     pub neighbours: Vec<(String, f32)>,
     /// Per pooled kind and source knowing it, the vote `P_s(k | o)`.
@@ -622,6 +625,17 @@ pub struct Explanation {
     pub rows: Vec<String>,
     /// How many rows there are.
     pub row_count: usize,
+}
+
+/// What the relatedness says of one carrier ([`Explanation::relatedness`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RelatednessShare {
+    /// `R(k | o)` of the carrier's kind (`R(x | o)` of its own words when it is of no kind).
+    pub share: f64,
+    /// `λ' = λ (1 − c_o)`, its weight against the evidence.
+    pub weight: f64,
+    /// `learned` (the learned compatibility) or `cosine`.
+    pub by: &'static str,
 }
 
 /// A [`Resolved`] for reports.
@@ -656,6 +670,36 @@ impl KnowledgeBackend {
             .iter()
             .flat_map(|(n, _)| self.kb.rows_for(n, &k.kind))
             .collect();
+        let weight = self.relatedness_weight * (1.0 - f64::from(t.confidence));
+        let key = normalize_caption(target);
+        let relatedness = if weight > 0.0 && !key.is_empty() {
+            let r = self.relatedness(&key)?;
+            let share = match self.receptacles.index.get(&spelling_key(&k.kind)) {
+                Some(&i) if k.confidence >= 1.0 => r.shares[i],
+                _ => {
+                    let x = CaptionRelatedness {
+                        feature: r.feature,
+                        projected: r.projected,
+                        weight,
+                        top: r.top,
+                        partition: r.partition,
+                        p_mean: 0.0,
+                    };
+                    self.caption_share(&x, &caption)?
+                }
+            };
+            Some(RelatednessShare {
+                share,
+                weight,
+                by: if self.learned.is_some() {
+                    "learned"
+                } else {
+                    "cosine"
+                },
+            })
+        } else {
+            None
+        };
         let kind = |caption: &str, r: &Resolved| ResolvedKind {
             caption: caption.to_owned(),
             kind: r.kind.clone(),
@@ -670,6 +714,7 @@ impl KnowledgeBackend {
             state: scores.state.map(State::name),
             state_lift: scores.state.map_or(1.0, |s| self.kb.state_lift(&k.kind, s)),
             score,
+            relatedness,
             neighbours: t.neighbours.clone(),
             votes: t
                 .neighbours

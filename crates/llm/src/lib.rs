@@ -21,7 +21,7 @@ pub mod openai;
 mod prior;
 
 pub use cache::{CacheMode, ResponseCache};
-pub use knowledge::{Explanation, KnowledgeBackend, Resolved, ResolvedKind};
+pub use knowledge::{Explanation, KnowledgeBackend, RelatednessShare, Resolved, ResolvedKind};
 pub use local::{LocalLlm, LocalModelError};
 pub use openai::{HttpError, LlmStats, OpenAiBackend};
 pub use prior::ProcthorPrior;
