@@ -822,6 +822,11 @@ mod tests {
     fn backend_with(rows: Vec<Row>, cfg: &CommonsenseConfig) -> KnowledgeBackend {
         let kb = KnowledgeBase::from_rows(rows, 1.0);
         let encoder: Arc<dyn TextEncoder> = Arc::new(FakeWordsEncoder);
+        KnowledgeBackend::new(kb, fake_prior(&encoder), encoder, cfg).expect("backend")
+    }
+
+    /// A ProcTHOR prior that knows one type, over the fake encoder's words.
+    fn fake_prior(encoder: &Arc<dyn TextEncoder>) -> Arc<ProcthorPrior> {
         let prior = ProcthorPrior::new(
             vec!["Mug".into()],
             Default::default(),
@@ -830,7 +835,7 @@ mod tests {
             &CommonsenseConfig::default(),
         )
         .expect("prior");
-        KnowledgeBackend::new(kb, Arc::new(prior), encoder, cfg).expect("backend")
+        Arc::new(prior)
     }
 
     fn carriers(names: &[&str]) -> Vec<Vec<String>> {
@@ -943,20 +948,12 @@ mod tests {
         let store = Kept(Mutex::new(None));
         let build = || {
             let encoder: Arc<dyn TextEncoder> = Arc::new(FakeWordsEncoder);
-            let prior = ProcthorPrior::new(
-                vec!["Mug".into()],
-                Default::default(),
-                Default::default(),
-                encoder.clone(),
-                &CommonsenseConfig::default(),
-            )
-            .expect("prior");
             KnowledgeBackend::with_fit_store(
                 KnowledgeBase::from_rows(
                     vec![row("mug", "shelf"), row("cup", "shelf"), row("pen", "desk")],
                     1.0,
                 ),
-                Arc::new(prior),
+                fake_prior(&encoder),
                 encoder,
                 &CommonsenseConfig::default(),
                 Some(&store),
