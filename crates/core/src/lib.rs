@@ -8,6 +8,7 @@
 //! - [`ObjectDetector`]: an image in, labelled boxes ([`BoxDetection`]) out; NanoDet through
 //!   candle implements it in `oon-detect`.
 //! - [`RgbImage`] / [`RgbImageRef`]: 8-bit sRGB images.
+//! - [`hash`]: FNV-1a, for keys and seeds that are the same on every machine.
 //! - [`names`]: the words for object types and the named colours captions use.
 //! - [`frame`]: an RGB-D frame with its pose and the detections in it; [`protocol`]: the robot
 //!   protocol — [`protocol::Observation`], the [`protocol::Robot`] trait, the
@@ -22,6 +23,7 @@ pub mod commonsense;
 pub mod detector;
 mod embedding;
 pub mod frame;
+pub mod hash;
 mod image;
 pub mod method;
 pub mod names;

@@ -25,14 +25,7 @@ const MAGIC: &[u8; 8] = b"OONVEC1\n";
 /// A 64-bit FNV-1a hash of `parts`, each followed by a zero byte: a key for
 /// [`StoredEncoder`] that is the same on every machine and every build.
 pub fn key_of(parts: &[&str]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for part in parts {
-        for &b in part.as_bytes().iter().chain(&[0u8]) {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    h
+    oon_core::hash::fnv1a_parts(parts)
 }
 
 /// An encoder answering from a file of stored vectors first, then from `inner`.

@@ -43,17 +43,6 @@ pub struct ResponseCache {
     mode: CacheMode,
 }
 
-fn fnv1a(parts: &[&str]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for p in parts {
-        for b in p.bytes().chain(std::iter::once(0)) {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    h
-}
-
 impl ResponseCache {
     /// The cache in `dir` (made when first written).
     pub fn new(dir: &Path, mode: CacheMode) -> Self {
@@ -64,8 +53,10 @@ impl ResponseCache {
     }
 
     fn file(&self, backend: &str, model: &str, prompt: &str) -> PathBuf {
-        self.dir
-            .join(format!("{:016x}.json", fnv1a(&[backend, model, prompt])))
+        self.dir.join(format!(
+            "{:016x}.json",
+            oon_core::hash::fnv1a_parts(&[backend, model, prompt])
+        ))
     }
 
     /// The cached response, if any (unreadable entries are misses).

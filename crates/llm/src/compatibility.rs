@@ -14,6 +14,7 @@
 //! receptacle kind), plus `μ (‖A‖² + ‖B‖²)`, with full-batch Adam from a seeded start, in a
 //! fixed order of operations: the same table and seed give the same matrices, bit for bit.
 
+use oon_core::hash::Fnv1a;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -181,7 +182,7 @@ impl Compatibility {
         receptacles: &[Vec<f32>],
         cfg: &CompatibilityConfig,
     ) -> u64 {
-        let mut h = Fnv::new();
+        let mut h = Fnv1a::new();
         h.bytes(MAGIC);
         for x in [cfg.rank as u64, cfg.steps as u64, cfg.seed] {
             h.bytes(&x.to_le_bytes());
@@ -198,7 +199,7 @@ impl Compatibility {
                 }
             }
         }
-        h.0
+        h.finish()
     }
 
     /// The fit as bytes: the magic, `key`, rank, dimension, temperature, the two losses,
@@ -305,22 +306,6 @@ impl Compatibility {
     /// The dimension of the vectors it was fitted on.
     pub fn dim(&self) -> usize {
         self.dim
-    }
-}
-
-/// 64-bit FNV-1a.
-struct Fnv(u64);
-
-impl Fnv {
-    fn new() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-
-    fn bytes(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
     }
 }
 

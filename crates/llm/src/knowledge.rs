@@ -548,15 +548,14 @@ fn learned_compatibility(
     let mut features = Vec::new();
     let mut targets = Vec::new();
     for (o, f) in objects.kinds.iter().zip(&objects.features) {
-        let mut y = vec![0.0f32; receptacles.kinds.len()];
-        let mut sources = 0usize;
-        for (i, r) in receptacles.kinds.iter().enumerate() {
-            let votes = kb.votes(o, r);
-            sources = votes.len();
-            y[i] = votes.iter().map(|v| v.1 as f32).sum();
-        }
+        let mut y: Vec<f32> = receptacles
+            .kinds
+            .iter()
+            .map(|r| kb.votes(o, r).iter().map(|v| v.1 as f32).sum())
+            .collect();
+        // No source knowing the object leaves no votes, so nothing to learn from.
         let total: f32 = y.iter().sum();
-        if sources == 0 || total <= 0.0 {
+        if total <= 0.0 {
             continue;
         }
         y.iter_mut().for_each(|x| *x /= total);

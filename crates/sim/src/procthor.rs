@@ -497,11 +497,9 @@ fn small_object_looks(
             .map(|(_, rgb)| *rgb)
     };
     let seeded = || {
-        let h = format!("{scene}\u{1f}{id}")
-            .bytes()
-            .fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
-                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-            });
+        let mut h = oon_core::hash::Fnv1a::new();
+        h.bytes(format!("{scene}\u{1f}{id}").as_bytes());
+        let h = h.finish();
         COLOURS[(h % COLOURS.len() as u64) as usize].1
     };
     let colour = given.or_else(from_asset).unwrap_or_else(seeded);
