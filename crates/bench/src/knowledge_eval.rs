@@ -10,6 +10,11 @@
 //!   ranking that ignores the object ranks the pair alike for both, so gets exactly one of the
 //!   two right: chance 0.5, and only object knowledge passes.
 //!
+//! How far a source agrees with itself and with the others bounds what such questions can
+//! show: the same questions on a BEHAVIOR source's objects, built from half its activities
+//! and asked of a table of the other half ([`agreement_questions`], the object known), and on
+//! the objects a source shares with another ([`Objects::Shared`]).
+//!
 //! The simulator's people-moves data is not used here.
 
 use std::collections::BTreeMap;
@@ -66,13 +71,13 @@ pub enum ObjectSplit {
 impl ObjectSplit {
     /// Whether `object` is in this split (FNV-1a of its name, even for `Dev`).
     pub fn contains(self, object: &str) -> bool {
-        let h = object.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
-            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-        });
+        let mut h = oon_core::hash::Fnv1a::new();
+        h.bytes(object.as_bytes());
+        let h = h.finish();
         match self {
             Self::All => true,
-            Self::Dev => h % 2 == 0,
-            Self::Test => h % 2 == 1,
+            Self::Dev => h.is_multiple_of(2),
+            Self::Test => !h.is_multiple_of(2),
         }
     }
 
@@ -86,11 +91,22 @@ impl ObjectSplit {
     }
 }
 
-/// The questions on the objects only `source` knows (by name) and `split` holds, at most
-/// `limit` of each kind, drawn with a generator seeded by `seed`.
-pub fn held_out_questions(
+/// Which of a source's objects are asked about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Objects {
+    /// Those only this source knows: held out of a table built from the others.
+    OnlyHere,
+    /// Those this source and another know.
+    Shared,
+}
+
+/// The questions on the objects of `source` that `objects` says and `split` holds (by name),
+/// at most `limit` of each kind, drawn with a generator seeded by `seed`.
+pub fn source_questions(
     kb: &KnowledgeBase,
     source: Source,
+    objects: Objects,
     split: ObjectSplit,
     limit: usize,
     seed: u64,
@@ -106,11 +122,15 @@ pub fn held_out_questions(
         r.dedup();
         r
     };
-    // Objects no other source names, with their first receptacle (the largest share of its
+    // The objects asked about, with their first receptacle (the largest share of its
     // placements; ties to the name first in order).
+    let asked = |o: &str| match objects {
+        Objects::OnlyHere => kb.sources_of(o) == [source],
+        Objects::Shared => kb.sources_of(o).len() > 1,
+    };
     let mut firsts: Vec<(&str, &str)> = own
         .iter()
-        .filter(|(o, _)| kb.sources_of(o) == [source] && split.contains(o))
+        .filter(|(o, _)| asked(o) && split.contains(o))
         .filter_map(|(o, m)| {
             m.iter()
                 .fold(None, |b: Option<(&str, f64)>, (r, c)| match b {
@@ -182,6 +202,53 @@ pub fn held_out_questions(
     }
 }
 
+/// The questions of [`source_questions`] on the objects only `source` knows, built from one
+/// of its [halves](KnowledgeBase::halves) and narrowed to the objects the other half places
+/// too, with that other half's table to ask them of; `None` when no object is in both.
+pub fn agreement_questions(
+    kb: &KnowledgeBase,
+    source: Source,
+    split: ObjectSplit,
+    limit: usize,
+    seed: u64,
+) -> Option<(KnowledgeBase, HeldOut)> {
+    let [answering, asking] = kb.halves(source);
+    let known = answering.objects();
+    let rows: Vec<oon_kb::Row> = asking
+        .rows()
+        .iter()
+        .filter(|r| known.contains(r.object.as_str()) && kb.sources_of(&r.object) == [source])
+        .cloned()
+        .collect();
+    let asking = KnowledgeBase::from_rows(rows, 1.0);
+    let questions = source_questions(&asking, source, Objects::OnlyHere, split, limit, seed);
+    (!questions.five_way.is_empty()).then_some((answering, questions))
+}
+
+/// A ranking by the table's `P(r | o)` of each carrier's first caption, read as a kind of
+/// the table by name alone (no words, no neighbours: what the table itself says).
+pub fn table_ranking(
+    kb: &KnowledgeBase,
+) -> impl Fn(&str, &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> + '_ {
+    move |target, carriers| {
+        Ok(carriers
+            .iter()
+            .map(|c| c.first().map_or(0.0, |r| kb.p_receptacle(target, r) as f32))
+            .collect())
+    }
+}
+
+/// A ranking of carriers for a target: one score per carrier, higher is likelier
+/// ([`Commonsense::rank_carriers`], or [`table_ranking`]).
+pub type Ranking<'a> = &'a dyn Fn(&str, &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError>;
+
+/// `backend`'s ranking.
+pub fn ranking_of(
+    backend: &dyn Commonsense,
+) -> impl Fn(&str, &[Vec<String>]) -> Result<Vec<f32>, CommonsenseError> + '_ {
+    move |target, carriers| backend.rank_carriers(target, carriers)
+}
+
 /// How a backend did on the paired questions.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PairedScore {
@@ -196,9 +263,10 @@ pub struct PairedScore {
     pub latency_ms_mean: f32,
 }
 
-/// Asks each pair of `questions` of `backend`.
+/// Asks each pair of `questions` of `rank`, a ranking called `backend`.
 pub fn score_pairs(
-    backend: &dyn Commonsense,
+    backend: &str,
+    rank: Ranking<'_>,
     questions: &[PairQuestion],
     seed: u64,
 ) -> Result<PairedScore, CommonsenseError> {
@@ -215,7 +283,7 @@ pub fn score_pairs(
                 vec![other, own]
             };
             let t0 = Instant::now();
-            let s = backend.rank_carriers(&q.objects[i], &options)?;
+            let s = rank(&q.objects[i], &options)?;
             latency += t0.elapsed().as_secs_f64() * 1000.0;
             let (own_s, other_s) = if q.own_first[i] {
                 (s[0], s[1])
@@ -245,7 +313,7 @@ pub fn score_pairs(
         });
     }
     Ok(PairedScore {
-        backend: backend.name().to_owned(),
+        backend: backend.to_owned(),
         pairs: questions.len(),
         accuracy: cluster_estimate(&clusters, seed),
         latency_ms_mean: (latency / (2 * questions.len()).max(1) as f64) as f32,
@@ -280,9 +348,10 @@ pub struct FiveWayScore {
     pub latency_ms_mean: f32,
 }
 
-/// Asks each of `questions` of `backend`.
+/// Asks each of `questions` of `rank`, a ranking called `backend`.
 pub fn score_five_way(
-    backend: &dyn Commonsense,
+    backend: &str,
+    rank: Ranking<'_>,
     questions: &[CarrierQuestion],
     seed: u64,
 ) -> Result<FiveWayScore, CommonsenseError> {
@@ -291,7 +360,7 @@ pub fn score_five_way(
     for q in questions {
         let options: Vec<Vec<String>> = q.options.iter().map(|o| vec![o.clone()]).collect();
         let t0 = Instant::now();
-        let scores = backend.rank_carriers(&q.object, &options)?;
+        let scores = rank(&q.object, &options)?;
         latency += t0.elapsed().as_secs_f64() * 1000.0;
         let own = scores.get(q.answer).copied().unwrap_or(f32::NEG_INFINITY);
         tracing::debug!(object = %q.object, options = ?q.options, answer = q.answer, ?scores, "five-way asked");
@@ -312,7 +381,7 @@ pub fn score_five_way(
     }
     let n = questions.len().max(1) as f64;
     Ok(FiveWayScore {
-        backend: backend.name().to_owned(),
+        backend: backend.to_owned(),
         questions: questions.len(),
         top1: cluster_estimate(&top1, seed),
         top3: cluster_estimate(&top3, seed ^ 1),
@@ -426,9 +495,30 @@ mod tests {
             .count();
         assert!(dev > 0 && dev < names.len(), "both halves hold some: {dev}");
         let kb = kb();
-        let all = held_out_questions(&kb, Source::Twc, ObjectSplit::All, 100, 7);
-        let dev = held_out_questions(&kb, Source::Twc, ObjectSplit::Dev, 100, 7);
-        let test = held_out_questions(&kb, Source::Twc, ObjectSplit::Test, 100, 7);
+        let all = source_questions(
+            &kb,
+            Source::Twc,
+            Objects::OnlyHere,
+            ObjectSplit::All,
+            100,
+            7,
+        );
+        let dev = source_questions(
+            &kb,
+            Source::Twc,
+            Objects::OnlyHere,
+            ObjectSplit::Dev,
+            100,
+            7,
+        );
+        let test = source_questions(
+            &kb,
+            Source::Twc,
+            Objects::OnlyHere,
+            ObjectSplit::Test,
+            100,
+            7,
+        );
         assert_eq!(dev.five_way.len() + test.five_way.len(), all.five_way.len());
         assert!(
             dev.five_way
@@ -445,7 +535,7 @@ mod tests {
     #[test]
     fn held_out_objects_only_with_wrong_options_the_source_never_uses() {
         let kb = kb();
-        let q = held_out_questions(&kb, Source::Twc, ObjectSplit::All, 10, 7);
+        let q = source_questions(&kb, Source::Twc, Objects::OnlyHere, ObjectSplit::All, 10, 7);
         // The mug is known to procthor too: not held out.
         assert_eq!(q.five_way.len(), 6);
         for f in &q.five_way {
@@ -458,7 +548,7 @@ mod tests {
         assert_eq!(q.paired.len(), 3);
         assert_eq!(
             q,
-            held_out_questions(&kb, Source::Twc, ObjectSplit::All, 10, 7),
+            source_questions(&kb, Source::Twc, Objects::OnlyHere, ObjectSplit::All, 10, 7),
             "seeded"
         );
     }
@@ -466,15 +556,71 @@ mod tests {
     #[test]
     fn an_object_blind_ranking_gets_half_the_pairs_and_knowledge_all() {
         let kb = kb();
-        let q = held_out_questions(&kb, Source::Twc, ObjectSplit::All, 10, 7);
-        let blind = score_pairs(&ObjectBlind, &q.paired, 1).expect("scores");
+        let q = source_questions(&kb, Source::Twc, Objects::OnlyHere, ObjectSplit::All, 10, 7);
+        let blind = score_pairs("blind", &ranking_of(&ObjectBlind), &q.paired, 1).expect("scores");
         assert_eq!(blind.accuracy.mean, 0.5);
-        let knows = score_pairs(&Knows, &q.paired, 1).expect("scores");
+        let knows = score_pairs("knows", &ranking_of(&Knows), &q.paired, 1).expect("scores");
         assert_eq!(knows.accuracy.mean, 1.0);
-        let five = score_five_way(&Knows, &q.five_way, 1).expect("scores");
+        let five = score_five_way("knows", &ranking_of(&Knows), &q.five_way, 1).expect("scores");
         assert_eq!((five.top1.mean, five.top3.mean), (1.0, 1.0));
         assert!((five.chance_top1 - 0.2).abs() < 1e-6);
-        let blind = score_five_way(&ObjectBlind, &q.five_way, 1).expect("scores");
+        let blind =
+            score_five_way("blind", &ranking_of(&ObjectBlind), &q.five_way, 1).expect("scores");
         assert!(blind.top1.mean < 1.0);
+    }
+
+    #[test]
+    fn shared_objects_are_those_another_source_knows_too() {
+        let kb = kb();
+        let q = source_questions(&kb, Source::Twc, Objects::Shared, ObjectSplit::All, 10, 7);
+        assert_eq!(q.five_way.len(), 1);
+        assert_eq!(q.five_way[0].object, "mug");
+        assert_eq!(q.five_way[0].options[q.five_way[0].answer], "place 0");
+        // Procthor's one receptacle leaves no four wrong ones.
+        let q = source_questions(
+            &kb,
+            Source::Procthor,
+            Objects::Shared,
+            ObjectSplit::All,
+            10,
+            7,
+        );
+        assert!(q.five_way.is_empty());
+    }
+
+    #[test]
+    fn agreement_asks_one_half_what_the_other_half_placed() {
+        // Twelve activities each put thing i on place i (i < 6) and an apple on the fridge;
+        // a pear only in activity 0; the apple is known to twc too.
+        let at = |object: &str, receptacle: &str, activity: usize| Row {
+            origin: format!("activity_{activity}:init"),
+            ..row(object, receptacle, Source::Behavior1k)
+        };
+        let mut rows: Vec<Row> = (0..12)
+            .flat_map(|a| {
+                let mut r: Vec<Row> = (0..6)
+                    .map(|i| at(&format!("thing {i}"), &format!("place {i}"), a))
+                    .collect();
+                r.push(at("apple", "fridge", a));
+                r
+            })
+            .collect();
+        rows.push(at("pear", "bowl", 0));
+        rows.push(row("apple", "bowl", Source::Twc));
+        let kb = KnowledgeBase::from_rows(rows, 1.0);
+        let (half, q) = agreement_questions(&kb, Source::Behavior1k, ObjectSplit::All, 10, 7)
+            .expect("questions");
+        assert_eq!(
+            q.five_way.len(),
+            6,
+            "the things: not the pear, not the shared apple"
+        );
+        assert!(q.five_way.iter().all(|f| f.object.starts_with("thing")));
+        let five = score_five_way("half", &table_ranking(&half), &q.five_way, 1).expect("scores");
+        assert_eq!(five.top1.mean, 1.0, "the halves agree");
+        let pairs = score_pairs("half", &table_ranking(&half), &q.paired, 1).expect("scores");
+        assert_eq!(pairs.accuracy.mean, 1.0);
+        // A source of one origin has nothing to agree with.
+        assert!(agreement_questions(&kb, Source::Twc, ObjectSplit::All, 10, 7).is_none());
     }
 }

@@ -78,6 +78,12 @@ pub enum CommonsenseCommand {
         /// named NAME+rooms.
         #[arg(long)]
         rooms: bool,
+        /// Also measure how far the sources agree, on questions of the same kinds: per
+        /// source, `half` (built from half its activities by a hash of the name, asked of a
+        /// table of the other half: the object known) and, with the kb backend, `kb` (the
+        /// objects it shares with another source, asked of the kb built from the others).
+        #[arg(long)]
+        agreement: bool,
         /// The model for openai (default llm.model).
         #[arg(long = "llm-model", value_name = "NAME")]
         llm_model: Option<String>,
@@ -251,6 +257,7 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
             objects,
             limit,
             rooms,
+            agreement,
             llm_model,
             json,
         } => {
@@ -267,6 +274,7 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                 limit,
                 llm_model,
                 rooms,
+                agreement,
             };
             let bars = crate::progress::Bars::new(ctx.quiet || json);
             let eval = oon_pipeline::commonsense::run_commonsense_eval(
@@ -288,6 +296,12 @@ pub fn run(cmd: CommonsenseCommand, ctx: &AppContext) -> anyhow::Result<()> {
                     "\nHeld-out object knowledge (per source, the objects only it knows; the kb backend built from the other sources):"
                 );
                 print!("{}", oon_viz::tables::held_out_table(held));
+            }
+            if !eval.agreement.is_empty() {
+                println!(
+                    "\nHow far the sources agree (half: questions from half of a source's activities, asked of a table of the other half; kb: the objects a source shares with another, asked of the kb built from the others):"
+                );
+                print!("{}", oon_viz::tables::held_out_table(&eval.agreement));
             }
             Ok(())
         }

@@ -706,6 +706,7 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
         "--held-out",
         "20",
         "--rooms",
+        "--agreement",
         "--json",
     ]));
     assert!(o.status.success(), "{}", stderr(&o));
@@ -737,6 +738,31 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
         let a = &h["paired"]["accuracy"];
         assert!(a["lo"].as_f64() <= a["mean"].as_f64() && a["mean"].as_f64() <= a["hi"].as_f64());
     }
+    // How far the sources agree: BEHAVIOR's halves (TextWorld's objects have one fold each,
+    // ProcTHOR one file: no half to ask), and each source's shared objects asked of the kb.
+    let agreement: Vec<(&str, &str)> = v["agreement"]
+        .as_array()
+        .expect("agreement scores")
+        .iter()
+        .filter_map(|a| Some((a["five_way"]["backend"].as_str()?, a["source"].as_str()?)))
+        .collect();
+    assert_eq!(
+        agreement,
+        [
+            ("half", "behavior-1k"),
+            ("kb", "behavior-1k"),
+            ("half", "behavior-100"),
+            ("kb", "behavior-100"),
+            ("kb", "twc"),
+            ("kb", "procthor"),
+        ]
+    );
+    let half = &v["agreement"][0];
+    assert_eq!(half["five_way"]["questions"], 20);
+    assert!(
+        half["five_way"]["top1"]["mean"].as_f64() > Some(0.2),
+        "{half}"
+    );
     // The sources say how many of their rows name a room: BEHAVIOR's do, the others not.
     let o = run(bin().args(["commonsense", "sources", "--json"]));
     assert!(o.status.success(), "{}", stderr(&o));

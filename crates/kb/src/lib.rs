@@ -308,9 +308,33 @@ impl KnowledgeBase {
             .filter(|r| r.source != source)
             .cloned()
             .collect();
+        self.with_rows(rows)
+    }
+
+    /// A table of `rows` with this one's weights.
+    fn with_rows(&self, rows: Vec<Row>) -> Self {
         Self::from_rows(rows, self.prior_weight)
             .with_room_weight(self.room_weight)
             .with_state_weight(self.state_weight)
+    }
+
+    /// `source`'s rows parted in two by activity — a row's origin up to its `:`
+    /// (`putting_shopping_away:goal` → `putting_shopping_away`), by the parity of its FNV-1a —
+    /// as two tables with this one's weights: how one half of a source's activities places an
+    /// object can then be asked of the other half. A source of one origin (ProcTHOR's file)
+    /// leaves the second half empty; one whose objects each have one origin (TextWorld's
+    /// folds) gives halves that share no object.
+    pub fn halves(&self, source: Source) -> [Self; 2] {
+        let (odd, even): (Vec<Row>, Vec<Row>) = self
+            .rows
+            .iter()
+            .filter(|r| r.source == source)
+            .cloned()
+            .partition(|r| {
+                let activity = r.origin.split(':').next().unwrap_or_default();
+                oon_core::hash::fnv1a_parts(&[activity]) % 2 == 1
+            });
+        [even, odd].map(|rows| self.with_rows(rows))
     }
 
     /// Every row.
@@ -636,6 +660,46 @@ mod tests {
         assert_eq!(kb.sources_of("mug"), [Source::Twc, Source::Procthor]);
         assert_eq!(kb.without(Source::Twc).sources_of("pen"), []);
         assert_eq!(kb.rows_for("mug", "table").len(), 2);
+    }
+
+    #[test]
+    fn a_source_halves_by_activity_and_keeps_the_weights() {
+        let at = |object: &str, receptacle: &str, origin: &str| Row {
+            origin: origin.into(),
+            ..row(object, receptacle, 1.0, Source::Behavior1k)
+        };
+        let activities: Vec<String> = (0..12).map(|i| format!("activity_{i}")).collect();
+        let mut rows: Vec<Row> = activities
+            .iter()
+            .flat_map(|a| {
+                [
+                    at("apple", "fridge", &format!("{a}:init")),
+                    at("apple", "countertop", &format!("{a}:goal")),
+                ]
+            })
+            .collect();
+        rows.push(row("mug", "shelf", 1.0, Source::Procthor));
+        let kb = KnowledgeBase::from_rows(rows, 2.0).with_room_weight(3.0);
+        let [a, b] = kb.halves(Source::Behavior1k);
+        // Every row of the source in one half or the other, an activity's rows together, no
+        // other source's.
+        assert_eq!(a.rows().len() + b.rows().len(), 24);
+        assert!(
+            !a.rows().is_empty() && !b.rows().is_empty(),
+            "both halves hold some"
+        );
+        for half in [&a, &b] {
+            assert!(half.rows().iter().all(|r| r.source == Source::Behavior1k));
+            assert_eq!(half.rows().len() % 2, 0, "init and goal together");
+            assert_eq!((half.prior_weight, half.room_weight), (2.0, 3.0));
+        }
+        assert_eq!(
+            kb.halves(Source::Behavior1k)[0].rows(),
+            a.rows(),
+            "the same parting"
+        );
+        let [all, none] = kb.halves(Source::Procthor);
+        assert_eq!(all.rows().len() + none.rows().len(), 1);
     }
 
     #[test]

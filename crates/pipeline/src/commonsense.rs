@@ -163,6 +163,8 @@ pub struct CommonsenseEvalOptions {
     /// Also ask every AI2-THOR question with its scene's room type (a second row per
     /// backend, named `NAME+rooms`).
     pub rooms: bool,
+    /// Also measure how far the sources agree ([`CommonsenseEval::agreement`]).
+    pub agreement: bool,
 }
 
 /// The commonsense evaluation's scores.
@@ -172,6 +174,11 @@ pub struct CommonsenseEval {
     pub ai2thor: Vec<oon_bench::CommonsenseScore>,
     /// Per backend and source, on the held-out objects.
     pub held_out: Vec<HeldOutScore>,
+    /// How far the sources agree, on questions of the same kinds (with `agreement`, and
+    /// held-out questions asked): per source, `half` — built from half its activities, asked
+    /// of a table of the other half (the object known; BEHAVIOR's sources) — and `kb` — on
+    /// the objects it shares with another source, asked of the kb built from the others.
+    pub agreement: Vec<HeldOutScore>,
 }
 
 /// Measures each backend on AI2-THOR's scenes (which receptacle type of its scene holds each
@@ -205,12 +212,16 @@ pub fn run_commonsense_eval(
             ai2thor.push(s);
         }
     }
-    let held_out = if options.held_out > 0 {
+    let (held_out, agreement) = if options.held_out > 0 {
         held_out_scores(home, cfg, options, encoder)?
     } else {
-        Vec::new()
+        Default::default()
     };
-    Ok(CommonsenseEval { ai2thor, held_out })
+    Ok(CommonsenseEval {
+        ai2thor,
+        held_out,
+        agreement,
+    })
 }
 
 fn backend_named(
@@ -229,21 +240,46 @@ fn backend_named(
     Ok(models::commonsense_backend(home, cfg, &choice, encoder)?.commonsense)
 }
 
-/// Each backend on each source's held-out questions. The kb backend is built afresh without
-/// the source asked about.
+/// Each backend on each source's held-out questions (the kb backend built afresh without
+/// the source asked about), and with `options.agreement` how far the sources agree
+/// ([`CommonsenseEval::agreement`]).
 fn held_out_scores(
     home: &AssetHome,
     cfg: &Config,
     options: &CommonsenseEvalOptions,
     encoder: Arc<dyn TextEncoder>,
-) -> Result<Vec<HeldOutScore>, PipelineError> {
+) -> Result<(Vec<HeldOutScore>, Vec<HeldOutScore>), PipelineError> {
     let kb = models::knowledge_base(home, cfg)?;
+    let questions = |source, objects| {
+        oon_bench::source_questions(
+            &kb,
+            source,
+            objects,
+            options.split,
+            options.held_out,
+            options.seed,
+        )
+    };
     let sets: Vec<oon_bench::HeldOut> = oon_kb::Source::ALL
         .iter()
-        .map(|s| {
-            oon_bench::held_out_questions(&kb, *s, options.split, options.held_out, options.seed)
-        })
+        .map(|s| questions(*s, oon_bench::Objects::OnlyHere))
         .collect();
+    let mut agreement = Vec::new();
+    if options.agreement {
+        for s in oon_kb::Source::ALL {
+            let Some((half, set)) = oon_bench::agreement_questions(
+                &kb,
+                s,
+                options.split,
+                options.held_out,
+                options.seed,
+            ) else {
+                continue;
+            };
+            let rank = oon_bench::table_ranking(&half);
+            agreement.push(ask(&set, "half", &rank, options.seed)?);
+        }
+    }
     let procthor = Arc::new(models::procthor_prior(home, cfg, encoder.clone())?);
     let mut out = Vec::new();
     for b in &options.backends {
@@ -267,19 +303,33 @@ fn held_out_scores(
                     &own
                 }
             };
-            let five_way = oon_bench::score_five_way(backend, &set.five_way, options.seed)?;
-            let paired = oon_bench::score_pairs(backend, &set.paired, options.seed)?;
+            let rank = oon_bench::ranking_of(backend);
+            out.push(ask(set, backend.name(), &rank, options.seed)?);
             tracing::info!(
                 backend = b,
                 source = set.source.name(),
                 "held-out questions asked"
             );
-            out.push(HeldOutScore {
-                source: set.source.name().to_owned(),
-                five_way,
-                paired,
-            });
+            if options.agreement && b == "kb" {
+                let shared = questions(set.source, oon_bench::Objects::Shared);
+                agreement.push(ask(&shared, backend.name(), &rank, options.seed)?);
+            }
         }
     }
-    Ok(out)
+    agreement.sort_by_key(|a| oon_kb::Source::from_name(&a.source).map(|s| s as u8));
+    Ok((out, agreement))
+}
+
+/// `set`'s five-way and paired questions asked of `rank`, a ranking called `name`.
+fn ask(
+    set: &oon_bench::HeldOut,
+    name: &str,
+    rank: oon_bench::Ranking<'_>,
+    seed: u64,
+) -> Result<HeldOutScore, PipelineError> {
+    Ok(HeldOutScore {
+        source: set.source.name().to_owned(),
+        five_way: oon_bench::score_five_way(name, rank, &set.five_way, seed)?,
+        paired: oon_bench::score_pairs(name, rank, &set.paired, seed)?,
+    })
 }
