@@ -261,6 +261,9 @@ pub struct PairedScore {
     pub accuracy: Estimate,
     /// Mean latency per ranking, milliseconds.
     pub latency_ms_mean: f32,
+    /// Each pair's part of the accuracy (its source the stratum), for [`pooled_score`].
+    #[serde(skip)]
+    pub outcomes: Vec<Cluster>,
 }
 
 /// Asks each pair of `questions` of `rank`, a ranking called `backend`.
@@ -317,6 +320,7 @@ pub fn score_pairs(
         pairs: questions.len(),
         accuracy: cluster_estimate(&clusters, seed),
         latency_ms_mean: (latency / (2 * questions.len()).max(1) as f64) as f32,
+        outcomes: clusters,
     })
 }
 
@@ -346,6 +350,9 @@ pub struct FiveWayScore {
     pub chance_top1: f32,
     /// Mean latency per question, milliseconds.
     pub latency_ms_mean: f32,
+    /// Each question's part of top-1 and of top-3 (its source the stratum), for [`pooled_score`].
+    #[serde(skip)]
+    pub outcomes: [Vec<Cluster>; 2],
 }
 
 /// Asks each of `questions` of `rank`, a ranking called `backend`.
@@ -387,6 +394,60 @@ pub fn score_five_way(
         top3: cluster_estimate(&top3, seed ^ 1),
         chance_top1: (chance / n) as f32,
         latency_ms_mean: (latency / n) as f32,
+        outcomes: [top1, top3],
+    })
+}
+
+/// One backend's `scores` on several sources as one score of source `all`: every question
+/// and pair together, the intervals resampled within each source (so each keeps its
+/// count), chance and latency means over the questions; `None` for no scores.
+pub fn pooled_score(scores: &[HeldOutScore], seed: u64) -> Option<HeldOutScore> {
+    let first = scores.first()?;
+    let questions: usize = scores.iter().map(|s| s.five_way.questions).sum();
+    let pairs: usize = scores.iter().map(|s| s.paired.pairs).sum();
+    let mean_over = |n: usize, part: &dyn Fn(&HeldOutScore) -> (usize, f32)| {
+        let total: f64 = scores
+            .iter()
+            .map(|s| {
+                let (k, v) = part(s);
+                k as f64 * f64::from(v)
+            })
+            .sum();
+        (total / n.max(1) as f64) as f32
+    };
+    let outcomes = |k: usize| -> Vec<Cluster> {
+        scores
+            .iter()
+            .flat_map(|s| s.five_way.outcomes[k].iter().cloned())
+            .collect()
+    };
+    let five_outcomes = [outcomes(0), outcomes(1)];
+    let pair_outcomes: Vec<Cluster> = scores
+        .iter()
+        .flat_map(|s| s.paired.outcomes.iter().cloned())
+        .collect();
+    Some(HeldOutScore {
+        source: "all".to_owned(),
+        five_way: FiveWayScore {
+            backend: first.five_way.backend.clone(),
+            questions,
+            top1: cluster_estimate(&five_outcomes[0], seed),
+            top3: cluster_estimate(&five_outcomes[1], seed ^ 1),
+            chance_top1: mean_over(questions, &|s| {
+                (s.five_way.questions, s.five_way.chance_top1)
+            }),
+            latency_ms_mean: mean_over(questions, &|s| {
+                (s.five_way.questions, s.five_way.latency_ms_mean)
+            }),
+            outcomes: five_outcomes,
+        },
+        paired: PairedScore {
+            backend: first.paired.backend.clone(),
+            pairs,
+            accuracy: cluster_estimate(&pair_outcomes, seed),
+            latency_ms_mean: mean_over(pairs, &|s| (s.paired.pairs, s.paired.latency_ms_mean)),
+            outcomes: pair_outcomes,
+        },
     })
 }
 
@@ -622,5 +683,60 @@ mod tests {
         assert_eq!(pairs.accuracy.mean, 1.0);
         // A source of one origin has nothing to agree with.
         assert!(agreement_questions(&kb, Source::Twc, ObjectSplit::All, 10, 7).is_none());
+    }
+
+    #[test]
+    fn pooled_scores_count_each_question_once() {
+        let kb = kb();
+        let q = source_questions(&kb, Source::Twc, Objects::OnlyHere, ObjectSplit::All, 10, 7);
+        let score = |name: &str, rank: Ranking<'_>| HeldOutScore {
+            source: "twc".into(),
+            five_way: score_five_way(name, rank, &q.five_way, 1).expect("scores"),
+            paired: score_pairs(name, rank, &q.paired, 1).expect("scores"),
+        };
+        let knows = score("knows", &ranking_of(&Knows));
+        // The same questions as another source's, asked of a ranking by the place's number
+        // backwards.
+        let mut wrong = score("knows", &|_, c: &[Vec<String>]| {
+            Ok(c.iter().map(|o| -f32::from(o[0].as_bytes()[6])).collect())
+        });
+        wrong.source = "other".into();
+        for o in wrong
+            .five_way
+            .outcomes
+            .iter_mut()
+            .chain([&mut wrong.paired.outcomes])
+        {
+            for c in o.iter_mut() {
+                c.house = "other".into();
+            }
+        }
+        let all = pooled_score(&[knows.clone(), wrong.clone()], 1).expect("a pooled score");
+        assert_eq!(all.source, "all");
+        assert_eq!(all.five_way.questions, 2 * q.five_way.len());
+        assert_eq!(all.paired.pairs, 2 * q.paired.len());
+        let mean = |a: f32, b: f32| (a + b) / 2.0;
+        assert!(
+            (all.five_way.top1.mean - mean(knows.five_way.top1.mean, wrong.five_way.top1.mean))
+                .abs()
+                < 1e-6
+        );
+        assert!(
+            (all.paired.accuracy.mean
+                - mean(knows.paired.accuracy.mean, wrong.paired.accuracy.mean))
+            .abs()
+                < 1e-6
+        );
+        assert!(
+            all.five_way.top1.lo < all.five_way.top1.hi,
+            "{:?}",
+            all.five_way.top1
+        );
+        assert!((all.five_way.chance_top1 - 0.2).abs() < 1e-6);
+        assert_eq!(
+            pooled_score(std::slice::from_ref(&knows), 1).map(|p| p.five_way.top1),
+            Some(knows.five_way.top1)
+        );
+        assert!(pooled_score(&[], 1).is_none());
     }
 }

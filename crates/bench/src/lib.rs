@@ -36,7 +36,8 @@ pub use graph_eval::{EvalError, GraphEval, RoomMatch, evaluate_graph, match_room
 pub use image_check::LlmImageCheck;
 pub use knowledge_eval::{
     FiveWayScore, HeldOut, HeldOutScore, ObjectSplit, Objects, PairQuestion, PairedScore, Ranking,
-    agreement_questions, ranking_of, score_five_way, score_pairs, source_questions, table_ranking,
+    agreement_questions, pooled_score, ranking_of, score_five_way, score_pairs, source_questions,
+    table_ranking,
 };
 pub use map_eval::{EdgeScore, MapEval, ObjectMatch, edge_score, evaluate_map, recording_seen};
 pub use mapping_run::{MappingRun, MappingRunError, PooledRuns, map_scene, pooled};

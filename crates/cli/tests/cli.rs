@@ -725,13 +725,22 @@ fn commonsense_rank_and_eval_answer_and_an_unreachable_server_falls_back() {
         assert!(s["top1"].as_f64() > s["chance_top1"].as_f64(), "{s}");
         assert!(s["top3"].as_f64() >= s["top1"].as_f64());
     }
-    // Each backend on each of the four sources' held-out questions.
+    // Each backend on each of the four sources' held-out questions, then on all together.
     let held = v["held_out"].as_array().expect("held-out scores");
-    assert_eq!(held.len(), 2 * 4);
+    let sources: Vec<&str> = held.iter().filter_map(|h| h["source"].as_str()).collect();
+    let each = ["behavior-1k", "behavior-100", "twc", "procthor", "all"];
+    assert_eq!(sources, [each, each].concat());
+    let questions = |h: &serde_json::Value| h["five_way"]["questions"].as_u64().unwrap_or(0);
+    assert_eq!(
+        questions(&held[4]),
+        held[..4].iter().map(questions).sum::<u64>()
+    );
     for h in held {
         let f = &h["five_way"];
         assert!(
-            f["questions"].as_u64().is_some_and(|n| n > 0 && n <= 20),
+            f["questions"]
+                .as_u64()
+                .is_some_and(|n| n > 0 && n <= 20 * 4),
             "{h}"
         );
         assert!((f["chance_top1"].as_f64().expect("chance") - 0.2).abs() < 1e-6);

@@ -172,7 +172,8 @@ pub struct CommonsenseEvalOptions {
 pub struct CommonsenseEval {
     /// Per backend, on AI2-THOR's scenes.
     pub ai2thor: Vec<oon_bench::CommonsenseScore>,
-    /// Per backend and source, on the held-out objects.
+    /// Per backend and source, on the held-out objects; after each backend's sources, the
+    /// same on all of them together (source `all`: [`oon_bench::pooled_score`]).
     pub held_out: Vec<HeldOutScore>,
     /// How far the sources agree, on questions of the same kinds (with `agreement`, and
     /// held-out questions asked): per source, `half` — built from half its activities, asked
@@ -241,7 +242,7 @@ fn backend_named(
 }
 
 /// Each backend on each source's held-out questions (the kb backend built afresh without
-/// the source asked about), and with `options.agreement` how far the sources agree
+/// the source asked about) and on all of them together (source `all`), and with `options.agreement` how far the sources agree
 /// ([`CommonsenseEval::agreement`]).
 fn held_out_scores(
     home: &AssetHome,
@@ -283,6 +284,7 @@ fn held_out_scores(
     let procthor = Arc::new(models::procthor_prior(home, cfg, encoder.clone())?);
     let mut out = Vec::new();
     for b in &options.backends {
+        let first = out.len();
         let shared = if b == "kb" {
             None
         } else {
@@ -315,6 +317,7 @@ fn held_out_scores(
                 agreement.push(ask(&shared, backend.name(), &rank, options.seed)?);
             }
         }
+        out.extend(oon_bench::pooled_score(&out[first..], options.seed));
     }
     agreement.sort_by_key(|a| oon_kb::Source::from_name(&a.source).map(|s| s as u8));
     Ok((out, agreement))
