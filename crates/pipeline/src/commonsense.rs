@@ -242,8 +242,8 @@ fn backend_named(
 }
 
 /// Each backend on each source's held-out questions (the kb backend built afresh without
-/// the source asked about) and on all of them together (source `all`), and with `options.agreement` how far the sources agree
-/// ([`CommonsenseEval::agreement`]).
+/// the source asked about) and on all of them together (source `all`), and with
+/// `options.agreement` how far the sources agree ([`CommonsenseEval::agreement`]).
 fn held_out_scores(
     home: &AssetHome,
     cfg: &Config,
