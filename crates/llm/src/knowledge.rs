@@ -153,6 +153,21 @@ struct Relatedness {
     partition: f64,
 }
 
+impl Relatedness {
+    /// What scores carriers of no kind by their captions with this relatedness, at weight
+    /// `λ'` = `weight` beside the object's mean `P̃`, `p_mean`.
+    fn for_captions(self, weight: f64, p_mean: f64) -> CaptionRelatedness {
+        CaptionRelatedness {
+            feature: self.feature,
+            projected: self.projected,
+            weight,
+            top: self.top,
+            partition: self.partition,
+            p_mean,
+        }
+    }
+}
+
 /// The relatedness of a target to carriers by their captions, for a carrier of no kind of
 /// the table: `s(x) = (mean_r P̃(r | o) + λ' R(x | o)) / (1 + λ')`, `R(x | o)` the
 /// softmax term of the caption `x` against the table's kinds' partition.
@@ -354,6 +369,11 @@ impl KnowledgeBackend {
         c * self.evidence(target, receptacle, room) + (1.0 - c) * self.kb.prior(receptacle)
     }
 
+    /// `λ' = λ (1 − c_o)`: the relatedness's weight for a target resolved as `target`.
+    fn relatedness_weight_for(&self, target: &Resolved) -> f64 {
+        self.relatedness_weight * (1.0 - f64::from(target.confidence))
+    }
+
     /// SBERT's relatedness of `caption` to each receptacle kind: a softmax of their cosines
     /// at `kb_relatedness_temperature`, with what it takes to score other words alike.
     fn relatedness(&self, caption: &str) -> Result<Relatedness, CommonsenseError> {
@@ -451,7 +471,7 @@ impl KnowledgeBackend {
                 p.iter_mut().for_each(|x| *x *= before / after);
             }
         }
-        let l = self.relatedness_weight * (1.0 - f64::from(resolved.confidence));
+        let l = self.relatedness_weight_for(&resolved);
         let mut caption_relatedness = None;
         if l > 0.0 && !key.is_empty() {
             let p_mean = p.iter().sum::<f64>() / p.len().max(1) as f64;
@@ -460,14 +480,7 @@ impl KnowledgeBackend {
                 *x = (*x + l * share) / (1.0 + l);
             }
             if self.spread.is_empty() && self.pmi_exponent <= 0.0 {
-                caption_relatedness = Some(CaptionRelatedness {
-                    feature: r.feature,
-                    projected: r.projected,
-                    weight: l,
-                    top: r.top,
-                    partition: r.partition,
-                    p_mean,
-                });
+                caption_relatedness = Some(r.for_captions(l, p_mean));
             }
         }
         let (spread_p, prior): (Vec<f64>, &[f64]) = if self.spread.is_empty() {
@@ -669,23 +682,13 @@ impl KnowledgeBackend {
             .iter()
             .flat_map(|(n, _)| self.kb.rows_for(n, &k.kind))
             .collect();
-        let weight = self.relatedness_weight * (1.0 - f64::from(t.confidence));
+        let weight = self.relatedness_weight_for(&t);
         let key = normalize_caption(target);
         let relatedness = if weight > 0.0 && !key.is_empty() {
             let r = self.relatedness(&key)?;
             let share = match self.receptacles.index.get(&spelling_key(&k.kind)) {
                 Some(&i) if k.confidence >= 1.0 => r.shares[i],
-                _ => {
-                    let x = CaptionRelatedness {
-                        feature: r.feature,
-                        projected: r.projected,
-                        weight,
-                        top: r.top,
-                        partition: r.partition,
-                        p_mean: 0.0,
-                    };
-                    self.caption_share(&x, &caption)?
-                }
+                _ => self.caption_share(&r.for_captions(weight, 0.0), &caption)?,
             };
             Some(RelatednessShare {
                 share,
